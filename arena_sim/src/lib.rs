@@ -1,0 +1,1 @@
+//! The simulated Jasmine IIIp world (see issue: arena_sim).

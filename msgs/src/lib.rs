@@ -1,0 +1,1 @@
+//! serde mirrors of the evoswarm_msgs ROS 2 interface package.

@@ -1,0 +1,476 @@
+//! One robot's whole onboard state and its cycle (DESIGN.md "One cycle").
+//!
+//! A [`Brain`] holds the genome (behaviour gene + translator gene), the current translator, the
+//! behaviour automaton decoded from the gene, the current automaton state, the fitness and the
+//! robot's own seeded generator. It knows nothing of the world: a [`Perception`] comes in, a
+//! [`BehaviourOp`] goes out, and genomes are traded as [`GenomeOffer`]s.
+//!
+//! The order of one cycle `t` (cycles are numbered from 1), implemented by the callers of this
+//! type (the embedded runner, the ROS 2 robot node, the tests) in exactly this sequence:
+//!
+//! ```text
+//! brain.act(t, &perception)        1. add the cycle's events (collisions, gate passings)
+//!   -> operation                   2. automaton transition on the 7 IR values; the operation
+//!                                     of the state entered (Stop for the empty automaton)
+//!                                  3. t % t_fit  == 0: fitness snapshot (using that operation)
+//!                                  4. t % t_evap == 0: fitness halved
+//! if brain.is_reproduction_cycle(t):
+//!   brain.offer(t)                 5. every robot publishes its genome offer, then
+//!   brain.select(neighbour offers) 6. takes the best of its own and its neighbours' offers
+//! brain.develop(t)                 7. t % t_trans == 0 (flexible GPM): translator mutation
+//!                                  8. t % t_mut   == 0: behaviour mutation and retranslation
+//! ```
+//!
+//! Selection comes before mutation so that the genomes compared at a reproduction epoch are the
+//! ones that were evaluated since the last mutation (with the default periods mutation and
+//! reproduction fall on the same cycles); the translator mutates before the behaviour so that a
+//! new translator is applied to the behaviour gene at once (see `docs/MODEL.md`).
+
+use crate::automaton::{BehaviourCmd, BehaviourOp, Mapt, Marb};
+use crate::config::{BrainConfig, Mode};
+use crate::fitness::Fitness;
+use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
+use crate::translate::dec;
+use crate::universal::{initial_translator_gene, universal};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// The generator of robot `robot` in run `seed`: ChaCha8 seeded from the run seed, on stream
+/// `robot + 1` (stream 0 belongs to the arena). Portable and stable across platforms.
+pub fn robot_rng(seed: u64, robot: u32) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(robot as u64 + 1);
+    rng
+}
+
+/// What a robot senses in one cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Perception {
+    /// IR sensors 1..7 (index 0 is sensor 1, the forward one), each 0..=255.
+    pub ir: [u8; 7],
+    /// Collisions since the last cycle.
+    pub collisions: u32,
+    /// Gate passings since the last cycle.
+    pub passings: u32,
+}
+
+/// A robot's genome as it offers it to its neighbours at a reproduction epoch.
+///
+/// In the flexible GPM the translator is state (it results from the fixpoint iteration, not from
+/// the translator gene alone), so it travels with the offer and is cloned with the parent; the
+/// behaviour automaton travels too (in M_old mode it *is* the genome).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GenomeOffer {
+    pub robot: u32,
+    /// `t / t_repr` of the epoch the offer was made in.
+    pub epoch: u64,
+    pub fitness: f64,
+    pub behaviour_gene: Vec<u8>,
+    pub translator_gene: Vec<u8>,
+    pub translator: Arc<Mapt>,
+    pub behaviour: Arc<Marb>,
+}
+
+/// Counters of what happened inside a brain (for monitoring and tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BrainStats {
+    /// Behaviour mutation events (every t_mut cycles).
+    pub behaviour_mutations: u64,
+    /// Behaviour mutation events that changed the gene (or, in M_old mode, the automaton).
+    pub behaviour_changes: u64,
+    /// Translator mutation events (every t_trans cycles, flexible GPM).
+    pub translator_mutations: u64,
+    /// Translator mutations that changed the translator automaton.
+    pub translator_changes: u64,
+    /// Translator mutations undone because they led to the empty translator.
+    pub translator_undone: u64,
+    /// Translator fixpoint iterations that hit the bound without converging.
+    pub translator_unstable: u64,
+    /// Total decodings in translator fixpoint iterations.
+    pub translator_decodings: u64,
+    /// Reproduction epochs in which a neighbour's genome was adopted.
+    pub adoptions: u64,
+}
+
+/// One robot's onboard state (see the module docs for its cycle).
+#[derive(Clone, Debug)]
+pub struct Brain {
+    id: u32,
+    config: Arc<BrainConfig>,
+    behaviour_gene: Vec<u8>,
+    translator_gene: Vec<u8>,
+    translator: Arc<Mapt>,
+    behaviour: Arc<Marb>,
+    /// Set when the translator changed since the behaviour was last decoded.
+    stale_behaviour: bool,
+    state: Option<u8>,
+    last_op: BehaviourOp,
+    fitness: Fitness,
+    rng: ChaCha8Rng,
+    stats: BrainStats,
+}
+
+impl Brain {
+    /// A robot at the start of a run (Sec. 5): empty behaviour gene, hence the empty behaviour
+    /// automaton (it outputs Stop), and the universal translator `u` with its self-reproducing
+    /// gene `g₀`. `config` must be valid ([`BrainConfig::validate`]).
+    pub fn new(id: u32, seed: u64, config: Arc<BrainConfig>) -> Self {
+        let translator_gene = match config.mode {
+            Mode::Mold => Vec::new(),
+            Mode::Flexible | Mode::Fixed => initial_translator_gene().to_vec(),
+        };
+        Brain {
+            id,
+            config,
+            behaviour_gene: Vec::new(),
+            translator_gene,
+            translator: Arc::new(universal().clone()),
+            behaviour: Arc::new(Marb::new()),
+            stale_behaviour: false,
+            state: None,
+            last_op: BehaviourOp::STOP,
+            fitness: Fitness::default(),
+            rng: robot_rng(seed, id),
+            stats: BrainStats::default(),
+        }
+    }
+
+    /// Replaces the behaviour gene and decodes it with the current translator (for tools and
+    /// tests that start from a given behaviour).
+    pub fn set_behaviour_gene(&mut self, gene: Vec<u8>) {
+        self.behaviour = Arc::new(dec(&gene, &self.translator));
+        self.behaviour_gene = gene;
+        self.state = None;
+    }
+
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+    pub fn config(&self) -> &BrainConfig {
+        &self.config
+    }
+    pub fn fitness(&self) -> f64 {
+        self.fitness.value
+    }
+    pub fn behaviour_gene(&self) -> &[u8] {
+        &self.behaviour_gene
+    }
+    pub fn translator_gene(&self) -> &[u8] {
+        &self.translator_gene
+    }
+    pub fn translator(&self) -> &Mapt {
+        &self.translator
+    }
+    pub fn behaviour(&self) -> &Marb {
+        &self.behaviour
+    }
+    /// The current state of the behaviour automaton (`None` before the first step and after the
+    /// automaton was replaced).
+    pub fn state(&self) -> Option<u8> {
+        self.state
+    }
+    /// The operation returned by the last [`Brain::act`].
+    pub fn last_op(&self) -> BehaviourOp {
+        self.last_op
+    }
+    pub fn stats(&self) -> &BrainStats {
+        &self.stats
+    }
+
+    /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation.
+    pub fn act(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
+        self.fitness.observe(p.collisions, p.passings);
+        self.state = self.behaviour.next(self.state, &p.ir);
+        let op = self
+            .state
+            .and_then(|q| self.behaviour.op(q))
+            .unwrap_or(BehaviourOp::STOP);
+        self.last_op = op;
+        let c = &self.config;
+        if cycle.is_multiple_of(c.t_fit) {
+            self.fitness
+                .snapshot(op.cmd == BehaviourCmd::Move, &c.fitness);
+        }
+        if cycle.is_multiple_of(c.t_evap) {
+            self.fitness.evaporate();
+        }
+        op
+    }
+
+    pub fn is_reproduction_cycle(&self, cycle: u64) -> bool {
+        cycle.is_multiple_of(self.config.t_repr)
+    }
+
+    /// Step 5: this robot's genome offer.
+    pub fn offer(&self, cycle: u64) -> GenomeOffer {
+        GenomeOffer {
+            robot: self.id,
+            epoch: cycle / self.config.t_repr,
+            fitness: self.fitness.value,
+            behaviour_gene: self.behaviour_gene.clone(),
+            translator_gene: self.translator_gene.clone(),
+            translator: Arc::clone(&self.translator),
+            behaviour: Arc::clone(&self.behaviour),
+        }
+    }
+
+    /// Step 6: selection among this robot's own genome and its neighbours' offers (8 parents,
+    /// 1 child in the paper). The best fitness wins; ties go to the robot's own genome, then to
+    /// the lower robot id; a NaN fitness never wins. Returns the id of the adopted parent when a
+    /// neighbour's genome was taken.
+    ///
+    /// The child takes the parent's genes, translator, behaviour and fitness, and restarts its
+    /// automaton in the initial state; its counters of events since the last snapshot stay (they
+    /// belong to its body).
+    pub fn select<'a>(&mut self, offers: impl IntoIterator<Item = &'a GenomeOffer>) -> Option<u32> {
+        let own = self.fitness.value;
+        let mut best: Option<&GenomeOffer> = None;
+        let mut best_fit = if own.is_nan() { f64::NEG_INFINITY } else { own };
+        for o in offers {
+            if o.robot == self.id || o.fitness.is_nan() {
+                continue;
+            }
+            let better = o.fitness > best_fit
+                || (o.fitness == best_fit && best.is_some_and(|b| o.robot < b.robot));
+            if better {
+                best_fit = o.fitness;
+                best = Some(o);
+            }
+        }
+        let parent = best?;
+        self.behaviour_gene.clone_from(&parent.behaviour_gene);
+        self.translator_gene.clone_from(&parent.translator_gene);
+        self.translator = Arc::clone(&parent.translator);
+        self.behaviour = Arc::clone(&parent.behaviour);
+        self.stale_behaviour = false;
+        self.fitness.value = parent.fitness;
+        self.state = None;
+        self.stats.adoptions += 1;
+        Some(parent.robot)
+    }
+
+    /// Steps 7–8: translator mutation (flexible GPM, every t_trans) and behaviour mutation
+    /// (every t_mut), each followed by its retranslation.
+    pub fn develop(&mut self, cycle: u64) {
+        let c = Arc::clone(&self.config);
+        if c.mode == Mode::Flexible && cycle.is_multiple_of(c.t_trans) {
+            let mut t = (*self.translator).clone();
+            let r = mutate_translator(
+                &mut self.translator_gene,
+                &mut t,
+                &c.translator_mutation,
+                c.max_retranslations,
+                &mut self.rng,
+            );
+            self.stats.translator_mutations += 1;
+            self.stats.translator_decodings += r.decodings as u64;
+            self.stats.translator_undone += r.undone as u64;
+            self.stats.translator_unstable += (!r.stable && !r.undone) as u64;
+            if r.changed {
+                self.stats.translator_changes += 1;
+                self.translator = Arc::new(t);
+                self.stale_behaviour = true;
+            }
+        }
+        if cycle.is_multiple_of(c.t_mut) {
+            self.stats.behaviour_mutations += 1;
+            match c.mode {
+                Mode::Mold => {
+                    let mut a = (*self.behaviour).clone();
+                    if mutate_automaton(&mut a, &c.mold, &mut self.rng).is_some()
+                        && a != *self.behaviour
+                    {
+                        self.stats.behaviour_changes += 1;
+                        self.behaviour = Arc::new(a);
+                        self.state = None;
+                    }
+                }
+                Mode::Flexible | Mode::Fixed => {
+                    let m = mutate_gene(
+                        &mut self.behaviour_gene,
+                        &c.behaviour_mutation,
+                        &mut self.rng,
+                    );
+                    let gene_changed = m.changed > 0 || m.appended || m.deleted;
+                    self.stats.behaviour_changes += gene_changed as u64;
+                    // Retranslation after every mutation; skipped only when neither the gene
+                    // nor the translator changed, as it would then give the same automaton.
+                    if gene_changed || self.stale_behaviour {
+                        let b = dec(&self.behaviour_gene, &self.translator);
+                        self.stale_behaviour = false;
+                        if b != *self.behaviour {
+                            self.behaviour = Arc::new(b);
+                            self.state = None;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A whole cycle for a robot without neighbours: act, then develop.
+    pub fn step(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
+        let op = self.act(cycle, p);
+        self.develop(cycle);
+        op
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::universal::encode_behaviour;
+    use proptest::prelude::*;
+
+    fn config(mode: Mode) -> Arc<BrainConfig> {
+        Arc::new(BrainConfig {
+            mode,
+            ..BrainConfig::default()
+        })
+    }
+
+    fn perception(t: u64) -> Perception {
+        let x = (t * 37 % 256) as u8;
+        Perception {
+            ir: [x, x / 2, 0, 3, 200, x / 3, 9],
+            collisions: t.is_multiple_of(97) as u32,
+            passings: t.is_multiple_of(211) as u32,
+        }
+    }
+
+    /// Runs a lone brain for `n` cycles and returns (ops, fitness, genes) trace.
+    fn trace(
+        seed: u64,
+        mode: Mode,
+        n: u64,
+    ) -> (Vec<BehaviourOp>, Vec<f64>, Vec<u8>, Vec<u8>, BrainStats) {
+        let mut b = Brain::new(3, seed, config(mode));
+        let mut ops = Vec::new();
+        let mut fit = Vec::new();
+        for t in 1..=n {
+            ops.push(b.step(t, &perception(t)));
+            fit.push(b.fitness());
+        }
+        (
+            ops,
+            fit,
+            b.behaviour_gene().to_vec(),
+            b.translator_gene().to_vec(),
+            *b.stats(),
+        )
+    }
+
+    #[test]
+    fn starts_empty_with_u_and_stands_still() {
+        let mut b = Brain::new(0, 1, config(Mode::Flexible));
+        assert!(b.behaviour().is_empty());
+        assert_eq!(b.translator(), universal());
+        assert_eq!(b.translator_gene(), initial_translator_gene());
+        // Empty automaton → Stop; the non-moving punishment every t_fit, halved every t_evap.
+        for t in 1..=49 {
+            assert_eq!(b.act(t, &Perception::default()), BehaviourOp::STOP);
+        }
+        assert_eq!(b.fitness(), 0.0);
+        b.act(50, &Perception::default());
+        assert_eq!(b.fitness(), -1.0);
+    }
+
+    #[test]
+    fn same_seed_same_trajectory_other_seed_differs() {
+        for mode in [Mode::Flexible, Mode::Fixed, Mode::Mold] {
+            let a = trace(42, mode, 20_000);
+            let b = trace(42, mode, 20_000);
+            assert_eq!(a.0, b.0);
+            assert_eq!(a.1, b.1);
+            assert_eq!(a.2, b.2);
+            assert_eq!(a.3, b.3);
+            let c = trace(43, mode, 20_000);
+            assert!(
+                a.2 != c.2 || a.3 != c.3 || a.0 != c.0,
+                "{mode}: seeds 42 and 43 gave the same run"
+            );
+        }
+    }
+
+    #[test]
+    fn modes_mutate_what_they_should() {
+        let (_, _, bg, tg, s) = trace(5, Mode::Flexible, 30_000);
+        assert_eq!(s.behaviour_mutations, 300);
+        assert_eq!(s.translator_mutations, 30);
+        assert!(!bg.is_empty(), "the behaviour gene grows from empty");
+        assert!(s.translator_decodings >= 30);
+        let _ = tg;
+        let (_, _, _, tg, s) = trace(5, Mode::Fixed, 30_000);
+        assert_eq!(s.translator_mutations, 0);
+        assert_eq!(tg, initial_translator_gene());
+        let (_, _, bg, tg, s) = trace(5, Mode::Mold, 30_000);
+        assert!(bg.is_empty() && tg.is_empty());
+        assert!(s.behaviour_changes > 100);
+    }
+
+    #[test]
+    fn a_given_behaviour_is_executed() {
+        let fig5a = crate::text::parse::<crate::automaton::Behaviour>(
+            "state 1 Move(1)\nstate 2 TurnLeft(1)\n1 -> 2 : h1 > 30\n2 -> 1 : h1 <= 30\n",
+        )
+        .unwrap();
+        let mut b = Brain::new(0, 1, config(Mode::Fixed));
+        b.set_behaviour_gene(encode_behaviour(&fig5a));
+        assert_eq!(b.behaviour(), &fig5a);
+        let mut p = Perception::default();
+        assert_eq!(b.act(1, &p).cmd, BehaviourCmd::Move);
+        p.ir[0] = 31;
+        assert_eq!(b.act(2, &p).cmd, BehaviourCmd::TurnLeft);
+        assert_eq!(b.state(), Some(2));
+    }
+
+    #[test]
+    fn selection_takes_the_best_with_deterministic_ties() {
+        let cfg = config(Mode::Flexible);
+        let mk = |id: u32, fit: f64, gene: Vec<u8>| {
+            let mut b = Brain::new(id, 9, Arc::clone(&cfg));
+            b.set_behaviour_gene(gene);
+            b.fitness.value = fit;
+            b
+        };
+        let mut me = mk(5, 2.0, vec![0, 1, 1]);
+        let o3 = mk(3, 7.0, vec![0, 2, 2]).offer(100);
+        let o1 = mk(1, 7.0, vec![0, 3, 3]).offer(100);
+        let o9 = mk(9, 1.0, vec![0, 4, 4]).offer(100);
+        // Tie at 7.0 between robots 3 and 1: the lower id wins, in any order of offers.
+        assert_eq!(me.clone().select([&o3, &o1, &o9]), Some(1));
+        assert_eq!(me.select([&o9, &o1, &o3]), Some(1));
+        assert_eq!(me.fitness(), 7.0);
+        assert_eq!(me.behaviour_gene(), &[0, 3, 3]);
+        assert_eq!(me.behaviour(), &*o1.behaviour);
+        assert_eq!(me.state(), None);
+        // A tie with the robot's own genome keeps its own.
+        let mut me2 = mk(0, 7.0, vec![0, 1, 1]);
+        assert_eq!(me2.select([&o3, &o1]), None);
+        let mut nan = o1.clone();
+        nan.fitness = f64::NAN;
+        assert_eq!(mk(2, -100.0, vec![]).select([&nan]), None);
+    }
+
+    #[test]
+    fn offers_round_trip_exactly() {
+        let mut b = Brain::new(7, 3, config(Mode::Flexible));
+        for t in 1..=5_000 {
+            b.step(t, &perception(t));
+        }
+        let o = b.offer(5_000);
+        let json = serde_json::to_string(&o).unwrap();
+        let back: GenomeOffer = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, o);
+    }
+
+    proptest! {
+        #[test]
+        fn offers_from_outside_never_panic(json in "\\PC{0,200}") {
+            let _ = serde_json::from_str::<GenomeOffer>(&json);
+        }
+    }
+}

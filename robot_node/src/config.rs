@@ -1,0 +1,360 @@
+//! Typed configuration of one robot's brain, with the defaults of the paper's Table 1.
+//!
+//! Table 1 lost its per-mille signs in print; the values are ε = 5‰ = 0.005 and ε_trans from
+//! 0.01‰ to 2.00‰ (DESIGN.md item 1). Probabilities are stored as plain probabilities here
+//! (`epsilon = 0.005`), periods in cycles.
+//!
+//! The same struct is filled from a TOML file, the command line or ROS parameters; it rejects
+//! unknown keys, and [`BrainConfig::validate`] names the offending field and its allowed range.
+
+use serde::{Deserialize, Serialize};
+
+/// Which genotype-phenotype mapping and mutation operator a run uses (paper Sec. 5, the three
+/// blocks of Table 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Flexible GPM with mutation M: the translator gene evolves and the translator with it.
+    #[default]
+    Flexible,
+    /// Fixed GPM with mutation M: the translator stays the universal translator `u`.
+    Fixed,
+    /// Fixed GPM with the automaton-level mutation M_old (a documented stand-in, see
+    /// [`crate::mutation::mutate_automaton`]).
+    Mold,
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "flexible" => Ok(Mode::Flexible),
+            "fixed" => Ok(Mode::Fixed),
+            "mold" => Ok(Mode::Mold),
+            _ => Err(format!(
+                "unknown mode `{s}` (expected flexible, fixed or mold)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Mode::Flexible => "flexible",
+            Mode::Fixed => "fixed",
+            Mode::Mold => "mold",
+        })
+    }
+}
+
+/// A length-dependent factor `f(|g|) = max(0, base + per_byte · |g|)` (Table 1's f⁺, f⁻).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LengthFactor {
+    /// `f(0)`.
+    pub base: f64,
+    /// Change of `f` per byte of gene length.
+    pub per_byte: f64,
+}
+
+impl LengthFactor {
+    pub fn at(&self, len: usize) -> f64 {
+        (self.base + self.per_byte * len as f64).max(0.0)
+    }
+}
+
+/// Parameters of mutation M on one gene (paper Sec. 4).
+///
+/// No field defaults on deserialization: the two genes have different defaults, so a partial
+/// table would be ambiguous. Layered configuration (defaults, then a file, then `--set`) merges
+/// at the value level before deserializing (see the `evoswarm` config loader).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MutationParams {
+    /// ε: probability per byte of adding `round(N(0,1) · d)`; also scales append and delete.
+    pub epsilon: f64,
+    /// d: standard deviation of the added value.
+    pub d: f64,
+    /// f⁺(|g|): the append probability is `ε · f⁺(|g|)`.
+    pub grow: LengthFactor,
+    /// f⁻(|g|): the delete probability is `ε · f⁻(|g|)`.
+    pub shrink: LengthFactor,
+}
+
+impl MutationParams {
+    /// Table 1, behavioural gene: ε = 5‰, d = 2, f⁺ = 20 − |g|/30, f⁻ = 1 + |g|/30.
+    pub const BEHAVIOUR: MutationParams = MutationParams {
+        epsilon: 0.005,
+        d: 2.0,
+        grow: LengthFactor {
+            base: 20.0,
+            per_byte: -1.0 / 30.0,
+        },
+        shrink: LengthFactor {
+            base: 1.0,
+            per_byte: 1.0 / 30.0,
+        },
+    };
+    /// Table 1, translator gene: ε_trans = 1‰ (inside the paper's sweep 0.01‰..2.00‰ and its
+    /// best range 0.42‰..1.15‰), d_trans = 1, f⁺_trans = f⁻_trans = 10.
+    pub const TRANSLATOR: MutationParams = MutationParams {
+        epsilon: 0.001,
+        d: 1.0,
+        grow: LengthFactor {
+            base: 10.0,
+            per_byte: 0.0,
+        },
+        shrink: LengthFactor {
+            base: 10.0,
+            per_byte: 0.0,
+        },
+    };
+}
+
+/// The fitness snapshot of Sec. 4.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitnessParams {
+    /// Added per collision since the last snapshot (paper: −3).
+    pub collision: f64,
+    /// Added once if the gate was passed since the last snapshot (paper: +10).
+    pub gate: f64,
+    /// Added if the current operation is not a Move (paper: −1).
+    pub not_moving: f64,
+}
+
+impl Default for FitnessParams {
+    fn default() -> Self {
+        FitnessParams {
+            collision: -3.0,
+            gate: 10.0,
+            not_moving: -1.0,
+        }
+    }
+}
+
+/// Relative weights of the six operations of the M_old stand-in.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MoldParams {
+    pub insert_state: f64,
+    pub delete_state: f64,
+    pub insert_transition: f64,
+    pub delete_transition: f64,
+    pub change_condition: f64,
+    pub change_operation: f64,
+    /// Standard deviation of the change of a constant or parameter.
+    pub d: f64,
+}
+
+impl Default for MoldParams {
+    fn default() -> Self {
+        MoldParams {
+            insert_state: 1.0,
+            delete_state: 1.0,
+            insert_transition: 1.0,
+            delete_transition: 1.0,
+            change_condition: 1.0,
+            change_operation: 1.0,
+            d: 10.0,
+        }
+    }
+}
+
+/// Everything one robot's brain needs to know (Table 1 defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BrainConfig {
+    pub mode: Mode,
+    /// t^mut: cycles between behavioural mutations (Table 1: 100).
+    pub t_mut: u64,
+    /// t^mut_trans: cycles between translator mutations (Table 1: 1000; flexible GPM only).
+    pub t_trans: u64,
+    /// t^fit: cycles between fitness snapshots (Table 1: 50).
+    pub t_fit: u64,
+    /// t^evap: cycles between halvings of the fitness (Table 1: 300).
+    pub t_evap: u64,
+    /// Cycles between reproduction epochs (not in Table 1; DESIGN.md item 12; default 100).
+    pub t_repr: u64,
+    /// Upper bound of the translator fixpoint iteration (Sec. 4: 100).
+    pub max_retranslations: u32,
+    pub behaviour_mutation: MutationParams,
+    pub translator_mutation: MutationParams,
+    pub fitness: FitnessParams,
+    pub mold: MoldParams,
+}
+
+impl Default for BrainConfig {
+    fn default() -> Self {
+        BrainConfig {
+            mode: Mode::Flexible,
+            t_mut: 100,
+            t_trans: 1000,
+            t_fit: 50,
+            t_evap: 300,
+            t_repr: 100,
+            max_retranslations: 100,
+            behaviour_mutation: MutationParams::BEHAVIOUR,
+            translator_mutation: MutationParams::TRANSLATOR,
+            fitness: FitnessParams::default(),
+            mold: MoldParams::default(),
+        }
+    }
+}
+
+/// A configuration value outside its allowed range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field} = {value} is out of range (allowed: {allowed})")]
+pub struct ConfigError {
+    pub field: String,
+    pub value: String,
+    pub allowed: &'static str,
+}
+
+fn check(
+    ok: bool,
+    field: String,
+    value: impl ToString,
+    allowed: &'static str,
+) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            field,
+            value: value.to_string(),
+            allowed,
+        })
+    }
+}
+
+fn check_factor(prefix: &str, f: &LengthFactor) -> Result<(), ConfigError> {
+    check(
+        f.base.is_finite() && f.base >= 0.0,
+        format!("{prefix}.base"),
+        f.base,
+        "finite, >= 0",
+    )?;
+    check(
+        f.per_byte.is_finite(),
+        format!("{prefix}.per_byte"),
+        f.per_byte,
+        "finite",
+    )
+}
+
+fn check_mutation(prefix: &str, m: &MutationParams) -> Result<(), ConfigError> {
+    check(
+        (0.0..=1.0).contains(&m.epsilon),
+        format!("{prefix}.epsilon"),
+        m.epsilon,
+        "0..=1 (a probability; 5‰ is 0.005)",
+    )?;
+    check(
+        m.d.is_finite() && m.d >= 0.0,
+        format!("{prefix}.d"),
+        m.d,
+        "finite, >= 0",
+    )?;
+    check_factor(&format!("{prefix}.grow"), &m.grow)?;
+    check_factor(&format!("{prefix}.shrink"), &m.shrink)
+}
+
+impl BrainConfig {
+    /// Checks every field against its allowed range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (name, v) in [
+            ("t_mut", self.t_mut),
+            ("t_trans", self.t_trans),
+            ("t_fit", self.t_fit),
+            ("t_evap", self.t_evap),
+            ("t_repr", self.t_repr),
+        ] {
+            check(v >= 1, name.into(), v, "1.. cycles")?;
+        }
+        check(
+            (1..=10_000).contains(&self.max_retranslations),
+            "max_retranslations".into(),
+            self.max_retranslations,
+            "1..=10000",
+        )?;
+        check_mutation("behaviour_mutation", &self.behaviour_mutation)?;
+        check_mutation("translator_mutation", &self.translator_mutation)?;
+        for (name, v) in [
+            ("fitness.collision", self.fitness.collision),
+            ("fitness.gate", self.fitness.gate),
+            ("fitness.not_moving", self.fitness.not_moving),
+        ] {
+            check(v.is_finite(), name.into(), v, "finite")?;
+        }
+        let m = &self.mold;
+        let weights = [
+            ("mold.insert_state", m.insert_state),
+            ("mold.delete_state", m.delete_state),
+            ("mold.insert_transition", m.insert_transition),
+            ("mold.delete_transition", m.delete_transition),
+            ("mold.change_condition", m.change_condition),
+            ("mold.change_operation", m.change_operation),
+        ];
+        for (name, w) in weights {
+            check(w.is_finite() && w >= 0.0, name.into(), w, "finite, >= 0")?;
+        }
+        check(
+            weights.iter().map(|w| w.1).sum::<f64>() > 0.0,
+            "mold.*".into(),
+            "all 0",
+            "at least one weight > 0",
+        )?;
+        check(
+            m.d.is_finite() && m.d >= 0.0,
+            "mold.d".into(),
+            m.d,
+            "finite, >= 0",
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_1() {
+        let c = BrainConfig::default();
+        assert_eq!(
+            (c.t_mut, c.t_trans, c.t_fit, c.t_evap),
+            (100, 1000, 50, 300)
+        );
+        let b = c.behaviour_mutation;
+        assert_eq!((b.epsilon, b.d), (0.005, 2.0));
+        assert!((b.grow.at(30) - 19.0).abs() < 1e-12);
+        assert!((b.shrink.at(30) - 2.0).abs() < 1e-12);
+        assert_eq!(b.grow.at(900), 0.0, "f⁺ is clamped at 0");
+        let t = c.translator_mutation;
+        assert_eq!((t.d, t.grow.at(500), t.shrink.at(0)), (1.0, 10.0, 10.0));
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_named() {
+        let e = toml::from_str::<BrainConfig>("t_mutt = 3")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `t_mutt`"), "{e}");
+        let mut c = BrainConfig::default();
+        c.behaviour_mutation.epsilon = 1.5;
+        let e = c.validate().unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "behaviour_mutation.epsilon = 1.5 is out of range (allowed: 0..=1 (a probability; 5‰ is 0.005))"
+        );
+        let c: BrainConfig = toml::from_str("t_fit = 0").unwrap();
+        assert_eq!(c.validate().unwrap_err().field, "t_fit");
+        let c: BrainConfig = toml::from_str("mode = \"fixed\"").unwrap();
+        assert_eq!(c.mode, Mode::Fixed);
+        assert_eq!(c.translator_mutation, MutationParams::TRANSLATOR);
+        let e = toml::from_str::<BrainConfig>("[translator_mutation]\nd = 3.0").unwrap_err();
+        assert!(e.to_string().contains("missing field `epsilon`"), "{e}");
+    }
+}
