@@ -1,1 +1,123 @@
-fn main() {}
+//! `evoswarm`: the command-line tool of the evoswarm project.
+//!
+//! Subcommands work on automata in the text form (`encode`, `decode`, `trace`, `draw`) and print
+//! benchmark figures (`bench`). Errors are printed with their causes and exit non-zero.
+
+mod automata_cmd;
+mod bench;
+mod io;
+
+use automata_cmd::Kind;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "evoswarm", version, about = "Decentralized online evolution of robot swarms with a completely evolvable genotype-phenotype mapping")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a gene that the universal translator u decodes to the automaton in FILE.
+    Encode {
+        /// Automaton in the text form (`-` for standard input).
+        file: PathBuf,
+        /// Automaton kind (default: mapt for *.mapt files, else marb).
+        #[arg(long, value_enum)]
+        kind: Option<Kind>,
+    },
+    /// Decode a gene (decimal bytes) into an automaton and print it in the text form.
+    Decode {
+        /// File of decimal bytes separated by spaces, commas or newlines (`-` for standard input).
+        gene: PathBuf,
+        /// What to decode into.
+        #[arg(long, value_enum, default_value = "marb")]
+        kind: Kind,
+        /// Translator (MAPT text form) to decode with (default: the universal translator u).
+        #[arg(long)]
+        translator: Option<PathBuf>,
+    },
+    /// Run a behaviour automaton on rows of 7 sensor values and print `<state> <operation>` per row.
+    Trace {
+        /// Behaviour automaton (MARB text form).
+        file: PathBuf,
+        /// CSV with rows of 7 sensor values (h1..h7, each 0..=255).
+        #[arg(long)]
+        sensors: PathBuf,
+    },
+    /// Print an automaton as Graphviz DOT, and write SVG where Graphviz is installed.
+    Draw {
+        file: PathBuf,
+        #[arg(long, value_enum)]
+        kind: Option<Kind>,
+        /// SVG output path (default: FILE with extension .svg).
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+    /// Print the universal translator u (text form) or its self-reproducing gene g0.
+    Universal {
+        /// Print g0 instead of u.
+        #[arg(long)]
+        gene: bool,
+    },
+    /// Benchmarks that print their figures.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+        /// Measuring time per figure, in seconds.
+        #[arg(long, default_value_t = 0.5, global = true)]
+        seconds: f64,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Decode throughput for genes of 300 and 3,000 bytes, the translator fixpoint, a brain cycle.
+    Brain,
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
+        Command::Decode {
+            gene,
+            kind,
+            translator,
+        } => automata_cmd::decode_cmd(&gene, kind, translator.as_ref()),
+        Command::Trace { file, sensors } => automata_cmd::trace_cmd(&file, &sensors),
+        Command::Draw { file, kind, svg } => automata_cmd::draw_cmd(&file, kind, svg.as_ref()),
+        Command::Universal { gene } => {
+            if gene {
+                println!("{}", io::format_gene(robot_node::initial_translator_gene()));
+            } else {
+                print!("{}", robot_node::text::print(robot_node::universal()));
+            }
+            Ok(())
+        }
+        Command::Bench { what, seconds } => {
+            anyhow::ensure!(
+                seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,
+                "--seconds = {seconds} is out of range (allowed: > 0 and <= 600)"
+            );
+            let budget = Duration::from_secs_f64(seconds);
+            match what {
+                BenchWhat::Brain => bench::brain(budget),
+            }
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! `evoswarm encode | decode | trace | draw`: tools on automata in the text form.
+
+use crate::io::{format_gene, parse_gene, parse_sensor_rows, read_input};
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+use robot_node::text::{self, print_op};
+use robot_node::translate::decode;
+use robot_node::universal::encode;
+use robot_node::{Automaton, Behaviour, Mapt, Space, Translation, universal};
+use std::path::{Path, PathBuf};
+
+/// Which automaton space a file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Kind {
+    /// A behaviour automaton (sensors h1..h7).
+    Marb,
+    /// A translator automaton (sensors h99..h103).
+    Mapt,
+}
+
+impl Kind {
+    /// The kind given, or the one the file name suggests (`.mapt` files are translators).
+    pub fn resolve(kind: Option<Kind>, path: &Path) -> Kind {
+        kind.unwrap_or_else(|| match path.extension().and_then(|e| e.to_str()) {
+            Some("mapt") => Kind::Mapt,
+            _ => Kind::Marb,
+        })
+    }
+}
+
+/// Parses an automaton file, naming the file in errors.
+pub fn load<S: Space>(path: &Path) -> Result<Automaton<S>> {
+    let text = read_input(path)?;
+    text::parse::<S>(&text).with_context(|| format!("{} is not a valid {} file", path.display(), S::KIND))
+}
+
+pub fn encode_cmd(file: &Path, kind: Option<Kind>) -> Result<()> {
+    let gene = match Kind::resolve(kind, file) {
+        Kind::Marb => encode(&load::<Behaviour>(file)?),
+        Kind::Mapt => encode(&load::<Translation>(file)?),
+    };
+    println!("{}", format_gene(&gene));
+    Ok(())
+}
+
+pub fn decode_cmd(gene: &Path, kind: Kind, translator: Option<&PathBuf>) -> Result<()> {
+    let g = parse_gene(&read_input(gene)?, &gene.display().to_string())?;
+    let t: Mapt = match translator {
+        Some(p) => load::<Translation>(p)?,
+        None => universal().clone(),
+    };
+    let out = match kind {
+        Kind::Marb => text::print(&decode::<Behaviour>(&g, &t)),
+        Kind::Mapt => text::print(&decode::<Translation>(&g, &t)),
+    };
+    print!("{out}");
+    Ok(())
+}
+
+/// Runs a MARB on rows of sensor values: for each row, the transition out of the current state
+/// (the first true one, else the initial state) and the operation of the state entered.
+pub fn trace_lines(a: &Automaton<Behaviour>, rows: &[[u8; 7]]) -> Vec<String> {
+    let mut q = None;
+    rows.iter()
+        .map(|row| {
+            q = a.next(q, row);
+            match q {
+                Some(s) => format!("{s} {}", print_op(&a.op(s).expect("state exists"))),
+                None => "- Stop".to_string(),
+            }
+        })
+        .collect()
+}
+
+pub fn trace_cmd(file: &Path, sensors: &Path) -> Result<()> {
+    let a = load::<Behaviour>(file)?;
+    let rows = parse_sensor_rows(&read_input(sensors)?, &sensors.display().to_string())?;
+    for line in trace_lines(&a, &rows) {
+        println!("{line}");
+    }
+    Ok(())
+}
+
+/// Renders DOT to SVG with Graphviz's `dot` when it is installed; returns whether it did.
+pub fn render_svg(dot_text: &str, svg: &Path) -> Result<bool> {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let child = Command::new("dot")
+        .arg("-Tsvg")
+        .arg("-o")
+        .arg(svg)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn();
+    let Ok(mut child) = child else {
+        return Ok(false);
+    };
+    child
+        .stdin
+        .take()
+        .expect("piped")
+        .write_all(dot_text.as_bytes())
+        .context("writing to Graphviz")?;
+    let out = child.wait_with_output().context("running Graphviz")?;
+    anyhow::ensure!(
+        out.status.success(),
+        "Graphviz failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(true)
+}
+
+pub fn draw_cmd(file: &Path, kind: Option<Kind>, svg: Option<&PathBuf>) -> Result<()> {
+    let dot = match Kind::resolve(kind, file) {
+        Kind::Marb => text::dot(&load::<Behaviour>(file)?),
+        Kind::Mapt => text::dot(&load::<Translation>(file)?),
+    };
+    print!("{dot}");
+    let target = svg.cloned().unwrap_or_else(|| file.with_extension("svg"));
+    if file.as_os_str() != "-" || svg.is_some() {
+        if render_svg(&dot, &target)? {
+            eprintln!("wrote {}", target.display());
+        } else {
+            eprintln!("Graphviz (`dot`) is not installed: no SVG written");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_takes_first_true_transition_or_initial() {
+        let a = text::parse::<Behaviour>(
+            "state 1 Move(1)\nstate 2 TurnLeft(1)\n1 -> 2 : h1 > 30\n2 -> 2 : h1 > 30\n",
+        )
+        .unwrap();
+        let rows = [[0; 7], [31, 0, 0, 0, 0, 0, 0], [40, 0, 0, 0, 0, 0, 0], [3, 0, 0, 0, 0, 0, 0]];
+        assert_eq!(
+            trace_lines(&a, &rows),
+            vec!["1 Move(1)", "2 TurnLeft(1)", "2 TurnLeft(1)", "1 Move(1)"]
+        );
+        assert_eq!(trace_lines(&Automaton::new(), &rows[..1]), vec!["- Stop"]);
+    }
+}

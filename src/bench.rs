@@ -1,0 +1,133 @@
+//! `evoswarm bench …`: throughput figures printed by the tool itself (never asserted in tests,
+//! since the machines are shared and noisy; compare ratios measured in one run).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use robot_node::mutation::mutate_translator;
+use robot_node::{
+    Brain, BrainConfig, Mode, MutationParams, Perception, dec, initial_translator_gene, universal,
+};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Calls `f` repeatedly for about `budget` and returns the mean time per call.
+pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> Duration {
+    // Warm-up, then batches until the budget is spent.
+    f();
+    let start = Instant::now();
+    let mut n = 0u64;
+    while start.elapsed() < budget {
+        for _ in 0..8 {
+            f();
+        }
+        n += 8;
+    }
+    start.elapsed() / n as u32
+}
+
+fn fmt(d: Duration) -> String {
+    let ns = d.as_nanos() as f64;
+    if ns < 1e3 {
+        format!("{ns:.0} ns")
+    } else if ns < 1e6 {
+        format!("{:.2} µs", ns / 1e3)
+    } else {
+        format!("{:.2} ms", ns / 1e6)
+    }
+}
+
+/// Genes as evolution makes them: bytes near 0 on the byte circle (rounded N(0, 4²)), and
+/// uniformly random bytes.
+fn genes(len: usize, rng: &mut ChaCha8Rng) -> [(&'static str, Vec<u8>); 2] {
+    let evolved = (0..len)
+        .map(|_| {
+            let z: f64 = rng.sample(rand_distr::StandardNormal);
+            ((z * 4.0).round() as i64).rem_euclid(256) as u8
+        })
+        .collect();
+    let uniform = (0..len).map(|_| rng.random()).collect();
+    [("near-0", evolved), ("uniform", uniform)]
+}
+
+pub fn brain(budget: Duration) {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    println!("decode with the universal translator u (dec(g, u)):");
+    let mut per_byte = Vec::new();
+    for len in [300usize, 3000] {
+        for (name, g) in genes(len, &mut rng) {
+            let t = time_per_call(budget, || {
+                black_box(dec(black_box(&g), universal()));
+            });
+            let b = dec(&g, universal());
+            let mb_s = len as f64 / t.as_secs_f64() / 1e6;
+            println!(
+                "  |g| = {len:>5} {name:>8}: {:>10} per decode, {mb_s:6.1} MB/s  ({} states, {} transitions)",
+                fmt(t),
+                b.len(),
+                b.transition_count()
+            );
+            per_byte.push((name, len, t.as_secs_f64() / len as f64));
+        }
+    }
+    for name in ["near-0", "uniform"] {
+        let at = |l| per_byte.iter().find(|p| p.0 == name && p.1 == l).expect("measured").2;
+        println!(
+            "  cost per byte at 3000 / at 300 ({name}): {:.2}  (1.00 = linear)",
+            at(3000) / at(300)
+        );
+    }
+    println!("translator mutation with fixpoint iteration, from (g0, u), |g0| = {}:", initial_translator_gene().len());
+    for (label, eps) in [("eps_trans = 1 permille (default)", 0.001), ("eps_trans = 2 percent", 0.02)] {
+        let p = MutationParams {
+            epsilon: eps,
+            ..MutationParams::TRANSLATOR
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let (mut calls, mut decodings, mut changed) = (0u64, 0u64, 0u64);
+        let t = time_per_call(budget, || {
+            let mut g = initial_translator_gene().to_vec();
+            let mut t = universal().clone();
+            let r = mutate_translator(&mut g, &mut t, &p, 100, &mut rng);
+            calls += 1;
+            decodings += r.decodings as u64;
+            changed += r.changed as u64;
+        });
+        println!(
+            "  {label:>32}: {:>10} per mutation, {:.2} decodings on average, {:.0}% changed the translator",
+            fmt(t),
+            decodings as f64 / calls as f64,
+            100.0 * changed as f64 / calls as f64
+        );
+    }
+    // One brain cycle (act + develop) of a robot that has evolved for a while.
+    let mut b = Brain::new(0, 7, Arc::new(BrainConfig {
+        mode: Mode::Flexible,
+        ..BrainConfig::default()
+    }));
+    let mut cycle = 0u64;
+    let perceive = |c: u64| Perception {
+        ir: [(c * 7 % 256) as u8, 0, 3, (c % 40) as u8, 0, 9, 200],
+        collisions: 0,
+        passings: 0,
+    };
+    for _ in 0..50_000 {
+        cycle += 1;
+        b.step(cycle, &perceive(cycle));
+    }
+    let spread = b.behaviour_gene().iter().map(|&x| (x as i8).unsigned_abs()).max().unwrap_or(0);
+    println!(
+        "evolved behaviour gene after 50,000 cycles (seed 7): |g| = {}, bytes within ±{spread} of 0 (mod 256)",
+        b.behaviour_gene().len()
+    );
+    let t = time_per_call(budget, || {
+        cycle += 1;
+        black_box(b.step(cycle, &perceive(cycle)));
+    });
+    println!(
+        "brain cycle (act + develop, after 50,000 cycles: {} states, |g| = {}): {} per cycle",
+        b.behaviour().len(),
+        b.behaviour_gene().len(),
+        fmt(t)
+    );
+}

@@ -1,0 +1,105 @@
+//! Reading the project's small file formats: genes (decimal bytes) and sensor CSVs.
+
+use anyhow::{Context, Result, bail};
+use std::io::Read;
+use std::path::Path;
+
+/// Reads a whole file, or standard input for `-`.
+pub fn read_input(path: &Path) -> Result<String> {
+    if path.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .context("reading standard input")?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// Parses a gene: decimal bytes separated by spaces, commas or newlines; `#` starts a comment.
+pub fn parse_gene(text: &str, origin: &str) -> Result<Vec<u8>> {
+    let mut gene = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let content = line.split('#').next().unwrap_or("");
+        for word in content.split(|c: char| c.is_whitespace() || c == ',') {
+            if word.is_empty() {
+                continue;
+            }
+            match word.parse::<u8>() {
+                Ok(b) => gene.push(b),
+                Err(_) => bail!(
+                    "{origin}:{}: `{word}` is not a byte (expected a decimal number 0..=255)",
+                    k + 1
+                ),
+            }
+        }
+    }
+    Ok(gene)
+}
+
+/// Writes a gene as decimal bytes separated by spaces, on one line.
+pub fn format_gene(gene: &[u8]) -> String {
+    let words: Vec<String> = gene.iter().map(|b| b.to_string()).collect();
+    words.join(" ")
+}
+
+/// Parses rows of 7 sensor values (0..=255), comma or space separated; blank lines and `#`
+/// comments are skipped, and so is a first line that is not numeric (a header).
+pub fn parse_sensor_rows(text: &str, origin: &str) -> Result<Vec<[u8; 7]>> {
+    let mut rows = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let content = line.split('#').next().unwrap_or("").trim();
+        if content.is_empty() {
+            continue;
+        }
+        let words: Vec<&str> = content
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|w| !w.is_empty())
+            .collect();
+        if rows.is_empty() && k == 0 && words.iter().any(|w| w.parse::<f64>().is_err()) {
+            continue; // header
+        }
+        if words.len() != 7 {
+            bail!(
+                "{origin}:{}: expected 7 sensor values (h1..h7), found {}",
+                k + 1,
+                words.len()
+            );
+        }
+        let mut row = [0u8; 7];
+        for (i, w) in words.iter().enumerate() {
+            row[i] = w.parse::<u8>().map_err(|_| {
+                anyhow::anyhow!(
+                    "{origin}:{}: sensor h{} = `{w}` is out of range (expected 0..=255)",
+                    k + 1,
+                    i + 1
+                )
+            })?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn genes_parse_with_any_separator_and_name_bad_bytes() {
+        assert_eq!(parse_gene("1 2,3\n4, 5 # x\n", "g").unwrap(), vec![1, 2, 3, 4, 5]);
+        let e = parse_gene("1 2\n3 256", "g.txt").unwrap_err().to_string();
+        assert_eq!(e, "g.txt:2: `256` is not a byte (expected a decimal number 0..=255)");
+    }
+
+    #[test]
+    fn sensor_rows_skip_header_and_name_bad_values() {
+        let rows = parse_sensor_rows("h1,h2,h3,h4,h5,h6,h7\n1,2,3,4,5,6,7\n", "s").unwrap();
+        assert_eq!(rows, vec![[1, 2, 3, 4, 5, 6, 7]]);
+        let e = parse_sensor_rows("1,2,3,4,5,6,300\n", "s.csv").unwrap_err().to_string();
+        assert_eq!(e, "s.csv:1: sensor h7 = `300` is out of range (expected 0..=255)");
+        let e = parse_sensor_rows("1,2,3\n", "s.csv").unwrap_err().to_string();
+        assert!(e.contains("expected 7 sensor values"));
+    }
+}

@@ -1,0 +1,3 @@
+//! Integration tests that run the real `evoswarm` binary as a separate process.
+
+mod cli;
