@@ -31,7 +31,8 @@ impl Kind {
 /// Parses an automaton file, naming the file in errors.
 pub fn load<S: Space>(path: &Path) -> Result<Automaton<S>> {
     let text = read_input(path)?;
-    text::parse::<S>(&text).with_context(|| format!("{} is not a valid {} file", path.display(), S::KIND))
+    text::parse::<S>(&text)
+        .with_context(|| format!("{} is not a valid {} file", path.display(), S::KIND))
 }
 
 pub fn encode_cmd(file: &Path, kind: Option<Kind>) -> Result<()> {
@@ -138,7 +139,12 @@ mod tests {
             "state 1 Move(1)\nstate 2 TurnLeft(1)\n1 -> 2 : h1 > 30\n2 -> 2 : h1 > 30\n",
         )
         .unwrap();
-        let rows = [[0; 7], [31, 0, 0, 0, 0, 0, 0], [40, 0, 0, 0, 0, 0, 0], [3, 0, 0, 0, 0, 0, 0]];
+        let rows = [
+            [0; 7],
+            [31, 0, 0, 0, 0, 0, 0],
+            [40, 0, 0, 0, 0, 0, 0],
+            [3, 0, 0, 0, 0, 0, 0],
+        ];
         assert_eq!(
             trace_lines(&a, &rows),
             vec!["1 Move(1)", "2 TurnLeft(1)", "2 TurnLeft(1)", "1 Move(1)"]

@@ -71,14 +71,26 @@ pub fn brain(budget: Duration) {
         }
     }
     for name in ["near-0", "uniform"] {
-        let at = |l| per_byte.iter().find(|p| p.0 == name && p.1 == l).expect("measured").2;
+        let at = |l| {
+            per_byte
+                .iter()
+                .find(|p| p.0 == name && p.1 == l)
+                .expect("measured")
+                .2
+        };
         println!(
             "  cost per byte at 3000 / at 300 ({name}): {:.2}  (1.00 = linear)",
             at(3000) / at(300)
         );
     }
-    println!("translator mutation with fixpoint iteration, from (g0, u), |g0| = {}:", initial_translator_gene().len());
-    for (label, eps) in [("eps_trans = 1 permille (default)", 0.001), ("eps_trans = 2 percent", 0.02)] {
+    println!(
+        "translator mutation with fixpoint iteration, from (g0, u), |g0| = {}:",
+        initial_translator_gene().len()
+    );
+    for (label, eps) in [
+        ("eps_trans = 1 permille (default)", 0.001),
+        ("eps_trans = 2 percent", 0.02),
+    ] {
         let p = MutationParams {
             epsilon: eps,
             ..MutationParams::TRANSLATOR
@@ -101,10 +113,14 @@ pub fn brain(budget: Duration) {
         );
     }
     // One brain cycle (act + develop) of a robot that has evolved for a while.
-    let mut b = Brain::new(0, 7, Arc::new(BrainConfig {
-        mode: Mode::Flexible,
-        ..BrainConfig::default()
-    }));
+    let mut b = Brain::new(
+        0,
+        7,
+        Arc::new(BrainConfig {
+            mode: Mode::Flexible,
+            ..BrainConfig::default()
+        }),
+    );
     let mut cycle = 0u64;
     let perceive = |c: u64| Perception {
         ir: [(c * 7 % 256) as u8, 0, 3, (c % 40) as u8, 0, 9, 200],
@@ -115,7 +131,12 @@ pub fn brain(budget: Duration) {
         cycle += 1;
         b.step(cycle, &perceive(cycle));
     }
-    let spread = b.behaviour_gene().iter().map(|&x| (x as i8).unsigned_abs()).max().unwrap_or(0);
+    let spread = b
+        .behaviour_gene()
+        .iter()
+        .map(|&x| (x as i8).unsigned_abs())
+        .max()
+        .unwrap_or(0);
     println!(
         "evolved behaviour gene after 50,000 cycles (seed 7): |g| = {}, bytes within ±{spread} of 0 (mod 256)",
         b.behaviour_gene().len()

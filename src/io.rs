@@ -88,18 +88,31 @@ mod tests {
 
     #[test]
     fn genes_parse_with_any_separator_and_name_bad_bytes() {
-        assert_eq!(parse_gene("1 2,3\n4, 5 # x\n", "g").unwrap(), vec![1, 2, 3, 4, 5]);
+        assert_eq!(
+            parse_gene("1 2,3\n4, 5 # x\n", "g").unwrap(),
+            vec![1, 2, 3, 4, 5]
+        );
         let e = parse_gene("1 2\n3 256", "g.txt").unwrap_err().to_string();
-        assert_eq!(e, "g.txt:2: `256` is not a byte (expected a decimal number 0..=255)");
+        assert_eq!(
+            e,
+            "g.txt:2: `256` is not a byte (expected a decimal number 0..=255)"
+        );
     }
 
     #[test]
     fn sensor_rows_skip_header_and_name_bad_values() {
         let rows = parse_sensor_rows("h1,h2,h3,h4,h5,h6,h7\n1,2,3,4,5,6,7\n", "s").unwrap();
         assert_eq!(rows, vec![[1, 2, 3, 4, 5, 6, 7]]);
-        let e = parse_sensor_rows("1,2,3,4,5,6,300\n", "s.csv").unwrap_err().to_string();
-        assert_eq!(e, "s.csv:1: sensor h7 = `300` is out of range (expected 0..=255)");
-        let e = parse_sensor_rows("1,2,3\n", "s.csv").unwrap_err().to_string();
+        let e = parse_sensor_rows("1,2,3,4,5,6,300\n", "s.csv")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "s.csv:1: sensor h7 = `300` is out of range (expected 0..=255)"
+        );
+        let e = parse_sensor_rows("1,2,3\n", "s.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected 7 sensor values"));
     }
 }

@@ -14,7 +14,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 #[derive(Parser)]
-#[command(name = "evoswarm", version, about = "Decentralized online evolution of robot swarms with a completely evolvable genotype-phenotype mapping")]
+#[command(
+    name = "evoswarm",
+    version,
+    about = "Decentralized online evolution of robot swarms with a completely evolvable genotype-phenotype mapping"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

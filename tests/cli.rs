@@ -13,7 +13,9 @@ pub fn evoswarm(args: &[&str], stdin: Option<&str>) -> Output {
         .spawn()
         .expect("spawn evoswarm");
     let mut input = child.stdin.take().expect("piped");
-    input.write_all(stdin.unwrap_or("").as_bytes()).expect("write stdin");
+    input
+        .write_all(stdin.unwrap_or("").as_bytes())
+        .expect("write stdin");
     drop(input);
     child.wait_with_output().expect("wait")
 }
@@ -41,7 +43,10 @@ fn encode_then_decode_gives_the_automaton_back() {
     let enc = evoswarm(&["encode", f.to_str().unwrap()], None);
     assert!(enc.status.success(), "{}", stderr(&enc));
     let gene = stdout(&enc);
-    assert!(gene.trim().split(' ').all(|w| w.parse::<u8>().is_ok()), "{gene}");
+    assert!(
+        gene.trim().split(' ').all(|w| w.parse::<u8>().is_ok()),
+        "{gene}"
+    );
     let dec = evoswarm(&["decode", "-"], Some(&gene));
     assert!(dec.status.success(), "{}", stderr(&dec));
     assert_eq!(stdout(&dec), FIG5A.trim_start_matches("# Fig. 5 (a)\n"));
@@ -55,17 +60,41 @@ fn the_universal_translator_decodes_its_own_gene_to_itself() {
     assert_eq!(stdout(&dec), u);
     // And with u given explicitly as a translator file.
     let uf = scratch("u.mapt", &u);
-    let dec2 = evoswarm(&["decode", "-", "--kind", "mapt", "--translator", uf.to_str().unwrap()], Some(&g0));
+    let dec2 = evoswarm(
+        &[
+            "decode",
+            "-",
+            "--kind",
+            "mapt",
+            "--translator",
+            uf.to_str().unwrap(),
+        ],
+        Some(&g0),
+    );
     assert_eq!(stdout(&dec2), u);
 }
 
 #[test]
 fn trace_prints_state_and_operation_per_row() {
     let f = scratch("trace.marb", FIG5A);
-    let s = scratch("rows.csv", "h1,h2,h3,h4,h5,h6,h7\n0,0,0,0,0,0,0\n31,0,0,0,0,0,0\n99,40,0,0,0,0,0\n99,0,0,0,0,0,0\n");
-    let o = evoswarm(&["trace", f.to_str().unwrap(), "--sensors", s.to_str().unwrap()], None);
+    let s = scratch(
+        "rows.csv",
+        "h1,h2,h3,h4,h5,h6,h7\n0,0,0,0,0,0,0\n31,0,0,0,0,0,0\n99,40,0,0,0,0,0\n99,0,0,0,0,0,0\n",
+    );
+    let o = evoswarm(
+        &[
+            "trace",
+            f.to_str().unwrap(),
+            "--sensors",
+            s.to_str().unwrap(),
+        ],
+        None,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(stdout(&o), "1 Move(1)\n2 TurnLeft(1)\n1 Move(1)\n2 TurnLeft(1)\n");
+    assert_eq!(
+        stdout(&o),
+        "1 Move(1)\n2 TurnLeft(1)\n1 Move(1)\n2 TurnLeft(1)\n"
+    );
 }
 
 #[test]
@@ -87,8 +116,20 @@ fn bad_files_name_the_line_and_exit_non_zero() {
     assert!(e.contains("line 2: state 3 is not declared"), "{e}");
     let o = evoswarm(&["decode", "-"], Some("1 2 300"));
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("-:1: `300` is not a byte"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("-:1: `300` is not a byte"),
+        "{}",
+        stderr(&o)
+    );
     let s = scratch("bad.csv", "1,2,3,4,5,6,7\n1,2,3\n");
-    let o = evoswarm(&["trace", f.to_str().unwrap(), "--sensors", s.to_str().unwrap()], None);
+    let o = evoswarm(
+        &[
+            "trace",
+            f.to_str().unwrap(),
+            "--sensors",
+            s.to_str().unwrap(),
+        ],
+        None,
+    );
     assert!(!o.status.success());
 }

@@ -1,1 +1,17 @@
-//! The simulated Jasmine IIIp world (see issue: arena_sim).
+//! The simulated Jasmine IIIp world of the paper (Sec. 1 "The Jasmine-IIIp Robot", Sec. 5
+//! "Setup"), as a pure library: it takes one motion per robot and returns perceptions. It knows
+//! nothing of the robots' brains, of ROS, files or clocks; randomness (start positions, crash
+//! relocations) comes from the arena's own seeded generator.
+//!
+//! - [`config`]: the field (1440 × 980 mm, a middle wall with a 190 mm gate) and the robot model;
+//! - [`geometry`]: vectors, wall segments, square bodies, sensor cones;
+//! - [`sensors`]: the seven IR sensors and `d(x)`;
+//! - [`world`]: the world and its `step` (motion, collisions, gate passings, sensing).
+
+pub mod config;
+pub mod geometry;
+pub mod sensors;
+pub mod world;
+
+pub use config::{ArenaConfig, FieldConfig};
+pub use world::{Action, Body, Command, Pose, Report, SceneError, World, arena_rng};

@@ -1,0 +1,79 @@
+//! The seven infra-red sensors of the Jasmine IIIp (paper Sec. 1, Fig. 2; DESIGN.md item 10).
+//!
+//! ```text
+//!                    1   (20° cone, B = 0.75: reaches farther)
+//!                    2   (60° cone)
+//!              3     ▲     7            k = 2..7 look along heading + (k − 2)·60°,
+//!                  ┌───┐                each with a 60° cone; together they cover
+//!                  │ · │  heading ↑     the full circle. Sensor 1 looks along the
+//!                  └───┘                heading with a 20° cone.
+//!              4           6
+//!                    5
+//! ```
+//!
+//! Each cone's apex is the robot's centre. `x` is the distance from the centre to the closest
+//! point of any obstacle (wall segment or another robot's body) inside the cone, and the value is
+//! `d(x) = ⌊255 · 51^((R − x·A·B)/150)⌋` clamped to `0..=255`, with `R` the sensor's distance from
+//! the centre (13 mm), `A = 1` for walls and `2` for robots (walls reflect IR better), `B = 0.75`
+//! for sensor 1 and `1` otherwise; 0 when nothing is inside the cone. The obstacle kind is the
+//! closest obstacle's; at equal distance a wall counts.
+
+/// Direction (degrees from the heading, counter-clockwise), opening (degrees) and B per sensor.
+pub const SENSORS: [(f64, f64, f64); 7] = [
+    (0.0, 20.0, 0.75),
+    (0.0, 60.0, 1.0),
+    (60.0, 60.0, 1.0),
+    (120.0, 60.0, 1.0),
+    (180.0, 60.0, 1.0),
+    (240.0, 60.0, 1.0),
+    (300.0, 60.0, 1.0),
+];
+
+/// What a sensor sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Obstacle {
+    Wall,
+    Robot,
+}
+
+impl Obstacle {
+    /// A: 1 for walls, 2 for robots.
+    pub fn reflectivity(self) -> f64 {
+        match self {
+            Obstacle::Wall => 1.0,
+            Obstacle::Robot => 2.0,
+        }
+    }
+}
+
+/// `d(x)` for an obstacle at `x` mm with factors `a` (A) and `b` (B), sensor at `r` mm.
+pub fn ir_value(x: f64, a: f64, b: f64, r: f64) -> u8 {
+    let v = (255.0 * 51f64.powf((r - x * a * b) / 150.0)).floor();
+    v.clamp(0.0, 255.0) as u8
+}
+
+/// The largest distance at which an obstacle still gives a nonzero value: `d(x) ≥ 1` iff
+/// `x·A·B ≤ R + 150 · log₅₁ 255`.
+pub fn max_range(a: f64, b: f64, r: f64) -> f64 {
+    (r + 150.0 * 255f64.ln() / 51f64.ln()) / (a * b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_against_hand_computation() {
+        // Computed by hand (Python: floor(255 * 51 ** ((13 - x*A*B) / 150))).
+        assert_eq!(ir_value(50.0, 1.0, 0.75, 13.0), 134);
+        assert_eq!(ir_value(50.0, 1.0, 1.0, 13.0), 96);
+        assert_eq!(ir_value(50.0, 2.0, 0.75, 13.0), 50);
+        assert_eq!(ir_value(50.0, 2.0, 1.0, 13.0), 26);
+        assert_eq!(ir_value(100.0, 1.0, 1.0, 13.0), 26);
+        assert_eq!(ir_value(13.0, 1.0, 1.0, 13.0), 255);
+        assert_eq!(ir_value(5.0, 1.0, 1.0, 13.0), 255, "clamped");
+        assert_eq!(ir_value(224.0, 1.0, 1.0, 13.0), 1);
+        assert_eq!(ir_value(225.0, 1.0, 1.0, 13.0), 0);
+        assert!((max_range(1.0, 1.0, 13.0) - 224.4004).abs() < 1e-3);
+    }
+}

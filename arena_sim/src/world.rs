@@ -1,0 +1,594 @@
+//! The Jasmine IIIp world: robot bodies on the field, their motion, collisions, gate passings
+//! and sensor readings.
+//!
+//! [`World::step`] applies one [`Action`] per robot, in robot-id order, each robot's motion
+//! checked against the walls and against the robots as they are at that moment (so collisions
+//! are resolved one robot at a time), and then returns every robot's [`Report`]: the events of
+//! this step and the perception for the next cycle. Per robot and step:
+//!
+//! ```text
+//! motion := Move(X): forward min(X, max_move) | TurnLeft/TurnRight(X): ±min(X, max_turn)
+//!         | Stop: none | Idle: the motion of the previous step
+//! if the moved body would overlap a wall or a robot: crash (count it); put the robot at a
+//!    random free place within crash_radius of its last position with a random heading,
+//!    trying crash_tries places, else leave it where it was
+//! gate passing: the centre's path crosses x = wall_x inside the opening, either direction
+//! ```
+//!
+//! A uniform grid over the field (cells wider than any robot-robot interaction) keeps the cost of
+//! a step linear in the number of robots at fixed density.
+
+use crate::config::{ArenaConfig, FieldConfig};
+use crate::geometry::{Cone, Segment, Square, Vec2};
+use crate::sensors::{Obstacle, SENSORS, ir_value, max_range};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// The arena's generator for run `seed`: ChaCha8 on stream 0 (robots use streams `id + 1`).
+pub fn arena_rng(seed: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0);
+    rng
+}
+
+/// Motion commands as the arena understands them (the behavioural commands of the paper).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Command {
+    Move,
+    TurnLeft,
+    TurnRight,
+    Stop,
+    Idle,
+}
+
+/// One robot's operation for one cycle: a command and its parameter X.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Action {
+    pub command: Command,
+    pub amount: u8,
+}
+
+impl Action {
+    pub const STOP: Action = Action {
+        command: Command::Stop,
+        amount: 0,
+    };
+    pub fn new(command: Command, amount: u8) -> Self {
+        Action { command, amount }
+    }
+}
+
+/// Where a robot is: centre in mm, heading in degrees counter-clockwise from +x.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Motion {
+    None,
+    Forward(f64),
+    Turn(f64),
+}
+
+/// A robot's body and its counters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    pub pose: Pose,
+    motion: Motion,
+    /// Crashes since the start.
+    pub collisions: u64,
+    /// Gate passings since the start.
+    pub passings: u64,
+}
+
+/// What one robot experienced in a step, and what its sensors read afterwards.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Report {
+    /// IR sensors 1..7 (index 0 is sensor 1), each 0..=255.
+    pub ir: [u8; 7],
+    pub collided: bool,
+    pub passed: bool,
+}
+
+/// Why a scene cannot be set up.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    #[error(
+        "robot {robot}: x = {x}, y = {y} is not a finite position, or heading = {heading} is not finite"
+    )]
+    NotFinite {
+        robot: usize,
+        x: f64,
+        y: f64,
+        heading: f64,
+    },
+    #[error(
+        "robot {robot} at ({x}, {y}) does not fit inside the field (0..{width} × 0..{height} mm, robots are {size} mm wide)"
+    )]
+    Outside {
+        robot: usize,
+        x: f64,
+        y: f64,
+        width: f64,
+        height: f64,
+        size: f64,
+    },
+    #[error(
+        "robot {robot} at ({x}, {y}) overlaps the middle wall at x = {wall_x} mm (gate: y = {gate_lo}..{gate_hi} mm)"
+    )]
+    OnWall {
+        robot: usize,
+        x: f64,
+        y: f64,
+        wall_x: f64,
+        gate_lo: f64,
+        gate_hi: f64,
+    },
+    #[error("robot {robot} overlaps robot {other}")]
+    Overlap { robot: usize, other: usize },
+    #[error(
+        "could not place robot {robot} at a free random position after {tries} tries: the field is too crowded for {robots} robots"
+    )]
+    Crowded {
+        robot: usize,
+        tries: u32,
+        robots: usize,
+    },
+    #[error("invalid arena configuration: {0}")]
+    Config(#[from] crate::config::ConfigError),
+}
+
+/// Uniform grid of robot ids over the field.
+#[derive(Clone, Debug)]
+struct Grid {
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+    of: Vec<usize>,
+}
+
+impl Grid {
+    fn new(field: &FieldConfig, cell: f64) -> Self {
+        let cols = ((field.width / cell).ceil() as usize).max(1);
+        let rows = ((field.height / cell).ceil() as usize).max(1);
+        Grid {
+            cell,
+            cols,
+            rows,
+            cells: vec![Vec::new(); cols * rows],
+            of: Vec::new(),
+        }
+    }
+    fn coords(&self, p: Vec2) -> (usize, usize) {
+        let cx = ((p.x / self.cell).floor().max(0.0) as usize).min(self.cols - 1);
+        let cy = ((p.y / self.cell).floor().max(0.0) as usize).min(self.rows - 1);
+        (cx, cy)
+    }
+    fn index(&self, p: Vec2) -> usize {
+        let (cx, cy) = self.coords(p);
+        cy * self.cols + cx
+    }
+    fn insert(&mut self, id: usize, p: Vec2) {
+        let c = self.index(p);
+        self.cells[c].push(id as u32);
+        self.of.push(c);
+    }
+    fn moved(&mut self, id: usize, p: Vec2) {
+        let c = self.index(p);
+        let old = self.of[id];
+        if c != old {
+            let v = &mut self.cells[old];
+            let k = v
+                .iter()
+                .position(|&x| x as usize == id)
+                .expect("in its cell");
+            v.swap_remove(k);
+            self.cells[c].push(id as u32);
+            self.of[id] = c;
+        }
+    }
+    /// Calls `f` for every robot in the cells overlapping the square of half side `r` around `p`.
+    fn near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
+        let (x0, y0) = self.coords(Vec2::new(p.x - r, p.y - r));
+        let (x1, y1) = self.coords(Vec2::new(p.x + r, p.y + r));
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                for &id in &self.cells[cy * self.cols + cx] {
+                    f(id as usize);
+                }
+            }
+        }
+    }
+}
+
+/// The simulated world (see the module docs).
+#[derive(Clone, Debug)]
+pub struct World {
+    cfg: ArenaConfig,
+    /// Middle-wall segments (the outer walls are the field boundary).
+    walls: Vec<Segment>,
+    /// All wall segments including the outer ones, for the sensors.
+    sensed_walls: Vec<Segment>,
+    bodies: Vec<Body>,
+    grid: Grid,
+    rng: ChaCha8Rng,
+    reports: Vec<Report>,
+    /// Half of the robot's side, mm.
+    half: f64,
+    /// Largest wall distance any sensor sees.
+    wall_range: f64,
+    /// Largest robot distance any sensor sees.
+    robot_range: f64,
+}
+
+impl World {
+    fn empty(cfg: &ArenaConfig, seed: u64) -> Result<World, SceneError> {
+        cfg.validate()?;
+        let f = &cfg.field;
+        let (w, h) = (f.width, f.height);
+        let mut walls = Vec::new();
+        if f.middle_wall {
+            let x = f.wall_x();
+            let (lo, hi) = (
+                f.gate_y() - f.gate_width / 2.0,
+                f.gate_y() + f.gate_width / 2.0,
+            );
+            if lo > 0.0 {
+                walls.push(Segment::new(Vec2::new(x, 0.0), Vec2::new(x, lo.min(h))));
+            }
+            if hi < h {
+                walls.push(Segment::new(Vec2::new(x, hi.max(0.0)), Vec2::new(x, h)));
+            }
+        }
+        let corners = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(w, 0.0),
+            Vec2::new(w, h),
+            Vec2::new(0.0, h),
+        ];
+        let mut sensed_walls: Vec<Segment> = (0..4)
+            .map(|i| Segment::new(corners[i], corners[(i + 1) % 4]))
+            .collect();
+        sensed_walls.extend(&walls);
+        let half = cfg.robot_size / 2.0;
+        let r = cfg.sensor_radius;
+        let wall_range = max_range(1.0, 0.75, r);
+        let robot_range = max_range(2.0, 0.75, r);
+        // Cells wider than any robot-robot interaction: sensing (range + body diagonal) and
+        // collisions (two diagonals + one motion + the crash radius).
+        let cell = (robot_range + half * 2f64.sqrt())
+            .max(cfg.robot_size * 2f64.sqrt() + cfg.max_move + cfg.crash_radius)
+            .max(1.0);
+        Ok(World {
+            grid: Grid::new(f, cell),
+            cfg: cfg.clone(),
+            walls,
+            sensed_walls,
+            bodies: Vec::new(),
+            rng: arena_rng(seed),
+            reports: Vec::new(),
+            half,
+            wall_range,
+            robot_range,
+        })
+    }
+
+    fn add(&mut self, pose: Pose) {
+        let id = self.bodies.len();
+        self.bodies.push(Body {
+            pose,
+            motion: Motion::None,
+            collisions: 0,
+            passings: 0,
+        });
+        self.grid.insert(id, Vec2::new(pose.x, pose.y));
+    }
+
+    fn finish_setup(mut self) -> World {
+        self.reports = vec![Report::default(); self.bodies.len()];
+        for i in 0..self.bodies.len() {
+            self.reports[i].ir = self.sense(i);
+        }
+        self
+    }
+
+    /// `n` robots at uniformly random free positions with uniformly random headings, drawn from
+    /// the arena's generator for `seed` (Sec. 5).
+    pub fn random(cfg: &ArenaConfig, n: usize, seed: u64) -> Result<World, SceneError> {
+        let mut w = World::empty(cfg, seed)?;
+        let tries = 100_000;
+        for robot in 0..n {
+            let mut placed = false;
+            for _ in 0..tries {
+                let pose = Pose {
+                    x: w.rng.random::<f64>() * cfg.field.width,
+                    y: w.rng.random::<f64>() * cfg.field.height,
+                    heading: w.rng.random::<f64>() * 360.0,
+                };
+                if w.is_free(usize::MAX, &pose) {
+                    w.add(pose);
+                    placed = true;
+                    break;
+                }
+            }
+            if !placed {
+                return Err(SceneError::Crowded {
+                    robot,
+                    tries,
+                    robots: n,
+                });
+            }
+        }
+        Ok(w.finish_setup())
+    }
+
+    /// Robots at given poses; rejects poses outside the field, on the wall or overlapping.
+    /// `seed` drives the crash relocations.
+    pub fn from_poses(cfg: &ArenaConfig, poses: &[Pose], seed: u64) -> Result<World, SceneError> {
+        let mut w = World::empty(cfg, seed)?;
+        for (robot, p) in poses.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite() && p.heading.is_finite()) {
+                return Err(SceneError::NotFinite {
+                    robot,
+                    x: p.x,
+                    y: p.y,
+                    heading: p.heading,
+                });
+            }
+            let pose = Pose {
+                heading: p.heading.rem_euclid(360.0),
+                ..*p
+            };
+            let sq = w.square(&pose);
+            let f = &cfg.field;
+            if !sq.inside(f.width, f.height) {
+                return Err(SceneError::Outside {
+                    robot,
+                    x: p.x,
+                    y: p.y,
+                    width: f.width,
+                    height: f.height,
+                    size: cfg.robot_size,
+                });
+            }
+            if w.walls.iter().any(|s| sq.overlaps_segment(s)) {
+                return Err(SceneError::OnWall {
+                    robot,
+                    x: p.x,
+                    y: p.y,
+                    wall_x: f.wall_x(),
+                    gate_lo: f.gate_y() - f.gate_width / 2.0,
+                    gate_hi: f.gate_y() + f.gate_width / 2.0,
+                });
+            }
+            for (other, b) in w.bodies.iter().enumerate() {
+                if sq.overlaps(&w.square(&b.pose)) {
+                    return Err(SceneError::Overlap { robot, other });
+                }
+            }
+            w.add(pose);
+        }
+        Ok(w.finish_setup())
+    }
+
+    pub fn config(&self) -> &ArenaConfig {
+        &self.cfg
+    }
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    pub fn pose(&self, i: usize) -> Pose {
+        self.bodies[i].pose
+    }
+    /// The reports of the last step (after construction: the first perception, no events).
+    pub fn reports(&self) -> &[Report] {
+        &self.reports
+    }
+
+    fn square(&self, p: &Pose) -> Square {
+        Square::new(Vec2::new(p.x, p.y), p.heading, self.half)
+    }
+
+    /// Whether robot `id` (or a new robot, `usize::MAX`) fits at `pose`.
+    fn is_free(&self, id: usize, pose: &Pose) -> bool {
+        let sq = self.square(pose);
+        let f = &self.cfg.field;
+        if !sq.inside(f.width, f.height) || self.walls.iter().any(|s| sq.overlaps_segment(s)) {
+            return false;
+        }
+        let mut free = true;
+        let reach = 2.0 * self.half * 2f64.sqrt();
+        self.grid.near(sq.centre, reach, |j| {
+            if free && j != id && sq.overlaps(&self.square(&self.bodies[j].pose)) {
+                free = false;
+            }
+        });
+        free
+    }
+
+    /// The seven IR values of robot `i` in the current world.
+    pub fn sense(&self, i: usize) -> [u8; 7] {
+        let pose = self.bodies[i].pose;
+        let c = Vec2::new(pose.x, pose.y);
+        let cones = SENSORS.map(|(dir, open, _)| Cone::new(c, pose.heading + dir, open));
+        let mut best = [(f64::INFINITY, Obstacle::Wall); 7];
+        let see = |seg: &Segment, kind: Obstacle, best: &mut [(f64, Obstacle); 7]| {
+            for (k, cone) in cones.iter().enumerate() {
+                if let Some(d) = cone.distance_to(seg)
+                    && d < best[k].0
+                {
+                    best[k] = (d, kind);
+                }
+            }
+        };
+        for seg in &self.sensed_walls {
+            if seg.distance(c) <= self.wall_range {
+                see(seg, Obstacle::Wall, &mut best);
+            }
+        }
+        let diag = self.half * 2f64.sqrt();
+        let reach = self.robot_range + diag;
+        self.grid.near(c, reach, |j| {
+            if j == i {
+                return;
+            }
+            let p = self.bodies[j].pose;
+            if (Vec2::new(p.x, p.y) - c).len() - diag > self.robot_range {
+                return;
+            }
+            for e in self.square(&p).edges() {
+                see(&e, Obstacle::Robot, &mut best);
+            }
+        });
+        let r = self.cfg.sensor_radius;
+        let mut out = [0u8; 7];
+        for k in 0..7 {
+            let (d, kind) = best[k];
+            if d.is_finite() {
+                out[k] = ir_value(d, kind.reflectivity(), SENSORS[k].2, r);
+            }
+        }
+        out
+    }
+
+    /// The ids of the `k` robots nearest to robot `i` by centre distance (ties: lower id first),
+    /// nearest first.
+    pub fn neighbours(&self, i: usize, k: usize) -> Vec<u32> {
+        let n = self.bodies.len();
+        let k = k.min(n.saturating_sub(1));
+        if k == 0 {
+            return Vec::new();
+        }
+        let p = self.bodies[i].pose;
+        let c = Vec2::new(p.x, p.y);
+        let mut found: Vec<(f64, u32)> = Vec::new();
+        let g = &self.grid;
+        let (cx, cy) = g.coords(c);
+        let max_ring = g.cols.max(g.rows);
+        for ring in 0..=max_ring {
+            let (x0, x1) = (cx as isize - ring as isize, cx as isize + ring as isize);
+            let (y0, y1) = (cy as isize - ring as isize, cy as isize + ring as isize);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let on_ring = x == x0 || x == x1 || y == y0 || y == y1;
+                    if !on_ring || x < 0 || y < 0 || x >= g.cols as isize || y >= g.rows as isize {
+                        continue;
+                    }
+                    for &j in &g.cells[y as usize * g.cols + x as usize] {
+                        if j as usize != i {
+                            let q = self.bodies[j as usize].pose;
+                            found.push(((Vec2::new(q.x, q.y) - c).len2(), j));
+                        }
+                    }
+                }
+            }
+            // Every robot in a farther ring is at least `ring · cell` away.
+            if found.len() >= k {
+                found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let limit = ring as f64 * g.cell;
+                if found[k - 1].0 <= limit * limit {
+                    break;
+                }
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        found.truncate(k);
+        found.into_iter().map(|(_, j)| j).collect()
+    }
+
+    /// Applies one action per robot (robot-id order) and returns every robot's report; robots
+    /// beyond `actions.len()` stop.
+    pub fn step(&mut self, actions: &[Action]) -> &[Report] {
+        let (max_move, max_turn) = (self.cfg.max_move, self.cfg.max_turn);
+        for i in 0..self.bodies.len() {
+            let a = actions.get(i).copied().unwrap_or(Action::STOP);
+            let motion = match a.command {
+                Command::Move => Motion::Forward((a.amount as f64).min(max_move)),
+                Command::TurnLeft => Motion::Turn((a.amount as f64).min(max_turn)),
+                Command::TurnRight => Motion::Turn(-(a.amount as f64).min(max_turn)),
+                Command::Stop => Motion::None,
+                Command::Idle => self.bodies[i].motion,
+            };
+            self.bodies[i].motion = motion;
+            let old = self.bodies[i].pose;
+            let target = match motion {
+                Motion::None => None,
+                Motion::Forward(d) | Motion::Turn(d) if d == 0.0 => None,
+                Motion::Forward(d) => {
+                    let u = Vec2::from_angle(old.heading);
+                    Some(Pose {
+                        x: old.x + u.x * d,
+                        y: old.y + u.y * d,
+                        heading: old.heading,
+                    })
+                }
+                Motion::Turn(t) => Some(Pose {
+                    heading: (old.heading + t).rem_euclid(360.0),
+                    ..old
+                }),
+            };
+            let mut report = Report::default();
+            if let Some(target) = target {
+                let new = if self.is_free(i, &target) {
+                    target
+                } else {
+                    report.collided = true;
+                    self.bodies[i].collisions += 1;
+                    self.relocate(i, old)
+                };
+                report.passed = self.crosses_gate(old, new);
+                self.bodies[i].passings += report.passed as u64;
+                self.bodies[i].pose = new;
+                self.grid.moved(i, Vec2::new(new.x, new.y));
+            }
+            self.reports[i] = report;
+        }
+        for i in 0..self.bodies.len() {
+            self.reports[i].ir = self.sense(i);
+        }
+        &self.reports
+    }
+
+    /// A random free pose within `crash_radius` of `old` with a random heading, else `old`.
+    fn relocate(&mut self, i: usize, old: Pose) -> Pose {
+        for _ in 0..self.cfg.crash_tries {
+            let r = self.cfg.crash_radius * self.rng.random::<f64>().sqrt();
+            let u = Vec2::from_angle(self.rng.random::<f64>() * 360.0);
+            let pose = Pose {
+                x: old.x + u.x * r,
+                y: old.y + u.y * r,
+                heading: self.rng.random::<f64>() * 360.0,
+            };
+            if self.is_free(i, &pose) {
+                return pose;
+            }
+        }
+        old
+    }
+
+    fn crosses_gate(&self, a: Pose, b: Pose) -> bool {
+        let f = &self.cfg.field;
+        if !f.middle_wall || f.gate_width <= 0.0 {
+            return false;
+        }
+        let x = f.wall_x();
+        if (a.x < x) == (b.x < x) {
+            return false;
+        }
+        let t = (x - a.x) / (b.x - a.x);
+        let y = a.y + t * (b.y - a.y);
+        (y - f.gate_y()).abs() <= f.gate_width / 2.0
+    }
+}
