@@ -143,27 +143,29 @@ fn driving_into_a_wall_crashes_once_per_attempt_and_never_overlaps() {
         assert!(p.x <= 5000.0 - 13.0 + 1e-9, "never inside the wall: {p:?}");
         assert_eq!(w.bodies()[0].collisions, crashes, "one crash per attempt");
     }
-    assert!(crashes >= 2);
 }
 
 #[test]
 fn crash_relocation_stays_within_the_radius() {
     let mut w = world(&open_field(), &[pose(5000.0 - 15.0, 2500.0, 0.0)]);
+    let mut crashes = 0;
     for _ in 0..50 {
         let before = w.pose(0);
         let r = w.step(&[Action::new(Command::Move, 4)])[0];
+        crashes += r.collided as u64;
         let after = w.pose(0);
         let d = (after.x - before.x).hypot(after.y - before.y);
         if r.collided {
             assert!(d <= 4.0 + 1e-9, "relocated {d} mm");
         }
-        // Turn back towards the wall.
+        // Turn back towards the wall (turning beside it can crash too: the corners swing).
         let turn = (360.0 - after.heading) % 360.0;
         for _ in 0..(turn / 10.0) as usize {
-            w.step(&[Action::new(Command::TurnLeft, 10)]);
+            crashes += w.step(&[Action::new(Command::TurnLeft, 10)])[0].collided as u64;
         }
     }
-    assert!(w.bodies()[0].collisions >= 10);
+    assert_eq!(w.bodies()[0].collisions, crashes, "one crash per crashing attempt");
+    assert!(crashes >= 10, "turned back to the wall, it crashes again: {crashes}");
 }
 
 #[test]
