@@ -152,3 +152,55 @@ pub fn brain(budget: Duration) {
         fmt(t)
     );
 }
+
+/// Random actions like an evolving swarm's: mostly forward, some turns, stops and idles.
+pub fn random_actions(rng: &mut ChaCha8Rng, n: usize) -> Vec<arena_sim::Action> {
+    use arena_sim::{Action, Command};
+    const C: [Command; 5] = [
+        Command::Move,
+        Command::TurnLeft,
+        Command::TurnRight,
+        Command::Stop,
+        Command::Idle,
+    ];
+    (0..n)
+        .map(|_| {
+            let c = if rng.random_bool(0.6) {
+                Command::Move
+            } else {
+                C[rng.random_range(0..5)]
+            };
+            Action::new(c, rng.random())
+        })
+        .collect()
+}
+
+pub fn world(budget: Duration) -> anyhow::Result<()> {
+    use arena_sim::{ArenaConfig, FieldConfig, World};
+    println!("one world step (motion + collisions + all 7 sensors of every robot), paper density:");
+    let mut base = None;
+    for n in [30usize, 300, 3000] {
+        let k = (n as f64 / 30.0).sqrt();
+        let cfg = ArenaConfig {
+            field: FieldConfig::scaled(k),
+            ..ArenaConfig::default()
+        };
+        let mut w = World::random(&cfg, n, 1)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let actions: Vec<Vec<_>> = (0..64).map(|_| random_actions(&mut rng, n)).collect();
+        let mut i = 0;
+        let t = time_per_call(budget, || {
+            black_box(w.step(&actions[i % actions.len()]));
+            i += 1;
+        });
+        let per_robot = t.as_secs_f64() / n as f64 * 1e9;
+        let ratio = per_robot / *base.get_or_insert(per_robot);
+        println!(
+            "  N = {n:>5} ({:>6.0} × {:>5.0} mm): {:>10} per step, {per_robot:7.0} ns per robot  (× {ratio:.2} of N = 30)",
+            cfg.field.width,
+            cfg.field.height,
+            fmt(t)
+        );
+    }
+    Ok(())
+}

@@ -5,7 +5,9 @@
 
 mod automata_cmd;
 mod bench;
+mod draw;
 mod io;
+mod world_cmd;
 
 use automata_cmd::Kind;
 use clap::{Parser, Subcommand};
@@ -62,6 +64,21 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+    /// Print the 7 sensor values of every robot of a scene (TOML: [[robot]] x, y, heading; optional [field]).
+    Sense {
+        #[arg(long)]
+        scene: PathBuf,
+    },
+    /// Draw a recorded trajectory file (CSV robot,cycle,x,y,heading) as SVG and PNG.
+    DrawTrajectory {
+        file: PathBuf,
+        /// Only these robots (comma separated ids).
+        #[arg(long, value_delimiter = ',')]
+        robots: Option<Vec<u32>>,
+        /// Output path without extension (default: FILE without its extension).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the universal translator u (text form) or its self-reproducing gene g0.
     Universal {
         /// Print g0 instead of u.
@@ -82,6 +99,8 @@ enum Command {
 enum BenchWhat {
     /// Decode throughput for genes of 300 and 3,000 bytes, the translator fixpoint, a brain cycle.
     Brain,
+    /// Cost of one world step per robot for 30, 300 and 3,000 robots at the paper's density.
+    World,
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -94,6 +113,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => automata_cmd::decode_cmd(&gene, kind, translator.as_ref()),
         Command::Trace { file, sensors } => automata_cmd::trace_cmd(&file, &sensors),
         Command::Draw { file, kind, svg } => automata_cmd::draw_cmd(&file, kind, svg.as_ref()),
+        Command::Sense { scene } => world_cmd::sense_cmd(&scene),
+        Command::DrawTrajectory { file, robots, out } => {
+            world_cmd::draw_trajectory_cmd(&file, robots.as_deref(), out.as_deref())
+        }
         Command::Universal { gene } => {
             if gene {
                 println!("{}", io::format_gene(robot_node::initial_translator_gene()));
@@ -109,9 +132,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             let budget = Duration::from_secs_f64(seconds);
             match what {
-                BenchWhat::Brain => bench::brain(budget),
+                BenchWhat::Brain => {
+                    bench::brain(budget);
+                    Ok(())
+                }
+                BenchWhat::World => bench::world(budget),
             }
-            Ok(())
         }
     }
 }

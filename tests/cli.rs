@@ -133,3 +133,70 @@ fn bad_files_name_the_line_and_exit_non_zero() {
     );
     assert!(!o.status.success());
 }
+
+#[test]
+fn sense_prints_seven_values_per_robot() {
+    let scene = scratch(
+        "scene.toml",
+        "# Facing the right wall 50 mm away, and a robot in front of the gate.\n[[robot]]\nx = 1390\ny = 700\nheading = 0\n\n[[robot]]\nx = 620\ny = 490\nheading = 0\n",
+    );
+    let o = evoswarm(&["sense", "--scene", scene.to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), "134 96 78 0 0 0 78\n0 0 9 0 0 0 9\n");
+    // A smaller field given in the scene.
+    let small = scratch(
+        "small.toml",
+        "[field]\nwidth = 500\nheight = 500\nmiddle_wall = false\n[[robot]]\nx = 450\ny = 250\nheading = 0\n",
+    );
+    let o = evoswarm(&["sense", "--scene", small.to_str().unwrap()], None);
+    assert_eq!(stdout(&o), "134 96 78 0 0 0 78\n");
+}
+
+#[test]
+fn bad_scenes_name_the_robot_and_the_field() {
+    let cases = [
+        (
+            "[[robot]]\nx = 100\ny = 100\nheading = 0\n[[robot]]\nx = 1500\ny = 100\nheading = 0\n",
+            "robot 1 at (1500, 100) does not fit inside the field (0..1440 × 0..980 mm",
+        ),
+        (
+            "[[robot]]\nx = 100\ny = 100\nheading = 0\n[[robot]]\nx = 110\ny = 100\nheading = 0\n",
+            "robot 1 overlaps robot 0",
+        ),
+        (
+            "[[robot]]\nx = 100\ny = 100\nheading = 0\nz = 3\n",
+            "robot 0: unknown field `z`",
+        ),
+        ("[field]\nwidht = 3\n", "unknown field `widht`"),
+        (
+            "[[robot]]\nx = 100\nheading = 0\n",
+            "robot 0: missing field `y`",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let f = scratch(&format!("bad{i}.toml"), text);
+        let o = evoswarm(&["sense", "--scene", f.to_str().unwrap()], None);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(want), "case {i}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn draw_trajectory_writes_svg_and_png() {
+    let f = scratch(
+        "track.csv",
+        "# evoswarm trajectory v1\n# field width=1440 height=980 middle_wall=true wall_x=720 gate_width=190 gate_y=490 robot_size=26\nrobot,cycle,x,y,heading\n0,1,100,100,0\n0,2,104,100,0\n1,1,500,500,90\n1,2,500,504,90\n",
+    );
+    let o = evoswarm(
+        &["draw-trajectory", f.to_str().unwrap(), "--robots", "1"],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(f.with_extension("svg")).unwrap();
+    assert!(
+        svg.contains("500.00,480.00 500.00,476.00"),
+        "only robot 1's track: {svg}"
+    );
+    assert!(!svg.contains("100.00,880.00"));
+    assert!(f.with_extension("png").exists());
+}

@@ -164,8 +164,15 @@ fn crash_relocation_stays_within_the_radius() {
             crashes += w.step(&[Action::new(Command::TurnLeft, 10)])[0].collided as u64;
         }
     }
-    assert_eq!(w.bodies()[0].collisions, crashes, "one crash per crashing attempt");
-    assert!(crashes >= 10, "turned back to the wall, it crashes again: {crashes}");
+    assert_eq!(
+        w.bodies()[0].collisions,
+        crashes,
+        "one crash per crashing attempt"
+    );
+    assert!(
+        crashes >= 10,
+        "turned back to the wall, it crashes again: {crashes}"
+    );
 }
 
 #[test]
