@@ -161,6 +161,7 @@ impl Picture {
 }
 
 /// One robot's path for a trajectory picture.
+#[derive(Clone, Debug)]
 pub struct Track {
     pub robot: u32,
     pub poses: Vec<Pose>,
