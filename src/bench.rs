@@ -204,3 +204,52 @@ pub fn world(budget: Duration) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// Peak resident memory of this process so far, from `/proc/self/status` (Linux), in KiB.
+pub fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+/// One whole run of `cfg` on this thread, without recording: cycles/s and the time of the run.
+pub fn run(cfg: &crate::config::RunConfig) -> anyhow::Result<()> {
+    use crate::runner::Swarm;
+    println!(
+        "{} robots, {} cycles, {} GPM, seed {}, one thread, no recording:",
+        cfg.robots, cfg.cycles, cfg.brain.mode, cfg.seed
+    );
+    let mut s = Swarm::new(cfg)?;
+    let rss_before = peak_rss_kib();
+    let start = Instant::now();
+    let mut marks = Vec::new();
+    let tenth = (cfg.cycles / 10).max(1);
+    while s.cycle() < cfg.cycles {
+        s.step();
+        if s.cycle() % tenth == 0 {
+            marks.push((s.cycle(), start.elapsed(), peak_rss_kib()));
+        }
+    }
+    let el = start.elapsed().as_secs_f64();
+    println!(
+        "  {:.0} cycles/s, {:.0} robot-cycles/s; the run took {el:.2} s ({:.0}× the robots' real time of 11 ms per cycle)",
+        cfg.cycles as f64 / el,
+        (cfg.cycles * cfg.robots as u64) as f64 / el,
+        cfg.cycles as f64 * 0.011 / el
+    );
+    println!(
+        "  gate passings per 100 cycles {:.3}, checksum {}",
+        s.totals().passings as f64 * 100.0 / cfg.cycles as f64,
+        s.checksum()
+    );
+    let fmt_kib =
+        |k: Option<u64>| k.map_or("?".to_string(), |k| format!("{:.1} MiB", k as f64 / 1024.0));
+    println!(
+        "  peak memory: {} before the loop; at each tenth of the run:",
+        fmt_kib(rss_before)
+    );
+    let line: Vec<String> = marks.iter().map(|(_, _, m)| fmt_kib(*m)).collect();
+    println!("    {}", line.join(", "));
+    Ok(())
+}

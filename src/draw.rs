@@ -126,8 +126,10 @@ impl Picture {
                 pb.close();
             }
             let Some(p) = pb.finish() else { continue };
-            let mut paint = Paint::default();
-            paint.anti_alias = true;
+            let mut paint = Paint {
+                anti_alias: true,
+                ..Paint::default()
+            };
             match sh {
                 Shape::Line { color, width, .. } => {
                     paint.set_color_rgba8(color.0, color.1, color.2, 255);

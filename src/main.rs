@@ -3,14 +3,9 @@
 //! Subcommands work on automata in the text form (`encode`, `decode`, `trace`, `draw`) and print
 //! benchmark figures (`bench`). Errors are printed with their causes and exit non-zero.
 
-mod automata_cmd;
-mod bench;
-mod draw;
-mod io;
-mod world_cmd;
-
-use automata_cmd::Kind;
 use clap::{Parser, Subcommand};
+use evoswarm::automata_cmd::{self, Kind};
+use evoswarm::{bench, io, world_cmd};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -26,8 +21,56 @@ struct Cli {
     command: Command,
 }
 
+/// The configuration layers shared by `run`, `sweep` and `launch`.
+#[derive(clap::Args, Clone, Debug)]
+struct ConfigArgs {
+    /// TOML configuration file (unknown keys are rejected).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override any configuration field, e.g. --set robots=10 --set brain.t_mut=50 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// The run seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Genotype-phenotype mapping and mutation: flexible, fixed or mold.
+    #[arg(long)]
+    mode: Option<robot_node::Mode>,
+}
+
+impl ConfigArgs {
+    fn layers(&self) -> anyhow::Result<evoswarm::config::Layers> {
+        let file = match &self.config {
+            Some(p) => Some((p.display().to_string(), io::read_input(p)?)),
+            None => None,
+        };
+        Ok(evoswarm::config::Layers {
+            file,
+            set: self.set.clone(),
+            seed: self.seed,
+            mode: self.mode,
+        })
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Run a swarm evolving in one process (defaults: the paper's 30 robots, 300,000 cycles, flexible GPM).
+    Run {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Results folder (default: a new folder under runs/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress and no summary on the terminal.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Show an earlier run's summary and draw its pictures again.
+    Inspect {
+        /// A results folder written by `evoswarm run`.
+        dir: PathBuf,
+    },
     /// Print a gene that the universal translator u decodes to the automaton in FILE.
     Encode {
         /// Automaton in the text form (`-` for standard input).
@@ -101,10 +144,19 @@ enum BenchWhat {
     Brain,
     /// Cost of one world step per robot for 30, 300 and 3,000 robots at the paper's density.
     World,
+    /// One whole run on one thread without recording (default: the paper's 30 robots × 300,000 cycles).
+    Run {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Run { cfg, out, quiet } => {
+            evoswarm::run_cmd::run_cmd(&cfg.layers()?, out.as_deref(), quiet)
+        }
+        Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
         Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
         Command::Decode {
             gene,
@@ -137,6 +189,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     Ok(())
                 }
                 BenchWhat::World => bench::world(budget),
+                BenchWhat::Run { cfg } => bench::run(&cfg.layers()?.build()?),
             }
         }
     }

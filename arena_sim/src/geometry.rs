@@ -84,6 +84,12 @@ impl Segment {
 
     /// Distance from `p` to the closest point of the segment.
     pub fn distance(&self, p: Vec2) -> f64 {
+        self.distance2(p).sqrt()
+    }
+
+    /// Squared distance from `p` to the closest point of the segment.
+    #[inline]
+    pub fn distance2(&self, p: Vec2) -> f64 {
         let d = self.b - self.a;
         let l2 = d.len2();
         let s = if l2 == 0.0 {
@@ -91,7 +97,7 @@ impl Segment {
         } else {
             ((p - self.a).dot(d) / l2).clamp(0.0, 1.0)
         };
-        (self.a + d * s - p).len()
+        (self.a + d * s - p).len2()
     }
 }
 
@@ -114,6 +120,14 @@ impl Square {
             sin: s,
             half,
         }
+    }
+
+    /// Whether the segment's line leaves the square's centre on its left (the edges of
+    /// [`Square::edges`] run counter-clockwise, so this is true for the edges facing `p` when
+    /// called with the outside point `p` instead of the centre).
+    #[inline]
+    pub fn faces(seg: &Segment, p: Vec2) -> bool {
+        (seg.b - seg.a).cross(p - seg.a) < 0.0
     }
 
     /// The four corners, counter-clockwise from front-left.
@@ -212,6 +226,8 @@ pub struct Cone {
     pub apex: Vec2,
     pub right: Vec2,
     pub left: Vec2,
+    /// The unit vector along the cone's axis.
+    pub axis: Vec2,
 }
 
 impl Cone {
@@ -220,26 +236,49 @@ impl Cone {
             apex,
             right: Vec2::from_angle(direction_deg - opening_deg / 2.0),
             left: Vec2::from_angle(direction_deg + opening_deg / 2.0),
+            axis: Vec2::from_angle(direction_deg),
+        }
+    }
+
+    /// This cone turned by the rotation with cosine `c` and sine `s` about its apex, moved to
+    /// `apex`.
+    #[inline]
+    pub fn turned(&self, apex: Vec2, c: f64, s: f64) -> Cone {
+        Cone {
+            apex,
+            right: self.right.rotate(c, s),
+            left: self.left.rotate(c, s),
+            axis: self.axis.rotate(c, s),
         }
     }
 
     /// Distance from the apex to the closest point of `seg` inside the cone (boundary
     /// included), `None` when no point of the segment is inside.
     pub fn distance_to(&self, seg: &Segment) -> Option<f64> {
+        self.distance2_to(seg).map(f64::sqrt)
+    }
+
+    /// The square of [`Cone::distance_to`].
+    #[inline]
+    pub fn distance2_to(&self, seg: &Segment) -> Option<f64> {
         let a = seg.a - self.apex;
         let d = seg.b - seg.a;
+        // A cone narrower than 180° lies in front of its apex: a segment wholly behind (or beside)
+        // it cannot meet it (the apex itself is never on an obstacle).
+        if self.axis.dot(a) <= 0.0 && self.axis.dot(a + d) <= 0.0 {
+            return None;
+        }
+        // Inside: cross(right, p) >= 0 (left of the right ray) and cross(p, left) >= 0; along the
+        // segment p(s) = a + s·d each is f(s) = f0 + s·df >= 0, clipping s ∈ [0, 1].
         let (mut s0, mut s1) = (0.0f64, 1.0f64);
-        // Inside: cross(right, p) >= 0 (left of the right ray) and cross(p, left) >= 0.
         for (f0, df) in [
             (self.right.cross(a), self.right.cross(d)),
             (a.cross(self.left), d.cross(self.left)),
         ] {
-            // f(s) = f0 + s·df >= 0
-            if df == 0.0 {
-                if f0 < 0.0 {
-                    return None;
-                }
-            } else {
+            if f0 < 0.0 && f0 + df < 0.0 {
+                return None; // both ends outside this boundary
+            }
+            if df != 0.0 {
                 let r = -f0 / df;
                 if df > 0.0 {
                     s0 = s0.max(r);
@@ -257,7 +296,7 @@ impl Cone {
         } else {
             (-a.dot(d) / l2).clamp(s0, s1)
         };
-        Some((a + d * s).len())
+        Some((a + d * s).len2())
     }
 }
 

@@ -14,4 +14,4 @@ pub mod sensors;
 pub mod world;
 
 pub use config::{ArenaConfig, FieldConfig};
-pub use world::{Action, Body, Command, Pose, Report, SceneError, World, arena_rng};
+pub use world::{ALL_SENSORS, Action, Body, Command, Pose, Report, SceneError, World, arena_rng};

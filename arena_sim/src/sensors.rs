@@ -48,8 +48,10 @@ impl Obstacle {
 
 /// `d(x)` for an obstacle at `x` mm with factors `a` (A) and `b` (B), sensor at `r` mm.
 pub fn ir_value(x: f64, a: f64, b: f64, r: f64) -> u8 {
-    let v = (255.0 * 51f64.powf((r - x * a * b) / 150.0)).floor();
-    v.clamp(0.0, 255.0) as u8
+    // 51^y = e^(y · ln 51); exp is cheaper than powf.
+    const LN_51: f64 = 3.931_825_632_724_325_7;
+    // The value is positive, so the saturating cast is ⌊·⌋ clamped to 0..=255.
+    (255.0 * ((r - x * a * b) / 150.0 * LN_51).exp()) as u8
 }
 
 /// The largest distance at which an obstacle still gives a nonzero value: `d(x) ≥ 1` iff

@@ -32,6 +32,9 @@ pub fn arena_rng(seed: u64) -> ChaCha8Rng {
     rng
 }
 
+/// The mask of all seven sensors for [`World::sense_masked`].
+pub const ALL_SENSORS: u8 = 0x7f;
+
 /// Motion commands as the arena understands them (the behavioural commands of the paper).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Command {
@@ -79,6 +82,9 @@ enum Motion {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
     pub pose: Pose,
+    /// cos and sin of the heading, kept with the pose.
+    cos: f64,
+    sin: f64,
     motion: Motion,
     /// Crashes since the start.
     pub collisions: u64,
@@ -166,8 +172,9 @@ impl Grid {
         }
     }
     fn coords(&self, p: Vec2) -> (usize, usize) {
-        let cx = ((p.x / self.cell).floor().max(0.0) as usize).min(self.cols - 1);
-        let cy = ((p.y / self.cell).floor().max(0.0) as usize).min(self.rows - 1);
+        // `as` truncates and saturates (negative → 0): the floor for the field's coordinates.
+        let cx = ((p.x / self.cell) as usize).min(self.cols - 1);
+        let cy = ((p.y / self.cell) as usize).min(self.rows - 1);
         (cx, cy)
     }
     fn index(&self, p: Vec2) -> usize {
@@ -225,6 +232,11 @@ pub struct World {
     wall_range: f64,
     /// Largest robot distance any sensor sees.
     robot_range: f64,
+    /// The sensor cones for heading 0 at the origin (turned and moved per robot).
+    cones: [Cone; 7],
+    /// Per sensor, the square of the largest distance at which a wall / a robot still reads
+    /// nonzero.
+    ranges2: [[f64; 2]; 7],
 }
 
 impl World {
@@ -265,7 +277,12 @@ impl World {
         let cell = (robot_range + half * 2f64.sqrt())
             .max(cfg.robot_size * 2f64.sqrt() + cfg.max_move + cfg.crash_radius)
             .max(1.0);
+        let cones = SENSORS.map(|(dir, open, _)| Cone::new(Vec2::default(), dir, open));
+        let ranges2 =
+            SENSORS.map(|(_, _, b)| [max_range(1.0, b, r).powi(2), max_range(2.0, b, r).powi(2)]);
         Ok(World {
+            cones,
+            ranges2,
             grid: Grid::new(f, cell),
             cfg: cfg.clone(),
             walls,
@@ -281,8 +298,11 @@ impl World {
 
     fn add(&mut self, pose: Pose) {
         let id = self.bodies.len();
+        let (sin, cos) = pose.heading.to_radians().sin_cos();
         self.bodies.push(Body {
             pose,
+            cos,
+            sin,
             motion: Motion::None,
             collisions: 0,
             passings: 0,
@@ -401,17 +421,40 @@ impl World {
         Square::new(Vec2::new(p.x, p.y), p.heading, self.half)
     }
 
+    /// Robot `j`'s body, from its cached heading.
+    #[inline]
+    fn body_square(&self, j: usize) -> Square {
+        let b = &self.bodies[j];
+        Square {
+            centre: Vec2::new(b.pose.x, b.pose.y),
+            cos: b.cos,
+            sin: b.sin,
+            half: self.half,
+        }
+    }
+
     /// Whether robot `id` (or a new robot, `usize::MAX`) fits at `pose`.
     fn is_free(&self, id: usize, pose: &Pose) -> bool {
-        let sq = self.square(pose);
+        self.fits(id, &self.square(pose))
+    }
+
+    /// Whether robot `id` (or a new robot, `usize::MAX`) fits as the body `sq`.
+    fn fits(&self, id: usize, sq: &Square) -> bool {
         let f = &self.cfg.field;
-        if !sq.inside(f.width, f.height) || self.walls.iter().any(|s| sq.overlaps_segment(s)) {
+        let c = sq.centre;
+        let diag = self.half * std::f64::consts::SQRT_2;
+        let clear_of_border =
+            c.x >= diag && c.y >= diag && c.x <= f.width - diag && c.y <= f.height - diag;
+        if !clear_of_border && !sq.inside(f.width, f.height) {
+            return false;
+        }
+        let near_middle = f.middle_wall && (c.x - f.wall_x()).abs() < diag;
+        if near_middle && self.walls.iter().any(|s| sq.overlaps_segment(s)) {
             return false;
         }
         let mut free = true;
-        let reach = 2.0 * self.half * 2f64.sqrt();
-        self.grid.near(sq.centre, reach, |j| {
-            if free && j != id && sq.overlaps(&self.square(&self.bodies[j].pose)) {
+        self.grid.near(c, 2.0 * diag, |j| {
+            if free && j != id && sq.overlaps(&self.body_square(j)) {
                 free = false;
             }
         });
@@ -420,44 +463,70 @@ impl World {
 
     /// The seven IR values of robot `i` in the current world.
     pub fn sense(&self, i: usize) -> [u8; 7] {
-        let pose = self.bodies[i].pose;
-        let c = Vec2::new(pose.x, pose.y);
-        let cones = SENSORS.map(|(dir, open, _)| Cone::new(c, pose.heading + dir, open));
-        let mut best = [(f64::INFINITY, Obstacle::Wall); 7];
-        let see = |seg: &Segment, kind: Obstacle, best: &mut [(f64, Obstacle); 7]| {
-            for (k, cone) in cones.iter().enumerate() {
-                if let Some(d) = cone.distance_to(seg)
-                    && d < best[k].0
+        self.sense_masked(i, ALL_SENSORS)
+    }
+
+    /// The IR values of robot `i` for the sensors in `mask` (bit `k` for sensor `k + 1`); the
+    /// others read 0. Each value is the same as [`World::sense`] gives.
+    pub fn sense_masked(&self, i: usize, mask: u8) -> [u8; 7] {
+        let mut out = [0u8; 7];
+        if mask & ALL_SENSORS == 0 {
+            return out;
+        }
+        let b = &self.bodies[i];
+        let c = Vec2::new(b.pose.x, b.pose.y);
+        let mut cones = self.cones;
+        for k in &mut cones {
+            *k = k.turned(c, b.cos, b.sin);
+        }
+        // Squared distances and kinds of the closest obstacle per sensor.
+        let mut best = [f64::INFINITY; 7];
+        let mut kind = [Obstacle::Wall; 7];
+        // `lower` is a lower bound of the squared distance of every point of `seg` (its
+        // unclipped distance): a cone whose best is already closer, or whose range is shorter,
+        // is skipped without clipping.
+        let mut see = |seg: &Segment, lower: f64, what: Obstacle| {
+            let a = what as usize;
+            for k in 0..7 {
+                if mask & (1 << k) != 0
+                    && lower < best[k]
+                    && lower <= self.ranges2[k][a]
+                    && let Some(d) = cones[k].distance2_to(seg)
+                    && d < best[k]
                 {
-                    best[k] = (d, kind);
+                    best[k] = d;
+                    kind[k] = what;
                 }
             }
         };
+        let wall_range2 = self.wall_range * self.wall_range;
         for seg in &self.sensed_walls {
-            if seg.distance(c) <= self.wall_range {
-                see(seg, Obstacle::Wall, &mut best);
+            let lower = seg.distance2(c);
+            if lower <= wall_range2 {
+                see(seg, lower, Obstacle::Wall);
             }
         }
-        let diag = self.half * 2f64.sqrt();
+        let diag = self.half * std::f64::consts::SQRT_2;
         let reach = self.robot_range + diag;
         self.grid.near(c, reach, |j| {
             if j == i {
                 return;
             }
-            let p = self.bodies[j].pose;
-            if (Vec2::new(p.x, p.y) - c).len() - diag > self.robot_range {
+            let o = &self.bodies[j];
+            if (Vec2::new(o.pose.x, o.pose.y) - c).len2() > reach * reach {
                 return;
             }
-            for e in self.square(&p).edges() {
-                see(&e, Obstacle::Robot, &mut best);
+            // Only the edges that face this robot can hold the closest point inside a cone.
+            for e in self.body_square(j).edges() {
+                if Square::faces(&e, c) {
+                    see(&e, e.distance2(c), Obstacle::Robot);
+                }
             }
         });
         let r = self.cfg.sensor_radius;
-        let mut out = [0u8; 7];
         for k in 0..7 {
-            let (d, kind) = best[k];
-            if d.is_finite() {
-                out[k] = ir_value(d, kind.reflectivity(), SENSORS[k].2, r);
+            if best[k].is_finite() {
+                out[k] = ir_value(best[k].sqrt(), kind[k].reflectivity(), SENSORS[k].2, r);
             }
         }
         out
@@ -511,6 +580,12 @@ impl World {
     /// Applies one action per robot (robot-id order) and returns every robot's report; robots
     /// beyond `actions.len()` stop.
     pub fn step(&mut self, actions: &[Action]) -> &[Report] {
+        self.step_masked(actions, |_| ALL_SENSORS)
+    }
+
+    /// Like [`World::step`], but robot `i`'s report holds only the sensors in `mask(i)` (the
+    /// others read 0): for callers that know which sensors a robot will read.
+    pub fn step_masked(&mut self, actions: &[Action], mask: impl Fn(usize) -> u8) -> &[Report] {
         let (max_move, max_turn) = (self.cfg.max_move, self.cfg.max_turn);
         for i in 0..self.bodies.len() {
             let a = actions.get(i).copied().unwrap_or(Action::STOP);
@@ -523,25 +598,35 @@ impl World {
             };
             self.bodies[i].motion = motion;
             let old = self.bodies[i].pose;
+            let (cos, sin) = (self.bodies[i].cos, self.bodies[i].sin);
             let target = match motion {
                 Motion::None => None,
                 Motion::Forward(d) | Motion::Turn(d) if d == 0.0 => None,
                 Motion::Forward(d) => {
-                    let u = Vec2::from_angle(old.heading);
-                    Some(Pose {
-                        x: old.x + u.x * d,
-                        y: old.y + u.y * d,
+                    let pose = Pose {
+                        x: old.x + cos * d,
+                        y: old.y + sin * d,
                         heading: old.heading,
-                    })
+                    };
+                    let sq = Square {
+                        centre: Vec2::new(pose.x, pose.y),
+                        cos,
+                        sin,
+                        half: self.half,
+                    };
+                    Some((pose, sq))
                 }
-                Motion::Turn(t) => Some(Pose {
-                    heading: (old.heading + t).rem_euclid(360.0),
-                    ..old
-                }),
+                Motion::Turn(t) => {
+                    let pose = Pose {
+                        heading: (old.heading + t).rem_euclid(360.0),
+                        ..old
+                    };
+                    Some((pose, self.square(&pose)))
+                }
             };
             let mut report = Report::default();
-            if let Some(target) = target {
-                let new = if self.is_free(i, &target) {
+            if let Some((target, sq)) = target {
+                let new = if self.fits(i, &sq) {
                     target
                 } else {
                     report.collided = true;
@@ -549,14 +634,18 @@ impl World {
                     self.relocate(i, old)
                 };
                 report.passed = self.crosses_gate(old, new);
-                self.bodies[i].passings += report.passed as u64;
-                self.bodies[i].pose = new;
+                let body = &mut self.bodies[i];
+                body.passings += report.passed as u64;
+                if new.heading != body.pose.heading {
+                    (body.sin, body.cos) = new.heading.to_radians().sin_cos();
+                }
+                body.pose = new;
                 self.grid.moved(i, Vec2::new(new.x, new.y));
             }
             self.reports[i] = report;
         }
         for i in 0..self.bodies.len() {
-            self.reports[i].ir = self.sense(i);
+            self.reports[i].ir = self.sense_masked(i, mask(i));
         }
         &self.reports
     }

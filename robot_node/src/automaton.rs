@@ -465,6 +465,22 @@ impl<S: Space> Automaton<S> {
         Some(initial.name)
     }
 
+    /// The sensors that the next transition out of `current` may read, as a bit mask (bit `i`
+    /// for the sensor with index `i`): the sensors named in that state's outgoing conditions
+    /// (the initial state's when `current` is `None`). A caller that computes sensor values
+    /// lazily needs only these; the others cannot influence the transition.
+    pub fn sensors_read(&self, current: Option<u8>) -> u32 {
+        let Some(initial) = self.states.first() else {
+            return 0;
+        };
+        let from = current.and_then(|c| self.state(c)).unwrap_or(initial);
+        let mut mask = 0u32;
+        for t in &from.out {
+            mask |= t.cond.sensor_mask();
+        }
+        mask
+    }
+
     /// The output function `λ(q)`.
     #[inline]
     pub fn op(&self, name: u8) -> Option<Operation<S::Cmd>> {

@@ -180,6 +180,12 @@ impl Brain {
         &self.stats
     }
 
+    /// The IR sensors the next [`Brain::act`] may read (bit `k` for sensor `k + 1`); the
+    /// others cannot change what it does.
+    pub fn sensors_needed(&self) -> u8 {
+        self.behaviour.sensors_read(self.state) as u8
+    }
+
     /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation.
     pub fn act(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
         self.fitness.observe(p.collisions, p.passings);

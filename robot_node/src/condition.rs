@@ -252,6 +252,21 @@ impl Condition {
         self.tokens.is_empty()
     }
 
+    /// The sensors the condition reads, as a bit mask (bit `i` for sensor index `i`).
+    pub fn sensor_mask(&self) -> u32 {
+        let mut m = 0u32;
+        for t in &self.tokens {
+            if let Token::Atom(Atom::Cmp(a, _, b)) = t {
+                for z in [a, b] {
+                    if let Operand::Sensor(i) = *z {
+                        m |= 1 << i;
+                    }
+                }
+            }
+        }
+        m
+    }
+
     /// Checks that every sensor operand indexes into a tuple of `count` sensors.
     pub fn check_sensors(&self, count: u8) -> Result<(), ConditionError> {
         for t in &self.tokens {

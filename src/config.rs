@@ -1,0 +1,298 @@
+//! The configuration of a whole run: swarm size, length, seed, the brains' and the arena's
+//! configurations, and what to record. One typed struct, filled in layers:
+//!
+//! ```text
+//! defaults (the paper's Table 1 and Sec. 5)  →  --config FILE (TOML)  →  --set key=value …
+//!   →  --seed / --mode  →  validate (names the field and its allowed range)
+//! ```
+//!
+//! The layers are merged as TOML values before deserializing, so a partial table in a file or a
+//! dotted `--set brain.translator_mutation.epsilon=0.0005` keeps the defaults of every other field,
+//! and unknown keys are rejected at every level.
+
+use anyhow::{Context, Result, anyhow, bail};
+use arena_sim::ArenaConfig;
+use robot_node::{BrainConfig, Mode};
+use serde::{Deserialize, Serialize};
+
+/// What a run records besides its summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordConfig {
+    /// Cycles between rows of the time series.
+    pub interval: u64,
+    /// How many robots the trajectory picture shows (the fittest at the end).
+    pub trajectory_robots: usize,
+    /// How many final cycles the trajectory picture covers.
+    pub trajectory_cycles: u64,
+}
+
+impl Default for RecordConfig {
+    fn default() -> Self {
+        RecordConfig {
+            interval: 100,
+            trajectory_robots: 3,
+            trajectory_cycles: 3000,
+        }
+    }
+}
+
+/// A whole run (defaults: the paper's setup, Sec. 5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Number of robots (paper: 30).
+    pub robots: usize,
+    /// Number of cycles (paper: 300,000, about 55 minutes of a real robot).
+    pub cycles: u64,
+    /// The run seed: robot `i` draws from stream `i + 1`, the arena from stream 0.
+    pub seed: u64,
+    pub brain: BrainConfig,
+    pub arena: ArenaConfig,
+    pub record: RecordConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            robots: 30,
+            cycles: 300_000,
+            seed: 1,
+            brain: BrainConfig::default(),
+            arena: ArenaConfig::default(),
+            record: RecordConfig::default(),
+        }
+    }
+}
+
+impl RunConfig {
+    /// Checks every field against its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        let range = |ok: bool, field: &str, value: String, allowed: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(anyhow!(
+                    "{field} = {value} is out of range (allowed: {allowed})"
+                ))
+            }
+        };
+        range(
+            (1..=100_000).contains(&self.robots),
+            "robots",
+            self.robots.to_string(),
+            "1..=100000",
+        )?;
+        range(
+            (1..=10_000_000_000).contains(&self.cycles),
+            "cycles",
+            self.cycles.to_string(),
+            "1..=10^10",
+        )?;
+        self.brain.validate().map_err(|e| anyhow!("brain.{e}"))?;
+        self.arena.validate().map_err(|e| anyhow!("arena.{e}"))?;
+        let r = &self.record;
+        range(
+            r.interval >= 1,
+            "record.interval",
+            r.interval.to_string(),
+            "1.. cycles",
+        )?;
+        range(
+            r.trajectory_robots <= 100,
+            "record.trajectory_robots",
+            r.trajectory_robots.to_string(),
+            "0..=100",
+        )?;
+        Ok(())
+    }
+
+    /// The effective configuration as TOML (what a results folder stores as `config.toml`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a RunConfig always serializes")
+    }
+}
+
+/// Parses the value of `--set key=value` as a TOML value (numbers, booleans, strings, arrays);
+/// a bare word that is not valid TOML is taken as a string (`--set brain.mode=fixed`).
+fn parse_value(v: &str) -> toml::Value {
+    let doc = format!("v = {v}");
+    match toml::from_str::<toml::Table>(&doc) {
+        Ok(mut t) => t.remove("v").expect("parsed"),
+        Err(_) => toml::Value::String(v.to_string()),
+    }
+}
+
+/// Puts `value` at the dotted `path` into `table`, creating tables on the way.
+fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<()> {
+    let mut keys: Vec<&str> = path.split('.').collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        bail!("`{path}` is not a valid key (use dotted names like brain.t_mut)");
+    }
+    let last = keys.pop().expect("non-empty");
+    let mut t = table;
+    for k in keys {
+        let entry = t
+            .entry(k.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("`{k}` in `{path}` is a value, not a section"))?;
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// Merges `over` into `base`, table by table.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// The layers of a configuration as the command line gives them.
+#[derive(Clone, Debug, Default)]
+pub struct Layers {
+    /// TOML text of a `--config` file, with its name for messages.
+    pub file: Option<(String, String)>,
+    /// `--set key=value` pairs in order.
+    pub set: Vec<String>,
+    pub seed: Option<u64>,
+    pub mode: Option<Mode>,
+}
+
+impl Layers {
+    /// Builds and validates the configuration (see the module docs for the order).
+    pub fn build(&self) -> Result<RunConfig> {
+        self.build_on(&RunConfig::default())
+    }
+
+    /// Like [`Layers::build`] on top of another base configuration.
+    pub fn build_on(&self, base: &RunConfig) -> Result<RunConfig> {
+        let mut table = toml::Table::try_from(base).expect("a RunConfig serializes to a table");
+        if let Some((name, text)) = &self.file {
+            let over: toml::Table =
+                toml::from_str(text).with_context(|| format!("config file {name}"))?;
+            merge(&mut table, over);
+        }
+        for kv in &self.set {
+            let (k, v) = kv
+                .split_once('=')
+                .ok_or_else(|| anyhow!("--set `{kv}`: expected key=value"))?;
+            set_path(&mut table, k.trim(), parse_value(v.trim()))
+                .with_context(|| format!("--set {kv}"))?;
+        }
+        let mut cfg: RunConfig =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    let what = match (&self.file, self.set.is_empty()) {
+                        (Some((name, _)), true) => format!("config file {name}"),
+                        (Some((name, _)), false) => {
+                            format!("config file {name} with --set {}", self.set.join(" "))
+                        }
+                        (None, _) => format!("--set {}", self.set.join(" ")),
+                    };
+                    anyhow!("{what}: {}", e.message())
+                })?;
+        if let Some(s) = self.seed {
+            cfg.seed = s;
+        }
+        if let Some(m) = self.mode {
+            cfg.brain.mode = m;
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layers(file: Option<&str>, set: &[&str]) -> Layers {
+        Layers {
+            file: file.map(|t| ("test.toml".to_string(), t.to_string())),
+            set: set.iter().map(|s| s.to_string()).collect(),
+            ..Layers::default()
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let c = Layers::default().build().unwrap();
+        assert_eq!((c.robots, c.cycles), (30, 300_000));
+        assert_eq!(c.brain.mode, Mode::Flexible);
+        assert_eq!(c.arena.neighbours, 7);
+    }
+
+    #[test]
+    fn layers_apply_in_order_and_keep_other_defaults() {
+        let c = layers(
+            Some("robots = 12\n[brain.translator_mutation]\nepsilon = 0.0004\n"),
+            &[
+                "robots=10",
+                "cycles=20000",
+                "brain.mode=fixed",
+                "arena.field.wall_x=700",
+            ],
+        )
+        .build()
+        .unwrap();
+        assert_eq!((c.robots, c.cycles), (10, 20_000));
+        assert_eq!(c.brain.mode, Mode::Fixed);
+        assert_eq!(c.brain.translator_mutation.epsilon, 0.0004);
+        assert_eq!(
+            c.brain.translator_mutation.d, 1.0,
+            "the translator's own default is kept"
+        );
+        assert_eq!(c.arena.field.wall_x, Some(700.0));
+        // The effective configuration reads back to itself.
+        let back: RunConfig = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_named() {
+        let e = layers(None, &["robts=10"]).build().unwrap_err().to_string();
+        assert!(e.contains("unknown field `robts`"), "{e}");
+        let e = layers(Some("[brain]\nt_mutt = 3\n"), &[])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("config file test.toml") && e.contains("unknown field `t_mutt`"),
+            "{e}"
+        );
+        let e = layers(None, &["robots=0"]).build().unwrap_err().to_string();
+        assert_eq!(e, "robots = 0 is out of range (allowed: 1..=100000)");
+        let e = layers(None, &["brain.behaviour_mutation.epsilon=2"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("brain.behaviour_mutation.epsilon = 2 is out of range"),
+            "{e}"
+        );
+        let e = layers(None, &["arena.field.width=-5"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("arena.field.width = -5 is out of range"),
+            "{e}"
+        );
+        let e = layers(None, &["robots"]).build().unwrap_err().to_string();
+        assert!(e.contains("expected key=value"), "{e}");
+        let e = layers(None, &["brain.mode=sideways"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown variant `sideways`"), "{e}");
+    }
+}

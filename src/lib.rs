@@ -1,0 +1,23 @@
+//! The evoswarm tool as a library: the embedded swarm runner, run configuration, results
+//! folders, sweeps, pictures and the command implementations behind `evoswarm`.
+//!
+//! The model itself lives in the `robot_node` (brain) and `arena_sim` (world) crates; this crate
+//! puts them together and does every side effect:
+//! - [`config`]: the run configuration and its layers (defaults, file, `--set`);
+//! - [`runner`]: the [`runner::Swarm`] and its cycle, with the [`runner::Observer`] hook;
+//! - [`record`]: results folders (time series, summary, best automaton, trajectory);
+//! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
+//! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`], [`io`]: the commands.
+
+pub mod automata_cmd;
+pub mod bench;
+pub mod config;
+pub mod draw;
+pub mod inspect;
+pub mod io;
+pub mod plot;
+pub mod progress;
+pub mod record;
+pub mod run_cmd;
+pub mod runner;
+pub mod world_cmd;

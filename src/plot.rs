@@ -1,0 +1,172 @@
+//! Plots of runs and sweeps (SVG, drawn with plotters).
+
+use crate::record::Row;
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+use std::path::Path;
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("plotting: {e:?}")
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-9 {
+        return (lo - 1.0, hi + 1.0);
+    }
+    let pad = (hi - lo) * 0.05;
+    (lo - pad, hi + pad)
+}
+
+/// Fitness (mean and max over robots) and gate passings per 100 cycles over a run.
+pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
+    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, bottom) = root.split_vertically(320);
+    let xmax = rows.last().map_or(1.0, |r| r.cycle as f64).max(1.0);
+    let (lo, hi) = bounds(rows.iter().flat_map(|r| [r.mean_fitness, r.max_fitness]));
+    let mut c = ChartBuilder::on(&top)
+        .caption("fitness", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..xmax, lo..hi)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc("cycle")
+        .y_desc("fitness")
+        .draw()
+        .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.cycle as f64, r.max_fitness)),
+        &RED,
+    ))
+    .map_err(err)?
+    .label("max over robots")
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+    c.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.cycle as f64, r.mean_fitness)),
+        &BLUE,
+    ))
+    .map_err(err)?
+    .label("mean over robots")
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    let per100 = |r: &Row| r.gate_passings as f64 * 100.0 / interval as f64;
+    let (_, ghi) = bounds(rows.iter().map(per100));
+    let mut g = ChartBuilder::on(&bottom)
+        .caption(
+            format!("gate passings per 100 cycles (whole swarm, per {interval} cycles)"),
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..xmax, 0.0..ghi.max(1.0))
+        .map_err(err)?;
+    g.configure_mesh()
+        .x_desc("cycle")
+        .y_desc("passings / 100 cycles")
+        .draw()
+        .map_err(err)?;
+    g.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.cycle as f64, per100(r))),
+        &BLACK,
+    ))
+    .map_err(err)?;
+    g.draw_series(LineSeries::new(
+        [
+            (0.0, crate::record::GATE_GROUP_THRESHOLD),
+            (xmax, crate::record::GATE_GROUP_THRESHOLD),
+        ],
+        &GREEN,
+    ))
+    .map_err(err)?
+    .label("0.8: gate-passing groups")
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN));
+    g.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One block's level in a Fig. 11-style plot.
+pub struct Level {
+    pub label: String,
+    pub passings: f64,
+    pub fitness: f64,
+}
+
+/// Fig. 11: mean gate passings per 100 cycles and mean fitness against ε_trans (per mille) for
+/// the flexible GPM, with the other blocks as horizontal levels.
+pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Result<()> {
+    let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, bottom) = root.split_vertically(320);
+    let (x0, x1) = if points.is_empty() {
+        (0.0, 2.0)
+    } else {
+        bounds(points.iter().map(|p| p.0))
+    };
+    let colors = [RED, MAGENTA, CYAN];
+    for (panel, area, pick, title) in [
+        (0, &top, 1usize, "mean gate passings per 100 cycles"),
+        (1, &bottom, 2usize, "mean fitness"),
+    ] {
+        let val = |p: &(f64, f64, f64)| if pick == 1 { p.1 } else { p.2 };
+        let lv = |l: &Level| if pick == 1 { l.passings } else { l.fitness };
+        let (lo, hi) = bounds(points.iter().map(val).chain(levels.iter().map(lv)));
+        let mut c = ChartBuilder::on(area)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, lo..hi)
+            .map_err(err)?;
+        c.configure_mesh()
+            .x_desc("ε_trans (‰)")
+            .draw()
+            .map_err(err)?;
+        if !points.is_empty() {
+            c.draw_series(LineSeries::new(points.iter().map(|p| (p.0, val(p))), &BLUE))
+                .map_err(err)?
+                .label("flexible GPM")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+            c.draw_series(
+                points
+                    .iter()
+                    .map(|p| Circle::new((p.0, val(p)), 2, BLUE.filled())),
+            )
+            .map_err(err)?;
+        }
+        for (k, l) in levels.iter().enumerate() {
+            let col = colors[k % colors.len()];
+            c.draw_series(LineSeries::new([(x0, lv(l)), (x1, lv(l))], &col))
+                .map_err(err)?
+                .label(l.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        }
+        let _ = panel;
+        c.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -1,0 +1,388 @@
+//! A run's results folder, written by the [`Recorder`] observer:
+//!
+//! | file | what |
+//! |---|---|
+//! | `config.toml` | the effective configuration with its seed (written first: `--config` it to repeat the run) |
+//! | `timeseries.csv` | every `record.interval` cycles: gate passings, fitness, collisions, automaton and gene sizes, counters |
+//! | `summary.json` | the paper's figures (DESIGN.md item 14), a final-state checksum, and under `execution` everything that describes the execution rather than the run |
+//! | `best.marb`, `best.mapt`, `best.dot` (`best.svg` with Graphviz) | the fittest robot's behaviour and translator at the end |
+//! | `trajectory.csv`, `trajectory.svg`, `trajectory.png` | the fittest robots' paths over the last cycles |
+//! | `timeseries.svg` | fitness and gate passings over time |
+//!
+//! The figures: gate passings per 100 cycles over the whole swarm, averaged over the run; mean
+//! fitness averaged over robots and cycles; the run belongs to the gate-passing groups (2 and 3
+//! of Sec. 5) when it exceeds 0.8 passings per 100 cycles.
+
+use crate::config::RunConfig;
+use crate::runner::{Observer, Swarm};
+use crate::world_cmd::{trajectory_header, trajectory_row};
+use anyhow::{Context, Result};
+use arena_sim::Pose;
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The threshold of Sec. 5: runs above it belong to the gate-passing groups.
+pub const GATE_GROUP_THRESHOLD: f64 = 0.8;
+
+/// The columns of `timeseries.csv`.
+pub const TIMESERIES_HEADER: &str = "cycle,gate_passings,collisions,mean_fitness,max_fitness,mean_states,mean_transitions,mean_behaviour_gene,mean_translator_gene,mean_translator_states,behaviour_changes,translator_changes,adoptions";
+
+/// One row of the time series; counts are over the interval that ends at `cycle`, except the
+/// three counters at the end, which are totals since the start.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    pub cycle: u64,
+    pub gate_passings: u64,
+    pub collisions: u64,
+    pub mean_fitness: f64,
+    pub max_fitness: f64,
+    pub mean_states: f64,
+    pub mean_transitions: f64,
+    pub mean_behaviour_gene: f64,
+    pub mean_translator_gene: f64,
+    pub mean_translator_states: f64,
+    pub behaviour_changes: u64,
+    pub translator_changes: u64,
+    pub adoptions: u64,
+}
+
+impl Row {
+    /// The state of the swarm now, with counts since `prev` (the previous row's totals).
+    pub fn of(s: &Swarm, prev: (u64, u64)) -> Row {
+        let n = s.brains().len() as f64;
+        let mean =
+            |f: &dyn Fn(&robot_node::Brain) -> f64| s.brains().iter().map(f).sum::<f64>() / n;
+        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| {
+            s.brains().iter().map(|b| f(b.stats())).sum::<u64>()
+        };
+        Row {
+            cycle: s.cycle(),
+            gate_passings: s.totals().passings - prev.0,
+            collisions: s.totals().collisions - prev.1,
+            mean_fitness: mean(&|b| b.fitness()),
+            max_fitness: s
+                .brains()
+                .iter()
+                .map(|b| b.fitness())
+                .fold(f64::NEG_INFINITY, f64::max),
+            mean_states: mean(&|b| b.behaviour().len() as f64),
+            mean_transitions: mean(&|b| b.behaviour().transition_count() as f64),
+            mean_behaviour_gene: mean(&|b| b.behaviour_gene().len() as f64),
+            mean_translator_gene: mean(&|b| b.translator_gene().len() as f64),
+            mean_translator_states: mean(&|b| b.translator().len() as f64),
+            behaviour_changes: sum(&|st| st.behaviour_changes),
+            translator_changes: sum(&|st| st.translator_changes),
+            adoptions: sum(&|st| st.adoptions),
+        }
+    }
+
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+            self.cycle,
+            self.gate_passings,
+            self.collisions,
+            self.mean_fitness,
+            self.max_fitness,
+            self.mean_states,
+            self.mean_transitions,
+            self.mean_behaviour_gene,
+            self.mean_translator_gene,
+            self.mean_translator_states,
+            self.behaviour_changes,
+            self.translator_changes,
+            self.adoptions
+        )
+    }
+}
+
+/// Reads `timeseries.csv`.
+pub fn read_timeseries(path: &Path) -> Result<Vec<Row>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rows = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let c: Vec<&str> = line.split(',').collect();
+        let bad = || anyhow::anyhow!("{}:{}: malformed time series row", path.display(), k + 1);
+        if c.len() != 13 {
+            return Err(bad());
+        }
+        let u = |i: usize| c[i].parse::<u64>().map_err(|_| bad());
+        let f = |i: usize| c[i].parse::<f64>().map_err(|_| bad());
+        rows.push(Row {
+            cycle: u(0)?,
+            gate_passings: u(1)?,
+            collisions: u(2)?,
+            mean_fitness: f(3)?,
+            max_fitness: f(4)?,
+            mean_states: f(5)?,
+            mean_transitions: f(6)?,
+            mean_behaviour_gene: f(7)?,
+            mean_translator_gene: f(8)?,
+            mean_translator_states: f(9)?,
+            behaviour_changes: u(10)?,
+            translator_changes: u(11)?,
+            adoptions: u(12)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// What describes the execution rather than the run: excluded when comparing two summaries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Execution {
+    /// `embedded` or `distributed`.
+    pub runner: String,
+    pub wall_time_s: f64,
+    pub cycles_per_s: f64,
+    pub host: String,
+    pub version: String,
+}
+
+impl Execution {
+    pub fn new(runner: &str, wall_time_s: f64, cycles: u64) -> Execution {
+        Execution {
+            runner: runner.to_string(),
+            wall_time_s,
+            cycles_per_s: cycles as f64 / wall_time_s.max(1e-9),
+            host: std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|s| s.trim().to_string())
+                .unwrap_or_else(|_| "unknown".into()),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// The state of the swarm at the end of the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Final {
+    pub mean_fitness: f64,
+    pub best_robot: u32,
+    pub best_fitness: f64,
+    pub best_states: usize,
+    pub best_transitions: usize,
+    pub mean_states: f64,
+    pub mean_behaviour_gene: f64,
+    pub mean_translator_states: f64,
+    pub behaviour_changes: u64,
+    pub translator_changes: u64,
+    pub translator_undone: u64,
+    pub adoptions: u64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub robots: usize,
+    pub cycles: u64,
+    pub seed: u64,
+    pub mode: robot_node::Mode,
+    /// ε_trans of the run (flexible GPM), as a probability.
+    pub epsilon_trans: f64,
+    /// Gate passings of the whole swarm over the run.
+    pub gate_passings: u64,
+    /// The paper's measure: gate passings per 100 cycles over the whole swarm.
+    pub gate_passings_per_100_cycles: f64,
+    /// Fitness averaged over robots and cycles.
+    pub mean_fitness: f64,
+    /// Whether the run is in the gate-passing groups (> 0.8 passings per 100 cycles).
+    pub gate_passing_group: bool,
+    /// `gate passing (groups 2-3)` or `collision avoidance (group 1)`.
+    pub group: String,
+    pub collisions: u64,
+    pub epochs: u64,
+    #[serde(rename = "final")]
+    pub end: Final,
+    /// FNV-1a over the final state of every robot.
+    pub checksum: String,
+    pub execution: Execution,
+}
+
+impl Summary {
+    pub fn of(s: &Swarm, execution: Execution) -> Summary {
+        let c = s.config();
+        let t = s.totals();
+        let cycles = s.cycle().max(1);
+        let per100 = t.passings as f64 * 100.0 / cycles as f64;
+        let best = s.best();
+        let n = s.brains().len() as f64;
+        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| {
+            s.brains().iter().map(|b| f(b.stats())).sum::<u64>()
+        };
+        let gate = per100 > GATE_GROUP_THRESHOLD;
+        Summary {
+            robots: c.robots,
+            cycles: s.cycle(),
+            seed: c.seed,
+            mode: c.brain.mode,
+            epsilon_trans: c.brain.translator_mutation.epsilon,
+            gate_passings: t.passings,
+            gate_passings_per_100_cycles: per100,
+            mean_fitness: t.fitness_sum / cycles as f64,
+            gate_passing_group: gate,
+            group: if gate {
+                "gate passing (groups 2-3)".into()
+            } else {
+                "collision avoidance (group 1)".into()
+            },
+            collisions: t.collisions,
+            epochs: t.epochs,
+            end: Final {
+                mean_fitness: s.brains().iter().map(|b| b.fitness()).sum::<f64>() / n,
+                best_robot: best.id(),
+                best_fitness: best.fitness(),
+                best_states: best.behaviour().len(),
+                best_transitions: best.behaviour().transition_count(),
+                mean_states: s
+                    .brains()
+                    .iter()
+                    .map(|b| b.behaviour().len() as f64)
+                    .sum::<f64>()
+                    / n,
+                mean_behaviour_gene: s
+                    .brains()
+                    .iter()
+                    .map(|b| b.behaviour_gene().len() as f64)
+                    .sum::<f64>()
+                    / n,
+                mean_translator_states: s
+                    .brains()
+                    .iter()
+                    .map(|b| b.translator().len() as f64)
+                    .sum::<f64>()
+                    / n,
+                behaviour_changes: sum(&|st| st.behaviour_changes),
+                translator_changes: sum(&|st| st.translator_changes),
+                translator_undone: sum(&|st| st.translator_undone),
+                adoptions: sum(&|st| st.adoptions),
+            },
+            checksum: s.checksum(),
+            execution,
+        }
+    }
+
+    pub fn read(path: &Path) -> Result<Summary> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{} is not a summary", path.display()))
+    }
+}
+
+/// Writes `data` to `path` atomically (temporary file, then rename), so that a reader never sees
+/// half a file and an interrupted write leaves the old one.
+pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    std::fs::write(&tmp, data).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}
+
+/// The observer that writes a results folder while the run goes on.
+pub struct Recorder {
+    dir: PathBuf,
+    interval: u64,
+    series: BufWriter<File>,
+    prev: (u64, u64),
+    /// Robots whose poses are kept during the last cycles.
+    tracked: usize,
+    window_start: u64,
+    tracks: Vec<Vec<(u64, Pose)>>,
+    error: Option<anyhow::Error>,
+}
+
+impl Recorder {
+    /// Creates the folder and writes `config.toml` and the time series header.
+    pub fn create(dir: &Path, cfg: &RunConfig) -> Result<Recorder> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
+        let path = dir.join("timeseries.csv");
+        let mut series = BufWriter::new(
+            File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        writeln!(series, "{TIMESERIES_HEADER}")?;
+        let tracked = cfg.robots.min(100);
+        Ok(Recorder {
+            dir: dir.to_path_buf(),
+            interval: cfg.record.interval,
+            series,
+            prev: (0, 0),
+            tracked,
+            window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
+            tracks: vec![Vec::new(); tracked],
+            error: None,
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Writes everything that is written at the end; returns the summary.
+    pub fn finish(mut self, s: &Swarm, execution: Execution) -> Result<Summary> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.series.flush().context("writing timeseries.csv")?;
+        let summary = Summary::of(s, execution);
+        let best = s.best();
+        std::fs::write(
+            self.dir.join("best.marb"),
+            robot_node::text::print(best.behaviour()),
+        )?;
+        std::fs::write(
+            self.dir.join("best.mapt"),
+            robot_node::text::print(best.translator()),
+        )?;
+        let dot = robot_node::text::dot(best.behaviour());
+        std::fs::write(self.dir.join("best.dot"), &dot)?;
+        let _ = crate::automata_cmd::render_svg(&dot, &self.dir.join("best.svg"));
+        // The fittest robots among the tracked ones.
+        let mut ids: Vec<usize> = (0..self.tracked).collect();
+        ids.sort_by(|&a, &b| {
+            s.brains()[b]
+                .fitness()
+                .total_cmp(&s.brains()[a].fitness())
+                .then(a.cmp(&b))
+        });
+        ids.truncate(s.config().record.trajectory_robots);
+        ids.sort();
+        let mut csv = trajectory_header(&s.config().arena);
+        for &i in &ids {
+            for (c, p) in &self.tracks[i] {
+                trajectory_row(&mut csv, i, *c, p);
+            }
+        }
+        std::fs::write(self.dir.join("trajectory.csv"), &csv)?;
+        crate::inspect::draw_pictures(&self.dir)?;
+        write_atomic(
+            &self.dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
+        Ok(summary)
+    }
+}
+
+impl Observer for Recorder {
+    fn cycle(&mut self, s: &Swarm) {
+        let t = s.cycle();
+        if t.is_multiple_of(self.interval) {
+            let row = Row::of(s, self.prev);
+            self.prev = (s.totals().passings, s.totals().collisions);
+            if let Err(e) = writeln!(self.series, "{}", row.csv())
+                && self.error.is_none()
+            {
+                self.error = Some(anyhow::Error::new(e).context("writing timeseries.csv"));
+            }
+        }
+        if t >= self.window_start {
+            for (i, track) in self.tracks.iter_mut().enumerate() {
+                track.push((t, s.world().pose(i)));
+            }
+        }
+    }
+}
