@@ -7,6 +7,7 @@
 //! - [`runner`]: the [`runner::Swarm`] and its cycle, with the [`runner::Observer`] hook;
 //! - [`record`]: results folders (time series, summary, best automaton, trajectory);
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
+//! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`], [`io`]: the commands.
 
 pub mod automata_cmd;
@@ -20,4 +21,5 @@ pub mod progress;
 pub mod record;
 pub mod run_cmd;
 pub mod runner;
+pub mod sweep;
 pub mod world_cmd;

@@ -66,6 +66,33 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a grid of configurations × seeds in parallel (resumable), e.g. the paper's three blocks.
+    Sweep {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// The paper's blocks: flexible (50 eps_trans values from 0.01 to 2.00 permille), fixed
+        /// (M at eps = 5 permille), mold (the M_old stand-in), or paper (all three).
+        #[arg(long)]
+        preset: Option<String>,
+        /// A custom grid axis KEY=V1,V2,... (repeatable; the grid is their product).
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        vary: Vec<String>,
+        /// Seeds 1..=N per point (presets: per eps_trans value; the single-setting blocks get
+        /// 50 × N so that every block has as many runs; default 10, the paper's).
+        #[arg(long, default_value_t = 10)]
+        runs: u64,
+        /// Cycles per run (default: the configuration's, the paper's 300,000).
+        #[arg(long)]
+        cycles: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Sweep folder (default: sweeps/<preset>); rerun with the same arguments to resume.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Show an earlier run's summary and draw its pictures again.
     Inspect {
         /// A results folder written by `evoswarm run`.
@@ -157,6 +184,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             evoswarm::run_cmd::run_cmd(&cfg.layers()?, out.as_deref(), quiet)
         }
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
+        Command::Sweep {
+            cfg,
+            preset,
+            vary,
+            runs,
+            cycles,
+            jobs,
+            out,
+            quiet,
+        } => sweep_cmd(cfg, preset, vary, runs, cycles, jobs, out, quiet),
         Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
         Command::Decode {
             gene,
@@ -193,6 +230,61 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
     }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep_cmd(
+    cfg: ConfigArgs,
+    preset: Option<String>,
+    vary: Vec<String>,
+    runs: u64,
+    cycles: Option<u64>,
+    jobs: Option<usize>,
+    out: Option<PathBuf>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    use evoswarm::sweep;
+    anyhow::ensure!(
+        cfg.seed.is_none(),
+        "--seed: a sweep runs seeds 1..=--runs at every point"
+    );
+    anyhow::ensure!(
+        (1..=100_000).contains(&runs),
+        "--runs = {runs} is out of range (allowed: 1..=100000)"
+    );
+    let mut layers = cfg.layers()?;
+    if let Some(c) = cycles {
+        layers.set.push(format!("cycles={c}"));
+    }
+    let base = layers.build()?;
+    let mut blocks = match &preset {
+        Some(p) => sweep::preset(p, runs)?,
+        None => Vec::new(),
+    };
+    if !vary.is_empty() || blocks.is_empty() {
+        blocks.push(sweep::grid(&vary, runs)?);
+    }
+    let name = preset.clone().unwrap_or_else(|| "grid".into());
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("sweeps/{name}")));
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(
+        (1..=1024).contains(&jobs),
+        "--jobs = {jobs} is out of range (allowed: 1..=1024)"
+    );
+    let def = sweep::Sweep {
+        base: base.to_toml(),
+        blocks,
+    };
+    let summaries = sweep::run_sweep(&def, &out, jobs, quiet)?;
+    if !quiet {
+        println!(
+            "{} runs; aggregate in {}",
+            summaries.len(),
+            out.join("aggregate.csv").display()
+        );
+        print!("{}", std::fs::read_to_string(out.join("points.csv"))?);
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

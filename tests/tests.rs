@@ -1,3 +1,4 @@
 //! Integration tests that run the real `evoswarm` binary as a separate process.
 
 mod cli;
+mod run;

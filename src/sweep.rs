@@ -1,0 +1,455 @@
+//! `evoswarm sweep`: a grid of configurations × seeds, run in parallel, resumable.
+//!
+//! A sweep is a list of *blocks* (the paper's three: flexible GPM over ε_trans, fixed GPM with M,
+//! fixed GPM with M_old; or a custom grid), each a list of *points* (configuration overrides),
+//! each run with seeds `1..=runs`. The same seeds at every point (common random numbers) make
+//! points comparable run by run. Folder layout:
+//!
+//! ```text
+//! OUT/sweep.toml                          the sweep's definition (a rerun must match it)
+//! OUT/runs/<block>/<point>/seed-<s>/      one results folder per run (see `record`)
+//! OUT/aggregate.csv                       one row per run, in definition order
+//! OUT/points.csv                          per point: runs, means, standard deviations, share in the gate-passing groups
+//! OUT/fig11.svg                           the paper's Fig. 11 from the aggregate
+//! ```
+//!
+//! A run counts as done when its `summary.json` exists (written last, atomically), so an
+//! interrupted sweep restarted with the same arguments skips what is done and redoes only the
+//! runs that had not finished. Nothing in the aggregate depends on `--jobs` or on timing.
+
+use crate::config::{Layers, RunConfig};
+use crate::record::{Summary, write_atomic};
+use crate::run_cmd::run_to;
+use anyhow::{Context, Result, anyhow, bail};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// One point of a block: a label and its `--set` overrides.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Point {
+    pub label: String,
+    pub set: Vec<String>,
+}
+
+/// A block of points sharing overrides and a number of runs per point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    pub name: String,
+    pub set: Vec<String>,
+    pub runs: u64,
+    pub points: Vec<Point>,
+}
+
+/// A whole sweep: the base configuration layers and the blocks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    /// The base configuration (file and `--set` already applied), as TOML.
+    pub base: String,
+    pub blocks: Vec<Block>,
+}
+
+/// The paper's 50 ε_trans settings, in per mille: 0.01‰ to 2.00‰ in equal steps.
+pub fn paper_epsilons_permille() -> Vec<f64> {
+    (0..50)
+        .map(|k| 0.01 + k as f64 * (2.00 - 0.01) / 49.0)
+        .collect()
+}
+
+/// Blocks of a preset. `runs` is the number of runs per ε_trans point of the flexible block;
+/// the single-point blocks get 50 × `runs`, so each block has as many runs as the flexible one
+/// (the paper: 50 × 10, and 500 runs of M_old).
+pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
+    let flexible = || Block {
+        name: "flexible".into(),
+        set: vec!["brain.mode=flexible".into()],
+        runs,
+        points: paper_epsilons_permille()
+            .into_iter()
+            .map(|e| Point {
+                label: format!("eps_trans={e:.4}permille"),
+                set: vec![format!(
+                    "brain.translator_mutation.epsilon={:e}",
+                    e / 1000.0
+                )],
+            })
+            .collect(),
+    };
+    let single = |name: &str, mode: &str| Block {
+        name: name.into(),
+        set: vec![format!("brain.mode={mode}")],
+        runs: 50 * runs,
+        points: vec![Point {
+            label: if mode == "fixed" {
+                "eps=5permille".into()
+            } else {
+                "mold".into()
+            },
+            set: vec![],
+        }],
+    };
+    Ok(match name {
+        "flexible" => vec![flexible()],
+        "fixed" => vec![single("fixed", "fixed")],
+        "mold" => vec![single("mold", "mold")],
+        "paper" => vec![flexible(), single("fixed", "fixed"), single("mold", "mold")],
+        _ => bail!("unknown preset `{name}` (expected flexible, fixed, mold or paper)"),
+    })
+}
+
+/// A custom block: the cartesian product of `--vary key=v1,v2,…` lists.
+pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
+    let mut points = vec![Point {
+        label: String::new(),
+        set: vec![],
+    }];
+    for v in varies {
+        let (k, vals) = v
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--vary `{v}`: expected key=value1,value2,…"))?;
+        let vals: Vec<&str> = vals
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        if vals.is_empty() {
+            bail!("--vary `{v}`: no values");
+        }
+        let mut next = Vec::new();
+        for p in &points {
+            for val in &vals {
+                let mut set = p.set.clone();
+                set.push(format!("{}={val}", k.trim()));
+                let sep = if p.label.is_empty() { "" } else { "," };
+                next.push(Point {
+                    label: format!("{}{sep}{}={val}", p.label, k.trim()),
+                    set,
+                });
+            }
+        }
+        points = next;
+    }
+    Ok(Block {
+        name: "grid".into(),
+        set: vec![],
+        runs,
+        points,
+    })
+}
+
+/// One run of a sweep.
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub block: usize,
+    pub point: usize,
+    pub seed: u64,
+    pub dir: PathBuf,
+    pub cfg: RunConfig,
+}
+
+/// A label safe as a folder name.
+fn folder(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "=.-_,".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+impl Sweep {
+    /// Every run, in definition order, with its configuration validated.
+    pub fn jobs(&self, out: &Path) -> Result<Vec<Job>> {
+        let base: RunConfig = toml::from_str(&self.base).context("sweep base configuration")?;
+        let mut jobs = Vec::new();
+        for (bi, b) in self.blocks.iter().enumerate() {
+            for (pi, p) in b.points.iter().enumerate() {
+                for seed in 1..=b.runs {
+                    let mut set = b.set.clone();
+                    set.extend(p.set.iter().cloned());
+                    let cfg = Layers {
+                        set,
+                        seed: Some(seed),
+                        ..Layers::default()
+                    }
+                    .build_on(&base)
+                    .with_context(|| format!("block {}, point {}", b.name, p.label))?;
+                    let dir = out
+                        .join("runs")
+                        .join(folder(&b.name))
+                        .join(folder(if p.label.is_empty() {
+                            "default"
+                        } else {
+                            &p.label
+                        }))
+                        .join(format!("seed-{seed}"));
+                    jobs.push(Job {
+                        block: bi,
+                        point: pi,
+                        seed,
+                        dir,
+                        cfg,
+                    });
+                }
+            }
+        }
+        Ok(jobs)
+    }
+}
+
+/// Runs the sweep into `out` with `jobs` worker threads; returns the summaries in job order.
+pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<Vec<Summary>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let def_path = out.join("sweep.toml");
+    let def = toml::to_string(sweep)?;
+    if def_path.exists() {
+        let old = std::fs::read_to_string(&def_path)?;
+        if old != def {
+            bail!(
+                "{} holds a different sweep (its sweep.toml differs): use another --out, or the same arguments to resume",
+                out.display()
+            );
+        }
+    } else {
+        write_atomic(&def_path, def.as_bytes())?;
+    }
+    let all = sweep.jobs(out)?;
+    let todo: Vec<&Job> = all
+        .iter()
+        .filter(|j| !j.dir.join("summary.json").exists())
+        .collect();
+    if !quiet {
+        eprintln!(
+            "sweep: {} runs, {} done already, {} to run on {jobs} threads → {}",
+            all.len(),
+            all.len() - todo.len(),
+            todo.len(),
+            out.display()
+        );
+    }
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(all.len() - todo.len());
+    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| {
+                loop {
+                    if failure.lock().expect("not poisoned").is_some() {
+                        return;
+                    }
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = todo.get(k) else { return };
+                    match run_to(&job.cfg, &job.dir, true) {
+                        Ok(s) => {
+                            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                            if !quiet {
+                                let b = &sweep.blocks[job.block];
+                                eprintln!(
+                                    "[{n}/{}] {} {} seed {}: {:.3} passings/100 cycles, fitness {:.2} ({:.1} s; {:.0} s elapsed)",
+                                    all.len(),
+                                    b.name,
+                                    b.points[job.point].label,
+                                    job.seed,
+                                    s.gate_passings_per_100_cycles,
+                                    s.mean_fitness,
+                                    s.execution.wall_time_s,
+                                    start.elapsed().as_secs_f64()
+                                );
+                            }
+                        }
+                        Err(e) => {
+                            let e = e.context(format!("run {}", job.dir.display()));
+                            failure.lock().expect("not poisoned").get_or_insert(e);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().expect("not poisoned") {
+        return Err(e);
+    }
+    let summaries = all
+        .iter()
+        .map(|j| Summary::read(&j.dir.join("summary.json")))
+        .collect::<Result<Vec<_>>>()?;
+    write_aggregate(sweep, &all, &summaries, out)?;
+    Ok(summaries)
+}
+
+/// The ε_trans of a run in per mille, as the flexible block labels it.
+fn eps_permille(s: &Summary) -> f64 {
+    s.epsilon_trans * 1000.0
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (m, sd)
+}
+
+/// Writes `aggregate.csv`, `points.csv` and `fig11.svg` from the summaries (job order).
+pub fn write_aggregate(
+    sweep: &Sweep,
+    jobs: &[Job],
+    summaries: &[Summary],
+    out: &Path,
+) -> Result<()> {
+    let mut agg = String::from(
+        "block,point,mode,epsilon_trans_permille,seed,robots,cycles,gate_passings_per_100_cycles,mean_fitness,gate_passing_group,collisions,checksum\n",
+    );
+    for (j, s) in jobs.iter().zip(summaries) {
+        let b = &sweep.blocks[j.block];
+        let _ = writeln!(
+            agg,
+            "{},{},{},{:.4},{},{},{},{:.6},{:.6},{},{},{}",
+            b.name,
+            b.points[j.point].label,
+            s.mode,
+            eps_permille(s),
+            s.seed,
+            s.robots,
+            s.cycles,
+            s.gate_passings_per_100_cycles,
+            s.mean_fitness,
+            s.gate_passing_group,
+            s.collisions,
+            s.checksum
+        );
+    }
+    write_atomic(&out.join("aggregate.csv"), agg.as_bytes())?;
+    let mut pts = String::from(
+        "block,point,mode,epsilon_trans_permille,runs,mean_gate_passings_per_100_cycles,sd_gate_passings,mean_fitness,sd_fitness,share_gate_passing_group\n",
+    );
+    let mut flexible = Vec::new();
+    let mut levels = Vec::new();
+    for (bi, b) in sweep.blocks.iter().enumerate() {
+        let mut block_runs = Vec::new();
+        for (pi, p) in b.points.iter().enumerate() {
+            let runs: Vec<&Summary> = jobs
+                .iter()
+                .zip(summaries)
+                .filter(|(j, _)| j.block == bi && j.point == pi)
+                .map(|(_, s)| s)
+                .collect();
+            let Some(first) = runs.first() else { continue };
+            let (gp, gsd) = mean_sd(
+                &runs
+                    .iter()
+                    .map(|s| s.gate_passings_per_100_cycles)
+                    .collect::<Vec<_>>(),
+            );
+            let (fm, fsd) = mean_sd(&runs.iter().map(|s| s.mean_fitness).collect::<Vec<_>>());
+            let share =
+                runs.iter().filter(|s| s.gate_passing_group).count() as f64 / runs.len() as f64;
+            let _ = writeln!(
+                pts,
+                "{},{},{},{:.4},{},{gp:.6},{gsd:.6},{fm:.6},{fsd:.6},{share:.4}",
+                b.name,
+                p.label,
+                first.mode,
+                eps_permille(first),
+                runs.len()
+            );
+            if b.points.len() > 1 && first.mode == robot_node::Mode::Flexible {
+                flexible.push((eps_permille(first), gp, fm));
+            }
+            block_runs.extend(runs);
+        }
+        if b.points.len() == 1
+            && let Some(first) = block_runs.first()
+        {
+            let (gp, _) = mean_sd(
+                &block_runs
+                    .iter()
+                    .map(|s| s.gate_passings_per_100_cycles)
+                    .collect::<Vec<_>>(),
+            );
+            let (fm, _) = mean_sd(
+                &block_runs
+                    .iter()
+                    .map(|s| s.mean_fitness)
+                    .collect::<Vec<_>>(),
+            );
+            let share = block_runs.iter().filter(|s| s.gate_passing_group).count() as f64
+                / block_runs.len() as f64;
+            levels.push(crate::plot::Level {
+                label: format!(
+                    "{} ({}): {:.0}% of runs in gate-passing groups",
+                    b.name,
+                    first.mode,
+                    share * 100.0
+                ),
+                passings: gp,
+                fitness: fm,
+            });
+        }
+    }
+    write_atomic(&out.join("points.csv"), pts.as_bytes())?;
+    if !flexible.is_empty() || !levels.is_empty() {
+        crate::plot::fig11(&flexible, &levels, &out.join("fig11.svg"))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_epsilons_span_the_papers_range() {
+        let e = paper_epsilons_permille();
+        assert_eq!(e.len(), 50);
+        assert!((e[0] - 0.01).abs() < 1e-12 && (e[49] - 2.00).abs() < 1e-12);
+    }
+
+    #[test]
+    fn presets_and_grids_have_the_right_shape() {
+        let p = preset("paper", 10).unwrap();
+        assert_eq!(
+            p.iter()
+                .map(|b| b.points.len() as u64 * b.runs)
+                .collect::<Vec<_>>(),
+            vec![500, 500, 500]
+        );
+        let g = grid(&["robots=10,20".into(), "brain.t_mut=50,100,200".into()], 2).unwrap();
+        assert_eq!(g.points.len(), 6);
+        assert_eq!(g.points[5].label, "robots=20,brain.t_mut=200");
+        assert!(preset("nope", 1).is_err());
+        assert!(grid(&["robots".into()], 1).is_err());
+    }
+
+    #[test]
+    fn jobs_validate_every_point() {
+        let sweep = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: vec![grid(&["robots=10,0".into()], 1).unwrap()],
+        };
+        let e = sweep.jobs(Path::new("/tmp/x")).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("robots = 0 is out of range"),
+            "{e:#}"
+        );
+    }
+}

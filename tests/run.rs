@@ -1,0 +1,281 @@
+//! `evoswarm run`, `inspect` and `sweep` as separate processes.
+
+use crate::cli::evoswarm;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("evoswarm-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = evoswarm(args, None);
+    assert!(
+        o.status.success(),
+        "evoswarm {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A summary without its `execution` key.
+pub fn run_part(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v.as_object_mut()
+        .expect("object")
+        .remove("execution")
+        .expect("has execution");
+    v
+}
+
+const SHORT: [&str; 8] = [
+    "--set",
+    "cycles=3000",
+    "--set",
+    "brain.t_mut=20",
+    "--set",
+    "brain.t_trans=200",
+    "--set",
+    "brain.t_repr=50",
+];
+
+#[test]
+fn same_seed_gives_identical_summary_and_time_series() {
+    let (a, b, c) = (tmp("a"), tmp("b"), tmp("c"));
+    for d in [&a, &b] {
+        let mut args = vec![
+            "run",
+            "--quiet",
+            "--seed",
+            "5",
+            "--out",
+            d.to_str().unwrap(),
+        ];
+        args.extend(SHORT);
+        ok(&args);
+    }
+    assert_eq!(run_part(&a), run_part(&b));
+    let ts = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert_eq!(ts(&a), ts(&b));
+    assert_eq!(
+        std::fs::read_to_string(a.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        31
+    );
+    for f in [
+        "config.toml",
+        "best.marb",
+        "best.mapt",
+        "best.dot",
+        "trajectory.csv",
+        "trajectory.svg",
+        "trajectory.png",
+        "timeseries.svg",
+    ] {
+        assert!(a.join(f).exists(), "{f} missing");
+    }
+    // The stored configuration repeats the run exactly.
+    ok(&[
+        "run",
+        "--quiet",
+        "--config",
+        a.join("config.toml").to_str().unwrap(),
+        "--out",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(run_part(&a), run_part(&c));
+    // Another seed gives another run.
+    let d = tmp("d");
+    let mut args = vec![
+        "run",
+        "--quiet",
+        "--seed",
+        "6",
+        "--out",
+        d.to_str().unwrap(),
+    ];
+    args.extend(SHORT);
+    ok(&args);
+    assert_ne!(run_part(&a)["checksum"], run_part(&d)["checksum"]);
+}
+
+#[test]
+fn inspect_shows_the_summary_and_redraws() {
+    let a = tmp("inspect");
+    let mut args = vec!["run", "--quiet", "--out", a.to_str().unwrap()];
+    args.extend(SHORT);
+    ok(&args);
+    std::fs::remove_file(a.join("trajectory.svg")).unwrap();
+    let out = ok(&["inspect", a.to_str().unwrap()]);
+    assert!(out.contains("gate passings per 100 cycles:"), "{out}");
+    assert!(
+        out.contains("30 robots, 3000 cycles, seed 1, flexible GPM"),
+        "{out}"
+    );
+    assert!(a.join("trajectory.svg").exists());
+    let o = evoswarm(&["inspect", "/nonexistent"], None);
+    assert!(!o.status.success());
+}
+
+#[test]
+fn bad_configurations_are_rejected_before_the_run_with_the_field() {
+    let cases: [(&[&str], &str); 4] = [
+        (&["--set", "robts=10"], "unknown field `robts`"),
+        (
+            &["--set", "cycles=0"],
+            "cycles = 0 is out of range (allowed: 1..=10^10)",
+        ),
+        (
+            &["--set", "brain.translator_mutation.epsilon=3"],
+            "brain.translator_mutation.epsilon = 3 is out of range (allowed: 0..=1",
+        ),
+        (
+            &["--set", "arena.field.gate_width=5000"],
+            "arena.field.gate_width = 5000 is out of range (allowed: 0..=980 mm)",
+        ),
+    ];
+    for (extra, want) in cases {
+        let out = tmp("bad");
+        let mut args = vec!["run", "--quiet", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = evoswarm(&args, None);
+        assert!(!o.status.success(), "{extra:?} was accepted");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(want), "{extra:?}: {e}");
+        assert!(
+            !out.exists(),
+            "nothing is written for a rejected configuration"
+        );
+    }
+    let f = crate::cli::scratch("bad-config.toml", "[brain]\nt_mutt = 3\n");
+    let o = evoswarm(&["run", "--config", f.to_str().unwrap()], None);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown field `t_mutt`"));
+}
+
+const SWEEP: [&str; 9] = [
+    "sweep",
+    "--quiet",
+    "--vary",
+    "brain.mode=fixed,flexible",
+    "--vary",
+    "robots=10,20",
+    "--runs",
+    "2",
+    "--cycles=2000",
+];
+
+#[test]
+fn sweep_results_do_not_depend_on_jobs() {
+    let (a, b) = (tmp("sweep1"), tmp("sweep2"));
+    let mut one = SWEEP.to_vec();
+    one.extend(["--jobs", "1", "--out", a.to_str().unwrap()]);
+    ok(&one);
+    let mut two = SWEEP.to_vec();
+    two.extend(["--jobs", "2", "--out", b.to_str().unwrap()]);
+    ok(&two);
+    for f in ["aggregate.csv", "points.csv"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let agg = std::fs::read_to_string(a.join("aggregate.csv")).unwrap();
+    assert_eq!(agg.lines().count(), 1 + 8);
+    assert!(a.join("fig11.svg").exists());
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_same_aggregate() {
+    let (whole, cut) = (tmp("whole"), tmp("cut"));
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "sweep",
+            "--quiet",
+            "--vary",
+            "brain.mode=fixed,flexible",
+            "--runs",
+            "4",
+            "--cycles=30000",
+            "--jobs",
+            "1",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect()
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(args(&whole))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Start the same sweep elsewhere and kill it once some, but not all, runs are done.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(args(&cut))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let summaries = |d: &Path| {
+        walk(&d.join("runs"))
+            .into_iter()
+            .filter(|p| p.ends_with("summary.json"))
+            .count()
+    };
+    let start = Instant::now();
+    while summaries(&cut) < 2 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done = summaries(&cut);
+    assert!((2..8).contains(&done), "killed after {done} of 8 runs");
+    assert!(!cut.join("aggregate.csv").exists());
+    let o = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(args(&cut).into_iter().filter(|a| a != "--quiet"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(log.contains(&format!("{done} done already")), "{log}");
+    for f in ["aggregate.csv", "points.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(cut.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A different sweep into the same folder is refused.
+    let mut other = args(&cut);
+    other[5] = "3".into();
+    let o = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(other)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds a different sweep"));
+}
+
+fn walk(d: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir(d) else {
+        return out;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
