@@ -31,6 +31,9 @@ pub trait CommandSet:
 {
     /// All commands in index order; a byte `Y` selects `ALL[Y mod ALL.len()]`.
     const ALL: &'static [Self];
+    /// The first command the standard value generator gives a state created by `nod` alone:
+    /// a harmless default (`Move` for behaviours, `NXT` for translators; see `docs/MODEL.md`).
+    const STANDARD: Self;
     /// The name used by the text form and by the paper.
     fn name(self) -> &'static str;
     /// How many of `(X, Y)` the command reads (0, 1 or 2); the text form prints at least these.
@@ -82,6 +85,7 @@ impl CommandSet for BehaviourCmd {
         BehaviourCmd::Stop,
         BehaviourCmd::Idle,
     ];
+    const STANDARD: Self = BehaviourCmd::Move;
     fn name(self) -> &'static str {
         match self {
             BehaviourCmd::Move => "Move",
@@ -135,6 +139,7 @@ impl CommandSet for TranslatorCmd {
         TranslatorCmd::RV,
         TranslatorCmd::NXT,
     ];
+    const STANDARD: Self = TranslatorCmd::NXT;
     fn name(self) -> &'static str {
         match self {
             TranslatorCmd::Nod => "nod",

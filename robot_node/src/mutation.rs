@@ -425,6 +425,27 @@ mod tests {
         assert_eq!(&t, universal());
     }
 
+    /// Regression: with `nod` as the first standard translator command, a translator whose
+    /// states all came from `nod` (initial operation `nod(h99)`, no transitions) decoded every
+    /// gene, its own included, into another such translator: a self-reproducing degenerate
+    /// fixpoint that never emits `edg`, so behaviours lost all transitions (run seed 1, 300,000
+    /// cycles, flexible GPM: mean transitions 0 from cycle 60,000 on). With `NXT` as the standard
+    /// translator command such translators emit nothing, the fixpoint ends in the empty
+    /// translator, and the mutation is undone.
+    #[test]
+    fn nod_only_translators_are_not_a_fixpoint() {
+        use crate::script::{Instr, Interpreter, ScriptCmd};
+        let nods: Vec<Instr> = [7u8, 3, 200]
+            .iter()
+            .map(|&x| Instr::new(ScriptCmd::Nod, x, 0))
+            .collect();
+        let t: Mapt = Interpreter::run(&nods);
+        assert_eq!(t.op(7).unwrap().cmd, crate::automaton::TranslatorCmd::NXT);
+        assert!(crate::translate::script(initial_translator_gene(), &t).is_empty());
+        let (fix, _, _) = retranslate_fixpoint(&[9, 1, 2, 9, 5, 6], &t, 100);
+        assert!(fix.is_empty());
+    }
+
     proptest! {
         #[test]
         fn mutation_keeps_bytes_in_range_and_changes_length_by_at_most_one(

@@ -134,10 +134,11 @@ fn step(counter: &mut u16, offset: u32, stride: u32, n: u32) -> u32 {
 }
 
 impl StandardValues {
-    /// Commands, starting with the first (`Move` / `nod`), stride 2.
+    /// Commands, starting with [`CommandSet::STANDARD`] (`Move` / `NXT`), stride 2:
+    /// `Move, TurnRight, Idle, TurnLeft, Stop` and `NXT, cmd, add, TC, edg, RV, nod, par, TH, TO, RC`.
     pub fn command<C: CommandSet>(&mut self) -> C {
         let n = C::ALL.len() as u32;
-        C::ALL[step(&mut self.command, 0, 2, n) as usize]
+        C::ALL[step(&mut self.command, C::STANDARD.index() as u32, 2, n) as usize]
     }
     /// Parameters `0..=255`: 4, 41, 78, … (stride 37).
     pub fn parameter(&mut self) -> u8 {
