@@ -21,5 +21,6 @@ pub mod progress;
 pub mod record;
 pub mod run_cmd;
 pub mod runner;
+pub mod stats;
 pub mod sweep;
 pub mod world_cmd;

@@ -93,6 +93,16 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Compare two selections of runs from sweep aggregates (Welch CI, Mann–Whitney U, effect sizes).
+    Compare {
+        /// FILE[:BLOCK[:EPS_LO-EPS_HI]], e.g. sweeps/paper/aggregate.csv:flexible:0.42-1.15
+        a: evoswarm::stats::Selection,
+        /// The second selection, e.g. sweeps/paper/aggregate.csv:fixed
+        b: evoswarm::stats::Selection,
+        /// The column to compare.
+        #[arg(long, default_value = "gate_passings_per_100_cycles")]
+        metric: String,
+    },
     /// Show an earlier run's summary and draw its pictures again.
     Inspect {
         /// A results folder written by `evoswarm run`.
@@ -184,6 +194,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             evoswarm::run_cmd::run_cmd(&cfg.layers()?, out.as_deref(), quiet)
         }
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
+        Command::Compare { a, b, metric } => evoswarm::stats::compare_cmd(&a, &b, &metric),
         Command::Sweep {
             cfg,
             preset,

@@ -1,0 +1,310 @@
+//! Two-sample statistics for comparing blocks of runs: Welch's confidence interval for the
+//! difference of means, the Mann–Whitney U test (normal approximation with tie and continuity
+//! corrections, as SciPy's `method="asymptotic"`), its rank-biserial effect size, and the
+//! Hodges–Lehmann shift. Distribution functions come from `statrs`.
+
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+
+/// The comparison of two samples `a` and `b`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    pub n_a: usize,
+    pub n_b: usize,
+    pub mean_a: f64,
+    pub mean_b: f64,
+    pub median_a: f64,
+    pub median_b: f64,
+    /// mean(a) − mean(b) and its 95% Welch confidence interval.
+    pub diff: f64,
+    pub ci95: (f64, f64),
+    /// Welch's t-test, two-sided.
+    pub welch_t: f64,
+    pub welch_p: f64,
+    /// Mann–Whitney U of `a` (number of pairs with a > b, ties counting one half).
+    pub u: f64,
+    pub z: f64,
+    /// Two-sided p-value of the Mann–Whitney test.
+    pub p: f64,
+    /// Rank-biserial correlation `2U/(n_a n_b) − 1`: +1 when every a exceeds every b.
+    pub rank_biserial: f64,
+    /// Probability that a run of `a` beats a run of `b` (ties half): `U/(n_a n_b)`.
+    pub prob_superiority: f64,
+    /// Hodges–Lehmann estimate of the shift a − b (median of pairwise differences).
+    pub hodges_lehmann: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+fn mean_var(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, var)
+}
+
+/// Compares two samples (each needs at least two values).
+pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
+    assert!(
+        a.len() >= 2 && b.len() >= 2,
+        "each sample needs at least two values"
+    );
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    let (ma, va) = mean_var(a);
+    let (mb, vb) = mean_var(b);
+    // Welch.
+    let se2 = va / na + vb / nb;
+    let se = se2.sqrt();
+    let df = se2 * se2 / ((va / na).powi(2) / (na - 1.0) + (vb / nb).powi(2) / (nb - 1.0));
+    let (welch_t, welch_p, half) = if se > 0.0 && df.is_finite() {
+        let t = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+        let tt = (ma - mb) / se;
+        (tt, 2.0 * (1.0 - t.cdf(tt.abs())), t.inverse_cdf(0.975) * se)
+    } else {
+        (f64::NAN, f64::NAN, 0.0)
+    };
+    // Mann–Whitney: ranks of the pooled sample, average ranks for ties.
+    let mut pooled: Vec<(f64, bool)> = a
+        .iter()
+        .map(|&x| (x, true))
+        .chain(b.iter().map(|&x| (x, false)))
+        .collect();
+    pooled.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let n = pooled.len();
+    let mut rank_sum_a = 0.0;
+    let mut tie_term = 0.0;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && pooled[j + 1].0 == pooled[i].0 {
+            j += 1;
+        }
+        let avg = (i + j) as f64 / 2.0 + 1.0;
+        let t = (j - i + 1) as f64;
+        tie_term += t * t * t - t;
+        for p in &pooled[i..=j] {
+            if p.1 {
+                rank_sum_a += avg;
+            }
+        }
+        i = j + 1;
+    }
+    let u = rank_sum_a - na * (na + 1.0) / 2.0;
+    let mu = na * nb / 2.0;
+    let nn = na + nb;
+    let sigma = (na * nb / 12.0 * ((nn + 1.0) - tie_term / (nn * (nn - 1.0)))).sqrt();
+    let (z, p) = if sigma > 0.0 {
+        // Continuity correction towards the mean, as SciPy does: z = (|U − μ| − ½)/σ.
+        let d = u - mu;
+        let za = (d.abs() - 0.5) / sigma;
+        let normal = Normal::new(0.0, 1.0).expect("standard normal");
+        let z = if d < 0.0 { -za.max(0.0) } else { za.max(0.0) };
+        (z, (2.0 * (1.0 - normal.cdf(za))).min(1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let mut diffs: Vec<f64> = a
+        .iter()
+        .flat_map(|&x| b.iter().map(move |&y| x - y))
+        .collect();
+    Comparison {
+        n_a: a.len(),
+        n_b: b.len(),
+        mean_a: ma,
+        mean_b: mb,
+        median_a: median(&mut a.to_vec()),
+        median_b: median(&mut b.to_vec()),
+        diff: ma - mb,
+        ci95: (ma - mb - half, ma - mb + half),
+        welch_t,
+        welch_p,
+        u,
+        z,
+        p,
+        rank_biserial: 2.0 * u / (na * nb) - 1.0,
+        prob_superiority: u / (na * nb),
+        hodges_lehmann: median(&mut diffs),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_scipy() {
+        // scipy.stats.mannwhitneyu(a, b, method="asymptotic", use_continuity=True):
+        //   U = 72.0, p = 0.03019507777167903
+        // scipy.stats.ttest_ind(a, b, equal_var=False): t = 2.519905832268192,
+        //   p = 0.022196652768535673, 95% CI (0.016504442501099323, 0.18749555749890062)
+        let a = [0.80, 0.83, 0.75, 0.91, 0.62, 0.88, 0.79, 0.79, 0.95, 0.70];
+        let b = [0.71, 0.66, 0.79, 0.58, 0.74, 0.69, 0.81, 0.60, 0.72];
+        let c = compare(&a, &b);
+        assert_eq!(c.u, 72.0);
+        assert!((c.p - 0.030_195_077_771_679_03).abs() < 1e-9, "p = {}", c.p);
+        assert!((c.welch_t - 2.519_905_832_268_192).abs() < 1e-9);
+        assert!(
+            (c.welch_p - 0.022_196_652_768_535_673).abs() < 1e-7,
+            "{}",
+            c.welch_p
+        );
+        assert!((c.ci95.0 - 0.016_504_442_501_099_323).abs() < 1e-7);
+        assert!((c.ci95.1 - 0.187_495_557_498_900_62).abs() < 1e-7);
+        assert!((c.rank_biserial - (2.0 * 72.0 / 90.0 - 1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn identical_samples_are_not_different() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        let c = compare(&a, &a);
+        assert_eq!(c.u, 8.0);
+        assert!(c.p > 0.99);
+        assert_eq!(c.hodges_lehmann, 0.0);
+    }
+}
+
+/// A selection of runs from an aggregate CSV: `FILE[:BLOCK[:EPS_LO-EPS_HI]]` (ε_trans in ‰,
+/// inclusive).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Selection {
+    pub file: std::path::PathBuf,
+    pub block: Option<String>,
+    pub eps: Option<(f64, f64)>,
+}
+
+impl std::str::FromStr for Selection {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let mut parts = s.splitn(3, ':');
+        let file = parts.next().unwrap_or_default().into();
+        let block = parts.next().filter(|b| !b.is_empty()).map(str::to_string);
+        let eps = match parts.next() {
+            None => None,
+            Some(r) => {
+                let (lo, hi) = r.split_once('-').ok_or_else(|| {
+                    format!("`{r}`: expected an ε_trans range LO-HI in per mille")
+                })?;
+                let p = |x: &str| {
+                    x.trim()
+                        .parse::<f64>()
+                        .map_err(|_| format!("`{x}` is not a number"))
+                };
+                Some((p(lo)?, p(hi)?))
+            }
+        };
+        Ok(Selection { file, block, eps })
+    }
+}
+
+/// The runs of an aggregate CSV that a selection picks: (metric value, in the gate group).
+pub fn select(sel: &Selection, metric: &str) -> anyhow::Result<Vec<(f64, bool)>> {
+    use anyhow::{Context, anyhow};
+    let text = std::fs::read_to_string(&sel.file)
+        .with_context(|| format!("reading {}", sel.file.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            anyhow!(
+                "{} has no column `{name}` (columns: {})",
+                sel.file.display(),
+                header.join(", ")
+            )
+        })
+    };
+    let (cb, ce, cm, cg) = (
+        col("block")?,
+        col("epsilon_trans_permille")?,
+        col(metric)?,
+        col("gate_passing_group")?,
+    );
+    let mut out = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let c: Vec<&str> = line.split(',').collect();
+        let bad = || anyhow!("{}:{}: malformed row", sel.file.display(), k + 2);
+        if c.len() != header.len() {
+            return Err(bad());
+        }
+        if sel.block.as_deref().is_some_and(|b| b != c[cb]) {
+            continue;
+        }
+        let eps: f64 = c[ce].parse().map_err(|_| bad())?;
+        if let Some((lo, hi)) = sel.eps
+            && !(lo - 1e-9..=hi + 1e-9).contains(&eps)
+        {
+            continue;
+        }
+        out.push((c[cm].parse().map_err(|_| bad())?, c[cg] == "true"));
+    }
+    if out.len() < 2 {
+        return Err(anyhow!(
+            "{} selects {} runs; at least two are needed",
+            sel.file.display(),
+            out.len()
+        ));
+    }
+    Ok(out)
+}
+
+/// `evoswarm compare`: prints the comparison of two selections.
+pub fn compare_cmd(a: &Selection, b: &Selection, metric: &str) -> anyhow::Result<()> {
+    let ra = select(a, metric)?;
+    let rb = select(b, metric)?;
+    let va: Vec<f64> = ra.iter().map(|r| r.0).collect();
+    let vb: Vec<f64> = rb.iter().map(|r| r.0).collect();
+    let c = compare(&va, &vb);
+    let share =
+        |r: &[(f64, bool)]| 100.0 * r.iter().filter(|x| x.1).count() as f64 / r.len() as f64;
+    let name = |s: &Selection| {
+        format!(
+            "{}{}{}",
+            s.file.display(),
+            s.block
+                .as_ref()
+                .map(|b| format!(" block {b}"))
+                .unwrap_or_default(),
+            s.eps
+                .map(|(l, h)| format!(" eps_trans {l}..{h} permille"))
+                .unwrap_or_default()
+        )
+    };
+    println!("metric: {metric}");
+    println!(
+        "A: {} — {} runs, mean {:.4}, median {:.4}, {:.1}% in the gate-passing groups",
+        name(a),
+        c.n_a,
+        c.mean_a,
+        c.median_a,
+        share(&ra)
+    );
+    println!(
+        "B: {} — {} runs, mean {:.4}, median {:.4}, {:.1}% in the gate-passing groups",
+        name(b),
+        c.n_b,
+        c.mean_b,
+        c.median_b,
+        share(&rb)
+    );
+    println!(
+        "mean(A) − mean(B) = {:.4}, 95% CI [{:.4}, {:.4}] (Welch t = {:.3}, p = {:.4})",
+        c.diff, c.ci95.0, c.ci95.1, c.welch_t, c.welch_p
+    );
+    println!(
+        "Mann–Whitney U = {:.1}, z = {:.3}, two-sided p = {:.4}",
+        c.u, c.z, c.p
+    );
+    println!(
+        "effect size: rank-biserial r = {:.3}, P(A > B) = {:.3}, Hodges–Lehmann shift = {:.4}",
+        c.rank_biserial, c.prob_superiority, c.hodges_lehmann
+    );
+    Ok(())
+}
