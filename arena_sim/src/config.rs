@@ -54,6 +54,17 @@ impl FieldConfig {
     }
 }
 
+/// What a crash does to the heading (Sec. 1: "turning it by a random angle").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum CrashHeading {
+    /// A uniformly random new heading (the paper).
+    #[default]
+    Random,
+    /// The heading before the crash is kept (a variant for testing the model's sensitivity).
+    Keep,
+}
+
 /// The robot and its world model (Jasmine IIIp, Sec. 1; DESIGN.md items 2, 10, 11).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -71,6 +82,8 @@ pub struct ArenaConfig {
     pub crash_radius: f64,
     /// Random places tried before a crashed robot stays where it was.
     pub crash_tries: u32,
+    /// The heading a crashed robot is put back with.
+    pub crash_heading: CrashHeading,
     /// Number of nearest robots reported on reproduction cycles (paper: 7).
     pub neighbours: usize,
 }
@@ -85,6 +98,7 @@ impl Default for ArenaConfig {
             max_turn: 10.0,
             crash_radius: 4.0,
             crash_tries: 100,
+            crash_heading: CrashHeading::Random,
             neighbours: 7,
         }
     }

@@ -13,5 +13,5 @@ pub mod geometry;
 pub mod sensors;
 pub mod world;
 
-pub use config::{ArenaConfig, FieldConfig};
+pub use config::{ArenaConfig, CrashHeading, FieldConfig};
 pub use world::{ALL_SENSORS, Action, Body, Command, Pose, Report, SceneError, World, arena_rng};

@@ -650,15 +650,21 @@ impl World {
         &self.reports
     }
 
-    /// A random free pose within `crash_radius` of `old` with a random heading, else `old`.
+    /// A random free pose within `crash_radius` of `old` with a random heading (or the old one,
+    /// `crash_heading = keep`), else `old`. The same draws are made either way.
     fn relocate(&mut self, i: usize, old: Pose) -> Pose {
         for _ in 0..self.cfg.crash_tries {
             let r = self.cfg.crash_radius * self.rng.random::<f64>().sqrt();
             let u = Vec2::from_angle(self.rng.random::<f64>() * 360.0);
+            let turn = self.rng.random::<f64>() * 360.0;
+            let heading = match self.cfg.crash_heading {
+                crate::config::CrashHeading::Random => turn,
+                crate::config::CrashHeading::Keep => old.heading,
+            };
             let pose = Pose {
                 x: old.x + u.x * r,
                 y: old.y + u.y * r,
-                heading: self.rng.random::<f64>() * 360.0,
+                heading,
             };
             if self.is_free(i, &pose) {
                 return pose;

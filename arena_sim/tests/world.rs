@@ -392,3 +392,21 @@ fn same_seed_same_world_after_10000_cycles() {
         "collisions happened"
     );
 }
+
+#[test]
+fn crash_heading_keep_keeps_the_heading() {
+    let cfg = ArenaConfig {
+        crash_heading: CrashHeading::Keep,
+        ..open_field()
+    };
+    let mut w = world(&cfg, &[pose(5000.0 - 15.0, 2500.0, 0.0)]);
+    let mut crashes = 0;
+    for _ in 0..20 {
+        crashes += w.step(&[Action::new(Command::Move, 4)])[0].collided as u64;
+        assert_eq!(w.pose(0).heading, 0.0, "the heading survives every crash");
+    }
+    // Still facing the wall after each crash, it keeps crashing (a relocation up to 4 mm back
+    // can spare the next push).
+    assert!(crashes >= 10, "{crashes} crashes");
+    assert_eq!(w.bodies()[0].collisions, crashes);
+}
