@@ -71,7 +71,8 @@ enum Command {
         #[command(flatten)]
         cfg: ConfigArgs,
         /// The paper's blocks: flexible (50 eps_trans values from 0.01 to 2.00 permille), fixed
-        /// (M at eps = 5 permille), mold (the M_old stand-in), or paper (all three).
+        /// (M at eps = 5 permille), mold (the M_old stand-in), paper (all three), or question
+        /// (the 18 eps_trans values within 0.42..1.15 permille against fixed, as many runs each).
         #[arg(long)]
         preset: Option<String>,
         /// A custom grid axis KEY=V1,V2,... (repeatable; the grid is their product).

@@ -94,12 +94,26 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
             set: vec![],
         }],
     };
+    // The paper's settings inside the range it singles out (0.42‰..1.15‰: flexible beats fixed
+    // "in all but one case"), against the fixed GPM with as many runs.
+    let question = || {
+        let mut f = flexible();
+        f.name = "flexible-range".into();
+        f.points.retain(|p| {
+            let e: f64 = p.label["eps_trans=".len()..p.label.len() - "permille".len()].parse().expect("own label");
+            (0.42..=1.15).contains(&e)
+        });
+        let mut fixed = single("fixed", "fixed");
+        fixed.runs = runs * f.points.len() as u64;
+        vec![f, fixed]
+    };
     Ok(match name {
+        "question" => question(),
         "flexible" => vec![flexible()],
         "fixed" => vec![single("fixed", "fixed")],
         "mold" => vec![single("mold", "mold")],
         "paper" => vec![flexible(), single("fixed", "fixed"), single("mold", "mold")],
-        _ => bail!("unknown preset `{name}` (expected flexible, fixed, mold or paper)"),
+        _ => bail!("unknown preset `{name}` (expected flexible, fixed, mold, paper or question)"),
     })
 }
 
@@ -433,6 +447,9 @@ mod tests {
                 .collect::<Vec<_>>(),
             vec![500, 500, 500]
         );
+        let q = preset("question", 50).unwrap();
+        assert_eq!(q[0].points.len(), 18, "the paper's settings in 0.42..1.15 permille");
+        assert_eq!((q[0].runs * 18, q[1].runs), (900, 900));
         let g = grid(&["robots=10,20".into(), "brain.t_mut=50,100,200".into()], 2).unwrap();
         assert_eq!(g.points.len(), 6);
         assert_eq!(g.points[5].label, "robots=20,brain.t_mut=200");
