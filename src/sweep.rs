@@ -100,7 +100,9 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         let mut f = flexible();
         f.name = "flexible-range".into();
         f.points.retain(|p| {
-            let e: f64 = p.label["eps_trans=".len()..p.label.len() - "permille".len()].parse().expect("own label");
+            let e: f64 = p.label["eps_trans=".len()..p.label.len() - "permille".len()]
+                .parse()
+                .expect("own label");
             (0.42..=1.15).contains(&e)
         });
         let mut fixed = single("fixed", "fixed");
@@ -448,7 +450,11 @@ mod tests {
             vec![500, 500, 500]
         );
         let q = preset("question", 50).unwrap();
-        assert_eq!(q[0].points.len(), 18, "the paper's settings in 0.42..1.15 permille");
+        assert_eq!(
+            q[0].points.len(),
+            18,
+            "the paper's settings in 0.42..1.15 permille"
+        );
         assert_eq!((q[0].runs * 18, q[1].runs), (900, 900));
         let g = grid(&["robots=10,20".into(), "brain.t_mut=50,100,200".into()], 2).unwrap();
         assert_eq!(g.points.len(), 6);

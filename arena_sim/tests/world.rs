@@ -410,3 +410,25 @@ fn crash_heading_keep_keeps_the_heading() {
     assert!(crashes >= 10, "{crashes} crashes");
     assert_eq!(w.bodies()[0].collisions, crashes);
 }
+
+#[test]
+fn every_sensor_sees_a_robot_straight_ahead() {
+    // Robot 1's near side 50 mm from robot 0's centre, along sensor k's axis: A = 2, B = 1
+    // gives ⌊255·51^((13 − 100)/150)⌋ = 26 (and 50 for sensor 1, B = 0.75, when k = 2).
+    for k in 2..=7usize {
+        let dir = ((k - 2) as f64 * 60.0).to_radians();
+        let (x, y) = (2500.0 + 63.0 * dir.cos(), 2500.0 + 63.0 * dir.sin());
+        let heading = ((k - 2) as f64) * 60.0;
+        let w = world(
+            &open_field(),
+            &[pose(2500.0, 2500.0, 0.0), pose(x, y, heading)],
+        );
+        let ir = w.reports()[0].ir;
+        assert_eq!(ir[k - 1], 26, "sensor {k}: {ir:?}");
+        assert_eq!(
+            ir[0],
+            if k == 2 { 50 } else { 0 },
+            "sensor 1 with the robot at sensor {k}"
+        );
+    }
+}
