@@ -1,1 +1,229 @@
-//! serde mirrors of the evoswarm_msgs ROS 2 interface package.
+//! serde mirrors of the ROS 2 interface package `evoswarm_msgs` kept beside this crate
+//! (`package.xml`, `CMakeLists.txt`, `msg/*.msg`), so that real ROS 2 tools (`ros2 topic echo`,
+//! rviz2, Foxglove) can decode the swarm's topics.
+//!
+//! As in ros2-client, each struct must have the layout of its `.msg` definition, field for
+//! field, in CDR order. The test `mirrors_match_msg_files` parses the `.msg` files and fails on
+//! any difference in field names, order or types, and on any difference in constants.
+//!
+//! The ROS type names that DDS carries are `evoswarm_msgs::msg::dds_::<Name>_` ([`dds_type_name`]).
+
+use serde::{Deserialize, Serialize};
+
+/// The ROS 2 package name.
+pub const PACKAGE: &str = "evoswarm_msgs";
+
+/// The DDS type name of message `name` of this package, as rosidl generates it.
+pub fn dds_type_name(name: &str) -> String {
+    format!("{PACKAGE}::msg::dds_::{name}_")
+}
+
+/// Mirror of `builtin_interfaces/Time`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The simulated time of `cycle` with a cycle period of `period_ns` nanoseconds.
+    pub fn of_cycle(cycle: u64, period_ns: u64) -> Time {
+        let ns = cycle.saturating_mul(period_ns);
+        Time {
+            sec: (ns / 1_000_000_000).min(i32::MAX as u64) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+/// Mirror of `msg/Perception.msg`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Perception {
+    pub stamp: Time,
+    pub cycle: u64,
+    pub ir: [u8; 7],
+    pub collisions: u32,
+    pub gate_passings: u32,
+    pub neighbours: Vec<u32>,
+}
+
+/// Mirror of `msg/Operation.msg`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Operation {
+    pub robot: u32,
+    pub cycle: u64,
+    pub command: u8,
+    pub parameter: u8,
+    pub additional: u8,
+}
+
+impl Operation {
+    pub const MOVE: u8 = 0;
+    pub const TURN_LEFT: u8 = 1;
+    pub const TURN_RIGHT: u8 = 2;
+    pub const STOP: u8 = 3;
+    pub const IDLE: u8 = 4;
+    /// The constants of `Operation.msg`, for the drift test.
+    pub const CONSTANTS: [(&'static str, u8); 5] = [
+        ("MOVE", Self::MOVE),
+        ("TURN_LEFT", Self::TURN_LEFT),
+        ("TURN_RIGHT", Self::TURN_RIGHT),
+        ("STOP", Self::STOP),
+        ("IDLE", Self::IDLE),
+    ];
+}
+
+/// Mirror of `msg/GenomeOffer.msg`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GenomeOffer {
+    pub robot: u32,
+    pub epoch: u64,
+    pub fitness: f64,
+    pub behaviour_gene: Vec<u8>,
+    pub translator_gene: Vec<u8>,
+    pub translator: String,
+    pub behaviour: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_reflection::{ContainerFormat, Format, Named, Tracer, TracerConfig};
+    use std::collections::BTreeMap;
+
+    /// A `.msg` file: its fields (type, name) in order and its constants (name, value).
+    fn parse_msg(text: &str) -> (Vec<(String, String)>, Vec<(String, String)>) {
+        let (mut fields, mut consts) = (Vec::new(), Vec::new());
+        for line in text.lines() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let mut words = line.split_whitespace();
+            let ty = words.next().expect("type").to_string();
+            let rest: String = words.collect::<Vec<_>>().join(" ");
+            match rest.split_once('=') {
+                Some((name, value)) => {
+                    consts.push((name.trim().to_string(), value.trim().to_string()))
+                }
+                None => fields.push((
+                    ty,
+                    rest.split_whitespace().next().expect("name").to_string(),
+                )),
+            }
+        }
+        (fields, consts)
+    }
+
+    /// The ROS type of a traced serde format.
+    fn ros_type(f: &Format) -> String {
+        match f {
+            Format::U8 => "uint8".into(),
+            Format::U32 => "uint32".into(),
+            Format::U64 => "uint64".into(),
+            Format::I32 => "int32".into(),
+            Format::F64 => "float64".into(),
+            Format::Bool => "bool".into(),
+            Format::Str => "string".into(),
+            Format::Seq(inner) => format!("{}[]", ros_type(inner)),
+            Format::TupleArray { content, size } => format!("{}[{size}]", ros_type(content)),
+            Format::TypeName(name) if name == "Time" => "builtin_interfaces/Time".into(),
+            other => panic!("no ROS type for {other:?}"),
+        }
+    }
+
+    fn traced() -> BTreeMap<String, ContainerFormat> {
+        let mut tracer = Tracer::new(TracerConfig::default());
+        tracer.trace_simple_type::<Perception>().unwrap();
+        tracer.trace_simple_type::<Operation>().unwrap();
+        tracer.trace_simple_type::<GenomeOffer>().unwrap();
+        tracer.registry().unwrap()
+    }
+
+    fn rust_fields(reg: &BTreeMap<String, ContainerFormat>, name: &str) -> Vec<(String, String)> {
+        match &reg[name] {
+            ContainerFormat::Struct(fields) => fields
+                .iter()
+                .map(|Named { name, value }| (ros_type(value), name.clone()))
+                .collect(),
+            other => panic!("{name} is not a struct: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn mirrors_match_msg_files() {
+        let reg = traced();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("msg");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+            let (fields, consts) = parse_msg(&std::fs::read_to_string(&path).unwrap());
+            assert!(reg.contains_key(&name), "{name}.msg has no Rust mirror");
+            assert_eq!(
+                rust_fields(&reg, &name),
+                fields,
+                "{name}: Rust mirror and {name}.msg differ"
+            );
+            if name == "Operation" {
+                let want: Vec<(String, String)> = Operation::CONSTANTS
+                    .iter()
+                    .map(|(n, v)| (n.to_string(), v.to_string()))
+                    .collect();
+                assert_eq!(consts, want, "Operation constants");
+            } else {
+                assert!(consts.is_empty(), "{name} has constants without mirror");
+            }
+            seen += 1;
+        }
+        assert_eq!(seen, 3);
+        // builtin_interfaces/Time is int32 sec, uint32 nanosec.
+        assert_eq!(
+            rust_fields(&reg, "Time"),
+            vec![
+                ("int32".to_string(), "sec".to_string()),
+                ("uint32".to_string(), "nanosec".to_string())
+            ]
+        );
+        // Every message is in CMakeLists.txt.
+        let cmake = std::fs::read_to_string(dir.parent().unwrap().join("CMakeLists.txt")).unwrap();
+        for n in ["Perception", "Operation", "GenomeOffer"] {
+            assert!(
+                cmake.contains(&format!("\"msg/{n}.msg\"")),
+                "{n} missing in CMakeLists.txt"
+            );
+        }
+    }
+
+    #[test]
+    fn the_parser_sees_a_drift() {
+        let (fields, _) = parse_msg("uint32 robot\nuint64 cycle\nuint8 command\nuint8 parameter\n");
+        assert_ne!(
+            rust_fields(&traced(), "Operation"),
+            fields,
+            "a missing field must be seen"
+        );
+    }
+
+    #[test]
+    fn cycle_times() {
+        assert_eq!(
+            Time::of_cycle(300_000, 11_000_000),
+            Time {
+                sec: 3300,
+                nanosec: 0
+            }
+        );
+        assert_eq!(
+            Time::of_cycle(1, 11_000_000),
+            Time {
+                sec: 0,
+                nanosec: 11_000_000
+            }
+        );
+        assert_eq!(
+            dds_type_name("Perception"),
+            "evoswarm_msgs::msg::dds_::Perception_"
+        );
+    }
+}

@@ -1,0 +1,16 @@
+# Robot -> neighbours at a reproduction epoch: a robot's genome as it offers it for selection.
+# Mirrored by evoswarm_msgs::GenomeOffer.
+
+uint32 robot
+# The reproduction epoch: cycle / reproduction period.
+uint64 epoch
+# The onboard fitness estimate that selection compares.
+float64 fitness
+# The behavioural gene and the translator gene (byte sequences).
+uint8[] behaviour_gene
+uint8[] translator_gene
+# The translator automaton (MAPT) in the text form of docs/MODEL.md: in the flexible GPM it is
+# state, not a function of the translator gene, so it travels with the offer.
+string translator
+# The behaviour automaton (MARB) in the text form.
+string behaviour
