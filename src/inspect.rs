@@ -38,9 +38,12 @@ pub fn draw_pictures(dir: &Path) -> Result<Vec<String>> {
     }
     let dot = dir.join("best.dot");
     if dot.exists() {
+        // Optional: a missing or broken Graphviz costs the SVG, never the run.
         let svg = dir.join("best.svg");
-        if crate::automata_cmd::render_svg(&std::fs::read_to_string(&dot)?, &svg)? {
-            written.push(svg.display().to_string());
+        match crate::automata_cmd::render_svg(&std::fs::read_to_string(&dot)?, &svg) {
+            Ok(true) => written.push(svg.display().to_string()),
+            Ok(false) => {}
+            Err(e) => eprintln!("warning: no {}: {e:#}", svg.display()),
         }
     }
     Ok(written)

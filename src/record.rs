@@ -338,9 +338,10 @@ impl Recorder {
             self.dir.join("best.mapt"),
             robot_node::text::print(best.translator()),
         )?;
-        let dot = robot_node::text::dot(best.behaviour());
-        std::fs::write(self.dir.join("best.dot"), &dot)?;
-        let _ = crate::automata_cmd::render_svg(&dot, &self.dir.join("best.svg"));
+        std::fs::write(
+            self.dir.join("best.dot"),
+            robot_node::text::dot(best.behaviour()),
+        )?;
         // The fittest robots among the tracked ones.
         let mut ids: Vec<usize> = (0..self.tracked).collect();
         ids.sort_by(|&a, &b| {

@@ -279,3 +279,45 @@ fn walk(d: &Path) -> Vec<PathBuf> {
     }
     out
 }
+
+/// Regression: a Graphviz that fails (here a fake `dot` that exits 1, as a half-installed one
+/// did during a sweep) cost the whole run; the SVG is optional and must only be skipped.
+#[test]
+fn a_broken_graphviz_does_not_fail_a_run() {
+    let bin = tmp("fake-dot-bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let dot = bin.join("dot");
+    std::fs::write(
+        &dot,
+        "#!/bin/sh\necho 'Format: \"svg\" not recognized' >&2\nexit 1\n",
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&dot, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = tmp("fake-dot-run");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "cycles=500",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("PATH", path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("warning: no"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.join("summary.json").exists());
+    assert!(!out.join("best.svg").exists());
+}
