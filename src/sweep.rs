@@ -142,7 +142,8 @@ pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
             for val in &vals {
                 let mut set = p.set.clone();
                 set.push(format!("{}={val}", k.trim()));
-                let sep = if p.label.is_empty() { "" } else { "," };
+                // `+` joins the axes: labels go into CSV cells and folder names.
+                let sep = if p.label.is_empty() { "" } else { "+" };
                 next.push(Point {
                     label: format!("{}{sep}{}={val}", p.label, k.trim()),
                     set,
@@ -458,7 +459,7 @@ mod tests {
         assert_eq!((q[0].runs * 18, q[1].runs), (900, 900));
         let g = grid(&["robots=10,20".into(), "brain.t_mut=50,100,200".into()], 2).unwrap();
         assert_eq!(g.points.len(), 6);
-        assert_eq!(g.points[5].label, "robots=20,brain.t_mut=200");
+        assert_eq!(g.points[5].label, "robots=20+brain.t_mut=200");
         assert!(preset("nope", 1).is_err());
         assert!(grid(&["robots".into()], 1).is_err());
     }

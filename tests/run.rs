@@ -188,6 +188,27 @@ fn sweep_results_do_not_depend_on_jobs() {
     }
     let agg = std::fs::read_to_string(a.join("aggregate.csv")).unwrap();
     assert_eq!(agg.lines().count(), 1 + 8);
+    // Regression: labels of two-axis grids held commas and shifted the CSV columns.
+    let columns = agg.lines().next().unwrap().split(',').count();
+    for (f, text) in [
+        ("aggregate.csv", agg.clone()),
+        (
+            "points.csv",
+            std::fs::read_to_string(a.join("points.csv")).unwrap(),
+        ),
+    ] {
+        for line in text.lines() {
+            assert_eq!(
+                line.split(',').count(),
+                if f == "aggregate.csv" { columns } else { 10 },
+                "{f}: {line}"
+            );
+        }
+    }
+    assert!(
+        agg.contains("grid,brain.mode=flexible+robots=20,flexible,"),
+        "{agg}"
+    );
     assert!(a.join("fig11.svg").exists());
 }
 
