@@ -153,28 +153,6 @@ pub fn brain(budget: Duration) {
     );
 }
 
-/// Random actions like an evolving swarm's: mostly forward, some turns, stops and idles.
-pub fn random_actions(rng: &mut ChaCha8Rng, n: usize) -> Vec<arena_sim::Action> {
-    use arena_sim::{Action, Command};
-    const C: [Command; 5] = [
-        Command::Move,
-        Command::TurnLeft,
-        Command::TurnRight,
-        Command::Stop,
-        Command::Idle,
-    ];
-    (0..n)
-        .map(|_| {
-            let c = if rng.random_bool(0.6) {
-                Command::Move
-            } else {
-                C[rng.random_range(0..5)]
-            };
-            Action::new(c, rng.random())
-        })
-        .collect()
-}
-
 pub fn world(budget: Duration) -> anyhow::Result<()> {
     use arena_sim::{ArenaConfig, FieldConfig, World};
     println!("one world step (motion + collisions + all 7 sensors of every robot), paper density:");
@@ -187,7 +165,13 @@ pub fn world(budget: Duration) -> anyhow::Result<()> {
         };
         let mut w = World::random(&cfg, n, 1)?;
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let actions: Vec<Vec<_>> = (0..64).map(|_| random_actions(&mut rng, n)).collect();
+        let actions: Vec<Vec<_>> = (0..64)
+            .map(|_| {
+                (0..n)
+                    .map(|_| arena_sim::Action::random(&mut rng))
+                    .collect()
+            })
+            .collect();
         let mut i = 0;
         let t = time_per_call(budget, || {
             black_box(w.step(&actions[i % actions.len()]));

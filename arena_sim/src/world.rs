@@ -60,6 +60,25 @@ impl Action {
     pub fn new(command: Command, amount: u8) -> Self {
         Action { command, amount }
     }
+
+    /// A random action like an evolving swarm's, for tests and benchmarks: forward with
+    /// probability 0.6 (so that robots meet walls and each other), else any command; a random
+    /// parameter.
+    pub fn random(rng: &mut impl Rng) -> Action {
+        const ALL: [Command; 5] = [
+            Command::Move,
+            Command::TurnLeft,
+            Command::TurnRight,
+            Command::Stop,
+            Command::Idle,
+        ];
+        let command = if rng.random_bool(0.6) {
+            Command::Move
+        } else {
+            ALL[rng.random_range(0..5)]
+        };
+        Action::new(command, rng.random())
+    }
 }
 
 /// Where a robot is: centre in mm, heading in degrees counter-clockwise from +x.

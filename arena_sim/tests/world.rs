@@ -276,24 +276,7 @@ fn neighbours_match_brute_force_on_random_worlds() {
 }
 
 fn random_actions(rng: &mut ChaCha8Rng, n: usize) -> Vec<Action> {
-    const C: [Command; 5] = [
-        Command::Move,
-        Command::TurnLeft,
-        Command::TurnRight,
-        Command::Stop,
-        Command::Idle,
-    ];
-    (0..n)
-        .map(|_| {
-            // Mostly forward, so that robots meet walls and each other.
-            let c = if rng.random_bool(0.6) {
-                Command::Move
-            } else {
-                C[rng.random_range(0..5)]
-            };
-            Action::new(c, rng.random())
-        })
-        .collect()
+    (0..n).map(|_| Action::random(rng)).collect()
 }
 
 fn assert_valid(w: &World) {
