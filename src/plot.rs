@@ -67,7 +67,7 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
     let (_, ghi) = bounds(rows.iter().map(per100));
     let mut g = ChartBuilder::on(&bottom)
         .caption(
-            format!("gate passings per 100 cycles (whole swarm, per {interval} cycles)"),
+            format!("gate passings per 100 cycles, whole swarm (grey: per {interval} cycles)"),
             ("sans-serif", 18),
         )
         .margin(10)
@@ -82,9 +82,22 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
         .map_err(err)?;
     g.draw_series(LineSeries::new(
         rows.iter().map(|r| (r.cycle as f64, per100(r))),
-        &BLACK,
+        &RGBColor(190, 190, 190),
     ))
     .map_err(err)?;
+    // Moving average over 50 rows, so that the trend is readable.
+    let w = 50.min(rows.len()).max(1);
+    let smooth: Vec<(f64, f64)> = rows
+        .windows(w)
+        .map(|win| {
+            let m = win.iter().map(per100).sum::<f64>() / w as f64;
+            (win[w - 1].cycle as f64, m)
+        })
+        .collect();
+    g.draw_series(LineSeries::new(smooth, &BLACK))
+        .map_err(err)?
+        .label(format!("mean over {} cycles", w as u64 * interval))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     g.draw_series(LineSeries::new(
         [
             (0.0, crate::record::GATE_GROUP_THRESHOLD),
