@@ -175,6 +175,7 @@ pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Resul
         }
         let _ = panel;
         c.configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

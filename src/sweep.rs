@@ -185,6 +185,19 @@ fn folder(label: &str) -> String {
 }
 
 impl Sweep {
+    /// Whether the stored definition `text` describes this sweep: the same blocks and the same
+    /// base configuration once parsed (so a newer binary whose configuration gained a field with
+    /// a default still resumes an older sweep).
+    pub fn same_as(&self, text: &str) -> bool {
+        let Ok(old) = toml::from_str::<Sweep>(text) else {
+            return false;
+        };
+        let parse = |t: &str| toml::from_str::<RunConfig>(t).ok();
+        old.blocks == self.blocks
+            && parse(&old.base).is_some()
+            && parse(&old.base) == parse(&self.base)
+    }
+
     /// Every run, in definition order, with its configuration validated.
     pub fn jobs(&self, out: &Path) -> Result<Vec<Job>> {
         let base: RunConfig = toml::from_str(&self.base).context("sweep base configuration")?;
@@ -231,7 +244,7 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<
     let def = toml::to_string(sweep)?;
     if def_path.exists() {
         let old = std::fs::read_to_string(&def_path)?;
-        if old != def {
+        if !sweep.same_as(&old) {
             bail!(
                 "{} holds a different sweep (its sweep.toml differs): use another --out, or the same arguments to resume",
                 out.display()
@@ -413,9 +426,12 @@ pub fn write_aggregate(
                 / block_runs.len() as f64;
             levels.push(crate::plot::Level {
                 label: format!(
-                    "{} ({}): {:.0}% of runs in gate-passing groups",
-                    b.name,
-                    first.mode,
+                    "{}: {:.0}% of runs in gate-passing groups",
+                    match first.mode {
+                        robot_node::Mode::Flexible => "flexible GPM, M",
+                        robot_node::Mode::Fixed => "fixed GPM, M",
+                        robot_node::Mode::Mold => "fixed GPM, M_old stand-in",
+                    },
                     share * 100.0
                 ),
                 passings: gp,
@@ -462,6 +478,23 @@ mod tests {
         assert_eq!(g.points[5].label, "robots=20+brain.t_mut=200");
         assert!(preset("nope", 1).is_err());
         assert!(grid(&["robots".into()], 1).is_err());
+    }
+
+    #[test]
+    fn a_sweep_stored_by_an_older_binary_still_matches() {
+        let sweep = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: preset("fixed", 1).unwrap(),
+        };
+        // An older binary's base lacked a field that now has a default.
+        let mut old = sweep.clone();
+        old.base = old.base.replace("crash_heading = \"random\"\n", "");
+        assert_ne!(old.base, sweep.base);
+        assert!(sweep.same_as(&toml::to_string(&old).unwrap()));
+        let mut other = sweep.clone();
+        other.blocks[0].runs = 2;
+        assert!(!sweep.same_as(&toml::to_string(&other).unwrap()));
+        assert!(!sweep.same_as("not a sweep"));
     }
 
     #[test]
