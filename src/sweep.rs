@@ -44,6 +44,13 @@ pub struct Block {
     pub set: Vec<String>,
     pub runs: u64,
     pub points: Vec<Point>,
+    /// Every run of the block gets its own seed (point `p`, run `s`: seed `p · runs + s`)
+    /// instead of the same seeds `1..=runs` at every point. Shared seeds pair the points run by
+    /// run (common random numbers); distinct seeds make all runs of the block independent, which
+    /// a test that pools points needs (runs that share a seed share the start and the first
+    /// translator epoch, and are correlated).
+    #[serde(default)]
+    pub distinct_seeds: bool,
 }
 
 /// A whole sweep: the base configuration layers and the blocks.
@@ -70,6 +77,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         name: "flexible".into(),
         set: vec!["brain.mode=flexible".into()],
         runs,
+        distinct_seeds: false,
         points: paper_epsilons_permille()
             .into_iter()
             .map(|e| Point {
@@ -85,6 +93,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         name: name.into(),
         set: vec![format!("brain.mode={mode}")],
         runs: 50 * runs,
+        distinct_seeds: false,
         points: vec![Point {
             label: if mode == "fixed" {
                 "eps=5permille".into()
@@ -99,6 +108,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
     let question = || {
         let mut f = flexible();
         f.name = "flexible-range".into();
+        f.distinct_seeds = true;
         f.points.retain(|p| {
             let e: f64 = p.label["eps_trans=".len()..p.label.len() - "permille".len()]
                 .parse()
@@ -157,6 +167,7 @@ pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
         set: vec![],
         runs,
         points,
+        distinct_seeds: false,
     })
 }
 
@@ -204,7 +215,12 @@ impl Sweep {
         let mut jobs = Vec::new();
         for (bi, b) in self.blocks.iter().enumerate() {
             for (pi, p) in b.points.iter().enumerate() {
-                for seed in 1..=b.runs {
+                for s in 1..=b.runs {
+                    let seed = if b.distinct_seeds {
+                        pi as u64 * b.runs + s
+                    } else {
+                        s
+                    };
                     let mut set = b.set.clone();
                     set.extend(p.set.iter().cloned());
                     let cfg = Layers {
@@ -473,6 +489,21 @@ mod tests {
             "the paper's settings in 0.42..1.15 permille"
         );
         assert_eq!((q[0].runs * 18, q[1].runs), (900, 900));
+        // The pooled comparison needs independent runs: every flexible run has its own seed.
+        let jobs = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: q,
+        }
+        .jobs(Path::new("/tmp/q"))
+        .unwrap();
+        let mut seeds: Vec<u64> = jobs
+            .iter()
+            .filter(|j| j.block == 0)
+            .map(|j| j.seed)
+            .collect();
+        seeds.sort();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 900);
         let g = grid(&["robots=10,20".into(), "brain.t_mut=50,100,200".into()], 2).unwrap();
         assert_eq!(g.points.len(), 6);
         assert_eq!(g.points[5].label, "robots=20+brain.t_mut=200");
