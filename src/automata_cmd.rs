@@ -112,10 +112,21 @@ pub fn render_svg(dot_text: &str, svg: &Path) -> Result<bool> {
     Ok(true)
 }
 
-pub fn draw_cmd(file: &Path, kind: Option<Kind>, svg: Option<&PathBuf>) -> Result<()> {
+/// DOT of an automaton file, optionally only its reachable part.
+fn dot_of<S: Space>(file: &Path, reachable: bool) -> Result<String> {
+    let a = load::<S>(file)?;
+    Ok(text::dot(&if reachable { a.reachable() } else { a }))
+}
+
+pub fn draw_cmd(
+    file: &Path,
+    kind: Option<Kind>,
+    svg: Option<&PathBuf>,
+    reachable: bool,
+) -> Result<()> {
     let dot = match Kind::resolve(kind, file) {
-        Kind::Marb => text::dot(&load::<Behaviour>(file)?),
-        Kind::Mapt => text::dot(&load::<Translation>(file)?),
+        Kind::Marb => dot_of::<Behaviour>(file, reachable)?,
+        Kind::Mapt => dot_of::<Translation>(file, reachable)?,
     };
     print!("{dot}");
     let target = svg.cloned().unwrap_or_else(|| file.with_extension("svg"));

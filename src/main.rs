@@ -144,6 +144,9 @@ enum Command {
         /// SVG output path (default: FILE with extension .svg).
         #[arg(long)]
         svg: Option<PathBuf>,
+        /// Only the states reachable from the initial state (the part that can ever run).
+        #[arg(long)]
+        reachable: bool,
     },
     /// Print the 7 sensor values of every robot of a scene (TOML: [[robot]] x, y, heading; optional [field]).
     Sense {
@@ -213,7 +216,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             translator,
         } => automata_cmd::decode_cmd(&gene, kind, translator.as_ref()),
         Command::Trace { file, sensors } => automata_cmd::trace_cmd(&file, &sensors),
-        Command::Draw { file, kind, svg } => automata_cmd::draw_cmd(&file, kind, svg.as_ref()),
+        Command::Draw {
+            file,
+            kind,
+            svg,
+            reachable,
+        } => automata_cmd::draw_cmd(&file, kind, svg.as_ref(), reachable),
         Command::Sense { scene } => world_cmd::sense_cmd(&scene),
         Command::DrawTrajectory { file, robots, out } => {
             world_cmd::draw_trajectory_cmd(&file, robots.as_deref(), out.as_deref())

@@ -492,6 +492,33 @@ impl<S: Space> Automaton<S> {
         self.state(name).map(|s| s.op)
     }
 
+    /// The part of the automaton that can ever run: the states reachable from the initial state
+    /// along transitions (whatever their conditions), with their transitions, in insertion
+    /// order. It behaves exactly like the whole automaton.
+    pub fn reachable(&self) -> Automaton<S> {
+        let Some(q0) = self.initial() else {
+            return Automaton::new();
+        };
+        let mut seen = [false; 256];
+        seen[q0 as usize] = true;
+        let mut todo = vec![q0];
+        while let Some(q) = todo.pop() {
+            for t in &self.state(q).expect("reachable states exist").out {
+                if !seen[t.to as usize] {
+                    seen[t.to as usize] = true;
+                    todo.push(t.to);
+                }
+            }
+        }
+        let states = self
+            .states
+            .iter()
+            .filter(|s| seen[s.name as usize])
+            .cloned()
+            .collect();
+        Automaton::from_states(states).expect("a closed subset of a valid automaton")
+    }
+
     /// The paper name of the sensor with 0-based index `i` (`h1`, `h99`, …).
     pub fn sensor_name(i: u8) -> String {
         format!("h{}", S::SENSOR_FIRST as u16 + i as u16)
@@ -563,6 +590,18 @@ mod tests {
         assert_eq!(a.transition_count(), 1);
         assert!(!a.contains(1));
         assert!(a.state(2).unwrap().out.iter().all(|t| t.to == 2));
+    }
+
+    #[test]
+    fn reachable_keeps_what_can_run() {
+        let mut a = fig5a();
+        a.insert_state(9, Operation::new(BehaviourCmd::Stop, 0, 0));
+        a.insert_transition(9, 1, Condition::always());
+        let r = a.reachable();
+        assert_eq!(r, fig5a(), "state 9 is never entered");
+        let v = [40, 0, 0, 0, 0, 0, 0];
+        assert_eq!(r.next(Some(1), &v), a.next(Some(1), &v));
+        assert!(Marb::new().reachable().is_empty());
     }
 
     #[test]
