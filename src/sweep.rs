@@ -186,7 +186,7 @@ fn folder(label: &str) -> String {
     label
         .chars()
         .map(|c| {
-            if c.is_ascii_alphanumeric() || "=.-_,".contains(c) {
+            if c.is_ascii_alphanumeric() || "=.-_+".contains(c) {
                 c
             } else {
                 '_'
@@ -526,6 +526,15 @@ mod tests {
         other.blocks[0].runs = 2;
         assert!(!sweep.same_as(&toml::to_string(&other).unwrap()));
         assert!(!sweep.same_as("not a sweep"));
+    }
+
+    #[test]
+    fn run_folders_follow_the_labels() {
+        assert_eq!(
+            folder("arena.crash_heading=keep+brain.mode=fixed"),
+            "arena.crash_heading=keep+brain.mode=fixed"
+        );
+        assert_eq!(folder("a b/c,d"), "a_b_c_d");
     }
 
     #[test]
