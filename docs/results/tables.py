@@ -54,12 +54,14 @@ def paper_table():
 
 def variant_table(name, title):
     pts = rows(name)
-    print(f"| {title} | runs | gate passings / 100 cycles (mean ± sd) | mean fitness (mean ± sd) | in gate-passing groups |")
-    print("|---|---|---|---|---|")
+    agg = rows(name.replace("points", "aggregate"))
+    print(f"| {title} | runs | gate passings / 100 cycles (mean ± sd) | mean fitness (mean ± sd) | in gate-passing groups | collisions per robot per 1,000 cycles (median) |")
+    print("|---|---|---|---|---|---|")
     for p in pts:
+        coll = [int(r["collisions"]) * 1000 / (int(r["robots"]) * int(r["cycles"])) for r in agg if r["point"] == p["point"]]
         print(
             f"| {p['point']} | {p['runs']} | {f(float(p['mean_gate_passings_per_100_cycles']), 3)} ± {f(float(p['sd_gate_passings']), 3)}"
-            f" | {f(float(p['mean_fitness']))} ± {f(float(p['sd_fitness']))} | {f(100 * float(p['share_gate_passing_group']), 0)} % |"
+            f" | {f(float(p['mean_fitness']))} ± {f(float(p['sd_fitness']))} | {f(100 * float(p['share_gate_passing_group']), 0)} % | {f(st.median(coll), 1)} |"
         )
 
 
@@ -68,6 +70,7 @@ if __name__ == "__main__":
         ("paper-aggregate.csv", paper_table),
         ("trepr-points.csv", lambda: variant_table("trepr-points.csv", "reproduction period (fixed GPM)")),
         ("crash-points.csv", lambda: variant_table("crash-points.csv", "crash rule × GPM")),
+        ("tfit-points.csv", lambda: variant_table("tfit-points.csv", "snapshot period × GPM")),
     ]:
         if os.path.exists(os.path.join(HERE, name)):
             print(f"## {name}\n")
