@@ -136,9 +136,9 @@ pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Resul
         bounds(points.iter().map(|p| p.0))
     };
     let colors = [RED, MAGENTA, CYAN];
-    for (panel, area, pick, title) in [
-        (0, &top, 1usize, "mean gate passings per 100 cycles"),
-        (1, &bottom, 2usize, "mean fitness"),
+    for (area, pick, title) in [
+        (&top, 1usize, "mean gate passings per 100 cycles"),
+        (&bottom, 2usize, "mean fitness"),
     ] {
         let val = |p: &(f64, f64, f64)| if pick == 1 { p.1 } else { p.2 };
         let lv = |l: &Level| if pick == 1 { l.passings } else { l.fitness };
@@ -173,7 +173,6 @@ pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Resul
                 .label(l.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
         }
-        let _ = panel;
         c.configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.8))

@@ -403,12 +403,11 @@ mod tests {
 
     #[test]
     fn modes_mutate_what_they_should() {
-        let (_, _, bg, tg, s) = trace(5, Mode::Flexible, 30_000);
+        let (_, _, bg, _, s) = trace(5, Mode::Flexible, 30_000);
         assert_eq!(s.behaviour_mutations, 300);
         assert_eq!(s.translator_mutations, 30);
         assert!(!bg.is_empty(), "the behaviour gene grows from empty");
         assert!(s.translator_decodings >= 30);
-        let _ = tg;
         let (_, _, _, tg, s) = trace(5, Mode::Fixed, 30_000);
         assert_eq!(s.translator_mutations, 0);
         assert_eq!(tg, initial_translator_gene());
