@@ -207,10 +207,8 @@ impl Summary {
         let cycles = s.cycle().max(1);
         let per100 = t.passings as f64 * 100.0 / cycles as f64;
         let best = s.best();
-        let n = s.brains().len() as f64;
-        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| {
-            s.brains().iter().map(|b| f(b.stats())).sum::<u64>()
-        };
+        // The swarm's state now: the same aggregation as a time-series row.
+        let now = Row::of(s, (0, 0));
         let gate = per100 > GATE_GROUP_THRESHOLD;
         Summary {
             robots: c.robots,
@@ -230,33 +228,18 @@ impl Summary {
             collisions: t.collisions,
             epochs: t.epochs,
             end: Final {
-                mean_fitness: s.brains().iter().map(|b| b.fitness()).sum::<f64>() / n,
+                mean_fitness: now.mean_fitness,
                 best_robot: best.id(),
                 best_fitness: best.fitness(),
                 best_states: best.behaviour().len(),
                 best_transitions: best.behaviour().transition_count(),
-                mean_states: s
-                    .brains()
-                    .iter()
-                    .map(|b| b.behaviour().len() as f64)
-                    .sum::<f64>()
-                    / n,
-                mean_behaviour_gene: s
-                    .brains()
-                    .iter()
-                    .map(|b| b.behaviour_gene().len() as f64)
-                    .sum::<f64>()
-                    / n,
-                mean_translator_states: s
-                    .brains()
-                    .iter()
-                    .map(|b| b.translator().len() as f64)
-                    .sum::<f64>()
-                    / n,
-                behaviour_changes: sum(&|st| st.behaviour_changes),
-                translator_changes: sum(&|st| st.translator_changes),
-                translator_undone: sum(&|st| st.translator_undone),
-                adoptions: sum(&|st| st.adoptions),
+                mean_states: now.mean_states,
+                mean_behaviour_gene: now.mean_behaviour_gene,
+                mean_translator_states: now.mean_translator_states,
+                behaviour_changes: now.behaviour_changes,
+                translator_changes: now.translator_changes,
+                translator_undone: s.brains().iter().map(|b| b.stats().translator_undone).sum(),
+                adoptions: now.adoptions,
             },
             checksum: s.checksum(),
             execution,
