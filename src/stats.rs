@@ -45,11 +45,24 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// Mean and sample variance (the variance is NaN for fewer than two values).
 fn mean_var(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
     (m, var)
+}
+
+/// Mean and sample standard deviation; (NaN, NaN) for no values, a deviation of 0 for one.
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    match v.len() {
+        0 => (f64::NAN, f64::NAN),
+        1 => (v[0], 0.0),
+        _ => {
+            let (m, var) = mean_var(v);
+            (m, var.sqrt())
+        }
+    }
 }
 
 /// Compares two samples (each needs at least two values).

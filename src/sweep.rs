@@ -20,6 +20,7 @@
 use crate::config::{Layers, RunConfig};
 use crate::record::{Summary, write_atomic};
 use crate::run_cmd::run_to;
+use crate::stats::mean_sd;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -338,21 +339,6 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<
 /// The ε_trans of a run in per mille, as the flexible block labels it.
 fn eps_permille(s: &Summary) -> f64 {
     s.epsilon_trans * 1000.0
-}
-
-/// Mean and sample standard deviation.
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / n;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        0.0
-    };
-    (m, sd)
 }
 
 /// Writes `aggregate.csv`, `points.csv` and `fig11.svg` from the summaries (job order).
