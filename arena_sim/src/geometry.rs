@@ -82,11 +82,6 @@ impl Segment {
         Segment { a, b }
     }
 
-    /// Distance from `p` to the closest point of the segment.
-    pub fn distance(&self, p: Vec2) -> f64 {
-        self.distance2(p).sqrt()
-    }
-
     /// Squared distance from `p` to the closest point of the segment.
     #[inline]
     pub fn distance2(&self, p: Vec2) -> f64 {
@@ -252,13 +247,8 @@ impl Cone {
         }
     }
 
-    /// Distance from the apex to the closest point of `seg` inside the cone (boundary
-    /// included), `None` when no point of the segment is inside.
-    pub fn distance_to(&self, seg: &Segment) -> Option<f64> {
-        self.distance2_to(seg).map(f64::sqrt)
-    }
-
-    /// The square of [`Cone::distance_to`].
+    /// The squared distance from the apex to the closest point of `seg` inside the cone
+    /// (boundary included), `None` when no point of the segment is inside.
     #[inline]
     pub fn distance2_to(&self, seg: &Segment) -> Option<f64> {
         let a = seg.a - self.apex;
@@ -339,16 +329,16 @@ mod tests {
     fn cone_distance() {
         let c = Cone::new(Vec2::new(0.0, 0.0), 0.0, 60.0);
         let wall = Segment::new(Vec2::new(50.0, -100.0), Vec2::new(50.0, 100.0));
-        assert!((c.distance_to(&wall).unwrap() - 50.0).abs() < 1e-9);
+        assert!((c.distance2_to(&wall).unwrap().sqrt() - 50.0).abs() < 1e-9);
         // Cone looking at +60°: the closest point of the wall inside it is on its right ray (30°).
         let c60 = Cone::new(Vec2::new(0.0, 0.0), 60.0, 60.0);
         let want = 50.0 / 30f64.to_radians().cos();
-        assert!((c60.distance_to(&wall).unwrap() - want).abs() < 1e-9);
+        assert!((c60.distance2_to(&wall).unwrap().sqrt() - want).abs() < 1e-9);
         // Behind: nothing.
         let back = Cone::new(Vec2::new(0.0, 0.0), 180.0, 60.0);
-        assert_eq!(back.distance_to(&wall), None);
+        assert_eq!(back.distance2_to(&wall), None);
         // Segment entirely outside to the side.
         let side = Segment::new(Vec2::new(10.0, 40.0), Vec2::new(20.0, 60.0));
-        assert_eq!(c.distance_to(&side), None);
+        assert_eq!(c.distance2_to(&side), None);
     }
 }

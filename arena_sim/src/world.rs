@@ -645,19 +645,18 @@ impl World {
             };
             let mut report = Report::default();
             if let Some((target, sq)) = target {
-                let new = if self.fits(i, &sq) {
-                    target
+                // The body takes the heading's cos and sin from the square that was checked.
+                let (new, sq) = if self.fits(i, &sq) {
+                    (target, sq)
                 } else {
                     report.collided = true;
                     self.bodies[i].collisions += 1;
-                    self.relocate(i, old)
+                    self.relocate(i, old).unwrap_or((old, self.body_square(i)))
                 };
                 report.passed = self.crosses_gate(old, new);
                 let body = &mut self.bodies[i];
                 body.passings += report.passed as u64;
-                if new.heading != body.pose.heading {
-                    (body.sin, body.cos) = new.heading.to_radians().sin_cos();
-                }
+                (body.cos, body.sin) = (sq.cos, sq.sin);
                 body.pose = new;
                 self.grid.moved(i, Vec2::new(new.x, new.y));
             }
@@ -670,8 +669,9 @@ impl World {
     }
 
     /// A random free pose within `crash_radius` of `old` with a random heading (or the old one,
-    /// `crash_heading = keep`), else `old`. The same draws are made either way.
-    fn relocate(&mut self, i: usize, old: Pose) -> Pose {
+    /// `crash_heading = keep`), with its body; `None` when no try was free. The same draws are
+    /// made either way.
+    fn relocate(&mut self, i: usize, old: Pose) -> Option<(Pose, Square)> {
         for _ in 0..self.cfg.crash_tries {
             let r = self.cfg.crash_radius * self.rng.random::<f64>().sqrt();
             let u = Vec2::from_angle(self.rng.random::<f64>() * 360.0);
@@ -685,11 +685,12 @@ impl World {
                 y: old.y + u.y * r,
                 heading,
             };
-            if self.is_free(i, &pose) {
-                return pose;
+            let sq = self.square(&pose);
+            if self.fits(i, &sq) {
+                return Some((pose, sq));
             }
         }
-        old
+        None
     }
 
     fn crosses_gate(&self, a: Pose, b: Pose) -> bool {
