@@ -121,17 +121,25 @@ fn bad_files_name_the_line_and_exit_non_zero() {
         "{}",
         stderr(&o)
     );
+    // A valid automaton with a bad sensor file: the CSV's line is named (the case used to trace
+    // the invalid automaton above, so it passed whatever the CSV check did).
+    let good = scratch("good.marb", FIG5A);
     let s = scratch("bad.csv", "1,2,3,4,5,6,7\n1,2,3\n");
     let o = evoswarm(
         &[
             "trace",
-            f.to_str().unwrap(),
+            good.to_str().unwrap(),
             "--sensors",
             s.to_str().unwrap(),
         ],
         None,
     );
     assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("bad.csv:2: expected 7 sensor values (h1..h7), found 3"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
