@@ -301,10 +301,6 @@ impl Recorder {
         })
     }
 
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// Writes everything that is written at the end; returns the summary.
     pub fn finish(mut self, s: &Swarm, execution: Execution) -> Result<Summary> {
         if let Some(e) = self.error.take() {

@@ -43,7 +43,7 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     }
 }
 
-/// The events of the last cycle and running totals over the run.
+/// Running totals over the run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Totals {
     /// Gate passings over the whole swarm, since the start.
@@ -54,10 +54,6 @@ pub struct Totals {
     pub fitness_sum: f64,
     /// Reproduction epochs so far.
     pub epochs: u64,
-    /// Gate passings in the last cycle.
-    pub last_passings: u32,
-    /// Collisions in the last cycle.
-    pub last_collisions: u32,
 }
 
 /// The arena's action for a behavioural operation.
@@ -139,11 +135,6 @@ impl Swarm {
     pub fn totals(&self) -> &Totals {
         &self.totals
     }
-    /// The actions of the last cycle.
-    pub fn actions(&self) -> &[Action] {
-        &self.actions
-    }
-
     /// Runs one cycle (see the module docs).
     pub fn step(&mut self) {
         let t = self.cycle + 1;
@@ -174,8 +165,6 @@ impl Swarm {
             collisions += r.collided as u32;
         }
         let tot = &mut self.totals;
-        tot.last_passings = passings;
-        tot.last_collisions = collisions;
         tot.passings += passings as u64;
         tot.collisions += collisions as u64;
         tot.fitness_sum +=
