@@ -1,7 +1,7 @@
 //! Progress of a run: a bar on a terminal (cycles, cycles/s, ETA), plain periodic lines
 //! otherwise, nothing with `--quiet`. An [`Observer`], so the loop stays free of I/O.
 
-use crate::runner::{Observer, Swarm};
+use crate::runner::{Observer, SwarmView};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -47,7 +47,7 @@ impl Progress {
 }
 
 impl Observer for Progress {
-    fn cycle(&mut self, s: &Swarm) {
+    fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if !t.is_multiple_of(1000) && t != self.total {
             return;

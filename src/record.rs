@@ -14,7 +14,7 @@
 //! of Sec. 5) when it exceeds 0.8 passings per 100 cycles.
 
 use crate::config::RunConfig;
-use crate::runner::{Observer, Swarm};
+use crate::runner::{Observer, SwarmView};
 use crate::world_cmd::{trajectory_header, trajectory_row};
 use anyhow::{Context, Result};
 use arena_sim::Pose;
@@ -50,31 +50,30 @@ pub struct Row {
 
 impl Row {
     /// The state of the swarm now, with counts since `prev` (the previous row's totals).
-    pub fn of(s: &Swarm, prev: (u64, u64)) -> Row {
-        let n = s.brains().len() as f64;
-        let mean =
-            |f: &dyn Fn(&robot_node::Brain) -> f64| s.brains().iter().map(f).sum::<f64>() / n;
-        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| {
-            s.brains().iter().map(|b| f(b.stats())).sum::<u64>()
+    pub fn of(s: &dyn SwarmView, prev: (u64, u64)) -> Row {
+        let st: Vec<robot_node::Status> = (0..s.config().robots).map(|i| s.status(i)).collect();
+        let n = st.len() as f64;
+        let mean = |f: &dyn Fn(&robot_node::Status) -> usize| {
+            st.iter().map(|x| f(x) as f64).sum::<f64>() / n
         };
+        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| st.iter().map(|x| f(&x.stats)).sum();
         Row {
             cycle: s.cycle(),
             gate_passings: s.totals().passings - prev.0,
             collisions: s.totals().collisions - prev.1,
-            mean_fitness: mean(&|b| b.fitness()),
-            max_fitness: s
-                .brains()
+            mean_fitness: st.iter().map(|x| x.fitness).sum::<f64>() / n,
+            max_fitness: st
                 .iter()
-                .map(|b| b.fitness())
+                .map(|x| x.fitness)
                 .fold(f64::NEG_INFINITY, f64::max),
-            mean_states: mean(&|b| b.behaviour().len() as f64),
-            mean_transitions: mean(&|b| b.behaviour().transition_count() as f64),
-            mean_behaviour_gene: mean(&|b| b.behaviour_gene().len() as f64),
-            mean_translator_gene: mean(&|b| b.translator_gene().len() as f64),
-            mean_translator_states: mean(&|b| b.translator().len() as f64),
-            behaviour_changes: sum(&|st| st.behaviour_changes),
-            translator_changes: sum(&|st| st.translator_changes),
-            adoptions: sum(&|st| st.adoptions),
+            mean_states: mean(&|x| x.states),
+            mean_transitions: mean(&|x| x.transitions),
+            mean_behaviour_gene: mean(&|x| x.behaviour_gene_len),
+            mean_translator_gene: mean(&|x| x.translator_gene_len),
+            mean_translator_states: mean(&|x| x.translator_states),
+            behaviour_changes: sum(&|x| x.behaviour_changes),
+            translator_changes: sum(&|x| x.translator_changes),
+            adoptions: sum(&|x| x.adoptions),
         }
     }
 
@@ -201,12 +200,13 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn of(s: &Swarm, execution: Execution) -> Summary {
+    pub fn of(s: &dyn SwarmView, execution: Execution) -> Summary {
         let c = s.config();
         let t = s.totals();
         let cycles = s.cycle().max(1);
         let per100 = t.passings as f64 * 100.0 / cycles as f64;
-        let best = s.best();
+        let best_id = crate::runner::best(s);
+        let best = s.status(best_id);
         // The swarm's state now: the same aggregation as a time-series row.
         let now = Row::of(s, (0, 0));
         let gate = per100 > GATE_GROUP_THRESHOLD;
@@ -218,7 +218,7 @@ impl Summary {
             epsilon_trans: c.brain.translator_mutation.epsilon,
             gate_passings: t.passings,
             gate_passings_per_100_cycles: per100,
-            mean_fitness: t.fitness_sum / cycles as f64,
+            mean_fitness: crate::runner::mean_fitness(s),
             gate_passing_group: gate,
             group: if gate {
                 "gate passing (groups 2-3)".into()
@@ -229,19 +229,21 @@ impl Summary {
             epochs: t.epochs,
             end: Final {
                 mean_fitness: now.mean_fitness,
-                best_robot: best.id(),
-                best_fitness: best.fitness(),
-                best_states: best.behaviour().len(),
-                best_transitions: best.behaviour().transition_count(),
+                best_robot: best_id as u32,
+                best_fitness: best.fitness,
+                best_states: best.states,
+                best_transitions: best.transitions,
                 mean_states: now.mean_states,
                 mean_behaviour_gene: now.mean_behaviour_gene,
                 mean_translator_states: now.mean_translator_states,
                 behaviour_changes: now.behaviour_changes,
                 translator_changes: now.translator_changes,
-                translator_undone: s.brains().iter().map(|b| b.stats().translator_undone).sum(),
+                translator_undone: (0..c.robots)
+                    .map(|i| s.status(i).stats.translator_undone)
+                    .sum(),
                 adoptions: now.adoptions,
             },
-            checksum: s.checksum(),
+            checksum: crate::runner::checksum(s),
             execution,
         }
     }
@@ -302,33 +304,22 @@ impl Recorder {
     }
 
     /// Writes everything that is written at the end; returns the summary.
-    pub fn finish(mut self, s: &Swarm, execution: Execution) -> Result<Summary> {
+    pub fn finish(mut self, s: &dyn SwarmView, execution: Execution) -> Result<Summary> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
         self.series.flush().context("writing timeseries.csv")?;
         let summary = Summary::of(s, execution);
-        let best = s.best();
-        std::fs::write(
-            self.dir.join("best.marb"),
-            robot_node::text::print(best.behaviour()),
-        )?;
-        std::fs::write(
-            self.dir.join("best.mapt"),
-            robot_node::text::print(best.translator()),
-        )?;
-        std::fs::write(
-            self.dir.join("best.dot"),
-            robot_node::text::dot(best.behaviour()),
-        )?;
+        let best = s.genome(crate::runner::best(s));
+        std::fs::write(self.dir.join("best.marb"), &best.behaviour)?;
+        std::fs::write(self.dir.join("best.mapt"), &best.translator)?;
+        let marb: robot_node::Marb = robot_node::text::parse(&best.behaviour)
+            .context("the best robot's behaviour automaton")?;
+        std::fs::write(self.dir.join("best.dot"), robot_node::text::dot(&marb))?;
         // The fittest robots among the tracked ones.
+        let fitness: Vec<f64> = (0..self.tracked).map(|i| s.status(i).fitness).collect();
         let mut ids: Vec<usize> = (0..self.tracked).collect();
-        ids.sort_by(|&a, &b| {
-            s.brains()[b]
-                .fitness()
-                .total_cmp(&s.brains()[a].fitness())
-                .then(a.cmp(&b))
-        });
+        ids.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
         ids.truncate(s.config().record.trajectory_robots);
         ids.sort();
         let mut csv = trajectory_header(&s.config().arena);
@@ -348,7 +339,7 @@ impl Recorder {
 }
 
 impl Observer for Recorder {
-    fn cycle(&mut self, s: &Swarm) {
+    fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if t.is_multiple_of(self.interval) {
             let row = Row::of(s, self.prev);

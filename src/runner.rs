@@ -19,41 +19,128 @@
 
 use crate::config::RunConfig;
 use arena_sim::{Action, Command, World};
-use robot_node::{BehaviourCmd, BehaviourOp, Brain, GenomeOffer, Perception};
+use robot_node::{BehaviourCmd, BehaviourOp, Brain, GenomeOffer, Perception, Status};
 use std::sync::Arc;
+
+/// What observers (the recorder, progress) read of a swarm, whichever runner holds it: the
+/// embedded [`Swarm`] answers from its brains, the distributed arena node from the status
+/// reports of its robot processes. Recording both through this one view is what makes their
+/// results folders comparable byte for byte.
+pub trait SwarmView {
+    fn config(&self) -> &RunConfig;
+    /// The cycle last completed (0 before the first).
+    fn cycle(&self) -> u64;
+    fn totals(&self) -> &Totals;
+    fn world(&self) -> &World;
+    /// Robot `i`'s status at the end of the last cycle (the last one it reported, for a robot
+    /// process that went silent).
+    fn status(&self, i: usize) -> Status;
+    /// Σ over cycles of robot `i`'s fitness at the end of each cycle.
+    fn fitness_sum(&self, i: usize) -> f64;
+    /// Robot `i`'s genome and automata.
+    fn genome(&self, i: usize) -> GenomeText;
+}
+
+/// A robot's genome with its automata in the text form (`robot_node::text`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GenomeText {
+    pub behaviour_gene: Vec<u8>,
+    pub translator_gene: Vec<u8>,
+    pub behaviour: String,
+    pub translator: String,
+}
+
+impl GenomeText {
+    pub fn of(b: &Brain) -> GenomeText {
+        GenomeText {
+            behaviour_gene: b.behaviour_gene().to_vec(),
+            translator_gene: b.translator_gene().to_vec(),
+            behaviour: robot_node::text::print(b.behaviour()),
+            translator: robot_node::text::print(b.translator()),
+        }
+    }
+}
 
 /// Side effects of a run hang off this trait; `()` observes nothing.
 pub trait Observer {
     /// Called after every cycle, with the swarm in its state at the end of that cycle.
-    fn cycle(&mut self, _swarm: &Swarm) {}
+    fn cycle(&mut self, _swarm: &dyn SwarmView) {}
 }
 
 impl Observer for () {}
 
 impl<T: Observer + ?Sized> Observer for &mut T {
-    fn cycle(&mut self, s: &Swarm) {
+    fn cycle(&mut self, s: &dyn SwarmView) {
         (**self).cycle(s);
     }
 }
 
 impl<A: Observer, B: Observer> Observer for (A, B) {
-    fn cycle(&mut self, s: &Swarm) {
+    fn cycle(&mut self, s: &dyn SwarmView) {
         self.0.cycle(s);
         self.1.cycle(s);
     }
 }
 
-/// Running totals over the run.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// Running totals over the run, as the arena counts them.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Totals {
     /// Gate passings over the whole swarm, since the start.
     pub passings: u64,
     /// Collisions over the whole swarm, since the start.
     pub collisions: u64,
-    /// Σ over cycles of the mean fitness of the swarm (for the run's mean fitness).
-    pub fitness_sum: f64,
     /// Reproduction epochs so far.
     pub epochs: u64,
+}
+
+impl Totals {
+    /// Adds one cycle's reports.
+    pub fn add(&mut self, reports: &[arena_sim::Report]) {
+        for r in reports {
+            self.passings += r.passed as u64;
+            self.collisions += r.collided as u64;
+        }
+    }
+}
+
+/// The run's mean fitness so far: averaged over robots and cycles (DESIGN.md item 14).
+pub fn mean_fitness(s: &dyn SwarmView) -> f64 {
+    let n = s.config().robots;
+    let sum: f64 = (0..n).map(|i| s.fitness_sum(i)).sum();
+    sum / n as f64 / s.cycle().max(1) as f64
+}
+
+/// A checksum of the whole state (poses, counters, fitness, genes, automata): equal states
+/// give equal checksums on every platform (FNV-1a over a fixed byte encoding).
+pub fn checksum(s: &dyn SwarmView) -> String {
+    let mut h = Fnv::default();
+    h.u64(s.cycle());
+    for (i, body) in s.world().bodies().iter().enumerate() {
+        let st = s.status(i);
+        for v in [body.pose.x, body.pose.y, body.pose.heading, st.fitness] {
+            h.u64(v.to_bits());
+        }
+        h.u64(body.collisions);
+        h.u64(body.passings);
+        let g = s.genome(i);
+        h.bytes(&g.behaviour_gene);
+        h.bytes(&g.translator_gene);
+        h.bytes(g.translator.as_bytes());
+        h.bytes(g.behaviour.as_bytes());
+        h.u64(st.state.map_or(0, |s| s as u64 + 1));
+    }
+    format!("{:016x}", h.0)
+}
+
+/// The fittest robot (ties: lower id).
+pub fn best(s: &dyn SwarmView) -> usize {
+    let mut best = 0;
+    for i in 1..s.config().robots {
+        if s.status(i).fitness > s.status(best).fitness {
+            best = i;
+        }
+    }
+    best
 }
 
 /// The arena's action for a behavioural operation.
@@ -87,6 +174,8 @@ pub struct Swarm {
     /// The cycle last completed (0 before the first).
     cycle: u64,
     totals: Totals,
+    /// Per robot, Σ over cycles of its fitness at the end of each cycle.
+    fitness_sums: Vec<f64>,
     /// Compute all seven sensors of every robot, not only those its next transition reads.
     full_sensing: bool,
 }
@@ -108,6 +197,7 @@ impl Swarm {
             offers: Vec::with_capacity(cfg.robots),
             cycle: 0,
             totals: Totals::default(),
+            fitness_sums: vec![0.0; cfg.robots],
             full_sensing: false,
         })
     }
@@ -119,21 +209,8 @@ impl Swarm {
         self.full_sensing = on;
     }
 
-    pub fn config(&self) -> &RunConfig {
-        &self.cfg
-    }
-    pub fn world(&self) -> &World {
-        &self.world
-    }
     pub fn brains(&self) -> &[Brain] {
         &self.brains
-    }
-    /// The cycle last completed.
-    pub fn cycle(&self) -> u64 {
-        self.cycle
-    }
-    pub fn totals(&self) -> &Totals {
-        &self.totals
     }
     /// Runs one cycle (see the module docs).
     pub fn step(&mut self) {
@@ -159,16 +236,10 @@ impl Swarm {
             self.world
                 .step_masked(&self.actions, |i| brains[i].sensors_needed())
         };
-        let (mut passings, mut collisions) = (0u32, 0u32);
-        for r in reports {
-            passings += r.passed as u32;
-            collisions += r.collided as u32;
+        self.totals.add(reports);
+        for (sum, b) in self.fitness_sums.iter_mut().zip(&self.brains) {
+            *sum += b.fitness();
         }
-        let tot = &mut self.totals;
-        tot.passings += passings as u64;
-        tot.collisions += collisions as u64;
-        tot.fitness_sum +=
-            self.brains.iter().map(|b| b.fitness()).sum::<f64>() / self.brains.len() as f64;
         self.cycle = t;
     }
 
@@ -192,35 +263,33 @@ impl Swarm {
         }
     }
 
-    /// The fittest robot (ties: lower id).
-    pub fn best(&self) -> &Brain {
-        let mut best = &self.brains[0];
-        for b in &self.brains[1..] {
-            if b.fitness() > best.fitness() {
-                best = b;
-            }
-        }
-        best
-    }
-
-    /// A checksum of the whole state (poses, counters, fitness, genes, automata): equal states
-    /// give equal checksums on every platform (FNV-1a over a fixed byte encoding).
+    /// See [`checksum`].
     pub fn checksum(&self) -> String {
-        let mut h = Fnv::default();
-        h.u64(self.cycle);
-        for (body, b) in self.world.bodies().iter().zip(&self.brains) {
-            for v in [body.pose.x, body.pose.y, body.pose.heading, b.fitness()] {
-                h.u64(v.to_bits());
-            }
-            h.u64(body.collisions);
-            h.u64(body.passings);
-            h.bytes(b.behaviour_gene());
-            h.bytes(b.translator_gene());
-            h.bytes(robot_node::text::print(b.translator()).as_bytes());
-            h.bytes(robot_node::text::print(b.behaviour()).as_bytes());
-            h.u64(b.state().map_or(0, |s| s as u64 + 1));
-        }
-        format!("{:016x}", h.0)
+        checksum(self)
+    }
+}
+
+impl SwarmView for Swarm {
+    fn config(&self) -> &RunConfig {
+        &self.cfg
+    }
+    fn cycle(&self) -> u64 {
+        self.cycle
+    }
+    fn totals(&self) -> &Totals {
+        &self.totals
+    }
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn status(&self, i: usize) -> Status {
+        self.brains[i].status()
+    }
+    fn fitness_sum(&self, i: usize) -> f64 {
+        self.fitness_sums[i]
+    }
+    fn genome(&self, i: usize) -> GenomeText {
+        GenomeText::of(&self.brains[i])
     }
 }
 

@@ -95,6 +95,25 @@ pub struct BrainStats {
     pub adoptions: u64,
 }
 
+/// What a robot reports of itself for monitoring and recording: plain numbers, cheap to copy
+/// (the genome itself travels in a [`GenomeOffer`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Status {
+    pub fitness: f64,
+    /// States and transitions of the behaviour automaton (MARB).
+    pub states: usize,
+    pub transitions: usize,
+    /// States of the translator automaton (MAPT).
+    pub translator_states: usize,
+    /// Gene lengths in bytes.
+    pub behaviour_gene_len: usize,
+    pub translator_gene_len: usize,
+    /// The current state of the behaviour automaton (`None` before the first transition or for
+    /// the empty automaton).
+    pub state: Option<u8>,
+    pub stats: BrainStats,
+}
+
 /// One robot's onboard state (see the module docs for its cycle).
 #[derive(Clone, Debug)]
 pub struct Brain {
@@ -178,6 +197,20 @@ impl Brain {
     }
     pub fn stats(&self) -> &BrainStats {
         &self.stats
+    }
+
+    /// This robot's [`Status`] now.
+    pub fn status(&self) -> Status {
+        Status {
+            fitness: self.fitness.value,
+            states: self.behaviour.len(),
+            transitions: self.behaviour.transition_count(),
+            translator_states: self.translator.len(),
+            behaviour_gene_len: self.behaviour_gene.len(),
+            translator_gene_len: self.translator_gene.len(),
+            state: self.state,
+            stats: self.stats,
+        }
     }
 
     /// The IR sensors the next [`Brain::act`] may read (bit `k` for sensor `k + 1`); the
