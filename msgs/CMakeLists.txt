@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Perception.msg"
   "msg/Operation.msg"
   "msg/GenomeOffer.msg"
+  "msg/RobotStatus.msg"
   DEPENDENCIES builtin_interfaces
 )
 

@@ -25,6 +25,9 @@ pub struct RecordConfig {
     pub trajectory_robots: usize,
     /// How many final cycles the trajectory picture covers.
     pub trajectory_cycles: u64,
+    /// Also write `trace.csv`: the state checksum after every cycle (to compare two runs
+    /// cycle by cycle; robot processes then report their status every cycle).
+    pub trace: bool,
 }
 
 impl Default for RecordConfig {
@@ -33,6 +36,63 @@ impl Default for RecordConfig {
             interval: 100,
             trajectory_robots: 3,
             trajectory_cycles: 3000,
+            trace: false,
+        }
+    }
+}
+
+/// How the arena node steps the world (`distributed.clock`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockMode {
+    /// Wait for every robot's operation of cycle t (up to `timeout_s`), then step: the run is
+    /// the embedded runner's, cycle by cycle.
+    Lockstep,
+    /// Step every `period_ms` whatever has arrived, as a real robot's world does; late
+    /// operations apply when they arrive.
+    Realtime,
+}
+
+/// Where DDS discovery looks for peers (`distributed.discovery`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Discovery {
+    /// Only 127.0.0.1 (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST): the swarm stays on this host.
+    Localhost,
+    /// Every interface: robots on other hosts of the subnet (a real swarm).
+    Subnet,
+}
+
+/// The distributed swarm: the arena node's clock and the processes' timeouts. The embedded
+/// runner ignores this section; nothing in it changes the model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DistributedConfig {
+    pub clock: ClockMode,
+    /// Realtime clock: the cycle period, ms (the Jasmine IIIp's ~11 ms: 300,000 cycles ≈ 55 min).
+    pub period_ms: f64,
+    /// Lockstep: how long the arena waits for a robot's operation, s; then the robot keeps
+    /// still for that cycle, is reported missing, and the run goes on without waiting for it.
+    pub timeout_s: f64,
+    /// How long a robot waits for its neighbours' genome offers in a reproduction epoch, s.
+    pub offer_timeout_s: f64,
+    /// How long the arena waits at the start for every robot to report ready, s.
+    pub start_timeout_s: f64,
+    /// Cycles between publications of the robots' poses and markers (0: never).
+    pub viz_interval: u64,
+    pub discovery: Discovery,
+}
+
+impl Default for DistributedConfig {
+    fn default() -> Self {
+        DistributedConfig {
+            clock: ClockMode::Lockstep,
+            period_ms: 11.0,
+            timeout_s: 5.0,
+            offer_timeout_s: 2.0,
+            start_timeout_s: 60.0,
+            viz_interval: 10,
+            discovery: Discovery::Localhost,
         }
     }
 }
@@ -50,6 +110,7 @@ pub struct RunConfig {
     pub brain: BrainConfig,
     pub arena: ArenaConfig,
     pub record: RecordConfig,
+    pub distributed: DistributedConfig,
 }
 
 impl Default for RunConfig {
@@ -61,6 +122,7 @@ impl Default for RunConfig {
             brain: BrainConfig::default(),
             arena: ArenaConfig::default(),
             record: RecordConfig::default(),
+            distributed: DistributedConfig::default(),
         }
     }
 }
@@ -104,6 +166,19 @@ impl RunConfig {
             r.trajectory_robots.to_string(),
             "0..=100",
         )?;
+        let d = &self.distributed;
+        let secs = |v: f64, field: &str, lo: f64| {
+            range(
+                v.is_finite() && v >= lo && v <= 3600.0,
+                field,
+                v.to_string(),
+                &format!("{lo}..=3600"),
+            )
+        };
+        secs(d.period_ms, "distributed.period_ms", 0.1)?;
+        secs(d.timeout_s, "distributed.timeout_s", 0.001)?;
+        secs(d.offer_timeout_s, "distributed.offer_timeout_s", 0.0)?;
+        secs(d.start_timeout_s, "distributed.start_timeout_s", 0.1)?;
         Ok(())
     }
 
@@ -115,7 +190,7 @@ impl RunConfig {
 
 /// Parses the value of `--set key=value` as a TOML value (numbers, booleans, strings, arrays);
 /// a bare word that is not valid TOML is taken as a string (`--set brain.mode=fixed`).
-fn parse_value(v: &str) -> toml::Value {
+pub fn parse_value(v: &str) -> toml::Value {
     let doc = format!("v = {v}");
     match toml::from_str::<toml::Table>(&doc) {
         Ok(mut t) => t.remove("v").expect("parsed"),
@@ -160,6 +235,8 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 pub struct Layers {
     /// TOML text of a `--config` file, with its name for messages.
     pub file: Option<(String, String)>,
+    /// ROS parameters (`--params-file`, then `-p key:=value`), dotted keys, applied before `set`.
+    pub params: Vec<(String, toml::Value)>,
     /// `--set key=value` pairs in order.
     pub set: Vec<String>,
     pub seed: Option<u64>,
@@ -180,6 +257,9 @@ impl Layers {
                 toml::from_str(text).with_context(|| format!("config file {name}"))?;
             merge(&mut table, over);
         }
+        for (k, v) in &self.params {
+            set_path(&mut table, k, v.clone()).with_context(|| format!("parameter {k}"))?;
+        }
         for kv in &self.set {
             let (k, v) = kv
                 .split_once('=')
@@ -191,11 +271,12 @@ impl Layers {
             toml::Value::Table(table)
                 .try_into()
                 .map_err(|e: toml::de::Error| {
-                    let what = match (&self.file, self.set.is_empty()) {
+                    let what = match (&self.file, self.set.is_empty() && self.params.is_empty()) {
                         (Some((name, _)), true) => format!("config file {name}"),
                         (Some((name, _)), false) => {
                             format!("config file {name} with --set {}", self.set.join(" "))
                         }
+                        (None, _) if self.set.is_empty() => "parameters".to_string(),
                         (None, _) => format!("--set {}", self.set.join(" ")),
                     };
                     anyhow!("{what}: {}", e.message())

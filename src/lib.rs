@@ -19,6 +19,7 @@ pub mod io;
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod ros;
 pub mod run_cmd;
 pub mod runner;
 pub mod stats;

@@ -46,6 +46,7 @@ impl ConfigArgs {
         };
         Ok(evoswarm::config::Layers {
             file,
+            params: Vec::new(),
             set: self.set.clone(),
             seed: self.seed,
             mode: self.mode,

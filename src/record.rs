@@ -138,6 +138,19 @@ pub struct Execution {
     pub cycles_per_s: f64,
     pub host: String,
     pub version: String,
+    /// Distributed runs: robot processes that had stopped answering by the end.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_robots: Vec<u32>,
+    /// Distributed runs: malformed messages the arena counted and dropped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dropped_messages: u64,
+    /// Distributed runs: seconds until every robot was ready (discovery).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub startup_s: Option<f64>,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Execution {
@@ -150,6 +163,9 @@ impl Execution {
                 .map(|s| s.trim().to_string())
                 .unwrap_or_else(|_| "unknown".into()),
             version: env!("CARGO_PKG_VERSION").to_string(),
+            missing_robots: Vec::new(),
+            dropped_messages: 0,
+            startup_s: None,
         }
     }
 }

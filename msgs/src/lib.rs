@@ -7,6 +7,9 @@
 //! any difference in field names, order or types, and on any difference in constants.
 //!
 //! The ROS type names that DDS carries are `evoswarm_msgs::msg::dds_::<Name>_` ([`dds_type_name`]).
+//!
+//! [`standard`] mirrors the standard ROS 2 messages (Jazzy layout) that the swarm publishes for
+//! ROS tools: `rosgraph_msgs/Clock`, `geometry_msgs/PoseArray`, `visualization_msgs/MarkerArray`.
 
 use serde::{Deserialize, Serialize};
 
@@ -85,6 +88,34 @@ pub struct GenomeOffer {
     pub behaviour: String,
 }
 
+/// Mirror of `msg/RobotStatus.msg`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RobotStatus {
+    pub robot: u32,
+    pub cycle: u64,
+    pub fitness: f64,
+    pub fitness_sum: f64,
+    pub states: u32,
+    pub transitions: u32,
+    pub translator_states: u32,
+    pub state: i16,
+    pub behaviour_mutations: u64,
+    pub behaviour_changes: u64,
+    pub translator_mutations: u64,
+    pub translator_changes: u64,
+    pub translator_undone: u64,
+    pub translator_unstable: u64,
+    pub translator_decodings: u64,
+    pub adoptions: u64,
+    pub dropped_messages: u64,
+    pub behaviour_gene: Vec<u8>,
+    pub translator_gene: Vec<u8>,
+    pub behaviour: String,
+    pub translator: String,
+}
+
+pub mod standard;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,6 +150,9 @@ mod tests {
     fn ros_type(f: &Format) -> String {
         match f {
             Format::U8 => "uint8".into(),
+            Format::I8 => "int8".into(),
+            Format::I16 => "int16".into(),
+            Format::F32 => "float32".into(),
             Format::U32 => "uint32".into(),
             Format::U64 => "uint64".into(),
             Format::I32 => "int32".into(),
@@ -127,7 +161,7 @@ mod tests {
             Format::Str => "string".into(),
             Format::Seq(inner) => format!("{}[]", ros_type(inner)),
             Format::TupleArray { content, size } => format!("{}[{size}]", ros_type(content)),
-            Format::TypeName(name) if name == "Time" => "builtin_interfaces/Time".into(),
+            Format::TypeName(name) => std_type(name).unwrap_or(name).to_string(),
             other => panic!("no ROS type for {other:?}"),
         }
     }
@@ -137,6 +171,16 @@ mod tests {
         tracer.trace_simple_type::<Perception>().unwrap();
         tracer.trace_simple_type::<Operation>().unwrap();
         tracer.trace_simple_type::<GenomeOffer>().unwrap();
+        tracer.trace_simple_type::<RobotStatus>().unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::Clock>()
+            .unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::PoseArray>()
+            .unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::MarkerArray>()
+            .unwrap();
         tracer.registry().unwrap()
     }
 
@@ -176,7 +220,7 @@ mod tests {
             }
             seen += 1;
         }
-        assert_eq!(seen, 3);
+        assert_eq!(seen, 4);
         // builtin_interfaces/Time is int32 sec, uint32 nanosec.
         assert_eq!(
             rust_fields(&reg, "Time"),
@@ -187,12 +231,112 @@ mod tests {
         );
         // Every message is in CMakeLists.txt.
         let cmake = std::fs::read_to_string(dir.parent().unwrap().join("CMakeLists.txt")).unwrap();
-        for n in ["Perception", "Operation", "GenomeOffer"] {
+        for n in ["Perception", "Operation", "GenomeOffer", "RobotStatus"] {
             assert!(
                 cmake.contains(&format!("\"msg/{n}.msg\"")),
                 "{n} missing in CMakeLists.txt"
             );
         }
+    }
+
+    /// The ROS name of a mirrored standard type.
+    fn std_type(rust: &str) -> Option<&'static str> {
+        STANDARD
+            .iter()
+            .find(|(r, _, _)| *r == rust)
+            .map(|(_, ros, _)| *ros)
+    }
+
+    /// The upstream definitions (ROS 2 Jazzy, comments and constants left out) of the standard
+    /// messages mirrored in [`crate::std`], as (Rust name, ROS name, fields).
+    const STANDARD: &[(&str, &str, &str)] = &[
+        (
+            "Time",
+            "builtin_interfaces/Time",
+            "int32 sec\nuint32 nanosec",
+        ),
+        (
+            "Duration",
+            "builtin_interfaces/Duration",
+            "int32 sec\nuint32 nanosec",
+        ),
+        (
+            "Clock",
+            "rosgraph_msgs/Clock",
+            "builtin_interfaces/Time clock",
+        ),
+        (
+            "Header",
+            "std_msgs/Header",
+            "builtin_interfaces/Time stamp\nstring frame_id",
+        ),
+        (
+            "ColorRGBA",
+            "std_msgs/ColorRGBA",
+            "float32 r\nfloat32 g\nfloat32 b\nfloat32 a",
+        ),
+        (
+            "Point",
+            "geometry_msgs/Point",
+            "float64 x\nfloat64 y\nfloat64 z",
+        ),
+        (
+            "Vector3",
+            "geometry_msgs/Vector3",
+            "float64 x\nfloat64 y\nfloat64 z",
+        ),
+        (
+            "Quaternion",
+            "geometry_msgs/Quaternion",
+            "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
+        ),
+        (
+            "Pose",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
+        ),
+        (
+            "PoseArray",
+            "geometry_msgs/PoseArray",
+            "std_msgs/Header header\ngeometry_msgs/Pose[] poses",
+        ),
+        (
+            "CompressedImage",
+            "sensor_msgs/CompressedImage",
+            "std_msgs/Header header\nstring format\nuint8[] data",
+        ),
+        (
+            "UVCoordinate",
+            "visualization_msgs/UVCoordinate",
+            "float32 u\nfloat32 v",
+        ),
+        (
+            "MeshFile",
+            "visualization_msgs/MeshFile",
+            "string filename\nuint8[] data",
+        ),
+        (
+            "Marker",
+            "visualization_msgs/Marker",
+            "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\nvisualization_msgs/UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nvisualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials",
+        ),
+        (
+            "MarkerArray",
+            "visualization_msgs/MarkerArray",
+            "visualization_msgs/Marker[] markers",
+        ),
+    ];
+
+    #[test]
+    fn standard_mirrors_match_the_upstream_definitions() {
+        let reg = traced();
+        for (rust, ros, def) in STANDARD {
+            let (fields, _) = parse_msg(def);
+            assert_eq!(rust_fields(&reg, rust), fields, "{rust} vs {ros}");
+        }
+        assert_eq!(crate::standard::Marker::SPHERE, 2);
+        assert_eq!(crate::standard::Marker::ARROW, 0);
+        assert_eq!(crate::standard::Marker::TEXT_VIEW_FACING, 9);
     }
 
     #[test]

@@ -1,0 +1,34 @@
+# Robot -> arena and any monitor, on <robot namespace>/status: what the robot reports of itself,
+# every record interval, at the last cycle, and (with tracing on) every cycle.
+# Mirrored by evoswarm_msgs::RobotStatus.
+
+uint32 robot
+# The cycle at whose end this status was taken.
+uint64 cycle
+# The onboard fitness estimate.
+float64 fitness
+# The sum over cycles 1..cycle of the fitness at the end of each cycle (the run's mean fitness is
+# the mean of these over robots, divided by the cycles).
+float64 fitness_sum
+# Sizes of the behaviour automaton (MARB) and of the translator automaton (MAPT).
+uint32 states
+uint32 transitions
+uint32 translator_states
+# The behaviour automaton's current state; -1 when it has none (empty automaton, or just changed).
+int16 state
+# Counters since the start (robot_node::BrainStats).
+uint64 behaviour_mutations
+uint64 behaviour_changes
+uint64 translator_mutations
+uint64 translator_changes
+uint64 translator_undone
+uint64 translator_unstable
+uint64 translator_decodings
+uint64 adoptions
+# Messages this robot received malformed (undecodable, or naming an unparsable automaton) and dropped.
+uint64 dropped_messages
+# The genome now: both genes, and both automata in the text form of docs/MODEL.md.
+uint8[] behaviour_gene
+uint8[] translator_gene
+string behaviour
+string translator

@@ -1,0 +1,592 @@
+//! The arena node: the Jasmine world of `arena_sim` for N robot processes. It simulates bodies
+//! and tells each robot what its sensors and its communication range would tell a real robot;
+//! it selects and mutates nothing. It writes the same results folder as `evoswarm run`, from
+//! the robots' status reports.
+//!
+//! One lockstep cycle `t`:
+//!
+//! ```text
+//! for every robot i: publish perception t (report of step t−1; on epochs the k nearest
+//!                    robots that are not missing)
+//! wait until every robot that is not missing has sent operation t (and status t when one
+//!   is due); re-send perception t to the silent ones every `RETRY`; after timeout_s a
+//!   silent robot is missing: it keeps still from now on and nobody waits for it, until
+//!   it answers again
+//! world.step(operations in robot-id order)      then /clock, poses and markers, the recorder
+//! ```
+//!
+//! Realtime: the same, except that the step comes every `period_ms` whatever has arrived (a
+//! robot without a new operation keeps still), so a slow robot acts late, as on a real field.
+//!
+//! Start: the arena waits (start_timeout_s) until every robot has reported status 0 (its genome
+//! topic matched with all others). End: after the last cycle's statuses, perception 0 tells the
+//! robots to exit.
+
+use crate::config::{ClockMode, RunConfig};
+use crate::progress::Progress;
+use crate::record::{Execution, Recorder, Summary};
+use crate::ros::{self, convert, topic, types};
+use crate::runner::{GenomeText, Observer, SwarmView, Totals};
+use anyhow::{Result, anyhow};
+use arena_sim::{Action, World};
+use evoswarm_msgs::{self as msg, standard as std_msg};
+use futures::stream::{LocalBoxStream, SelectAll};
+use futures::{FutureExt, StreamExt};
+use robot_node::{Brain, Status};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How often the arena re-sends a perception that has not been answered.
+const RETRY: Duration = Duration::from_millis(200);
+
+/// The arena's run.
+#[derive(Clone, Debug)]
+pub struct ArenaOptions {
+    pub config: RunConfig,
+    pub out: PathBuf,
+    pub quiet: bool,
+    pub domain: u16,
+    pub namespace: String,
+    pub names: ros::args::RosArgs,
+}
+
+/// The swarm as the arena knows it: its own world, the robots' last status reports.
+struct View {
+    cfg: RunConfig,
+    world: World,
+    totals: Totals,
+    cycle: u64,
+    last: Vec<Option<msg::RobotStatus>>,
+    /// The genome of a robot that never reported: the start genome.
+    start: GenomeText,
+    start_status: Status,
+}
+
+impl SwarmView for View {
+    fn config(&self) -> &RunConfig {
+        &self.cfg
+    }
+    fn cycle(&self) -> u64 {
+        self.cycle
+    }
+    fn totals(&self) -> &Totals {
+        &self.totals
+    }
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn status(&self, i: usize) -> Status {
+        self.last[i]
+            .as_ref()
+            .and_then(convert::status)
+            .unwrap_or(self.start_status)
+    }
+    fn fitness_sum(&self, i: usize) -> f64 {
+        self.last[i].as_ref().map_or(0.0, |s| s.fitness_sum)
+    }
+    fn genome(&self, i: usize) -> GenomeText {
+        self.last[i]
+            .as_ref()
+            .map_or_else(|| self.start.clone(), convert::genome)
+    }
+}
+
+/// One robot's endpoints at the arena.
+struct Link {
+    perception: ros2_client::Publisher<msg::Perception>,
+    operation: ros2_client::Subscription<msg::Operation>,
+    status: ros2_client::Subscription<msg::RobotStatus>,
+}
+
+/// What came in from the robots.
+enum Incoming {
+    Op(usize, msg::Operation),
+    Status(usize, msg::RobotStatus),
+    Malformed(usize, String),
+}
+
+/// What the arena saw of the execution.
+#[derive(Clone, Debug, Default)]
+pub struct ArenaReport {
+    pub summary: Option<Summary>,
+    /// Robots that were missing at the end.
+    pub missing: Vec<u32>,
+    pub dropped: u64,
+    pub startup_s: f64,
+    pub cycles_per_s: f64,
+}
+
+/// Runs the arena for the whole run and writes the results folder.
+pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
+    let cfg = opts.config.clone();
+    let d = cfg.distributed.clone();
+    let n = cfg.robots;
+    let ctx = ros::context(opts.domain, d.discovery)?;
+    let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
+    let q = ros::reliable(64);
+    let mut links = Vec::with_capacity(n);
+    for i in 0..n as u32 {
+        let ns = ros::robot_namespace(i);
+        let name = |t: &str| format!("{ns}/{t}");
+        links.push(Link {
+            perception: ros::publisher(
+                &mut node,
+                &name(topic::PERCEPTION),
+                types::perception(),
+                &q,
+            )?,
+            operation: ros::subscription(
+                &mut node,
+                &name(topic::OPERATION),
+                types::operation(),
+                &q,
+            )?,
+            status: ros::subscription(
+                &mut node,
+                &name(topic::STATUS),
+                types::status(),
+                &ros::reliable(16),
+            )?,
+        });
+    }
+    let tool_q = ros::reliable(1);
+    let clock: ros2_client::Publisher<std_msg::Clock> = ros::publisher(
+        &mut node,
+        opts.names.remap(topic::CLOCK),
+        types::clock(),
+        &tool_q,
+    )?;
+    let poses: ros2_client::Publisher<std_msg::PoseArray> = ros::publisher(
+        &mut node,
+        opts.names.remap(topic::POSES),
+        types::pose_array(),
+        &tool_q,
+    )?;
+    let markers: ros2_client::Publisher<std_msg::MarkerArray> = ros::publisher(
+        &mut node,
+        opts.names.remap(topic::MARKERS),
+        types::marker_array(),
+        &tool_q,
+    )?;
+    ros::spawn_spinner(&mut node)?;
+
+    let mut incoming: SelectAll<LocalBoxStream<'_, Incoming>> = SelectAll::new();
+    for (i, l) in links.iter().enumerate() {
+        incoming.push(
+            l.operation
+                .async_stream()
+                .map(move |r| match r {
+                    Ok((m, _)) => Incoming::Op(i, m),
+                    Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
+                })
+                .boxed_local(),
+        );
+        incoming.push(
+            l.status
+                .async_stream()
+                .map(move |r| match r {
+                    Ok((m, _)) => Incoming::Status(i, m),
+                    Err(e) => Incoming::Malformed(i, format!("status: {e:?}")),
+                })
+                .boxed_local(),
+        );
+    }
+
+    let start_brain = Brain::new(0, cfg.seed, Arc::new(cfg.brain.clone()));
+    let mut view = View {
+        world: World::random(&cfg.arena, n, cfg.seed)?,
+        cfg: cfg.clone(),
+        totals: Totals::default(),
+        cycle: 0,
+        last: vec![None; n],
+        start: GenomeText::of(&start_brain),
+        start_status: start_brain.status(),
+    };
+    let mut recorder = Recorder::create(&opts.out, &cfg)?;
+    let mut progress = Progress::new(cfg.cycles, opts.quiet);
+    let mut st = State {
+        ops: vec![None; n],
+        missing: vec![false; n],
+        ready: vec![false; n],
+        dropped: 0,
+    };
+
+    // Start: every robot reports status 0 when its genome topic has matched all the others.
+    let t0 = Instant::now();
+    let start_deadline = tokio::time::Instant::now() + Duration::from_secs_f64(d.start_timeout_s);
+    while !st.ready.iter().all(|r| *r) {
+        match tokio::time::timeout_at(start_deadline, incoming.next()).await {
+            Ok(Some(m)) => st.take(m, &mut view, 0),
+            Ok(None) => break,
+            Err(_) => break,
+        }
+    }
+    for (i, r) in st.ready.iter().enumerate() {
+        if !*r {
+            st.missing[i] = true;
+            log::warn!(
+                "robot {i} did not report ready within {} s: missing",
+                d.start_timeout_s
+            );
+            if !opts.quiet {
+                eprintln!("arena: robot {i} missing from the start");
+            }
+        }
+    }
+    let startup_s = t0.elapsed().as_secs_f64();
+    if !opts.quiet {
+        eprintln!(
+            "arena: {} of {n} robots ready after {startup_s:.2} s; {} clock",
+            st.ready.iter().filter(|r| **r).count(),
+            match d.clock {
+                ClockMode::Lockstep => "lockstep",
+                ClockMode::Realtime => "realtime",
+            }
+        );
+    }
+
+    let period_ns = (d.period_ms * 1e6) as u64;
+    let timeout = Duration::from_secs_f64(d.timeout_s);
+    let period = Duration::from_secs_f64(d.period_ms / 1000.0);
+    let run_start = Instant::now();
+    let mut next_tick = tokio::time::Instant::now() + period;
+    let mut actions = vec![Action::STOP; n];
+    for t in 1..=cfg.cycles {
+        let repro = t.is_multiple_of(cfg.brain.t_repr);
+        let perceptions: Vec<msg::Perception> = (0..n)
+            .map(|i| {
+                let r = &view.world.reports()[i];
+                msg::Perception {
+                    stamp: msg::Time::of_cycle(t, period_ns),
+                    cycle: t,
+                    ir: r.ir,
+                    collisions: r.collided as u32,
+                    gate_passings: r.passed as u32,
+                    neighbours: if repro {
+                        view.world
+                            .neighbours(i, cfg.arena.neighbours)
+                            .into_iter()
+                            .filter(|&j| !st.missing[j as usize])
+                            .collect()
+                    } else {
+                        Vec::new()
+                    },
+                }
+            })
+            .collect();
+        for (l, p) in links.iter().zip(&perceptions) {
+            let _ = l.perception.publish(p.clone());
+        }
+        let status_due =
+            t.is_multiple_of(cfg.record.interval) || t == cfg.cycles || cfg.record.trace;
+        match d.clock {
+            ClockMode::Lockstep => {
+                let deadline = tokio::time::Instant::now() + timeout;
+                let mut retry = tokio::time::Instant::now() + RETRY;
+                while !st.complete(t, status_due, &view) {
+                    let wake = retry.min(deadline);
+                    match tokio::time::timeout_at(wake, incoming.next()).await {
+                        Ok(Some(m)) => st.take(m, &mut view, t),
+                        Ok(None) => break,
+                        Err(_) if tokio::time::Instant::now() >= deadline => {
+                            for i in 0..n {
+                                if !st.missing[i] && !st.answered(i, t, status_due, &view) {
+                                    st.missing[i] = true;
+                                    log::warn!("robot {i} missing at cycle {t}");
+                                    if !opts.quiet {
+                                        eprintln!(
+                                            "arena: robot {i} missing: no answer for cycle {t} within {} s; it keeps still",
+                                            d.timeout_s
+                                        );
+                                    }
+                                }
+                            }
+                        }
+                        Err(_) => {
+                            for i in 0..n {
+                                if !st.missing[i] && !st.answered(i, t, status_due, &view) {
+                                    let _ = links[i].perception.publish(perceptions[i].clone());
+                                }
+                            }
+                            retry = tokio::time::Instant::now() + RETRY;
+                        }
+                    }
+                }
+                // Take what else has arrived (a missing robot may be back).
+                while let Some(Some(m)) = incoming.next().now_or_never() {
+                    st.take(m, &mut view, t);
+                }
+                for i in 0..n {
+                    actions[i] = match &st.ops[i] {
+                        Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
+                        _ => Action::STOP,
+                    };
+                }
+            }
+            ClockMode::Realtime => {
+                loop {
+                    match tokio::time::timeout_at(next_tick, incoming.next()).await {
+                        Ok(Some(m)) => st.take(m, &mut view, t),
+                        Ok(None) | Err(_) => break,
+                    }
+                }
+                next_tick += period;
+                for i in 0..n {
+                    // The newest operation that has not been applied yet.
+                    actions[i] = match st.ops[i].take() {
+                        Some(op) => convert::action(&op).unwrap_or(Action::STOP),
+                        None => Action::STOP,
+                    };
+                }
+            }
+        }
+        let reports = view.world.step(&actions);
+        view.totals.add(reports);
+        if repro {
+            view.totals.epochs += 1;
+        }
+        view.cycle = t;
+        let stamp = msg::Time::of_cycle(t, period_ns);
+        let _ = clock.publish(std_msg::Clock { clock: stamp });
+        if d.viz_interval > 0 && t.is_multiple_of(d.viz_interval) {
+            let _ = poses.publish(pose_array(&view, stamp));
+            let _ = markers.publish(marker_array(&view, stamp));
+        }
+        let mut observers = (&mut recorder, &mut progress);
+        observers.cycle(&view);
+    }
+    progress.finish();
+    if d.clock == ClockMode::Realtime {
+        // The last statuses may still be on their way.
+        let deadline = tokio::time::Instant::now() + timeout;
+        while (0..n)
+            .any(|i| !st.missing[i] && view.last[i].as_ref().is_none_or(|s| s.cycle < cfg.cycles))
+        {
+            match tokio::time::timeout_at(deadline, incoming.next()).await {
+                Ok(Some(m)) => st.take(m, &mut view, cfg.cycles),
+                _ => break,
+            }
+        }
+    }
+    let wall = run_start.elapsed().as_secs_f64();
+    // The end: perception 0, a few times (a robot that misses it exits on its own later).
+    for _ in 0..3 {
+        for l in &links {
+            let _ = l.perception.publish(msg::Perception::default());
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let missing: Vec<u32> = (0..n as u32).filter(|&i| st.missing[i as usize]).collect();
+    let mut exec = Execution::new("distributed", wall, view.cycle);
+    exec.missing_robots = missing.clone();
+    exec.dropped_messages = st.dropped;
+    exec.startup_s = Some(startup_s);
+    let summary = recorder.finish(&view, exec)?;
+    if !missing.is_empty() && !opts.quiet {
+        eprintln!("arena: robots missing at the end: {missing:?}");
+    }
+    Ok(ArenaReport {
+        summary: Some(summary),
+        missing,
+        dropped: st.dropped,
+        startup_s,
+        cycles_per_s: view.cycle as f64 / wall.max(1e-9),
+    })
+}
+
+/// The arena's bookkeeping of what each robot has answered.
+struct State {
+    /// The newest operation of each robot.
+    ops: Vec<Option<msg::Operation>>,
+    missing: Vec<bool>,
+    ready: Vec<bool>,
+    dropped: u64,
+}
+
+impl State {
+    fn take(&mut self, m: Incoming, view: &mut View, t: u64) {
+        match m {
+            Incoming::Op(i, op) => {
+                if op.robot as usize != i || op.cycle > t || convert::action(&op).is_none() {
+                    self.dropped += 1;
+                    log::warn!("dropped a malformed operation on robot {i}'s topic: {op:?}");
+                    return;
+                }
+                if self.missing[i] && op.cycle == t {
+                    self.missing[i] = false;
+                    log::warn!("robot {i} is back at cycle {t}");
+                }
+                self.ops[i] = Some(op);
+            }
+            Incoming::Status(i, s) => {
+                if s.robot as usize != i || convert::status(&s).is_none() {
+                    self.dropped += 1;
+                    log::warn!("dropped a malformed status on robot {i}'s topic");
+                    return;
+                }
+                if s.cycle == 0 {
+                    self.ready[i] = true;
+                }
+                if view.last[i].as_ref().is_none_or(|l| l.cycle <= s.cycle) {
+                    view.last[i] = Some(s);
+                }
+            }
+            Incoming::Malformed(i, e) => {
+                self.dropped += 1;
+                log::warn!("dropped an undecodable message from robot {i}: {e}");
+            }
+        }
+    }
+
+    fn answered(&self, i: usize, t: u64, status_due: bool, view: &View) -> bool {
+        self.ops[i].as_ref().is_some_and(|o| o.cycle == t)
+            && (!status_due || view.last[i].as_ref().is_some_and(|s| s.cycle == t))
+    }
+
+    fn complete(&self, t: u64, status_due: bool, view: &View) -> bool {
+        (0..self.ops.len()).all(|i| self.missing[i] || self.answered(i, t, status_due, view))
+    }
+}
+
+/// The robots' poses in m, frame `arena` (origin at the field's corner, x along the long side).
+fn pose_array(v: &View, stamp: msg::Time) -> std_msg::PoseArray {
+    std_msg::PoseArray {
+        header: std_msg::Header {
+            stamp,
+            frame_id: "arena".into(),
+        },
+        poses: v.world.bodies().iter().map(|b| pose_of(&b.pose)).collect(),
+    }
+}
+
+fn pose_of(p: &arena_sim::Pose) -> std_msg::Pose {
+    std_msg::Pose {
+        position: std_msg::Point {
+            x: p.x / 1000.0,
+            y: p.y / 1000.0,
+            z: 0.0,
+        },
+        orientation: std_msg::Quaternion::yaw(p.heading),
+    }
+}
+
+/// Robots as cylinders (26 mm, coloured by fitness: red is low, green high) with an arrow for
+/// the heading, and the wall with its gate.
+fn marker_array(v: &View, stamp: msg::Time) -> std_msg::MarkerArray {
+    let header = std_msg::Header {
+        stamp,
+        frame_id: "arena".into(),
+    };
+    let fit: Vec<f64> = (0..v.cfg.robots).map(|i| v.status(i).fitness).collect();
+    let (lo, hi) = fit
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
+            (a.min(f), b.max(f))
+        });
+    let mut markers = Vec::with_capacity(2 * fit.len() + 2);
+    let d = v.world.config().robot_size / 1000.0;
+    for (i, b) in v.world.bodies().iter().enumerate() {
+        let x = if hi > lo {
+            ((fit[i] - lo) / (hi - lo)) as f32
+        } else {
+            0.5
+        };
+        let mut pose = pose_of(&b.pose);
+        pose.position.z = 0.01;
+        markers.push(std_msg::Marker {
+            header: header.clone(),
+            ns: "robots".into(),
+            id: i as i32,
+            r#type: std_msg::Marker::CYLINDER,
+            action: std_msg::Marker::ADD,
+            pose,
+            scale: std_msg::Vector3 {
+                x: d,
+                y: d,
+                z: 0.02,
+            },
+            color: std_msg::ColorRGBA {
+                r: 1.0 - x,
+                g: x,
+                b: 0.2,
+                a: 1.0,
+            },
+            ..Default::default()
+        });
+        markers.push(std_msg::Marker {
+            header: header.clone(),
+            ns: "headings".into(),
+            id: i as i32,
+            r#type: std_msg::Marker::ARROW,
+            action: std_msg::Marker::ADD,
+            pose,
+            scale: std_msg::Vector3 {
+                x: d,
+                y: 0.004,
+                z: 0.004,
+            },
+            color: std_msg::ColorRGBA {
+                r: 0.1,
+                g: 0.1,
+                b: 0.1,
+                a: 1.0,
+            },
+            ..Default::default()
+        });
+    }
+    let f = &v.world.config().field;
+    if f.middle_wall {
+        // The wall (drawn 4 mm thick; it has no thickness in the model) in two parts around
+        // the gate.
+        let (x, gy, gw) = (
+            f.wall_x() / 1000.0,
+            f.gate_y() / 1000.0,
+            f.gate_width / 1000.0,
+        );
+        let h = f.height / 1000.0;
+        let parts = [(0.0, gy - gw / 2.0), (gy + gw / 2.0, h)];
+        for (k, (y0, y1)) in parts.into_iter().enumerate() {
+            markers.push(std_msg::Marker {
+                header: header.clone(),
+                ns: "wall".into(),
+                id: k as i32,
+                r#type: std_msg::Marker::CUBE,
+                action: std_msg::Marker::ADD,
+                pose: std_msg::Pose {
+                    position: std_msg::Point {
+                        x,
+                        y: (y0 + y1) / 2.0,
+                        z: 0.025,
+                    },
+                    orientation: std_msg::Quaternion::yaw(0.0),
+                },
+                scale: std_msg::Vector3 {
+                    x: 0.004,
+                    y: (y1 - y0).max(0.0),
+                    z: 0.05,
+                },
+                color: std_msg::ColorRGBA {
+                    r: 0.5,
+                    g: 0.5,
+                    b: 0.5,
+                    a: 1.0,
+                },
+                ..Default::default()
+            });
+        }
+    }
+    std_msg::MarkerArray { markers }
+}
+
+/// Checks a [`RunConfig`] for the arena before anything starts.
+pub fn check(cfg: &RunConfig) -> Result<()> {
+    if cfg.robots > 119 {
+        return Err(anyhow!(
+            "robots = {} is out of range for the distributed swarm (allowed: 1..=119: DDS allows \
+             at most 120 participants per domain and host, see docs/PROTOCOL.md)",
+            cfg.robots
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,248 @@
+//! The command lines of the two node binaries, `robot_node` and `arena_node`: plain flags
+//! (clap) and ROS 2 arguments (`--ros-args …`, [`super::args`]), both filling the same
+//! [`RunConfig`] layers as `evoswarm run`:
+//!
+//! ```text
+//! defaults → --config FILE → --params-file YAML → -p key:=value → --set key=value → --seed/--mode
+//! ```
+
+use crate::config::{Layers, RunConfig};
+use crate::ros::{self, args::RosArgs};
+use anyhow::{Context, Result, anyhow};
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Flags both nodes take.
+#[derive(clap::Args, Clone, Debug)]
+pub struct Common {
+    /// TOML run configuration (the one `evoswarm run` takes; unknown keys are rejected).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override a configuration field, e.g. --set brain.t_mut=50 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    #[arg(long)]
+    pub mode: Option<robot_node::Mode>,
+    /// DDS domain (default: ROS_DOMAIN_ID, else 0).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+    pub domain_id: Option<u16>,
+}
+
+/// `robot_node`: one robot of a distributed swarm.
+#[derive(Parser, Debug)]
+#[command(
+    name = "robot_node",
+    version,
+    about = "One robot of an evoswarm swarm: its brain as a ROS 2 node",
+    after_help = "ROS 2 arguments: --ros-args -r __ns:=/robot_3 -p key:=value --params-file FILE.yaml"
+)]
+struct RobotCli {
+    /// This robot's id, 0..robots−1 (default: the `robot` parameter, else the number that ends
+    /// the namespace, as in /robot_3).
+    #[arg(long)]
+    robot: Option<u32>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// `arena_node`: the simulated field of a distributed swarm.
+#[derive(Parser, Debug)]
+#[command(
+    name = "arena_node",
+    version,
+    about = "The Jasmine IIIp arena of an evoswarm swarm as a ROS 2 node",
+    after_help = "ROS 2 arguments: --ros-args -p key:=value --params-file FILE.yaml"
+)]
+struct ArenaCli {
+    /// Results folder (default: a new folder under runs/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress on the terminal.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    common: Common,
+}
+
+fn layers(c: &Common, params: Vec<(String, toml::Value)>) -> Result<Layers> {
+    let file = match &c.config {
+        Some(p) => Some((p.display().to_string(), crate::io::read_input(p)?)),
+        None => None,
+    };
+    Ok(Layers {
+        file,
+        params,
+        set: c.set.clone(),
+        seed: c.seed,
+        mode: c.mode,
+    })
+}
+
+fn domain(c: &Common) -> Result<u16> {
+    match c.domain_id {
+        Some(d) => Ok(d),
+        None => ros::domain_id_from_env(),
+    }
+}
+
+/// Runs `f` on a single-threaded tokio runtime (the DDS stack has its own threads).
+fn block_on<T>(f: impl std::future::Future<Output = Result<T>>) -> Result<T> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    tokio::task::LocalSet::new().block_on(&rt, f)
+}
+
+fn exit(name: &str, r: Result<()>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{name}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn split_args() -> Result<(Vec<String>, RosArgs)> {
+    ros::args::split(std::env::args().skip(1))
+}
+
+/// The robot id a namespace such as `/robot_3` names.
+fn id_of_namespace(ns: &str) -> Option<u32> {
+    let digits: String = ns
+        .chars()
+        .rev()
+        .take_while(|c| c.is_ascii_digit())
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    digits.parse().ok()
+}
+
+pub fn robot_main() -> ExitCode {
+    exit("robot_node", robot())
+}
+
+fn robot() -> Result<()> {
+    let (plain, ros_args) = split_args()?;
+    let cli = RobotCli::try_parse_from(std::iter::once("robot_node".to_string()).chain(plain))
+        .unwrap_or_else(|e| e.exit());
+    ros::init_logging(ros_args.log_level.as_deref());
+    let node_name = ros_args
+        .node_name
+        .clone()
+        .unwrap_or_else(|| ros::ROBOT_NODE.to_string());
+    // The id decides the default namespace, and the namespace may decide the id.
+    let ns_given = ros_args.namespace.clone();
+    let (params, apart) = ros_args.parameters(
+        &node_name,
+        &format!("{}/{node_name}", ns_given.as_deref().unwrap_or("")),
+        &["robot"],
+    )?;
+    let from_param = match apart.get("robot") {
+        Some(v) => Some(
+            v.as_integer()
+                .and_then(|i| u32::try_from(i).ok())
+                .ok_or_else(|| {
+                    anyhow!("parameter robot = {v} is out of range (allowed: 0..robots)")
+                })?,
+        ),
+        None => None,
+    };
+    let robot = cli
+        .robot
+        .or(from_param)
+        .or_else(|| ns_given.as_deref().and_then(id_of_namespace))
+        .ok_or_else(|| {
+            anyhow!("which robot is this? give --robot N, -p robot:=N or a namespace like /robot_3")
+        })?;
+    let namespace = ns_given.unwrap_or_else(|| ros::robot_namespace(robot));
+    let config: RunConfig = layers(&cli.common, params)?.build()?;
+    let opts = ros::robot::RobotOptions {
+        robot,
+        namespace,
+        node_name,
+        config,
+        domain: domain(&cli.common)?,
+        names: ros_args,
+    };
+    let report = block_on(ros::robot::run(opts))?;
+    log::info!(
+        "robot {robot}: {} cycles, {} neighbour offers missed, {} malformed messages dropped",
+        report.cycles,
+        report.offers_missed,
+        report.dropped
+    );
+    if report.offers_missed > 0 || report.dropped > 0 {
+        eprintln!(
+            "robot_node {robot}: {} neighbour offers missed, {} malformed messages dropped",
+            report.offers_missed, report.dropped
+        );
+    }
+    Ok(())
+}
+
+pub fn arena_main() -> ExitCode {
+    exit("arena_node", arena())
+}
+
+fn arena() -> Result<()> {
+    let (plain, ros_args) = split_args()?;
+    let cli = ArenaCli::try_parse_from(std::iter::once("arena_node".to_string()).chain(plain))
+        .unwrap_or_else(|e| e.exit());
+    ros::init_logging(ros_args.log_level.as_deref());
+    let namespace = ros_args
+        .namespace
+        .clone()
+        .unwrap_or_else(|| "/".to_string());
+    let node_name = ros_args
+        .node_name
+        .clone()
+        .unwrap_or_else(|| ros::ARENA_NODE.to_string());
+    let (params, _) = ros_args.parameters(
+        &node_name,
+        &format!("{}/{node_name}", namespace.trim_end_matches('/')),
+        &[],
+    )?;
+    let config = layers(&cli.common, params)?.build()?;
+    ros::arena::check(&config)?;
+    let out = cli
+        .out
+        .unwrap_or_else(|| crate::run_cmd::default_out(&config));
+    let opts = ros::arena::ArenaOptions {
+        config,
+        out: out.clone(),
+        quiet: cli.quiet,
+        domain: domain(&cli.common)?,
+        namespace,
+        names: ros_args,
+    };
+    let report = block_on(ros::arena::run(opts))?;
+    if !cli.quiet {
+        if let Some(s) = &report.summary {
+            println!("{}", crate::inspect::describe(s));
+        }
+        println!(
+            "{:.0} cycles/s, start-up {:.2} s; results in {}",
+            report.cycles_per_s,
+            report.startup_s,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn robot_ids_come_from_namespaces() {
+        assert_eq!(super::id_of_namespace("/robot_3"), Some(3));
+        assert_eq!(super::id_of_namespace("/swarm/r17"), Some(17));
+        assert_eq!(super::id_of_namespace("/robot_"), None);
+    }
+}

@@ -1,0 +1,332 @@
+//! The distributed swarm over ROS 2 (ros2-client + rustdds): one arena node process and one
+//! robot node process per robot. This module is the shell around the same model the embedded
+//! runner drives; `docs/PROTOCOL.md` is the protocol written out.
+//!
+//! - [`args`]: `--ros-args` (namespaces, remaps, parameters, parameter files);
+//! - [`robot`]: the robot node: a [`robot_node::Brain`] behind a [`robot::Body`];
+//! - [`arena`]: the arena node: the [`arena_sim::World`], the lockstep / realtime clock, the
+//!   results folder;
+//! - here: the topics, their types and QoS, the DDS participant, and the conversions between
+//!   the model's types and the messages of `evoswarm_msgs`.
+//!
+//! Topics (relative names resolve in the robot's namespace, `/robot_<i>` by default):
+//!
+//! | topic | type | from → to |
+//! |---|---|---|
+//! | `/robot_<i>/perception` | `evoswarm_msgs/Perception` | arena → robot i, every cycle |
+//! | `/robot_<i>/operation` | `evoswarm_msgs/Operation` | robot i → arena, every cycle |
+//! | `/robot_<i>/status` | `evoswarm_msgs/RobotStatus` | robot i → arena, monitors |
+//! | `/genome_offers` | `evoswarm_msgs/GenomeOffer` | robot → robots in range, every epoch |
+//! | `/clock` | `rosgraph_msgs/Clock` | arena → all, every cycle |
+//! | `/poses` | `geometry_msgs/PoseArray` | arena → tools, every `viz_interval` cycles |
+//! | `/markers` | `visualization_msgs/MarkerArray` | arena → rviz2 / Foxglove |
+
+pub mod arena;
+pub mod args;
+pub mod cli;
+pub mod robot;
+
+use crate::config::Discovery;
+use anyhow::{Result, anyhow};
+use evoswarm_msgs as msg;
+use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
+use std::time::Duration;
+
+/// The node name of a robot process.
+pub const ROBOT_NODE: &str = "robot_node";
+/// The node name of the arena process.
+pub const ARENA_NODE: &str = "arena_node";
+
+/// Topic names, as the code writes them (relative ones resolve in the node's namespace).
+pub mod topic {
+    pub const PERCEPTION: &str = "perception";
+    pub const OPERATION: &str = "operation";
+    pub const STATUS: &str = "status";
+    pub const GENOME_OFFERS: &str = "/genome_offers";
+    pub const CLOCK: &str = "/clock";
+    pub const POSES: &str = "poses";
+    pub const MARKERS: &str = "markers";
+}
+
+/// The namespace of robot `i`.
+pub fn robot_namespace(i: u32) -> String {
+    format!("/robot_{i}")
+}
+
+/// The DDS domain: `ROS_DOMAIN_ID` as ROS 2 defines it (0..=232; unset or empty: 0).
+pub fn domain_id_from_env() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => v
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| anyhow!("ROS_DOMAIN_ID = {v:?} is out of range (allowed: 0..=232)")),
+        _ => Ok(0),
+    }
+}
+
+/// A ROS 2 context on its own DDS participant in `domain`, discovering only on 127.0.0.1 unless
+/// `discovery` opens it to every interface.
+pub fn context(domain: u16, discovery: Discovery) -> Result<Context> {
+    let mut b = rustdds::DomainParticipantBuilder::new(domain);
+    if discovery == Discovery::Localhost {
+        b = b.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    }
+    let dp = b
+        .build()
+        .map_err(|e| anyhow!("creating the DDS participant in domain {domain}: {e:?}"))?;
+    Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
+}
+
+/// A node `name` in namespace `ns`.
+pub fn node(ctx: &Context, ns: &str, name: &str) -> Result<Node> {
+    let nn = NodeName::new(ns, name).map_err(|e| anyhow!("node name {ns}/{name}: {e:?}"))?;
+    ctx.new_node(nn, NodeOptions::new().enable_rosout(false))
+        .map_err(|e| anyhow!("creating node {ns}/{name}: {e:?}"))
+}
+
+/// QoS: reliable, volatile, keeping the last `depth` samples.
+pub fn reliable(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(500)))
+        .history(ros2_client::qos::History::KeepLast { depth })
+}
+
+/// The message types, with their ROS names.
+pub mod types {
+    use ros2_client::MessageTypeName;
+    pub fn perception() -> MessageTypeName {
+        MessageTypeName::new(evoswarm_msgs::PACKAGE, "Perception")
+    }
+    pub fn operation() -> MessageTypeName {
+        MessageTypeName::new(evoswarm_msgs::PACKAGE, "Operation")
+    }
+    pub fn status() -> MessageTypeName {
+        MessageTypeName::new(evoswarm_msgs::PACKAGE, "RobotStatus")
+    }
+    pub fn genome_offer() -> MessageTypeName {
+        MessageTypeName::new(evoswarm_msgs::PACKAGE, "GenomeOffer")
+    }
+    pub fn clock() -> MessageTypeName {
+        MessageTypeName::new("rosgraph_msgs", "Clock")
+    }
+    pub fn pose_array() -> MessageTypeName {
+        MessageTypeName::new("geometry_msgs", "PoseArray")
+    }
+    pub fn marker_array() -> MessageTypeName {
+        MessageTypeName::new("visualization_msgs", "MarkerArray")
+    }
+}
+
+/// A publisher on topic `name` (resolved in `node`'s namespace when relative).
+pub fn publisher<M: serde::Serialize>(
+    node: &mut Node,
+    name: &str,
+    ty: MessageTypeName,
+    qos: &QosProfile,
+) -> Result<ros2_client::Publisher<M>> {
+    let n = Name::parse(name).map_err(|e| anyhow!("topic name {name}: {e:?}"))?;
+    let t = node
+        .create_topic(&n, ty, qos)
+        .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
+    node.create_publisher(&t, Some(qos.clone()))
+        .map_err(|e| anyhow!("publisher on {name}: {e:?}"))
+}
+
+/// A subscription to topic `name`.
+pub fn subscription<M: 'static>(
+    node: &mut Node,
+    name: &str,
+    ty: MessageTypeName,
+    qos: &QosProfile,
+) -> Result<ros2_client::Subscription<M>> {
+    let n = Name::parse(name).map_err(|e| anyhow!("topic name {name}: {e:?}"))?;
+    let t = node
+        .create_topic(&n, ty, qos)
+        .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
+    node.create_subscription(&t, Some(qos.clone()))
+        .map_err(|e| anyhow!("subscription to {name}: {e:?}"))
+}
+
+/// Logging for the node binaries: `RUST_LOG` if set, else warnings, with rustdds's per-datagram
+/// size warnings (every genome offer is over 1,500 bytes) and its discovery chatter at `error`.
+pub fn init_logging(level: Option<&str>) {
+    let default = format!(
+        "{},rustdds=error,rustdds::discovery::discovery_db=off,rustdds::dds::pubsub=off,ros2_client=error",
+        level.unwrap_or("warn").to_lowercase()
+    );
+    let env = env_logger::Env::default().default_filter_or(default);
+    let _ = env_logger::Builder::from_env(env)
+        .format_timestamp_millis()
+        .try_init();
+}
+
+/// `Arc`-free conversions between the model and the messages.
+pub mod convert {
+    use super::msg;
+    use anyhow::{Result, anyhow};
+    use robot_node::{BehaviourCmd, BehaviourOp, Status};
+    use std::sync::Arc;
+
+    pub fn operation(robot: u32, cycle: u64, op: &BehaviourOp) -> msg::Operation {
+        msg::Operation {
+            robot,
+            cycle,
+            command: match op.cmd {
+                BehaviourCmd::Move => msg::Operation::MOVE,
+                BehaviourCmd::TurnLeft => msg::Operation::TURN_LEFT,
+                BehaviourCmd::TurnRight => msg::Operation::TURN_RIGHT,
+                BehaviourCmd::Stop => msg::Operation::STOP,
+                BehaviourCmd::Idle => msg::Operation::IDLE,
+            },
+            parameter: op.x,
+            additional: op.y,
+        }
+    }
+
+    /// The arena's action for an operation message; `None` for an unknown command.
+    pub fn action(op: &msg::Operation) -> Option<arena_sim::Action> {
+        use arena_sim::Command as C;
+        let c = match op.command {
+            msg::Operation::MOVE => C::Move,
+            msg::Operation::TURN_LEFT => C::TurnLeft,
+            msg::Operation::TURN_RIGHT => C::TurnRight,
+            msg::Operation::STOP => C::Stop,
+            msg::Operation::IDLE => C::Idle,
+            _ => return None,
+        };
+        Some(arena_sim::Action::new(c, op.parameter))
+    }
+
+    pub fn perception(p: &msg::Perception) -> robot_node::Perception {
+        robot_node::Perception {
+            ir: p.ir,
+            collisions: p.collisions,
+            passings: p.gate_passings,
+        }
+    }
+
+    pub fn offer_msg(o: &robot_node::GenomeOffer) -> msg::GenomeOffer {
+        msg::GenomeOffer {
+            robot: o.robot,
+            epoch: o.epoch,
+            fitness: o.fitness,
+            behaviour_gene: o.behaviour_gene.clone(),
+            translator_gene: o.translator_gene.clone(),
+            translator: robot_node::text::print(&*o.translator),
+            behaviour: robot_node::text::print(&*o.behaviour),
+        }
+    }
+
+    /// The model's offer from a message; an error names what did not parse.
+    pub fn offer(m: &msg::GenomeOffer) -> Result<robot_node::GenomeOffer> {
+        let translator: robot_node::Mapt = robot_node::text::parse(&m.translator)
+            .map_err(|e| anyhow!("offer of robot {}: translator: {e}", m.robot))?;
+        let behaviour: robot_node::Marb = robot_node::text::parse(&m.behaviour)
+            .map_err(|e| anyhow!("offer of robot {}: behaviour: {e}", m.robot))?;
+        Ok(robot_node::GenomeOffer {
+            robot: m.robot,
+            epoch: m.epoch,
+            fitness: m.fitness,
+            behaviour_gene: m.behaviour_gene.clone(),
+            translator_gene: m.translator_gene.clone(),
+            translator: Arc::new(translator),
+            behaviour: Arc::new(behaviour),
+        })
+    }
+
+    pub fn status_msg(
+        robot: u32,
+        cycle: u64,
+        fitness_sum: f64,
+        s: &Status,
+        g: &crate::runner::GenomeText,
+    ) -> msg::RobotStatus {
+        msg::RobotStatus {
+            robot,
+            cycle,
+            fitness: s.fitness,
+            fitness_sum,
+            states: s.states as u32,
+            transitions: s.transitions as u32,
+            translator_states: s.translator_states as u32,
+            state: s.state.map_or(-1, i16::from),
+            behaviour_mutations: s.stats.behaviour_mutations,
+            behaviour_changes: s.stats.behaviour_changes,
+            translator_mutations: s.stats.translator_mutations,
+            translator_changes: s.stats.translator_changes,
+            translator_undone: s.stats.translator_undone,
+            translator_unstable: s.stats.translator_unstable,
+            translator_decodings: s.stats.translator_decodings,
+            adoptions: s.stats.adoptions,
+            dropped_messages: 0,
+            behaviour_gene: g.behaviour_gene.clone(),
+            translator_gene: g.translator_gene.clone(),
+            behaviour: g.behaviour.clone(),
+            translator: g.translator.clone(),
+        }
+    }
+
+    /// The model's status from a message; `None` when a field is out of range.
+    pub fn status(m: &msg::RobotStatus) -> Option<Status> {
+        Some(Status {
+            fitness: m.fitness,
+            states: m.states as usize,
+            transitions: m.transitions as usize,
+            translator_states: m.translator_states as usize,
+            behaviour_gene_len: m.behaviour_gene.len(),
+            translator_gene_len: m.translator_gene.len(),
+            state: match m.state {
+                -1 => None,
+                s => Some(u8::try_from(s).ok()?),
+            },
+            stats: robot_node::BrainStats {
+                behaviour_mutations: m.behaviour_mutations,
+                behaviour_changes: m.behaviour_changes,
+                translator_mutations: m.translator_mutations,
+                translator_changes: m.translator_changes,
+                translator_undone: m.translator_undone,
+                translator_unstable: m.translator_unstable,
+                translator_decodings: m.translator_decodings,
+                adoptions: m.adoptions,
+            },
+        })
+    }
+
+    pub fn genome(m: &msg::RobotStatus) -> crate::runner::GenomeText {
+        crate::runner::GenomeText {
+            behaviour_gene: m.behaviour_gene.clone(),
+            translator_gene: m.translator_gene.clone(),
+            behaviour: m.behaviour.clone(),
+            translator: m.translator.clone(),
+        }
+    }
+}
+
+/// Waits (polling every 20 ms, up to `timeout`) until `ready()`; whether it became true.
+pub async fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {
+    let end = tokio::time::Instant::now() + timeout;
+    loop {
+        if ready() {
+            return true;
+        }
+        if tokio::time::Instant::now() >= end {
+            return false;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Runs `node`'s spinner (graph events, parameter services) on the current tokio runtime.
+pub fn spawn_spinner(node: &mut Node) -> Result<()> {
+    let spinner = node
+        .spinner()
+        .map_err(|e| anyhow!("starting the node's spinner: {e:?}"))?;
+    tokio::task::spawn_local(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("spinner stopped: {e:?}");
+        }
+    });
+    Ok(())
+}

@@ -1,0 +1,329 @@
+//! The robot node: one robot's [`Brain`] behind a [`Body`], trading genome offers with the
+//! robots in its communication range over `/genome_offers`. Nothing here selects for anyone
+//! else: selection happens onboard, among the offers this robot heard.
+//!
+//! One cycle, as the brain's docs order it (`robot_node::brain`):
+//!
+//! ```text
+//! body.sense()                    perception t (IR, events, neighbour ids on epochs)
+//! brain.act(t)                    transition, snapshot, evaporation → operation
+//! t % t_repr == 0:                publish own offer (the genome before selection), wait for
+//!                                 the listed neighbours' offers of this epoch (offer_timeout),
+//!                                 brain.select(those offers, in the order the body listed them)
+//! brain.develop(t)                mutations
+//! status due:                     publish status t (record interval, last cycle, or trace)
+//! body.act(t, operation)          operation t goes out last, so the arena can step as soon as
+//!                                 it has it
+//! ```
+//!
+//! A perception for a cycle already answered (the arena's retry) gets the same operation and
+//! status again; a perception with cycle 0 ends the run.
+
+use crate::config::{ClockMode, RunConfig};
+use crate::ros::{self, convert, topic, types};
+use crate::runner::GenomeText;
+use anyhow::{Result, anyhow, bail};
+use evoswarm_msgs as msg;
+use futures::FutureExt;
+use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// One cycle's perception, as a body senses it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensed {
+    /// The cycle this perception opens (from 1).
+    pub cycle: u64,
+    pub perception: Perception,
+    /// On reproduction cycles, the robots within communication range, nearest first.
+    pub neighbours: Vec<u32>,
+}
+
+/// A robot's body as its brain sees it: perceptions in, operations out. The first
+/// implementation is the arena's topics ([`TopicBody`]); a real robot's driver (IR sensors,
+/// motors, its own cycle clock and IR link) implements the same two methods.
+pub trait Body {
+    /// The next perception; `None` when the run is over.
+    fn sense(&mut self) -> impl Future<Output = Result<Option<Sensed>>>;
+    /// Carries out the operation of `cycle`.
+    fn act(&mut self, cycle: u64, op: &BehaviourOp) -> Result<()>;
+}
+
+/// The body of a simulated robot: the arena's `perception` and `operation` topics in the
+/// robot's namespace.
+pub struct TopicBody {
+    robot: u32,
+    perception: ros2_client::Subscription<msg::Perception>,
+    operation: ros2_client::Publisher<msg::Operation>,
+    /// Perceptions that did not decode, dropped.
+    pub dropped: u64,
+}
+
+impl TopicBody {
+    pub fn new(
+        node: &mut ros2_client::Node,
+        robot: u32,
+        names: &ros::args::RosArgs,
+    ) -> Result<Self> {
+        let q = ros::reliable(64);
+        Ok(TopicBody {
+            robot,
+            perception: ros::subscription(
+                node,
+                names.remap(topic::PERCEPTION),
+                types::perception(),
+                &q,
+            )?,
+            operation: ros::publisher(node, names.remap(topic::OPERATION), types::operation(), &q)?,
+            dropped: 0,
+        })
+    }
+}
+
+impl Body for TopicBody {
+    async fn sense(&mut self) -> Result<Option<Sensed>> {
+        loop {
+            match self.perception.async_take().await {
+                Ok((p, _)) if p.cycle == 0 => return Ok(None),
+                Ok((p, _)) => {
+                    return Ok(Some(Sensed {
+                        cycle: p.cycle,
+                        perception: convert::perception(&p),
+                        neighbours: p.neighbours,
+                    }));
+                }
+                Err(e) => {
+                    self.dropped += 1;
+                    log::warn!(
+                        "robot {}: dropped a malformed perception: {e:?}",
+                        self.robot
+                    );
+                }
+            }
+        }
+    }
+
+    fn act(&mut self, cycle: u64, op: &BehaviourOp) -> Result<()> {
+        self.operation
+            .publish(convert::operation(self.robot, cycle, op))
+            .map_err(|e| anyhow!("publishing operation {cycle}: {e:?}"))
+    }
+}
+
+/// Offers heard on `/genome_offers`, by (epoch, robot); decoded when they arrive.
+struct Inbox {
+    sub: ros2_client::Subscription<msg::GenomeOffer>,
+    offers: BTreeMap<(u64, u32), GenomeOffer>,
+    dropped: u64,
+}
+
+impl Inbox {
+    fn keep(&mut self, m: msg::GenomeOffer) {
+        match convert::offer(&m) {
+            Ok(o) => {
+                self.offers.insert((o.epoch, o.robot), o);
+            }
+            Err(e) => {
+                self.dropped += 1;
+                log::warn!("dropped a malformed genome offer: {e:#}");
+            }
+        }
+    }
+
+    /// Takes everything that has arrived, without waiting.
+    fn drain(&mut self) {
+        loop {
+            match self.sub.take() {
+                Ok(Some((m, _))) => self.keep(m),
+                Ok(None) => return,
+                Err(e) => {
+                    self.dropped += 1;
+                    log::warn!("dropped an undecodable genome offer: {e:?}");
+                }
+            }
+        }
+    }
+
+    /// Waits until every robot in `from` has an offer of `epoch` here, or until `timeout`.
+    async fn gather(&mut self, epoch: u64, from: &[u32], timeout: Duration) {
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            self.drain();
+            if from.iter().all(|r| self.offers.contains_key(&(epoch, *r))) {
+                return;
+            }
+            match tokio::time::timeout_at(deadline, self.sub.async_take()).await {
+                Ok(Ok((m, _))) => self.keep(m),
+                Ok(Err(e)) => {
+                    self.dropped += 1;
+                    log::warn!("dropped an undecodable genome offer: {e:?}");
+                }
+                Err(_) => return,
+            }
+        }
+    }
+}
+
+/// Who this process is, and the run it takes part in.
+#[derive(Clone, Debug)]
+pub struct RobotOptions {
+    pub robot: u32,
+    pub namespace: String,
+    pub node_name: String,
+    pub config: RunConfig,
+    pub domain: u16,
+    pub names: ros::args::RosArgs,
+}
+
+/// What a robot did, for its log.
+#[derive(Clone, Debug, Default)]
+pub struct RobotReport {
+    pub cycles: u64,
+    pub offers_missed: u64,
+    pub dropped: u64,
+}
+
+/// Runs robot `opts.robot` until the arena ends the run.
+pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
+    let cfg = &opts.config;
+    if opts.robot as usize >= cfg.robots {
+        bail!(
+            "robot = {} is out of range (allowed: 0..={} for robots = {})",
+            opts.robot,
+            cfg.robots - 1,
+            cfg.robots
+        );
+    }
+    let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
+    let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
+    let mut body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
+    let q = ros::reliable(256);
+    let status_pub: ros2_client::Publisher<msg::RobotStatus> = ros::publisher(
+        &mut node,
+        opts.names.remap(topic::STATUS),
+        types::status(),
+        &ros::reliable(16),
+    )?;
+    let offers_pub: ros2_client::Publisher<msg::GenomeOffer> = ros::publisher(
+        &mut node,
+        opts.names.remap(topic::GENOME_OFFERS),
+        types::genome_offer(),
+        &q,
+    )?;
+    let mut inbox = Inbox {
+        sub: ros::subscription(
+            &mut node,
+            opts.names.remap(topic::GENOME_OFFERS),
+            types::genome_offer(),
+            &q,
+        )?,
+        offers: BTreeMap::new(),
+        dropped: 0,
+    };
+    ros::spawn_spinner(&mut node)?;
+
+    let brain_cfg = Arc::new(cfg.brain.clone());
+    let mut brain = Brain::new(opts.robot, cfg.seed, brain_cfg);
+    let d = &cfg.distributed;
+    let offer_timeout = match d.clock {
+        ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),
+        ClockMode::Realtime => {
+            Duration::from_secs_f64(d.offer_timeout_s.min(2.0 * d.period_ms / 1000.0))
+        }
+    };
+
+    // Ready: the genome topic matched with every other robot (both ways), then report
+    // status 0 until the first perception comes.
+    let others = cfg.robots - 1;
+    let matched = ros::wait_until(Duration::from_secs_f64(d.start_timeout_s), || {
+        offers_pub.get_subscription_count(&node) >= others
+            && inbox.sub.get_publisher_count(&node) >= others
+    })
+    .await;
+    if !matched {
+        log::warn!(
+            "robot {}: the genome topic matched {} readers and {} writers of {others} robots; going on",
+            opts.robot,
+            offers_pub.get_subscription_count(&node),
+            inbox.sub.get_publisher_count(&node)
+        );
+    }
+    let mut fitness_sum = 0.0;
+    let status = |brain: &Brain, cycle: u64, fitness_sum: f64, dropped: u64| {
+        let mut m = convert::status_msg(
+            opts.robot,
+            cycle,
+            fitness_sum,
+            &brain.status(),
+            &GenomeText::of(brain),
+        );
+        m.dropped_messages = dropped;
+        m
+    };
+    let first = loop {
+        let _ = status_pub.publish(status(&brain, 0, 0.0, 0));
+        match tokio::time::timeout(Duration::from_millis(250), body.sense()).await {
+            Ok(s) => break s?,
+            Err(_) => continue,
+        }
+    };
+
+    let mut report = RobotReport::default();
+    let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>)> = None;
+    let mut next = first;
+    while let Some(sensed) = next {
+        let t = sensed.cycle;
+        match &last {
+            Some((done, op, st)) if t <= *done => {
+                // The arena asks again (a lost sample): answer again, the same.
+                if t == *done {
+                    if let Some(st) = st {
+                        let _ = status_pub.publish(st.clone());
+                    }
+                    body.act(t, op)?;
+                }
+            }
+            _ => {
+                let op = brain.act(t, &sensed.perception);
+                if brain.is_reproduction_cycle(t) {
+                    let own = brain.offer(t);
+                    offers_pub
+                        .publish(convert::offer_msg(&own))
+                        .map_err(|e| anyhow!("publishing the genome offer of cycle {t}: {e:?}"))?;
+                    let near: Vec<u32> = sensed
+                        .neighbours
+                        .iter()
+                        .copied()
+                        .filter(|&j| j != opts.robot)
+                        .collect();
+                    inbox.gather(own.epoch, &near, offer_timeout).await;
+                    let heard: Vec<&GenomeOffer> = near
+                        .iter()
+                        .filter_map(|j| inbox.offers.get(&(own.epoch, *j)))
+                        .collect();
+                    report.offers_missed += (near.len() - heard.len()) as u64;
+                    brain.select(heard);
+                    inbox.offers.retain(|(e, _), _| *e > own.epoch);
+                }
+                brain.develop(t);
+                fitness_sum += brain.fitness();
+                let due =
+                    t.is_multiple_of(cfg.record.interval) || t == cfg.cycles || cfg.record.trace;
+                let st = due.then(|| status(&brain, t, fitness_sum, body.dropped + inbox.dropped));
+                if let Some(st) = &st {
+                    status_pub
+                        .publish(st.clone())
+                        .map_err(|e| anyhow!("publishing status {t}: {e:?}"))?;
+                }
+                body.act(t, &op)?;
+                last = Some((t, op, st));
+                report.cycles += 1;
+            }
+        }
+        next = body.sense().boxed_local().await?;
+    }
+    report.dropped = body.dropped + inbox.dropped;
+    Ok(report)
+}
