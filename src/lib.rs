@@ -16,6 +16,7 @@ pub mod config;
 pub mod draw;
 pub mod inspect;
 pub mod io;
+pub mod launch;
 pub mod plot;
 pub mod progress;
 pub mod record;

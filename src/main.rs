@@ -67,6 +67,31 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a distributed swarm: an arena process and one ROS 2 robot process per robot, in a
+    /// private network namespace (defaults: the paper's 30 robots and 300,000 cycles).
+    Launch {
+        /// Number of robot processes (the same as --set robots=N).
+        #[arg(long)]
+        robots: Option<usize>,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Results folder (default: a new folder under runs/); process logs go to its logs/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress and no summary on the terminal.
+        #[arg(long)]
+        quiet: bool,
+        /// private: a network namespace of the swarm's own (no root needed, nothing changes on
+        /// the host); host: the host's network.
+        #[arg(long, value_enum, default_value = "private")]
+        netns: evoswarm::launch::NetNs,
+        /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain_id: Option<u16>,
+        /// Folder of the arena_node and robot_node binaries (default: next to evoswarm).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
+    },
     /// Run a grid of configurations × seeds in parallel (resumable), e.g. the paper's three blocks.
     Sweep {
         #[command(flatten)]
@@ -193,10 +218,33 @@ enum BenchWhat {
     },
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let done: anyhow::Result<()> = match cli.command {
         Command::Run { cfg, out, quiet } => {
             evoswarm::run_cmd::run_cmd(&cfg.layers()?, out.as_deref(), quiet)
+        }
+        Command::Launch {
+            robots,
+            cfg,
+            out,
+            quiet,
+            netns,
+            domain_id,
+            bin_dir,
+        } => {
+            let mut layers = cfg.layers()?;
+            if let Some(n) = robots {
+                layers.set.insert(0, format!("robots={n}"));
+            }
+            let code = evoswarm::launch::launch_cmd(&evoswarm::launch::LaunchOptions {
+                layers,
+                out,
+                quiet,
+                netns,
+                domain: domain_id,
+                bin_dir,
+            })?;
+            return Ok(code);
         }
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
         Command::Compare { a, b, metric } => evoswarm::stats::compare_cmd(&a, &b, &metric),
@@ -250,7 +298,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 BenchWhat::Run { cfg } => bench::run(&cfg.layers()?.build()?),
             }
         }
-    }
+    };
+    done.map(|()| ExitCode::SUCCESS)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -310,7 +359,7 @@ fn sweep_cmd(
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

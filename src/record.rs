@@ -8,6 +8,7 @@
 //! | `best.marb`, `best.mapt`, `best.dot` (`best.svg` with Graphviz) | the fittest robot's behaviour and translator at the end |
 //! | `trajectory.csv`, `trajectory.svg`, `trajectory.png` | the fittest robots' paths over the last cycles |
 //! | `timeseries.svg` | fitness and gate passings over time |
+//! | `trace.csv` | with `record.trace`: the state checksum after every cycle (to compare runs cycle by cycle) |
 //!
 //! The figures: gate passings per 100 cycles over the whole swarm, averaged over the run; mean
 //! fitness averaged over robots and cycles; the run belongs to the gate-passing groups (2 and 3
@@ -293,6 +294,7 @@ pub struct Recorder {
     tracked: usize,
     window_start: u64,
     tracks: Vec<Vec<(u64, Pose)>>,
+    trace: Option<BufWriter<File>>,
     error: Option<anyhow::Error>,
 }
 
@@ -306,6 +308,16 @@ impl Recorder {
             File::create(&path).with_context(|| format!("creating {}", path.display()))?,
         );
         writeln!(series, "{TIMESERIES_HEADER}")?;
+        let trace = if cfg.record.trace {
+            let path = dir.join("trace.csv");
+            let mut f = BufWriter::new(
+                File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+            );
+            writeln!(f, "cycle,checksum")?;
+            Some(f)
+        } else {
+            None
+        };
         let tracked = cfg.robots.min(100);
         Ok(Recorder {
             dir: dir.to_path_buf(),
@@ -315,6 +327,7 @@ impl Recorder {
             tracked,
             window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
             tracks: vec![Vec::new(); tracked],
+            trace,
             error: None,
         })
     }
@@ -325,6 +338,9 @@ impl Recorder {
             return Err(e);
         }
         self.series.flush().context("writing timeseries.csv")?;
+        if let Some(t) = &mut self.trace {
+            t.flush().context("writing trace.csv")?;
+        }
         let summary = Summary::of(s, execution);
         let best = s.genome(crate::runner::best(s));
         std::fs::write(self.dir.join("best.marb"), &best.behaviour)?;
@@ -365,6 +381,12 @@ impl Observer for Recorder {
             {
                 self.error = Some(anyhow::Error::new(e).context("writing timeseries.csv"));
             }
+        }
+        if let Some(f) = &mut self.trace
+            && let Err(e) = writeln!(f, "{t},{}", crate::runner::checksum(s))
+            && self.error.is_none()
+        {
+            self.error = Some(anyhow::Error::new(e).context("writing trace.csv"));
         }
         if t >= self.window_start {
             for (i, track) in self.tracks.iter_mut().enumerate() {

@@ -1,4 +1,5 @@
 //! Integration tests that run the real `evoswarm` binary as a separate process.
 
 mod cli;
+mod distributed;
 mod run;

@@ -305,6 +305,27 @@ arena_node:
     }
 
     #[test]
+    fn the_shipped_params_file_is_a_valid_run_configuration() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/params.yaml");
+        let text = std::fs::read_to_string(path).unwrap();
+        for (node, fqn) in [
+            ("robot_node", "/robot_7/robot_node"),
+            ("arena_node", "/arena_node"),
+        ] {
+            let params = yaml_parameters(&text, node, fqn).unwrap();
+            assert!(params.len() > 10, "{node}: {params:?}");
+            let cfg = crate::config::Layers {
+                params,
+                ..Default::default()
+            }
+            .build()
+            .unwrap();
+            // The file restates the defaults.
+            assert_eq!(cfg, crate::config::RunConfig::default(), "{node}");
+        }
+    }
+
+    #[test]
     fn parameters_become_config_layers() {
         let dir = std::env::temp_dir().join(format!("evoswarm-params-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

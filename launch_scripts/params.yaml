@@ -1,0 +1,25 @@
+# ROS 2 parameters of an evoswarm swarm, for every node (`/**`): the same keys as a run
+# configuration (docs/MODEL.md, `evoswarm run --config`), nested as in the TOML file.
+# Robot ids come from the namespaces (/robot_<i>) or from `robot` per node.
+#
+#   robot_node --ros-args -r __ns:=/robot_3 --params-file launch_scripts/params.yaml
+#   arena_node --out runs/ros --ros-args --params-file launch_scripts/params.yaml
+/**:
+  ros__parameters:
+    robots: 30
+    cycles: 300000
+    seed: 1
+    brain:
+      mode: flexible          # flexible | fixed | mold
+      t_mut: 100
+      t_repr: 100
+      translator_mutation:
+        epsilon: 0.001        # eps_trans = 1 permille
+    record:
+      interval: 100
+    distributed:
+      clock: lockstep         # lockstep | realtime
+      period_ms: 11.0         # realtime: the Jasmine IIIp's cycle
+      timeout_s: 5.0          # lockstep: wait this long for a robot, then it keeps still
+      viz_interval: 10        # cycles between /poses and /markers
+      discovery: localhost    # localhost | subnet

@@ -1,0 +1,60 @@
+"""ros2 launch file of an evoswarm swarm: one arena_node and N robot_node processes.
+
+    ros2 launch launch_scripts/swarm.launch.py robots:=30 \
+        bin_dir:=$PWD/target/release params_file:=$PWD/launch_scripts/params.yaml out:=runs/ros
+
+The binaries are plain executables (not installed into a ROS package), hence ExecuteProcess.
+Every node reads the same parameters file; `robots` given here overrides it. The launch ends
+when the arena ends the run. ros2 launch keeps each process's log under ~/.ros/log.
+Discovery stays on 127.0.0.1 (distributed.discovery: localhost); with more than 12 processes
+the loopback needs multicast (see docs/PROTOCOL.md).
+"""
+
+from launch import LaunchDescription
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    ExecuteProcess,
+    OpaqueFunction,
+    RegisterEventHandler,
+)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
+
+
+def swarm(context):
+    n = int(LaunchConfiguration("robots").perform(context))
+    bin_dir = LaunchConfiguration("bin_dir").perform(context)
+    params = LaunchConfiguration("params_file").perform(context)
+    out = LaunchConfiguration("out").perform(context)
+    ros = ["--ros-args", "--params-file", params, "-p", f"robots:={n}"]
+    arena = ExecuteProcess(
+        cmd=[f"{bin_dir}/arena_node", "--out", out] + ros,
+        name="arena_node",
+        output="screen",
+    )
+    robots = [
+        ExecuteProcess(
+            cmd=[f"{bin_dir}/robot_node"] + ros + ["-r", f"__ns:=/robot_{i}"],
+            name=f"robot_{i}",
+            output="log",
+        )
+        for i in range(n)
+    ]
+    end = RegisterEventHandler(
+        OnProcessExit(target_action=arena, on_exit=[EmitEvent(event=Shutdown(reason="run over"))])
+    )
+    return [arena, end] + robots
+
+
+def generate_launch_description():
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("robots", default_value="30"),
+            DeclareLaunchArgument("bin_dir", default_value="target/release"),
+            DeclareLaunchArgument("params_file", default_value="launch_scripts/params.yaml"),
+            DeclareLaunchArgument("out", default_value="runs/ros"),
+            OpaqueFunction(function=swarm),
+        ]
+    )

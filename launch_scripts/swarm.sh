@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# A distributed evoswarm swarm from the shell: one arena_node and N robot_node processes, each
+# logging to its own file in OUT/logs/, all stopped on Ctrl-C, SIGTERM or exit.
+#
+#   launch_scripts/swarm.sh [-n ROBOTS] [-o OUT] [-d DOMAIN_ID] [--host-net] [-- NODE_ARGS…]
+#
+# NODE_ARGS go to every node, so that all agree on the run, e.g.
+#   launch_scripts/swarm.sh -n 30 -o runs/shell -- --seed 3 --set cycles=30000
+#
+# By default the swarm runs in a private network namespace (unshare -rn: no root needed where
+# user namespaces are enabled) whose loopback gets multicast for DDS discovery; nothing changes
+# on the host's network. --host-net uses the host's network instead. Binaries come from
+# $EVOSWARM_BIN (default: target/release next to this script's folder).
+set -euo pipefail
+
+n=30
+out=""
+domain="${ROS_DOMAIN_ID:-0}"
+host_net=0
+orig_args=("$@")
+while [ $# -gt 0 ]; do
+    case "$1" in
+        -n) n="$2"; shift 2 ;;
+        -o) out="$2"; shift 2 ;;
+        -d) domain="$2"; shift 2 ;;
+        --host-net) host_net=1; shift ;;
+        --) shift; break ;;
+        -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+        *) echo "swarm.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+node_args=("$@")
+case "$n" in ''|*[!0-9]*) echo "swarm.sh: -n $n is not a number (allowed: 1..119)" >&2; exit 2 ;; esac
+if [ "$n" -lt 1 ] || [ "$n" -gt 119 ]; then
+    echo "swarm.sh: -n $n is out of range (allowed: 1..119)" >&2; exit 2
+fi
+
+if [ "$host_net" = 0 ] && [ -z "${EVOSWARM_NETNS_INSIDE:-}" ]; then
+    # Same process, now inside its own network namespace with a multicast loopback.
+    exec unshare -rn -- env EVOSWARM_NETNS_INSIDE=1 bash -c \
+        'ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec "$0" "$@"' \
+        "$0" "${orig_args[@]}"
+fi
+
+here="$(cd "$(dirname "$0")" && pwd)"
+bin="${EVOSWARM_BIN:-$here/../target/release}"
+for b in arena_node robot_node; do
+    [ -x "$bin/$b" ] || { echo "swarm.sh: $bin/$b not found (cargo build --release, or set EVOSWARM_BIN)" >&2; exit 2; }
+done
+out="${out:-runs/shell-$(date +%Y%m%d-%H%M%S)}"
+mkdir -p "$out/logs"
+export ROS_DOMAIN_ID="$domain"
+
+pids=()
+stop() {
+    trap - INT TERM EXIT
+    [ ${#pids[@]} -gt 0 ] || return 0
+    kill -TERM "${pids[@]}" 2>/dev/null || true
+    for _ in 1 2 3 4 5 6 7 8 9 10; do
+        alive=0
+        for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+        [ "$alive" = 0 ] && return 0
+        sleep 0.2
+    done
+    kill -KILL "${pids[@]}" 2>/dev/null || true
+}
+trap 'echo "swarm.sh: interrupted; stopping every process" >&2; stop; exit 130' INT
+trap 'echo "swarm.sh: terminated; stopping every process" >&2; stop; exit 143' TERM
+trap stop EXIT
+
+for ((i = 0; i < n; i++)); do
+    "$bin/robot_node" --robot "$i" --set "robots=$n" "${node_args[@]}" \
+        --ros-args -r "__ns:=/robot_$i" >"$out/logs/robot_$i.log" 2>&1 &
+    pids+=($!)
+done
+"$bin/arena_node" --out "$out" --set "robots=$n" "${node_args[@]}" \
+    > >(tee "$out/logs/arena.log") 2>&1 &
+arena=$!
+pids+=("$arena")
+status=0
+wait "$arena" || status=$?
+# The robots exit on the arena's end-of-run message; stop() takes care of any that did not.
+exit "$status"

@@ -1,0 +1,310 @@
+//! `evoswarm launch`: a distributed swarm on this machine: one `arena_node` and N `robot_node`
+//! processes, each logging to its own file under `<out>/logs/`, all stopped together on
+//! Ctrl-C or SIGTERM (and, through `PR_SET_PDEATHSIG`, when the launcher itself dies).
+//!
+//! Network: by default the swarm runs in a private network namespace of its own
+//! (`unshare -rn`, no root needed where user namespaces are enabled), whose loopback gets
+//! multicast for DDS discovery. Nothing changes on the host's network and no datagram
+//! leaves the namespace. `--netns host` runs on the host's own network instead (discovery on
+//! 127.0.0.1; with more than 12 processes the host's `lo` needs multicast, see docs/PROTOCOL.md).
+//!
+//! ```text
+//! evoswarm launch …                       (host)
+//!   └ exec unshare -rn sh -c 'ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo;
+//!        exec evoswarm launch …'          (same process, now in its namespace)
+//!       ├ arena_node --config <out>/logs/launch.toml --out <out>
+//!       └ robot_node --robot i --config <out>/logs/launch.toml --ros-args -r __ns:=/robot_i
+//! ```
+
+use crate::config::{Layers, RunConfig};
+use anyhow::{Context, Result, anyhow, bail};
+use std::os::unix::process::CommandExt as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Where the swarm's processes talk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum NetNs {
+    /// A private network namespace with a multicast loopback (the default).
+    Private,
+    /// The host's network (discovery still on 127.0.0.1 unless distributed.discovery=subnet).
+    Host,
+}
+
+/// Set in the environment of the launcher once it runs inside its private namespace.
+const INSIDE: &str = "EVOSWARM_NETNS_INSIDE";
+
+#[derive(Clone, Debug)]
+pub struct LaunchOptions {
+    pub layers: Layers,
+    pub out: Option<PathBuf>,
+    pub quiet: bool,
+    pub netns: NetNs,
+    pub domain: Option<u16>,
+    /// Folder of the `arena_node` and `robot_node` binaries (default: next to this one).
+    pub bin_dir: Option<PathBuf>,
+}
+
+/// The folder with the node binaries.
+pub fn bin_dir(given: Option<&Path>) -> Result<PathBuf> {
+    let dir = match given {
+        Some(d) => d.to_path_buf(),
+        None => std::env::current_exe()
+            .context("locating the evoswarm binary")?
+            .parent()
+            .ok_or_else(|| anyhow!("the evoswarm binary has no folder"))?
+            .to_path_buf(),
+    };
+    for b in ["arena_node", "robot_node"] {
+        if !dir.join(b).is_file() {
+            bail!(
+                "{} not found in {} (build it with `cargo build --release`, or give --bin-dir)",
+                b,
+                dir.display()
+            );
+        }
+    }
+    Ok(dir)
+}
+
+/// Re-executes this very command inside a private network namespace (does not return on
+/// success).
+fn enter_private_netns() -> Result<()> {
+    let me = std::env::current_exe().context("locating the evoswarm binary")?;
+    let script = "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$@\"";
+    let err = std::process::Command::new("unshare")
+        .args(["-rn", "--", "sh", "-c", script, "sh"])
+        .arg(&me)
+        .args(std::env::args_os().skip(1))
+        .env(INSIDE, "1")
+        .exec();
+    Err(anyhow!(
+        "could not enter a private network namespace (`unshare -rn`: {err}); user namespaces \
+         may be disabled on this host: run with --netns host (needs multicast on `lo` for more \
+         than 12 processes)"
+    ))
+}
+
+/// Runs the whole launch; the exit code is the arena's.
+pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
+    let cfg = opts.layers.build()?;
+    crate::ros::arena::check(&cfg)?;
+    let bins = bin_dir(opts.bin_dir.as_deref())?;
+    if opts.netns == NetNs::Private && std::env::var_os(INSIDE).is_none() {
+        enter_private_netns()?;
+    }
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::run_cmd::default_out(&cfg));
+    let logs = out.join("logs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
+    let cfg_file = logs.join("launch.toml");
+    crate::record::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
+    let domain = match opts.domain {
+        Some(d) => d,
+        None => crate::ros::domain_id_from_env()?,
+    };
+    if !opts.quiet {
+        eprintln!(
+            "launching an arena and {} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
+            cfg.robots,
+            cfg.cycles,
+            cfg.brain.mode,
+            cfg.seed,
+            match opts.netns {
+                NetNs::Private => "private network namespace",
+                NetNs::Host => "host network",
+            },
+            out.display()
+        );
+    }
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    rt.block_on(supervise(&cfg, &bins, &cfg_file, &out, domain, opts.quiet))
+}
+
+/// A child process of the launch, its output going to `log` (and, with `tee`, also to this
+/// process's standard error).
+fn spawn(
+    bin: &Path,
+    args: &[String],
+    log: &Path,
+    domain: u16,
+    tee: bool,
+) -> Result<tokio::process::Child> {
+    let file = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
+    let mut cmd = tokio::process::Command::new(bin);
+    cmd.args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(std::process::Stdio::null())
+        .kill_on_drop(true);
+    if tee {
+        cmd.stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+    } else {
+        cmd.stdout(file.try_clone()?).stderr(file.try_clone()?);
+    }
+    // SAFETY: prctl is async-signal-safe; it only asks the kernel to send SIGTERM to this
+    // child when the launcher dies, so that no child outlives it.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("starting {}", bin.display()))?;
+    if tee {
+        let file = std::sync::Arc::new(std::sync::Mutex::new(file));
+        if let Some(o) = child.stdout.take() {
+            tokio::spawn(tee_lines(o, std::sync::Arc::clone(&file), false));
+        }
+        if let Some(e) = child.stderr.take() {
+            tokio::spawn(tee_lines(e, file, true));
+        }
+    }
+    Ok(child)
+}
+
+/// Copies lines from a child to its log file and to this process's stdout or stderr.
+async fn tee_lines(
+    from: impl tokio::io::AsyncRead + Unpin,
+    file: std::sync::Arc<std::sync::Mutex<std::fs::File>>,
+    to_stderr: bool,
+) {
+    use std::io::Write;
+    use tokio::io::AsyncBufReadExt;
+    let mut lines = tokio::io::BufReader::new(from).lines();
+    while let Ok(Some(line)) = lines.next_line().await {
+        if let Ok(mut f) = file.lock() {
+            let _ = writeln!(f, "{line}");
+        }
+        if to_stderr {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
+    }
+}
+
+/// Sends SIGTERM to every child still running, then SIGKILL after a grace period.
+async fn stop_all(children: &mut [tokio::process::Child]) {
+    for c in children.iter() {
+        if let Some(pid) = c.id() {
+            // SAFETY: plain kill(2) on a child we own.
+            unsafe {
+                libc::kill(pid as i32, libc::SIGTERM);
+            }
+        }
+    }
+    let grace = tokio::time::Instant::now() + Duration::from_secs(2);
+    for c in children.iter_mut() {
+        if tokio::time::timeout_at(grace, c.wait()).await.is_err() {
+            let _ = c.kill().await;
+        }
+    }
+}
+
+async fn supervise(
+    cfg: &RunConfig,
+    bins: &Path,
+    cfg_file: &Path,
+    out: &Path,
+    domain: u16,
+    quiet: bool,
+) -> Result<ExitCode> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut sigint = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
+    let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
+    let logs = out.join("logs");
+    let cfg_arg = cfg_file.display().to_string();
+    let mut robots = Vec::with_capacity(cfg.robots);
+    for i in 0..cfg.robots {
+        let args = vec![
+            "--robot".into(),
+            i.to_string(),
+            "--config".into(),
+            cfg_arg.clone(),
+            "--ros-args".into(),
+            "-r".into(),
+            format!("__ns:={}", crate::ros::robot_namespace(i as u32)),
+        ];
+        robots.push(spawn(
+            &bins.join("robot_node"),
+            &args,
+            &logs.join(format!("robot_{i}.log")),
+            domain,
+            false,
+        )?);
+    }
+    let mut arena_args = vec![
+        "--config".into(),
+        cfg_arg,
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    if quiet {
+        arena_args.push("--quiet".into());
+    }
+    let mut arena = spawn(
+        &bins.join("arena_node"),
+        &arena_args,
+        &logs.join("arena.log"),
+        domain,
+        !quiet,
+    )?;
+    // Let the tee tasks finish copying once the arena has exited.
+    let flush = || tokio::time::sleep(Duration::from_millis(50));
+    let status = tokio::select! {
+        s = arena.wait() => s.context("waiting for the arena")?,
+        _ = sigint.recv() => {
+            eprintln!("launch: interrupted; stopping every process");
+            robots.push(arena);
+            stop_all(&mut robots).await;
+            return Ok(ExitCode::from(130));
+        }
+        _ = sigterm.recv() => {
+            eprintln!("launch: terminated; stopping every process");
+            robots.push(arena);
+            stop_all(&mut robots).await;
+            return Ok(ExitCode::from(143));
+        }
+    };
+    flush().await;
+    // The robots exit on the arena's end-of-run perception; give them a moment, then stop
+    // whatever is left.
+    let grace = tokio::time::Instant::now() + Duration::from_secs(5);
+    let mut failed = Vec::new();
+    for (i, r) in robots.iter_mut().enumerate() {
+        match tokio::time::timeout_at(grace, r.wait()).await {
+            Ok(Ok(s)) if s.success() => {}
+            Ok(Ok(s)) => failed.push(format!("robot {i}: {s}")),
+            Ok(Err(e)) => failed.push(format!("robot {i}: {e}")),
+            Err(_) => {}
+        }
+    }
+    stop_all(&mut robots).await;
+    if !quiet && !failed.is_empty() {
+        eprintln!(
+            "launch: robot processes that failed: {} (their logs are in {})",
+            failed.join(", "),
+            logs.display()
+        );
+    }
+    if !status.success() {
+        let tail = std::fs::read_to_string(logs.join("arena.log")).unwrap_or_default();
+        let last: Vec<&str> = tail.lines().rev().take(5).collect();
+        eprintln!(
+            "launch: the arena failed ({status}); last lines of {}:\n{}",
+            logs.join("arena.log").display(),
+            last.into_iter().rev().collect::<Vec<_>>().join("\n")
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,289 @@
+//! The distributed swarm: arena_node and robot_node as separate processes, spawned by
+//! `evoswarm launch` or by `launch_scripts/swarm.sh` from the shell. Every test runs its swarm
+//! in a private network namespace of its own (the launchers' default) and in a DDS domain of
+//! its own, so tests may run in parallel without hearing each other.
+
+use crate::run::run_part;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn evoswarm_bin() -> &'static str {
+    env!("CARGO_BIN_EXE_evoswarm")
+}
+
+fn bin_dir() -> PathBuf {
+    let arena = PathBuf::from(env!("CARGO_BIN_EXE_arena_node"));
+    let robot = PathBuf::from(env!("CARGO_BIN_EXE_robot_node"));
+    assert_eq!(arena.parent(), robot.parent());
+    arena.parent().unwrap().to_path_buf()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("evoswarm-dist-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A run long enough for many behaviour mutations (t_mut = 20), translator mutations that
+/// change the translator (t_trans = 100 at ε_trans = 1 %) and reproduction epochs (t_repr = 50).
+const EVOLVING: &[&str] = &[
+    "--set",
+    "brain.t_mut=20",
+    "--set",
+    "brain.t_trans=100",
+    "--set",
+    "brain.t_repr=50",
+    "--set",
+    "brain.translator_mutation.epsilon=0.01",
+];
+
+fn launch(domain: u16, out: &Path, args: &[&str]) -> Output {
+    let o = Command::new(evoswarm_bin())
+        .arg("launch")
+        .args(["--quiet", "--domain-id", &domain.to_string(), "--out"])
+        .arg(out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(args)
+        .output()
+        .expect("evoswarm launch runs");
+    assert!(
+        o.status.success(),
+        "evoswarm launch {args:?} failed: {}\narena log:\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        std::fs::read_to_string(out.join("logs/arena.log")).unwrap_or_default()
+    );
+    o
+}
+
+fn embedded(out: &Path, args: &[&str]) {
+    let o = Command::new(evoswarm_bin())
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .args(args)
+        .output()
+        .expect("evoswarm run runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
+    let base = tmp("equivalence");
+    let mut args = vec![
+        "--seed",
+        "4",
+        "--set",
+        "robots=8",
+        "--set",
+        "cycles=2000",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "record.trace=true",
+    ];
+    args.extend_from_slice(EVOLVING);
+    embedded(&base.join("embedded"), &args);
+    launch(21, &base.join("distributed"), &args);
+    let (e, d) = (base.join("embedded"), base.join("distributed"));
+    // Poses, fitness, genes and automata of every robot after every cycle.
+    let trace = |dir: &Path| std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let (te, td) = (trace(&e), trace(&d));
+    assert_eq!(te.lines().count(), 2001);
+    if let Some((k, (a, b))) = te
+        .lines()
+        .zip(td.lines())
+        .enumerate()
+        .find(|(_, (a, b))| a != b)
+    {
+        panic!("first difference at line {k}: embedded {a}, distributed {b}");
+    }
+    assert_eq!(te, td);
+    for f in ["timeseries.csv", "best.marb", "best.mapt", "trajectory.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(e.join(f)).unwrap(),
+            std::fs::read_to_string(d.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_eq!(run_part(&e), run_part(&d));
+    // The run did evolve: mutations, translator changes and adoptions all happened.
+    let s = summary(&d);
+    let fin = &s["final"];
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
+    assert!(fin["translator_changes"].as_u64().unwrap() > 0, "{fin}");
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+    assert_eq!(s["epochs"], 40);
+    assert_eq!(s["execution"]["runner"], "distributed");
+    assert!(s["execution"].get("missing_robots").is_none());
+}
+
+/// The child processes of `pid` (from /proc).
+fn children(pid: u32) -> Vec<u32> {
+    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|p| p.parse().ok())
+        .collect()
+}
+
+fn cmdline(pid: u32) -> String {
+    std::fs::read(format!("/proc/{pid}/cmdline"))
+        .map(|b| String::from_utf8_lossy(&b).replace('\0', " "))
+        .unwrap_or_default()
+}
+
+/// Waits until `cond` or `limit`; whether it held.
+fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    false
+}
+
+fn swarm_sh(domain: u16, out: &Path, n: usize, node_args: &[&str]) -> Child {
+    Command::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/launch_scripts/swarm.sh"
+    ))
+    .args(["-n", &n.to_string(), "-d", &domain.to_string(), "-o"])
+    .arg(out)
+    .arg("--")
+    .args(node_args)
+    .env("EVOSWARM_BIN", bin_dir())
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .expect("swarm.sh starts")
+}
+
+#[test]
+fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
+    let out = tmp("fault");
+    let mut args = vec![
+        "--seed",
+        "2",
+        "--set",
+        "cycles=4000",
+        "--set",
+        "record.interval=10",
+        "--set",
+        "distributed.timeout_s=0.5",
+        "--set",
+        "distributed.offer_timeout_s=0.2",
+    ];
+    args.extend_from_slice(EVOLVING);
+    let mut sh = swarm_sh(22, &out, 6, &args);
+    let pid = sh.id();
+    // Robot 2's process, once the run is under way (a few rows of the time series).
+    let mut victim = None;
+    let started = wait_for(Duration::from_secs(60), || {
+        victim = children(pid)
+            .into_iter()
+            .find(|c| cmdline(*c).contains("robot_node --robot 2 "));
+        let rows =
+            std::fs::read_to_string(out.join("timeseries.csv")).map_or(0, |t| t.lines().count());
+        victim.is_some() && rows > 20
+    });
+    assert!(started, "the swarm did not get going");
+    let victim = victim.unwrap();
+    // SAFETY: kill(2) on a process of this test's own swarm.
+    assert_eq!(unsafe { libc::kill(victim as i32, libc::SIGKILL) }, 0);
+    let status = sh.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(sh.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(status.success(), "swarm.sh: {status}\n{err}");
+    let s = summary(&out);
+    assert_eq!(s["cycles"], 4000, "the run went on to the end");
+    assert_eq!(s["execution"]["missing_robots"], serde_json::json!([2]));
+    let log = std::fs::read_to_string(out.join("logs/arena.log")).unwrap();
+    assert!(log.contains("robot 2 missing"), "{log}");
+    // The others went on evolving after the kill.
+    let rows = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last = rows.lines().last().unwrap();
+    assert!(last.starts_with("4000,"), "{last}");
+}
+
+#[test]
+fn thirty_robot_processes_run_the_embedded_run() {
+    let base = tmp("smoke30");
+    let args = ["--seed", "3", "--set", "cycles=400"];
+    launch(23, &base.join("d"), &args);
+    embedded(&base.join("e"), &args);
+    let s = summary(&base.join("d"));
+    assert_eq!(s["robots"], 30);
+    assert_eq!(run_part(&base.join("d")), run_part(&base.join("e")));
+    let logs: Vec<_> = std::fs::read_dir(base.join("d/logs")).unwrap().collect();
+    assert_eq!(
+        logs.len(),
+        30 + 2,
+        "a log per process and the launch configuration"
+    );
+}
+
+#[test]
+fn launch_stops_every_process_on_sigterm() {
+    let out = tmp("sigterm");
+    let mut child = Command::new(evoswarm_bin())
+        .args(["launch", "--robots", "4", "--domain-id", "24", "--out"])
+        .arg(&out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(["--set", "cycles=100000000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let mut kids = Vec::new();
+    let up = wait_for(Duration::from_secs(60), || {
+        kids = children(pid);
+        kids.len() == 5
+            && std::fs::read_to_string(out.join("logs/arena.log"))
+                .is_ok_and(|l| l.contains("ready"))
+    });
+    assert!(up, "the swarm did not start: {kids:?}");
+    // SAFETY: kill(2) on the launcher this test started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143));
+    let gone = wait_for(Duration::from_secs(10), || {
+        kids.iter()
+            .all(|k| !Path::new(&format!("/proc/{k}")).exists() || cmdline(*k).is_empty())
+    });
+    assert!(
+        gone,
+        "orphans left: {:?}",
+        kids.iter().map(|k| cmdline(*k)).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn bad_launch_options_name_the_field() {
+    let o = Command::new(evoswarm_bin())
+        .args(["launch", "--robots", "500", "--bin-dir"])
+        .arg(bin_dir())
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("robots = 500") && err.contains("1..=119"),
+        "{err}"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_robot_node"))
+        .args(["--set", "robots=4", "--ros-args", "-r", "__ns:=/robot_9"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("robot = 9 is out of range"), "{err}");
+}
