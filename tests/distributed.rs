@@ -287,3 +287,34 @@ fn bad_launch_options_name_the_field() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("robot = 9 is out of range"), "{err}");
 }
+
+#[test]
+fn cyclone_dds_reads_and_writes_the_swarm_topics() {
+    // Eclipse Cyclone DDS (an independent DDS implementation, the default of several ROS 2
+    // distributions) decodes the topics from the .msg files and plays a robot the arena accepts.
+    let out = tmp("cyclone");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/cyclone_interop.py"
+    );
+    let o = Command::new("unshare")
+        .args(["-rn", "sh", "-c"])
+        .arg(
+            "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec python3 \"$@\"",
+        )
+        .arg("sh")
+        .arg(script)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .arg("--out")
+        .arg(&out)
+        .args(["--domain", "25"])
+        .output()
+        .expect("unshare and python3 run");
+    let (so, se) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{so}\n{se}");
+    assert!(so.contains("cyclone_interop: ok"), "{so}");
+}

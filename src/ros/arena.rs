@@ -350,8 +350,12 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
         let stamp = msg::Time::of_cycle(t, period_ns);
         let _ = clock.publish(std_msg::Clock { clock: stamp });
         if d.viz_interval > 0 && t.is_multiple_of(d.viz_interval) {
-            let _ = poses.publish(pose_array(&view, stamp));
-            let _ = markers.publish(marker_array(&view, stamp));
+            if let Err(e) = poses.publish(pose_array(&view, stamp)) {
+                log::warn!("publishing poses: {e:?}");
+            }
+            if let Err(e) = markers.publish(marker_array(&view, stamp)) {
+                log::warn!("publishing markers: {e:?}");
+            }
         }
         let mut observers = (&mut recorder, &mut progress);
         observers.cycle(&view);

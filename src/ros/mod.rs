@@ -119,6 +119,22 @@ pub mod types {
     }
 }
 
+/// The fully qualified name of topic `name` for a node in namespace `ns`. (ros2-client resolves a
+/// relative name in the root namespace to `rt//name`, which no other DDS implementation
+/// matches, so names are resolved here.)
+pub fn resolve(ns: &str, name: &str) -> String {
+    if name.starts_with('/') {
+        name.to_string()
+    } else {
+        format!("{}/{name}", ns.trim_end_matches('/'))
+    }
+}
+
+fn topic_name(node: &Node, name: &str) -> Result<Name> {
+    let full = resolve(node.namespace(), name);
+    Name::parse(&full).map_err(|e| anyhow!("topic name {full}: {e:?}"))
+}
+
 /// A publisher on topic `name` (resolved in `node`'s namespace when relative).
 pub fn publisher<M: serde::Serialize>(
     node: &mut Node,
@@ -126,7 +142,7 @@ pub fn publisher<M: serde::Serialize>(
     ty: MessageTypeName,
     qos: &QosProfile,
 ) -> Result<ros2_client::Publisher<M>> {
-    let n = Name::parse(name).map_err(|e| anyhow!("topic name {name}: {e:?}"))?;
+    let n = topic_name(node, name)?;
     let t = node
         .create_topic(&n, ty, qos)
         .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
@@ -141,7 +157,7 @@ pub fn subscription<M: 'static>(
     ty: MessageTypeName,
     qos: &QosProfile,
 ) -> Result<ros2_client::Subscription<M>> {
-    let n = Name::parse(name).map_err(|e| anyhow!("topic name {name}: {e:?}"))?;
+    let n = topic_name(node, name)?;
     let t = node
         .create_topic(&n, ty, qos)
         .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
@@ -153,7 +169,7 @@ pub fn subscription<M: 'static>(
 /// size warnings (every genome offer is over 1,500 bytes) and its discovery chatter at `error`.
 pub fn init_logging(level: Option<&str>) {
     let default = format!(
-        "{},rustdds=error,rustdds::discovery::discovery_db=off,rustdds::dds::pubsub=off,ros2_client=error",
+        "{},rustdds=error,rustdds::discovery::discovery_db=off,rustdds::dds::pubsub=off,ros2_client=error,ros2_client::node=off",
         level.unwrap_or("warn").to_lowercase()
     );
     let env = env_logger::Env::default().default_filter_or(default);
@@ -301,6 +317,23 @@ pub mod convert {
             behaviour: m.behaviour.clone(),
             translator: m.translator.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn names_resolve_like_ros() {
+        assert_eq!(super::resolve("/", "poses"), "/poses");
+        assert_eq!(
+            super::resolve("/robot_3", "perception"),
+            "/robot_3/perception"
+        );
+        assert_eq!(
+            super::resolve("/robot_3", "/genome_offers"),
+            "/genome_offers"
+        );
+        assert_eq!(super::resolve("/a/b/", "x"), "/a/b/x");
     }
 }
 

@@ -1,0 +1,198 @@
+"""Interop with an independent DDS implementation: Eclipse Cyclone DDS (Python binding).
+
+Starts an arena_node for 2 robots and a robot_node for robot 0, and plays robot 1 itself:
+it decodes robot 0's perception, operation, status and genome offers with types built from
+msgs/msg/*.msg (and the standard geometry_msgs/PoseArray), answers every perception of
+robot 1 with an operation (Move 4 mm), and checks that the arena accepted them (robot 1
+moved, nobody is missing). This is what `ros2 topic echo` on a ROS 2 machine does with these
+topics. Run it inside a network namespace whose loopback has multicast (the Rust test
+`distributed::cyclone_dds_reads_and_writes_the_swarm_topics` does).
+
+    python3 tests/interop/cyclone_interop.py --bin-dir target/release --out /tmp/x --domain 25
+"""
+
+import argparse
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+os.environ.setdefault(
+    "CYCLONEDDS_URI",
+    "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+    "<AllowMulticast>true</AllowMulticast></General></Domain></CycloneDDS>",
+)
+
+try:
+    from cyclonedds.core import Qos, Policy
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.idl import make_idl_struct
+    import cyclonedds.idl.types as t
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+except ImportError as e:
+    sys.exit(f"cyclone_interop: {e}: install it with `pip install -r tests/interop/requirements.txt`")
+
+MSG_DIR = pathlib.Path(__file__).resolve().parents[2] / "msgs" / "msg"
+PRIMITIVES = {
+    "bool": bool, "uint8": t.uint8, "int8": t.int8, "int16": t.int16, "uint16": t.uint16,
+    "int32": t.int32, "uint32": t.uint32, "int64": t.int64, "uint64": t.uint64,
+    "float32": t.float32, "float64": t.float64, "string": str,
+}
+
+
+def struct(pkg, name, fields):
+    return make_idl_struct(f"{name}_", f"{pkg}::msg::dds_::{name}_", fields)
+
+
+TIME = struct("builtin_interfaces", "Time", {"sec": t.int32, "nanosec": t.uint32})
+KNOWN = {"builtin_interfaces/Time": TIME}
+
+
+def field_type(ros):
+    base, _, rest = ros.partition("[")
+    inner = PRIMITIVES.get(base) or KNOWN[base]
+    if not rest:
+        return inner
+    size = rest.rstrip("]")
+    return t.array[inner, int(size)] if size else t.sequence[inner]
+
+
+def msg_type(name):
+    """The IDL type of msgs/msg/<name>.msg, read from the file."""
+    fields = {}
+    for line in (MSG_DIR / f"{name}.msg").read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if not line or "=" in line:
+            continue
+        ros, field = line.split()[:2]
+        fields[field] = field_type(ros)
+    return struct("evoswarm_msgs", name, fields)
+
+
+def geometry():
+    point = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
+    quat = struct("geometry_msgs", "Quaternion",
+                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
+    pose = struct("geometry_msgs", "Pose", {"position": point, "orientation": quat})
+    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
+    return struct("geometry_msgs", "PoseArray", {"header": header, "poses": t.sequence[pose]})
+
+
+def valid(samples):
+    """Data samples only (Cyclone also returns instance state changes as InvalidSample)."""
+    return [x for x in samples if type(x).__name__ != "InvalidSample"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin-dir", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--domain", type=int, required=True)
+    a = ap.parse_args()
+    cycles, interval = 300, 100
+    common = ["--seed", "5", "--set", "robots=2", "--set", f"cycles={cycles}",
+              "--set", f"record.interval={interval}", "--set", "distributed.offer_timeout_s=0.3",
+              "--domain-id", str(a.domain)]
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    robot0 = subprocess.Popen([f"{a.bin_dir}/robot_node", "--robot", "0", *common],
+                              stderr=open(out / "robot_0.log", "w"))
+    arena = subprocess.Popen([f"{a.bin_dir}/arena_node", "--out", str(out / "run"), "--quiet", *common],
+                             stderr=open(out / "arena.log", "w"))
+
+    Perception, Operation = msg_type("Perception"), msg_type("Operation")
+    GenomeOffer, RobotStatus = msg_type("GenomeOffer"), msg_type("RobotStatus")
+    PoseArray = geometry()
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(256),
+              Policy.DataRepresentation(use_cdrv0_representation=True))
+    dp = DomainParticipant(a.domain)
+
+    def reader(name, ty):
+        return DataReader(dp, Topic(dp, f"rt/{name}", ty, qos=qos), qos=qos)
+
+    def writer(name, ty):
+        return DataWriter(dp, Topic(dp, f"rt/{name}", ty, qos=qos), qos=qos)
+
+    seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses"]}
+    readers = {
+        "perception": reader("robot_0/perception", Perception),
+        "operation": reader("robot_0/operation", Operation),
+        "status": reader("robot_0/status", RobotStatus),
+        "offers": reader("genome_offers", GenomeOffer),
+        "poses": reader("poses", PoseArray),
+    }
+    my_perception = reader("robot_1/perception", Perception)
+    my_operation = writer("robot_1/operation", Operation)
+    my_status = writer("robot_1/status", RobotStatus)
+
+    def status(cycle):
+        return RobotStatus(
+            robot=1, cycle=cycle, fitness=0.0, fitness_sum=0.0, states=0, transitions=0,
+            translator_states=0, state=-1, behaviour_mutations=0, behaviour_changes=0,
+            translator_mutations=0, translator_changes=0, translator_undone=0,
+            translator_unstable=0, translator_decodings=0, adoptions=0, dropped_messages=0,
+            behaviour_gene=[], translator_gene=[], behaviour="", translator="")
+
+    answered, started, deadline = 0, False, time.time() + 60
+    while arena.poll() is None and time.time() < deadline:
+        if not started:
+            my_status.write(status(0))
+        for p in valid(my_perception.take(N=64)):
+            if p.cycle == 0:
+                continue
+            started = True
+            if p.cycle % interval == 0 or p.cycle == cycles:
+                my_status.write(status(p.cycle))
+            my_operation.write(Operation(robot=1, cycle=p.cycle, command=0, parameter=4, additional=0))
+            answered = max(answered, p.cycle)
+        for k, r in readers.items():
+            seen[k].extend(valid(r.take(N=256)))
+        time.sleep(0.002 if started else 0.2)
+    for k, r in readers.items():
+        seen[k].extend(valid(r.take(N=256)))
+    arena.wait(timeout=30)
+    robot0.wait(timeout=30)
+
+    def check(ok, what):
+        if not ok:
+            sys.exit(f"cyclone_interop: FAILED: {what}\narena log:\n{(out / 'arena.log').read_text()}")
+
+    check(arena.returncode == 0, f"arena exit {arena.returncode}")
+    check(answered == cycles, f"robot 1 answered up to cycle {answered} of {cycles}")
+    # (A perception may come twice: the arena re-sends it while robot 0 waits for the offer
+    # robot 1 never makes.)
+    pc = sorted({p.cycle for p in seen["perception"] if p.cycle > 0})
+    check(pc == list(range(1, cycles + 1)), f"perceptions of robot 0: {pc[:5]}…{pc[-5:]}")
+    check(all(len(p.ir) == 7 for p in seen["perception"]), "7 IR values")
+    check(any(p.neighbours == [1] for p in seen["perception"]), "neighbour ids on epochs")
+    ops = seen["operation"]
+    check(len({o.cycle for o in ops}) == cycles and all(o.robot == 0 and o.command <= 4 for o in ops),
+          f"operations of robot 0: {len(ops)}")
+    offers = [o for o in seen["offers"] if o.robot == 0]
+    check([o.epoch for o in offers] == [1, 2, 3], f"genome offers: {[o.epoch for o in offers]}")
+    check(all(o.translator.strip() and len(o.translator_gene) > 100 for o in offers),
+          "offers carry the translator and its gene")
+    st = sorted({s.cycle for s in seen["status"]} - {0})
+    check(st == [100, 200, 300], f"status cycles {st}")
+    last = [s for s in seen["status"] if s.cycle == cycles][-1]
+    check(last.robot == 0 and len(last.translator_gene) > 100 and last.translator.strip(),
+          "status carries the genome")
+    poses = seen["poses"]
+    check(len(poses) >= 20 and all(len(p.poses) == 2 for p in poses), f"{len(poses)} pose arrays")
+    p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position
+    moved = math.hypot(p1.x - p0.x, p1.y - p0.y)
+    check(moved > 0.002, f"robot 1 (played here) moved {moved * 1000:.1f} mm: the arena took its operations")
+    summary = json.loads((out / "run" / "summary.json").read_text())
+    check("missing_robots" not in summary["execution"], f"missing: {summary['execution']}")
+    print(f"cyclone_interop: ok: {len(pc)} perceptions, {len(ops)} operations, {len(offers)} offers, "
+          f"{len(st)} statuses, {len(poses)} pose arrays decoded; robot 1 moved {moved * 1000:.0f} mm")
+
+
+if __name__ == "__main__":
+    main()
