@@ -68,9 +68,12 @@ pub fn bin_dir(given: Option<&Path>) -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// Re-executes this very command inside a private network namespace (does not return on
-/// success).
-fn enter_private_netns() -> Result<()> {
+/// Re-executes this very command inside a private network namespace unless it already runs
+/// in one (does not return when it re-executes).
+pub fn enter_private_netns_if_needed() -> Result<()> {
+    if std::env::var_os(INSIDE).is_some() {
+        return Ok(());
+    }
     let me = std::env::current_exe().context("locating the evoswarm binary")?;
     let script = "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$@\"";
     let err = std::process::Command::new("unshare")
@@ -91,8 +94,8 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     let cfg = opts.layers.build()?;
     crate::ros::arena::check(&cfg)?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
-    if opts.netns == NetNs::Private && std::env::var_os(INSIDE).is_none() {
-        enter_private_netns()?;
+    if opts.netns == NetNs::Private {
+        enter_private_netns_if_needed()?;
     }
     let out = opts
         .out

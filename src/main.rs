@@ -216,6 +216,20 @@ enum BenchWhat {
         #[command(flatten)]
         cfg: ConfigArgs,
     },
+    /// Lockstep cycles/s, start-up time and CPU per process of distributed swarms (N robot processes).
+    Distributed {
+        /// Swarm sizes (comma separated).
+        #[arg(long, value_delimiter = ',', default_value = "10,30,60")]
+        robots: Vec<usize>,
+        /// Cycles per size (long enough to see the steady state after discovery).
+        #[arg(long, default_value_t = 10000)]
+        cycles: u64,
+        #[arg(long, value_enum, default_value = "private")]
+        netns: evoswarm::launch::NetNs,
+        /// Folder of the arena_node and robot_node binaries (default: next to evoswarm).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -296,6 +310,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
                 BenchWhat::World => bench::world(budget),
                 BenchWhat::Run { cfg } => bench::run(&cfg.layers()?.build()?),
+                BenchWhat::Distributed {
+                    robots,
+                    cycles,
+                    netns,
+                    bin_dir,
+                } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns),
             }
         }
     };

@@ -145,6 +145,10 @@ pub struct Execution {
     /// Distributed runs: malformed messages the arena counted and dropped.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub dropped_messages: u64,
+    /// Distributed runs: perceptions the arena sent again because no answer had come in time
+    /// (a lost datagram, or a robot still waiting for its neighbours' offers).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub resent_perceptions: u64,
     /// Distributed runs: seconds until every robot was ready (discovery).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub startup_s: Option<f64>,
@@ -166,6 +170,7 @@ impl Execution {
             version: env!("CARGO_PKG_VERSION").to_string(),
             missing_robots: Vec::new(),
             dropped_messages: 0,
+            resent_perceptions: 0,
             startup_s: None,
         }
     }

@@ -318,3 +318,26 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
     assert!(o.status.success(), "{so}\n{se}");
     assert!(so.contains("cyclone_interop: ok"), "{so}");
 }
+
+#[test]
+fn realtime_steps_on_the_clock_whatever_arrives() {
+    let out = tmp("realtime");
+    let args = [
+        "--robots",
+        "4",
+        "--set",
+        "cycles=300",
+        "--set",
+        "distributed.clock=realtime",
+        "--set",
+        "distributed.period_ms=5",
+    ];
+    launch(26, &out, &args);
+    let s = summary(&out);
+    assert_eq!(s["cycles"], 300);
+    // The arena cannot run ahead of its clock: 300 periods of 5 ms at least.
+    let wall = s["execution"]["wall_time_s"].as_f64().unwrap();
+    assert!(wall >= 1.5, "{wall} s for 300 cycles of 5 ms");
+    let rows = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 1 + 3);
+}

@@ -124,7 +124,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
     let n = cfg.robots;
     let ctx = ros::context(opts.domain, d.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
-    let q = ros::reliable(64);
+    let q = ros::best_effort(64);
     let mut links = Vec::with_capacity(n);
     for i in 0..n as u32 {
         let ns = ros::robot_namespace(i);
@@ -169,7 +169,6 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
         types::marker_array(),
         &tool_q,
     )?;
-    ros::spawn_spinner(&mut node)?;
 
     let mut incoming: SelectAll<LocalBoxStream<'_, Incoming>> = SelectAll::new();
     for (i, l) in links.iter().enumerate() {
@@ -210,6 +209,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
         missing: vec![false; n],
         ready: vec![false; n],
         dropped: 0,
+        resent: 0,
     };
 
     // Start: every robot reports status 0 when its genome topic has matched all the others.
@@ -307,6 +307,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
                             for i in 0..n {
                                 if !st.missing[i] && !st.answered(i, t, status_due, &view) {
                                     let _ = links[i].perception.publish(perceptions[i].clone());
+                                    st.resent += 1;
                                 }
                             }
                             retry = tokio::time::Instant::now() + RETRY;
@@ -385,6 +386,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
     let mut exec = Execution::new("distributed", wall, view.cycle);
     exec.missing_robots = missing.clone();
     exec.dropped_messages = st.dropped;
+    exec.resent_perceptions = st.resent;
     exec.startup_s = Some(startup_s);
     let summary = recorder.finish(&view, exec)?;
     if !missing.is_empty() && !opts.quiet {
@@ -406,6 +408,8 @@ struct State {
     missing: Vec<bool>,
     ready: Vec<bool>,
     dropped: u64,
+    /// Perceptions sent again because no answer had come within `RETRY`.
+    resent: u64,
 }
 
 impl State {

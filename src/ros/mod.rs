@@ -23,6 +23,7 @@
 
 pub mod arena;
 pub mod args;
+pub mod bench;
 pub mod cli;
 pub mod robot;
 
@@ -82,14 +83,27 @@ pub fn context(domain: u16, discovery: Discovery) -> Result<Context> {
 /// A node `name` in namespace `ns`.
 pub fn node(ctx: &Context, ns: &str, name: &str) -> Result<Node> {
     let nn = NodeName::new(ns, name).map_err(|e| anyhow!("node name {ns}/{name}: {e:?}"))?;
-    ctx.new_node(nn, NodeOptions::new().enable_rosout(false))
-        .map_err(|e| anyhow!("creating node {ns}/{name}: {e:?}"))
+    ctx.new_node(
+        nn,
+        NodeOptions::new()
+            .enable_rosout(false)
+            .start_parameter_services(false),
+    )
+    .map_err(|e| anyhow!("creating node {ns}/{name}: {e:?}"))
 }
 
 /// QoS: reliable, volatile, keeping the last `depth` samples.
 pub fn reliable(depth: usize) -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(500)))
+        .history(ros2_client::qos::History::KeepLast { depth })
+}
+
+/// QoS: best effort, volatile, keeping the last `depth` samples (a lost sample is re-sent by
+/// the lockstep protocol itself, see docs/PROTOCOL.md).
+pub fn best_effort(depth: usize) -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability_best_effort()
         .history(ros2_client::qos::History::KeepLast { depth })
 }
 

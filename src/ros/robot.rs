@@ -67,7 +67,7 @@ impl TopicBody {
         robot: u32,
         names: &ros::args::RosArgs,
     ) -> Result<Self> {
-        let q = ros::reliable(64);
+        let q = ros::best_effort(64);
         Ok(TopicBody {
             robot,
             perception: ros::subscription(
@@ -250,6 +250,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             inbox.sub.get_publisher_count(&node)
         );
     }
+    // The spinner was only needed for the match counts; stopping it also drops its /clock
+    // subscription, so the arena's /clock does not wake every robot every cycle.
+    node.stop_spinner();
     let mut fitness_sum = 0.0;
     let status = |brain: &Brain, cycle: u64, fitness_sum: f64, dropped: u64| {
         let mut m = convert::status_msg(

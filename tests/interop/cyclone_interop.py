@@ -109,26 +109,29 @@ def main():
     Perception, Operation = msg_type("Perception"), msg_type("Operation")
     GenomeOffer, RobotStatus = msg_type("GenomeOffer"), msg_type("RobotStatus")
     PoseArray = geometry()
-    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(256),
-              Policy.DataRepresentation(use_cdrv0_representation=True))
+    # Perception and operation are best effort (the lockstep protocol re-sends), the rest
+    # reliable: docs/PROTOCOL.md.
+    xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(256), xcdr1)
+    lossy = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(64), xcdr1)
     dp = DomainParticipant(a.domain)
 
-    def reader(name, ty):
-        return DataReader(dp, Topic(dp, f"rt/{name}", ty, qos=qos), qos=qos)
+    def reader(name, ty, q=qos):
+        return DataReader(dp, Topic(dp, f"rt/{name}", ty, qos=q), qos=q)
 
-    def writer(name, ty):
-        return DataWriter(dp, Topic(dp, f"rt/{name}", ty, qos=qos), qos=qos)
+    def writer(name, ty, q=qos):
+        return DataWriter(dp, Topic(dp, f"rt/{name}", ty, qos=q), qos=q)
 
     seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses"]}
     readers = {
-        "perception": reader("robot_0/perception", Perception),
-        "operation": reader("robot_0/operation", Operation),
+        "perception": reader("robot_0/perception", Perception, lossy),
+        "operation": reader("robot_0/operation", Operation, lossy),
         "status": reader("robot_0/status", RobotStatus),
         "offers": reader("genome_offers", GenomeOffer),
         "poses": reader("poses", PoseArray),
     }
-    my_perception = reader("robot_1/perception", Perception)
-    my_operation = writer("robot_1/operation", Operation)
+    my_perception = reader("robot_1/perception", Perception, lossy)
+    my_operation = writer("robot_1/operation", Operation, lossy)
     my_status = writer("robot_1/status", RobotStatus)
 
     def status(cycle):

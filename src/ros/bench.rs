@@ -1,0 +1,193 @@
+//! `evoswarm bench distributed`: lockstep cycles/s and start-up (discovery) time of a
+//! distributed swarm of N robot processes, with the CPU time of every process (from
+//! `wait4`'s resource usage) to show where the time goes. Runs in a private network namespace
+//! like `evoswarm launch`.
+
+use crate::config::RunConfig;
+use crate::record::Summary;
+use anyhow::{Context, Result, anyhow, bail};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+/// CPU time and context switches of one finished child.
+#[derive(Clone, Copy, Debug, Default)]
+struct Usage {
+    user_s: f64,
+    sys_s: f64,
+    voluntary: u64,
+    involuntary: u64,
+}
+
+impl std::ops::AddAssign for Usage {
+    fn add_assign(&mut self, o: Usage) {
+        self.user_s += o.user_s;
+        self.sys_s += o.sys_s;
+        self.voluntary += o.voluntary;
+        self.involuntary += o.involuntary;
+    }
+}
+
+/// Waits for child `pid` and returns its exit success and resource usage.
+fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is valid; wait4 fills it for our own child.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::wait4(pid as i32, &mut status, 0, &mut ru) };
+    if r < 0 {
+        bail!("wait4({pid}): {}", std::io::Error::last_os_error());
+    }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Ok((
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        Usage {
+            user_s: secs(ru.ru_utime),
+            sys_s: secs(ru.ru_stime),
+            voluntary: ru.ru_nvcsw as u64,
+            involuntary: ru.ru_nivcsw as u64,
+        },
+    ))
+}
+
+/// One measured swarm.
+struct Measure {
+    summary: Summary,
+    wall_s: f64,
+    arena: Usage,
+    robots: Usage,
+}
+
+fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Measure> {
+    std::fs::create_dir_all(dir)?;
+    let cfg_file = dir.join("bench.toml");
+    std::fs::write(&cfg_file, cfg.to_toml())?;
+    let start = Instant::now();
+    let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
+        let f = std::fs::File::create(dir.join(log))?;
+        let c = Command::new(bins.join(bin))
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdin(Stdio::null())
+            .stdout(f.try_clone()?)
+            .stderr(f)
+            .spawn()
+            .with_context(|| format!("starting {bin}"))?;
+        Ok(c.id())
+    };
+    let c = cfg_file.display().to_string();
+    let mut robots = Vec::new();
+    for i in 0..cfg.robots {
+        robots.push(spawn(
+            "robot_node",
+            &[
+                "--robot".into(),
+                i.to_string(),
+                "--config".into(),
+                c.clone(),
+            ],
+            &format!("robot_{i}.log"),
+        )?);
+    }
+    let out = dir.join("run");
+    let arena = spawn(
+        "arena_node",
+        &[
+            "--config".into(),
+            c,
+            "--quiet".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+        "arena.log",
+    )?;
+    let (ok, arena_usage) = wait_usage(arena)?;
+    let mut robots_usage = Usage::default();
+    for pid in robots {
+        robots_usage += wait_usage(pid)?.1;
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    if !ok {
+        let log = std::fs::read_to_string(dir.join("arena.log")).unwrap_or_default();
+        bail!("the arena failed:\n{log}");
+    }
+    Ok(Measure {
+        summary: Summary::read(&out.join("summary.json"))?,
+        wall_s,
+        arena: arena_usage,
+        robots: robots_usage,
+    })
+}
+
+/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each.
+pub fn distributed(
+    sizes: &[usize],
+    cycles: u64,
+    bin_dir: Option<&Path>,
+    netns: crate::launch::NetNs,
+) -> Result<()> {
+    let bins = crate::launch::bin_dir(bin_dir)?;
+    if netns == crate::launch::NetNs::Private {
+        crate::launch::enter_private_netns_if_needed()?;
+    }
+    let base = std::env::temp_dir().join(format!("evoswarm-bench-{}", std::process::id()));
+    println!(
+        "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!(
+        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10}",
+        "robots",
+        "start-up",
+        "cycles/s",
+        "× real",
+        "embedded",
+        "arena CPU",
+        "robot CPU",
+        "of which sys",
+        "wakes"
+    );
+    println!(
+        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10}",
+        "", "s", "lockstep", "time", "cycles/s", "µs/cycle", "µs/robot·cyc", "%", "/robot·cyc"
+    );
+    for (k, &n) in sizes.iter().enumerate() {
+        let cfg = RunConfig {
+            robots: n,
+            cycles,
+            ..RunConfig::default()
+        };
+        cfg.validate()?;
+        crate::ros::arena::check(&cfg)?;
+        let m = measure(&cfg, &bins, &base.join(format!("n{n}")), 40 + k as u16)?;
+        let e = &m.summary.execution;
+        // The same run embedded, for scale.
+        let mut swarm = crate::runner::Swarm::new(&cfg)?;
+        let t = Instant::now();
+        swarm.run(&mut ());
+        let embedded = cycles as f64 / t.elapsed().as_secs_f64();
+        let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
+        let robot_cycles = (n as u64 * cycles) as f64;
+        println!(
+            "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1}",
+            e.startup_s.unwrap_or(f64::NAN),
+            e.cycles_per_s,
+            e.cycles_per_s * 0.011,
+            embedded,
+            per_cycle(&m.arena),
+            (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
+            100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
+            m.robots.voluntary as f64 / robot_cycles,
+        );
+        if m.summary.checksum != swarm.checksum() {
+            return Err(anyhow!(
+                "N = {n}: the distributed run differs from the embedded one ({} vs {})",
+                m.summary.checksum,
+                swarm.checksum()
+            ));
+        }
+        let _ = m.wall_s;
+    }
+    println!("(each distributed run checked equal to the embedded run of the same seed)");
+    let _ = std::fs::remove_dir_all(&base);
+    Ok(())
+}
