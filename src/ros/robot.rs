@@ -24,7 +24,6 @@ use crate::ros::{self, convert, topic, types};
 use crate::runner::GenomeText;
 use anyhow::{Result, anyhow, bail};
 use evoswarm_msgs as msg;
-use futures::FutureExt;
 use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -265,10 +264,23 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
         m.dropped_messages = dropped;
         m
     };
+    // Without an arena a robot gives up after `start_timeout_s`, at the start as in the run.
+    let silence = Duration::from_secs_f64(d.start_timeout_s);
+    let give_up = || {
+        anyhow!(
+            "no perception from the arena for {} s (distributed.start_timeout_s): is an arena_node \
+             running in DDS domain {} with robots = {}?",
+            d.start_timeout_s,
+            opts.domain,
+            cfg.robots
+        )
+    };
+    let waiting = tokio::time::Instant::now();
     let first = loop {
         let _ = status_pub.publish(status(&brain, 0, 0.0, 0));
         match tokio::time::timeout(Duration::from_millis(250), body.sense()).await {
             Ok(s) => break s?,
+            Err(_) if waiting.elapsed() >= silence => return Err(give_up()),
             Err(_) => continue,
         }
     };
@@ -325,7 +337,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                 report.cycles += 1;
             }
         }
-        next = body.sense().boxed_local().await?;
+        next = tokio::time::timeout(silence, body.sense())
+            .await
+            .map_err(|_| give_up())??;
     }
     report.dropped = body.dropped + inbox.dropped;
     Ok(report)
