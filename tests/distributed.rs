@@ -341,3 +341,35 @@ fn realtime_steps_on_the_clock_whatever_arrives() {
     let rows = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     assert_eq!(rows.lines().count(), 1 + 3);
 }
+
+#[test]
+fn swarm_sh_stops_every_process_on_sigterm() {
+    let out = tmp("sh-sigterm");
+    let mut sh = swarm_sh(27, &out, 3, &["--set", "cycles=100000000"]);
+    let pid = sh.id();
+    let mut kids = Vec::new();
+    let up = wait_for(Duration::from_secs(60), || {
+        kids = children(pid);
+        let nodes = kids
+            .iter()
+            .filter(|k| cmdline(**k).contains("_node"))
+            .count();
+        nodes == 4
+            && std::fs::read_to_string(out.join("logs/arena.log"))
+                .is_ok_and(|l| l.contains("ready"))
+    });
+    assert!(up, "the swarm did not start: {kids:?}");
+    // SAFETY: kill(2) on the script this test started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
+    let status = sh.wait().unwrap();
+    assert_eq!(status.code(), Some(143));
+    let gone = wait_for(Duration::from_secs(10), || {
+        kids.iter()
+            .all(|k| !Path::new(&format!("/proc/{k}")).exists() || cmdline(*k).is_empty())
+    });
+    assert!(
+        gone,
+        "orphans left: {:?}",
+        kids.iter().map(|k| cmdline(*k)).collect::<Vec<_>>()
+    );
+}

@@ -2,7 +2,7 @@
 
 use arena_sim::*;
 use proptest::prelude::*;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 fn open_field() -> ArenaConfig {

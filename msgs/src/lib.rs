@@ -122,8 +122,11 @@ mod tests {
     use serde_reflection::{ContainerFormat, Format, Named, Tracer, TracerConfig};
     use std::collections::BTreeMap;
 
+    /// (type, name) or (name, value) pairs.
+    type Pairs = Vec<(String, String)>;
+
     /// A `.msg` file: its fields (type, name) in order and its constants (name, value).
-    fn parse_msg(text: &str) -> (Vec<(String, String)>, Vec<(String, String)>) {
+    fn parse_msg(text: &str) -> (Pairs, Pairs) {
         let (mut fields, mut consts) = (Vec::new(), Vec::new());
         for line in text.lines() {
             let line = line.split('#').next().unwrap_or("").trim();

@@ -318,24 +318,21 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
                 while let Some(Some(m)) = incoming.next().now_or_never() {
                     st.take(m, &mut view, t);
                 }
-                for i in 0..n {
-                    actions[i] = match &st.ops[i] {
+                for (a, op) in actions.iter_mut().zip(&st.ops) {
+                    *a = match op {
                         Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
                         _ => Action::STOP,
                     };
                 }
             }
             ClockMode::Realtime => {
-                loop {
-                    match tokio::time::timeout_at(next_tick, incoming.next()).await {
-                        Ok(Some(m)) => st.take(m, &mut view, t),
-                        Ok(None) | Err(_) => break,
-                    }
+                while let Ok(Some(m)) = tokio::time::timeout_at(next_tick, incoming.next()).await {
+                    st.take(m, &mut view, t);
                 }
                 next_tick += period;
-                for i in 0..n {
+                for (a, op) in actions.iter_mut().zip(&mut st.ops) {
                     // The newest operation that has not been applied yet.
-                    actions[i] = match st.ops[i].take() {
+                    *a = match op.take() {
                         Some(op) => convert::action(&op).unwrap_or(Action::STOP),
                         None => Action::STOP,
                     };

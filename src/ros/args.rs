@@ -24,6 +24,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+/// Configuration parameters as dotted keys with their values, in order.
+pub type Params = Vec<(String, toml::Value)>;
+
 /// What `--ros-args` said.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RosArgs {
@@ -109,7 +112,7 @@ impl RosArgs {
         node: &str,
         fqn: &str,
         skip: &[&str],
-    ) -> Result<(Vec<(String, toml::Value)>, BTreeMap<String, toml::Value>)> {
+    ) -> Result<(Params, BTreeMap<String, toml::Value>)> {
         let mut all = Vec::new();
         for f in &self.params_files {
             let text = std::fs::read_to_string(f)
@@ -149,7 +152,7 @@ const IGNORED: &[&str] = &["use_sim_time", "start_type_description_service"];
 
 /// The parameters of a ROS 2 parameters file that apply to node `node` (fully qualified `fqn`),
 /// flattened to dotted keys.
-pub fn yaml_parameters(text: &str, node: &str, fqn: &str) -> Result<Vec<(String, toml::Value)>> {
+pub fn yaml_parameters(text: &str, node: &str, fqn: &str) -> Result<Params> {
     let doc: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).context("not YAML")?;
     let top = doc
         .as_mapping()

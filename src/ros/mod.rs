@@ -334,23 +334,6 @@ pub mod convert {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn names_resolve_like_ros() {
-        assert_eq!(super::resolve("/", "poses"), "/poses");
-        assert_eq!(
-            super::resolve("/robot_3", "perception"),
-            "/robot_3/perception"
-        );
-        assert_eq!(
-            super::resolve("/robot_3", "/genome_offers"),
-            "/genome_offers"
-        );
-        assert_eq!(super::resolve("/a/b/", "x"), "/a/b/x");
-    }
-}
-
 /// Waits (polling every 20 ms, up to `timeout`) until `ready()`; whether it became true.
 pub async fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {
     let end = tokio::time::Instant::now() + timeout;
@@ -376,4 +359,21 @@ pub fn spawn_spinner(node: &mut Node) -> Result<()> {
         }
     });
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn names_resolve_like_ros() {
+        assert_eq!(super::resolve("/", "poses"), "/poses");
+        assert_eq!(
+            super::resolve("/robot_3", "perception"),
+            "/robot_3/perception"
+        );
+        assert_eq!(
+            super::resolve("/robot_3", "/genome_offers"),
+            "/genome_offers"
+        );
+        assert_eq!(super::resolve("/a/b/", "x"), "/a/b/x");
+    }
 }

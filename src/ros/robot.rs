@@ -111,24 +111,22 @@ impl Body for TopicBody {
     }
 }
 
-/// Offers heard on `/genome_offers`, by (epoch, robot); decoded when they arrive.
+/// Offers heard on `/genome_offers`, by (epoch, robot), kept as they came: only those of the
+/// robot's neighbours are decoded (automata parsed), when it selects.
 struct Inbox {
     sub: ros2_client::Subscription<msg::GenomeOffer>,
-    offers: BTreeMap<(u64, u32), GenomeOffer>,
+    offers: BTreeMap<(u64, u32), msg::GenomeOffer>,
     dropped: u64,
 }
 
 impl Inbox {
     fn keep(&mut self, m: msg::GenomeOffer) {
-        match convert::offer(&m) {
-            Ok(o) => {
-                self.offers.insert((o.epoch, o.robot), o);
-            }
-            Err(e) => {
-                self.dropped += 1;
-                log::warn!("dropped a malformed genome offer: {e:#}");
-            }
-        }
+        self.offers.insert((m.epoch, m.robot), m);
+    }
+
+    fn undecodable(&mut self, e: impl std::fmt::Debug) {
+        self.dropped += 1;
+        log::warn!("dropped an undecodable genome offer: {e:?}");
     }
 
     /// Takes everything that has arrived, without waiting.
@@ -137,10 +135,7 @@ impl Inbox {
             match self.sub.take() {
                 Ok(Some((m, _))) => self.keep(m),
                 Ok(None) => return,
-                Err(e) => {
-                    self.dropped += 1;
-                    log::warn!("dropped an undecodable genome offer: {e:?}");
-                }
+                Err(e) => self.undecodable(e),
             }
         }
     }
@@ -155,13 +150,29 @@ impl Inbox {
             }
             match tokio::time::timeout_at(deadline, self.sub.async_take()).await {
                 Ok(Ok((m, _))) => self.keep(m),
-                Ok(Err(e)) => {
-                    self.dropped += 1;
-                    log::warn!("dropped an undecodable genome offer: {e:?}");
-                }
+                Ok(Err(e)) => self.undecodable(e),
                 Err(_) => return,
             }
         }
+    }
+
+    /// The decoded offers of `epoch` from `from`, in that order; a malformed one is counted and
+    /// left out. Forgets every offer of this epoch and older.
+    fn take(&mut self, epoch: u64, from: &[u32]) -> Vec<GenomeOffer> {
+        let mut out = Vec::with_capacity(from.len());
+        for j in from {
+            if let Some(m) = self.offers.get(&(epoch, *j)) {
+                match convert::offer(m) {
+                    Ok(o) => out.push(o),
+                    Err(e) => {
+                        self.dropped += 1;
+                        log::warn!("dropped a malformed genome offer: {e:#}");
+                    }
+                }
+            }
+        }
+        self.offers.retain(|(e, _), _| *e > epoch);
+        out
     }
 }
 
@@ -314,13 +325,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                         .filter(|&j| j != opts.robot)
                         .collect();
                     inbox.gather(own.epoch, &near, offer_timeout).await;
-                    let heard: Vec<&GenomeOffer> = near
-                        .iter()
-                        .filter_map(|j| inbox.offers.get(&(own.epoch, *j)))
-                        .collect();
+                    let heard = inbox.take(own.epoch, &near);
                     report.offers_missed += (near.len() - heard.len()) as u64;
-                    brain.select(heard);
-                    inbox.offers.retain(|(e, _), _| *e > own.epoch);
+                    brain.select(&heard);
                 }
                 brain.develop(t);
                 fitness_sum += brain.fitness();
