@@ -75,6 +75,29 @@ def msg_type(name):
     return struct("evoswarm_msgs", name, fields)
 
 
+def markers():
+    """visualization_msgs/MarkerArray, ROS 2 Jazzy layout."""
+    point = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
+    vec = struct("geometry_msgs", "Vector3", {"x": t.float64, "y": t.float64, "z": t.float64})
+    quat = struct("geometry_msgs", "Quaternion",
+                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
+    pose = struct("geometry_msgs", "Pose", {"position": point, "orientation": quat})
+    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
+    color = struct("std_msgs", "ColorRGBA", {"r": t.float32, "g": t.float32, "b": t.float32, "a": t.float32})
+    dur = struct("builtin_interfaces", "Duration", {"sec": t.int32, "nanosec": t.uint32})
+    image = struct("sensor_msgs", "CompressedImage",
+                   {"header": header, "format": str, "data": t.sequence[t.uint8]})
+    uv = struct("visualization_msgs", "UVCoordinate", {"u": t.float32, "v": t.float32})
+    mesh = struct("visualization_msgs", "MeshFile", {"filename": str, "data": t.sequence[t.uint8]})
+    marker = struct("visualization_msgs", "Marker", {
+        "header": header, "ns": str, "id": t.int32, "type": t.int32, "action": t.int32,
+        "pose": pose, "scale": vec, "color": color, "lifetime": dur, "frame_locked": bool,
+        "points": t.sequence[point], "colors": t.sequence[color], "texture_resource": str,
+        "texture": image, "uv_coordinates": t.sequence[uv], "text": str, "mesh_resource": str,
+        "mesh_file": mesh, "mesh_use_embedded_materials": bool})
+    return struct("visualization_msgs", "MarkerArray", {"markers": t.sequence[marker]})
+
+
 def geometry():
     point = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
     quat = struct("geometry_msgs", "Quaternion",
@@ -122,17 +145,22 @@ def main():
     def writer(name, ty, q=qos):
         return DataWriter(dp, Topic(dp, f"rt/{name}", ty, qos=q), qos=q)
 
-    seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses"]}
+    seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses", "markers"]}
     readers = {
         "perception": reader("robot_0/perception", Perception, lossy),
         "operation": reader("robot_0/operation", Operation, lossy),
         "status": reader("robot_0/status", RobotStatus),
         "offers": reader("genome_offers", GenomeOffer),
         "poses": reader("poses", PoseArray),
+        "markers": reader("markers", markers()),
     }
     my_perception = reader("robot_1/perception", Perception, lossy)
     my_operation = writer("robot_1/operation", Operation, lossy)
     my_status = writer("robot_1/status", RobotStatus)
+    # Malformed input the arena must count and drop: an unknown command, and bytes that do not
+    # decode as an Operation at all (same topic and type name, another layout).
+    Garbage = struct("evoswarm_msgs", "Operation", {"x": t.uint8})
+    garbage = writer("robot_1/operation", Garbage, lossy)
 
     def status(cycle):
         return RobotStatus(
@@ -149,6 +177,9 @@ def main():
         for p in valid(my_perception.take(N=64)):
             if p.cycle == 0:
                 continue
+            if p.cycle == 1 and not started:
+                my_operation.write(Operation(robot=1, cycle=1, command=77, parameter=0, additional=0))
+                garbage.write(Garbage(x=1))
             started = True
             if p.cycle % interval == 0 or p.cycle == cycles:
                 my_status.write(status(p.cycle))
@@ -191,10 +222,19 @@ def main():
     p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position
     moved = math.hypot(p1.x - p0.x, p1.y - p0.y)
     check(moved > 0.002, f"robot 1 (played here) moved {moved * 1000:.1f} mm: the arena took its operations")
+    mk = seen["markers"]
+    check(len(mk) >= 20, f"{len(mk)} marker arrays")
+    kinds = sorted((m.ns, m.id, m.type) for m in mk[-1].markers)
+    check(kinds == [("headings", 0, 0), ("headings", 1, 0), ("robots", 0, 3), ("robots", 1, 3),
+                    ("wall", 0, 1), ("wall", 1, 1)], f"markers {kinds}")
     summary = json.loads((out / "run" / "summary.json").read_text())
     check("missing_robots" not in summary["execution"], f"missing: {summary['execution']}")
+    check(summary["execution"].get("dropped_messages", 0) >= 2,
+          f"the malformed operations were not counted: {summary['execution']}")
     print(f"cyclone_interop: ok: {len(pc)} perceptions, {len(ops)} operations, {len(offers)} offers, "
-          f"{len(st)} statuses, {len(poses)} pose arrays decoded; robot 1 moved {moved * 1000:.0f} mm")
+          f"{len(st)} statuses, {len(poses)} pose arrays, {len(mk)} marker arrays decoded; "
+          f"robot 1 moved {moved * 1000:.0f} mm; {summary['execution']['dropped_messages']} "
+          "malformed operations dropped by the arena")
 
 
 if __name__ == "__main__":
