@@ -208,6 +208,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
         ops: vec![None; n],
         missing: vec![false; n],
         ready: vec![false; n],
+        heard: vec![0; n],
         dropped: 0,
         resent: 0,
     };
@@ -330,6 +331,20 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
                     st.take(m, &mut view, t);
                 }
                 next_tick += period;
+                // Silent for timeout_s: missing (reported; nobody waits for it anyway).
+                let patience = (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64;
+                for i in 0..n {
+                    if !st.missing[i] && t.saturating_sub(st.heard[i]) > patience {
+                        st.missing[i] = true;
+                        log::warn!("robot {i} missing at cycle {t}");
+                        if !opts.quiet {
+                            eprintln!(
+                                "arena: robot {i} missing: no operation for {} s; it keeps still",
+                                d.timeout_s
+                            );
+                        }
+                    }
+                }
                 for (a, op) in actions.iter_mut().zip(&mut st.ops) {
                     // The newest operation that has not been applied yet.
                     *a = match op.take() {
@@ -404,6 +419,8 @@ struct State {
     ops: Vec<Option<msg::Operation>>,
     missing: Vec<bool>,
     ready: Vec<bool>,
+    /// The cycle during which each robot's newest operation arrived.
+    heard: Vec<u64>,
     dropped: u64,
     /// Perceptions sent again because no answer had come within `RETRY`.
     resent: u64,
@@ -418,10 +435,12 @@ impl State {
                     log::warn!("dropped a malformed operation on robot {i}'s topic: {op:?}");
                     return;
                 }
-                if self.missing[i] && op.cycle == t {
+                // Lockstep: an answer to this cycle; realtime: one at most a cycle late.
+                if self.missing[i] && op.cycle + 1 >= t {
                     self.missing[i] = false;
                     log::warn!("robot {i} is back at cycle {t}");
                 }
+                self.heard[i] = t;
                 self.ops[i] = Some(op);
             }
             Incoming::Status(i, s) => {

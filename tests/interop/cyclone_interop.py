@@ -161,6 +161,7 @@ def main():
     # decode as an Operation at all (same topic and type name, another layout).
     Garbage = struct("evoswarm_msgs", "Operation", {"x": t.uint8})
     garbage = writer("robot_1/operation", Garbage, lossy)
+    offers_out = writer("genome_offers", GenomeOffer)
 
     def status(cycle):
         return RobotStatus(
@@ -181,6 +182,11 @@ def main():
                 my_operation.write(Operation(robot=1, cycle=1, command=77, parameter=0, additional=0))
                 garbage.write(Garbage(x=1))
             started = True
+            if p.cycle == 100:
+                # An offer robot 0 must count and drop: its translator does not parse.
+                offers_out.write(GenomeOffer(robot=1, epoch=1, fitness=1e9, behaviour_gene=[],
+                                             translator_gene=[], translator="state ?? garbage",
+                                             behaviour=""))
             if p.cycle % interval == 0 or p.cycle == cycles:
                 my_status.write(status(p.cycle))
             my_operation.write(Operation(robot=1, cycle=p.cycle, command=0, parameter=4, additional=0))
@@ -217,6 +223,9 @@ def main():
     last = [s for s in seen["status"] if s.cycle == cycles][-1]
     check(last.robot == 0 and len(last.translator_gene) > 100 and last.translator.strip(),
           "status carries the genome")
+    check(last.dropped_messages >= 1 and last.adoptions == 0,
+          f"robot 0 did not drop the malformed offer: dropped {last.dropped_messages}, "
+          f"adoptions {last.adoptions}")
     poses = seen["poses"]
     check(len(poses) >= 20 and all(len(p.poses) == 2 for p in poses), f"{len(poses)} pose arrays")
     p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position
