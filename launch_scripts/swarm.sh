@@ -36,6 +36,10 @@ if [ "$n" -lt 1 ] || [ "$n" -gt 119 ]; then
 fi
 
 if [ "$host_net" = 0 ] && [ -z "${EVOSWARM_NETNS_INSIDE:-}" ]; then
+    command -v unshare >/dev/null && command -v ip >/dev/null || {
+        echo "swarm.sh: unshare (util-linux) and ip (iproute2) are needed for the private network namespace; or use --host-net" >&2
+        exit 2
+    }
     # Same process, now inside its own network namespace with a multicast loopback.
     exec unshare -rn -- env EVOSWARM_NETNS_INSIDE=1 bash -c \
         'ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec "$0" "$@"' \

@@ -75,7 +75,9 @@ pub fn enter_private_netns_if_needed() -> Result<()> {
         return Ok(());
     }
     let me = std::env::current_exe().context("locating the evoswarm binary")?;
-    let script = "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$@\"";
+    let script = "command -v ip >/dev/null || { echo 'evoswarm: `ip` (iproute2) is needed to set up the \
+                  private network namespace; install it or use --netns host' >&2; exit 2; }; \
+                  ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$@\"";
     let err = std::process::Command::new("unshare")
         .args(["-rn", "--", "sh", "-c", script, "sh"])
         .arg(&me)
