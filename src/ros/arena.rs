@@ -614,3 +614,123 @@ pub fn check(cfg: &RunConfig) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup(n: usize) -> (State, View) {
+        let cfg = RunConfig {
+            robots: n,
+            ..RunConfig::default()
+        };
+        let b = Brain::new(0, cfg.seed, Arc::new(cfg.brain.clone()));
+        let view = View {
+            world: World::random(&cfg.arena, n, cfg.seed).unwrap(),
+            cfg,
+            totals: Totals::default(),
+            cycle: 0,
+            last: vec![None; n],
+            start: GenomeText::of(&b),
+            start_status: b.status(),
+        };
+        let st = State {
+            ops: vec![None; n],
+            missing: vec![false; n],
+            ready: vec![false; n],
+            heard: vec![0; n],
+            dropped: 0,
+            resent: 0,
+        };
+        (st, view)
+    }
+
+    fn op(robot: u32, cycle: u64, command: u8) -> Incoming {
+        Incoming::Op(
+            robot as usize,
+            msg::Operation {
+                robot,
+                cycle,
+                command,
+                parameter: 4,
+                additional: 0,
+            },
+        )
+    }
+
+    fn status(robot: u32, cycle: u64) -> Incoming {
+        Incoming::Status(
+            robot as usize,
+            msg::RobotStatus {
+                robot,
+                cycle,
+                state: -1,
+                ..Default::default()
+            },
+        )
+    }
+
+    #[test]
+    fn a_cycle_is_complete_when_every_robot_that_is_not_missing_answered() {
+        let (mut st, mut view) = setup(3);
+        st.take(op(0, 5, msg::Operation::MOVE), &mut view, 5);
+        st.take(op(1, 5, msg::Operation::STOP), &mut view, 5);
+        assert!(!st.complete(5, false, &view));
+        st.missing[2] = true;
+        assert!(st.complete(5, false, &view));
+        // With a status due, the operation alone is not enough.
+        assert!(!st.complete(5, true, &view));
+        st.take(status(0, 5), &mut view, 5);
+        st.take(status(1, 5), &mut view, 5);
+        assert!(st.complete(5, true, &view));
+        // An answer to this cycle brings a missing robot back.
+        st.take(op(2, 5, msg::Operation::MOVE), &mut view, 5);
+        assert!(!st.missing[2]);
+    }
+
+    #[test]
+    fn malformed_operations_and_statuses_are_counted_and_dropped() {
+        let (mut st, mut view) = setup(2);
+        st.take(op(0, 3, 77), &mut view, 3); // unknown command
+        st.take(op(0, 9, msg::Operation::MOVE), &mut view, 3); // a cycle not yet sent
+        st.take(
+            Incoming::Op(
+                1,
+                msg::Operation {
+                    robot: 0,
+                    cycle: 3,
+                    command: 0,
+                    parameter: 0,
+                    additional: 0,
+                },
+            ),
+            &mut view,
+            3,
+        ); // robot 0 on robot 1's topic
+        let mut bad = msg::RobotStatus {
+            robot: 1,
+            cycle: 3,
+            state: 300,
+            ..Default::default()
+        };
+        st.take(Incoming::Status(1, bad.clone()), &mut view, 3); // state out of range
+        bad.state = 2;
+        bad.robot = 0;
+        st.take(Incoming::Status(1, bad), &mut view, 3); // wrong topic
+        st.take(Incoming::Malformed(0, "bytes".into()), &mut view, 3);
+        assert_eq!(st.dropped, 6);
+        assert!(st.ops.iter().all(Option::is_none));
+        assert!(view.last.iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn an_older_status_never_replaces_a_newer_one() {
+        let (mut st, mut view) = setup(1);
+        st.take(status(0, 200), &mut view, 200);
+        st.take(status(0, 100), &mut view, 200);
+        assert_eq!(view.last[0].as_ref().unwrap().cycle, 200);
+        st.take(status(0, 0), &mut view, 200);
+        assert!(st.ready[0], "status 0 means ready");
+        assert_eq!(view.last[0].as_ref().unwrap().cycle, 200);
+    }
+}
