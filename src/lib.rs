@@ -3,13 +3,15 @@
 //!
 //! The model itself lives in the `robot_node` (brain) and `arena_sim` (world) crates; this crate
 //! puts them together and does every side effect:
-//! - [`config`]: the run configuration and its layers (defaults, file, `--set`);
+//! - [`config`]: the run configuration and its layers (defaults, file, `--set`), and [`args`],
+//!   the command-line flags that fill them;
 //! - [`runner`]: the [`runner::Swarm`] and its cycle, with the [`runner::Observer`] hook;
 //! - [`record`]: results folders (time series, summary, best automaton, trajectory);
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`], [`io`]: the commands.
 
+pub mod args;
 pub mod automata_cmd;
 pub mod bench;
 pub mod config;

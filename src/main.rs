@@ -4,6 +4,7 @@
 //! benchmark figures (`bench`). Errors are printed with their causes and exit non-zero.
 
 use clap::{Parser, Subcommand};
+use evoswarm::args::{ConfigArgs, OutputArgs};
 use evoswarm::automata_cmd::{self, Kind};
 use evoswarm::{bench, io, world_cmd};
 use std::path::PathBuf;
@@ -21,66 +22,26 @@ struct Cli {
     command: Command,
 }
 
-/// The configuration layers shared by `run`, `sweep` and `launch`.
-#[derive(clap::Args, Clone, Debug)]
-struct ConfigArgs {
-    /// TOML configuration file (unknown keys are rejected).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Override any configuration field, e.g. --set robots=10 --set brain.t_mut=50 (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// The run seed.
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Genotype-phenotype mapping and mutation: flexible, fixed or mold.
-    #[arg(long)]
-    mode: Option<robot_node::Mode>,
-}
-
-impl ConfigArgs {
-    fn layers(&self) -> anyhow::Result<evoswarm::config::Layers> {
-        let file = match &self.config {
-            Some(p) => Some((p.display().to_string(), io::read_input(p)?)),
-            None => None,
-        };
-        Ok(evoswarm::config::Layers {
-            file,
-            params: Vec::new(),
-            set: self.set.clone(),
-            seed: self.seed,
-            mode: self.mode,
-        })
-    }
-}
-
 #[derive(Subcommand)]
 enum Command {
     /// Run a swarm evolving in one process (defaults: the paper's 30 robots, 300,000 cycles, flexible GPM).
     Run {
         #[command(flatten)]
         cfg: ConfigArgs,
-        /// Results folder (default: a new folder under runs/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress and no summary on the terminal.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        output: OutputArgs,
     },
     /// Run a distributed swarm: an arena process and one ROS 2 robot process per robot, in a
-    /// private network namespace (defaults: the paper's 30 robots and 300,000 cycles).
+    /// private network namespace, each logging to the results folder's logs/ (defaults: the
+    /// paper's 30 robots and 300,000 cycles).
     Launch {
         /// Number of robot processes (the same as --set robots=N).
         #[arg(long)]
         robots: Option<usize>,
         #[command(flatten)]
         cfg: ConfigArgs,
-        /// Results folder (default: a new folder under runs/); process logs go to its logs/.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress and no summary on the terminal.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        output: OutputArgs,
         /// private: a network namespace of the swarm's own (no root needed, nothing changes on
         /// the host); host: the host's network.
         #[arg(long, value_enum, default_value = "private")]
@@ -234,14 +195,13 @@ enum BenchWhat {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let done: anyhow::Result<()> = match cli.command {
-        Command::Run { cfg, out, quiet } => {
-            evoswarm::run_cmd::run_cmd(&cfg.layers()?, out.as_deref(), quiet)
+        Command::Run { cfg, output } => {
+            evoswarm::run_cmd::run_cmd(&cfg.layers()?, output.out.as_deref(), output.quiet)
         }
         Command::Launch {
             robots,
             cfg,
-            out,
-            quiet,
+            output,
             netns,
             domain_id,
             bin_dir,
@@ -252,8 +212,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             let code = evoswarm::launch::launch_cmd(&evoswarm::launch::LaunchOptions {
                 layers,
-                out,
-                quiet,
+                out: output.out,
+                quiet: output.quiet,
                 netns,
                 domain: domain_id,
                 bin_dir,

@@ -6,26 +6,18 @@
 //! defaults → --config FILE → --params-file YAML → -p key:=value → --set key=value → --seed/--mode
 //! ```
 
+use crate::args::{ConfigArgs, OutputArgs};
 use crate::config::{Layers, RunConfig};
 use crate::ros::{self, args::RosArgs};
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Flags both nodes take.
 #[derive(clap::Args, Clone, Debug)]
 pub struct Common {
-    /// TOML run configuration (the one `evoswarm run` takes; unknown keys are rejected).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override a configuration field, e.g. --set brain.t_mut=50 (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    #[arg(long)]
-    pub seed: Option<u64>,
-    #[arg(long)]
-    pub mode: Option<robot_node::Mode>,
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// DDS domain (default: ROS_DOMAIN_ID, else 0).
     #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
     pub domain_id: Option<u16>,
@@ -57,27 +49,16 @@ struct RobotCli {
     after_help = "ROS 2 arguments: --ros-args -p key:=value --params-file FILE.yaml"
 )]
 struct ArenaCli {
-    /// Results folder (default: a new folder under runs/).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// No progress on the terminal.
-    #[arg(long)]
-    quiet: bool,
+    #[command(flatten)]
+    output: OutputArgs,
     #[command(flatten)]
     common: Common,
 }
 
-fn layers(c: &Common, params: Vec<(String, toml::Value)>) -> Result<Layers> {
-    let file = match &c.config {
-        Some(p) => Some((p.display().to_string(), crate::io::read_input(p)?)),
-        None => None,
-    };
+fn layers(c: &Common, params: ros::args::Params) -> Result<Layers> {
     Ok(Layers {
-        file,
         params,
-        set: c.set.clone(),
-        seed: c.seed,
-        mode: c.mode,
+        ..c.config.layers()?
     })
 }
 
@@ -212,18 +193,19 @@ fn arena() -> Result<()> {
     let config = layers(&cli.common, params)?.build()?;
     ros::arena::check(&config)?;
     let out = cli
+        .output
         .out
         .unwrap_or_else(|| crate::run_cmd::default_out(&config));
     let opts = ros::arena::ArenaOptions {
         config,
         out: out.clone(),
-        quiet: cli.quiet,
+        quiet: cli.output.quiet,
         domain: domain(&cli.common)?,
         namespace,
         names: ros_args,
     };
     let report = block_on(ros::arena::run(opts))?;
-    if !cli.quiet {
+    if !cli.output.quiet {
         if let Some(s) = &report.summary {
             println!("{}", crate::inspect::describe(s));
         }

@@ -1,0 +1,51 @@
+//! Command-line argument groups (clap) shared by `evoswarm`'s subcommands and the two node
+//! binaries, so that `run`, `launch`, `sweep`, `arena_node` and `robot_node` take the same
+//! configuration flags and turn them into the same [`Layers`].
+
+use crate::config::Layers;
+use std::path::PathBuf;
+
+/// The configuration layers of a run (see `config` for their order).
+#[derive(clap::Args, Clone, Debug)]
+pub struct ConfigArgs {
+    /// TOML configuration file (unknown keys are rejected).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override any configuration field, e.g. --set robots=10 --set brain.t_mut=50 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Genotype-phenotype mapping and mutation: flexible, fixed or mold.
+    #[arg(long)]
+    pub mode: Option<robot_node::Mode>,
+}
+
+impl ConfigArgs {
+    /// The layers these flags give (the file read now; no ROS parameters).
+    pub fn layers(&self) -> anyhow::Result<Layers> {
+        let file = match &self.config {
+            Some(p) => Some((p.display().to_string(), crate::io::read_input(p)?)),
+            None => None,
+        };
+        Ok(Layers {
+            file,
+            params: Vec::new(),
+            set: self.set.clone(),
+            seed: self.seed,
+            mode: self.mode,
+        })
+    }
+}
+
+/// Where a run's results go, and whether the terminal hears of it.
+#[derive(clap::Args, Clone, Debug)]
+pub struct OutputArgs {
+    /// Results folder (default: a new folder under runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress and no summary on the terminal.
+    #[arg(long)]
+    pub quiet: bool,
+}
