@@ -25,7 +25,7 @@
 use crate::config::{ClockMode, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Execution, Recorder, Summary};
-use crate::ros::{self, convert, topic, types};
+use crate::ros::{self, convert, topic};
 use crate::runner::{GenomeText, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
 use arena_sim::{Action, World};
@@ -124,51 +124,23 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
     let n = cfg.robots;
     let ctx = ros::context(opts.domain, d.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
-    let q = ros::best_effort(64);
     let mut links = Vec::with_capacity(n);
     for i in 0..n as u32 {
-        let ns = ros::robot_namespace(i);
-        let name = |t: &str| format!("{ns}/{t}");
+        let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
+        let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
         links.push(Link {
-            perception: ros::publisher(
-                &mut node,
-                &name(topic::PERCEPTION),
-                types::perception(),
-                &q,
-            )?,
-            operation: ros::subscription(
-                &mut node,
-                &name(topic::OPERATION),
-                types::operation(),
-                &q,
-            )?,
-            status: ros::subscription(
-                &mut node,
-                &name(topic::STATUS),
-                types::status(),
-                &ros::reliable(16),
-            )?,
+            perception: ros::publisher(&mut node, p, &name(p))?,
+            operation: ros::subscription(&mut node, o, &name(o))?,
+            status: ros::subscription(&mut node, s, &name(s))?,
         });
     }
-    let tool_q = ros::reliable(1);
-    let clock: ros2_client::Publisher<std_msg::Clock> = ros::publisher(
-        &mut node,
-        opts.names.remap(topic::CLOCK),
-        types::clock(),
-        &tool_q,
-    )?;
-    let poses: ros2_client::Publisher<std_msg::PoseArray> = ros::publisher(
-        &mut node,
-        opts.names.remap(topic::POSES),
-        types::pose_array(),
-        &tool_q,
-    )?;
-    let markers: ros2_client::Publisher<std_msg::MarkerArray> = ros::publisher(
-        &mut node,
-        opts.names.remap(topic::MARKERS),
-        types::marker_array(),
-        &tool_q,
-    )?;
+    let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
+    let clock: ros2_client::Publisher<std_msg::Clock> =
+        ros::publisher(&mut node, c, opts.names.remap(c.name))?;
+    let poses: ros2_client::Publisher<std_msg::PoseArray> =
+        ros::publisher(&mut node, p, opts.names.remap(p.name))?;
+    let markers: ros2_client::Publisher<std_msg::MarkerArray> =
+        ros::publisher(&mut node, m, opts.names.remap(m.name))?;
 
     let mut incoming: SelectAll<LocalBoxStream<'_, Incoming>> = SelectAll::new();
     for (i, l) in links.iter().enumerate() {

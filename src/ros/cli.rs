@@ -92,17 +92,10 @@ fn split_args() -> Result<(Vec<String>, RosArgs)> {
     ros::args::split(std::env::args().skip(1))
 }
 
-/// The robot id a namespace such as `/robot_3` names.
+/// The robot id a namespace such as `/robot_3` names: the number that ends it.
 fn id_of_namespace(ns: &str) -> Option<u32> {
-    let digits: String = ns
-        .chars()
-        .rev()
-        .take_while(|c| c.is_ascii_digit())
-        .collect::<Vec<_>>()
-        .into_iter()
-        .rev()
-        .collect();
-    digits.parse().ok()
+    let start = ns.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    ns[start..].parse().ok()
 }
 
 pub fn robot_main() -> ExitCode {

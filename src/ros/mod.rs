@@ -38,15 +38,66 @@ pub const ROBOT_NODE: &str = "robot_node";
 /// The node name of the arena process.
 pub const ARENA_NODE: &str = "arena_node";
 
-/// Topic names, as the code writes them (relative ones resolve in the node's namespace).
+/// One topic of the protocol: its name as the code writes it (relative names resolve in the
+/// node's namespace), its message type and its QoS. Publisher and subscriber both take their
+/// QoS from here, so the two sides always match.
+#[derive(Clone, Copy, Debug)]
+pub struct Topic {
+    pub name: &'static str,
+    package: &'static str,
+    message: &'static str,
+    /// Reliable, or best effort (the lockstep protocol re-sends what is lost).
+    reliable: bool,
+    /// Keep-last depth.
+    depth: usize,
+}
+
+impl Topic {
+    pub fn qos(&self) -> QosProfile {
+        let keep = ros2_client::qos::History::KeepLast { depth: self.depth };
+        if self.reliable {
+            QosProfile::publisher_default()
+                .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(500)))
+                .history(keep)
+        } else {
+            QosProfile::subscription_default()
+                .reliability_best_effort()
+                .history(keep)
+        }
+    }
+
+    pub fn type_name(&self) -> MessageTypeName {
+        MessageTypeName::new(self.package, self.message)
+    }
+}
+
+/// The topics (docs/PROTOCOL.md has the table with the reasons for each QoS).
 pub mod topic {
-    pub const PERCEPTION: &str = "perception";
-    pub const OPERATION: &str = "operation";
-    pub const STATUS: &str = "status";
-    pub const GENOME_OFFERS: &str = "/genome_offers";
-    pub const CLOCK: &str = "/clock";
-    pub const POSES: &str = "poses";
-    pub const MARKERS: &str = "markers";
+    use super::Topic;
+    use evoswarm_msgs::PACKAGE;
+
+    const fn t(
+        name: &'static str,
+        package: &'static str,
+        message: &'static str,
+        reliable: bool,
+        depth: usize,
+    ) -> Topic {
+        Topic {
+            name,
+            package,
+            message,
+            reliable,
+            depth,
+        }
+    }
+    pub const PERCEPTION: Topic = t("perception", PACKAGE, "Perception", false, 64);
+    pub const OPERATION: Topic = t("operation", PACKAGE, "Operation", false, 64);
+    pub const STATUS: Topic = t("status", PACKAGE, "RobotStatus", true, 16);
+    pub const GENOME_OFFERS: Topic = t("/genome_offers", PACKAGE, "GenomeOffer", true, 256);
+    pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", true, 1);
+    pub const POSES: Topic = t("poses", "geometry_msgs", "PoseArray", true, 1);
+    pub const MARKERS: Topic = t("markers", "visualization_msgs", "MarkerArray", true, 1);
 }
 
 /// The namespace of robot `i`.
@@ -92,47 +143,6 @@ pub fn node(ctx: &Context, ns: &str, name: &str) -> Result<Node> {
     .map_err(|e| anyhow!("creating node {ns}/{name}: {e:?}"))
 }
 
-/// QoS: reliable, volatile, keeping the last `depth` samples.
-pub fn reliable(depth: usize) -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(500)))
-        .history(ros2_client::qos::History::KeepLast { depth })
-}
-
-/// QoS: best effort, volatile, keeping the last `depth` samples (a lost sample is re-sent by
-/// the lockstep protocol itself, see docs/PROTOCOL.md).
-pub fn best_effort(depth: usize) -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability_best_effort()
-        .history(ros2_client::qos::History::KeepLast { depth })
-}
-
-/// The message types, with their ROS names.
-pub mod types {
-    use ros2_client::MessageTypeName;
-    pub fn perception() -> MessageTypeName {
-        MessageTypeName::new(evoswarm_msgs::PACKAGE, "Perception")
-    }
-    pub fn operation() -> MessageTypeName {
-        MessageTypeName::new(evoswarm_msgs::PACKAGE, "Operation")
-    }
-    pub fn status() -> MessageTypeName {
-        MessageTypeName::new(evoswarm_msgs::PACKAGE, "RobotStatus")
-    }
-    pub fn genome_offer() -> MessageTypeName {
-        MessageTypeName::new(evoswarm_msgs::PACKAGE, "GenomeOffer")
-    }
-    pub fn clock() -> MessageTypeName {
-        MessageTypeName::new("rosgraph_msgs", "Clock")
-    }
-    pub fn pose_array() -> MessageTypeName {
-        MessageTypeName::new("geometry_msgs", "PoseArray")
-    }
-    pub fn marker_array() -> MessageTypeName {
-        MessageTypeName::new("visualization_msgs", "MarkerArray")
-    }
-}
-
 /// The fully qualified name of topic `name` for a node in namespace `ns`. (ros2-client resolves a
 /// relative name in the root namespace to `rt//name`, which no other DDS implementation
 /// matches, so names are resolved here.)
@@ -149,33 +159,33 @@ fn topic_name(node: &Node, name: &str) -> Result<Name> {
     Name::parse(&full).map_err(|e| anyhow!("topic name {full}: {e:?}"))
 }
 
-/// A publisher on topic `name` (resolved in `node`'s namespace when relative).
+/// The DDS topic of `topic` under the name `name` (the topic's own, remapped, or a robot's),
+/// resolved in `node`'s namespace when relative.
+fn dds_topic(node: &mut Node, topic: &Topic, name: &str) -> Result<rustdds::Topic> {
+    let n = topic_name(node, name)?;
+    node.create_topic(&n, topic.type_name(), &topic.qos())
+        .map_err(|e| anyhow!("topic {name}: {e:?}"))
+}
+
+/// A publisher on `topic`, named `name`.
 pub fn publisher<M: serde::Serialize>(
     node: &mut Node,
+    topic: &Topic,
     name: &str,
-    ty: MessageTypeName,
-    qos: &QosProfile,
 ) -> Result<ros2_client::Publisher<M>> {
-    let n = topic_name(node, name)?;
-    let t = node
-        .create_topic(&n, ty, qos)
-        .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
-    node.create_publisher(&t, Some(qos.clone()))
+    let t = dds_topic(node, topic, name)?;
+    node.create_publisher(&t, Some(topic.qos()))
         .map_err(|e| anyhow!("publisher on {name}: {e:?}"))
 }
 
-/// A subscription to topic `name`.
+/// A subscription to `topic`, named `name`.
 pub fn subscription<M: 'static>(
     node: &mut Node,
+    topic: &Topic,
     name: &str,
-    ty: MessageTypeName,
-    qos: &QosProfile,
 ) -> Result<ros2_client::Subscription<M>> {
-    let n = topic_name(node, name)?;
-    let t = node
-        .create_topic(&n, ty, qos)
-        .map_err(|e| anyhow!("topic {name}: {e:?}"))?;
-    node.create_subscription(&t, Some(qos.clone()))
+    let t = dds_topic(node, topic, name)?;
+    node.create_subscription(&t, Some(topic.qos()))
         .map_err(|e| anyhow!("subscription to {name}: {e:?}"))
 }
 
@@ -192,41 +202,44 @@ pub fn init_logging(level: Option<&str>) {
         .try_init();
 }
 
-/// `Arc`-free conversions between the model and the messages.
+/// Conversions between the model's types and the messages of `evoswarm_msgs`.
 pub mod convert {
     use super::msg;
     use anyhow::{Result, anyhow};
+    use robot_node::automaton::CommandSet;
     use robot_node::{BehaviourCmd, BehaviourOp, Status};
     use std::sync::Arc;
+
+    /// The `Operation.msg` constant of a behavioural command.
+    fn code(c: BehaviourCmd) -> u8 {
+        match c {
+            BehaviourCmd::Move => msg::Operation::MOVE,
+            BehaviourCmd::TurnLeft => msg::Operation::TURN_LEFT,
+            BehaviourCmd::TurnRight => msg::Operation::TURN_RIGHT,
+            BehaviourCmd::Stop => msg::Operation::STOP,
+            BehaviourCmd::Idle => msg::Operation::IDLE,
+        }
+    }
 
     pub fn operation(robot: u32, cycle: u64, op: &BehaviourOp) -> msg::Operation {
         msg::Operation {
             robot,
             cycle,
-            command: match op.cmd {
-                BehaviourCmd::Move => msg::Operation::MOVE,
-                BehaviourCmd::TurnLeft => msg::Operation::TURN_LEFT,
-                BehaviourCmd::TurnRight => msg::Operation::TURN_RIGHT,
-                BehaviourCmd::Stop => msg::Operation::STOP,
-                BehaviourCmd::Idle => msg::Operation::IDLE,
-            },
+            command: code(op.cmd),
             parameter: op.x,
             additional: op.y,
         }
     }
 
+    /// The behavioural operation of a message; `None` for an unknown command.
+    pub fn behaviour_op(m: &msg::Operation) -> Option<BehaviourOp> {
+        let cmd = BehaviourCmd::ALL.iter().find(|c| code(**c) == m.command)?;
+        Some(BehaviourOp::new(*cmd, m.parameter, m.additional))
+    }
+
     /// The arena's action for an operation message; `None` for an unknown command.
-    pub fn action(op: &msg::Operation) -> Option<arena_sim::Action> {
-        use arena_sim::Command as C;
-        let c = match op.command {
-            msg::Operation::MOVE => C::Move,
-            msg::Operation::TURN_LEFT => C::TurnLeft,
-            msg::Operation::TURN_RIGHT => C::TurnRight,
-            msg::Operation::STOP => C::Stop,
-            msg::Operation::IDLE => C::Idle,
-            _ => return None,
-        };
-        Some(arena_sim::Action::new(c, op.parameter))
+    pub fn action(m: &msg::Operation) -> Option<arena_sim::Action> {
+        behaviour_op(m).map(|op| crate::runner::action_of(&op))
     }
 
     pub fn perception(p: &msg::Perception) -> robot_node::Perception {

@@ -20,7 +20,7 @@
 //! status again; a perception with cycle 0 ends the run.
 
 use crate::config::{ClockMode, RunConfig};
-use crate::ros::{self, convert, topic, types};
+use crate::ros::{self, convert, topic};
 use crate::runner::GenomeText;
 use anyhow::{Result, anyhow, bail};
 use evoswarm_msgs as msg;
@@ -66,16 +66,11 @@ impl TopicBody {
         robot: u32,
         names: &ros::args::RosArgs,
     ) -> Result<Self> {
-        let q = ros::best_effort(64);
+        let (p, o) = (&topic::PERCEPTION, &topic::OPERATION);
         Ok(TopicBody {
             robot,
-            perception: ros::subscription(
-                node,
-                names.remap(topic::PERCEPTION),
-                types::perception(),
-                &q,
-            )?,
-            operation: ros::publisher(node, names.remap(topic::OPERATION), types::operation(), &q)?,
+            perception: ros::subscription(node, p, names.remap(p.name))?,
+            operation: ros::publisher(node, o, names.remap(o.name))?,
             dropped: 0,
         })
     }
@@ -209,26 +204,13 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
     let mut body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
-    let q = ros::reliable(256);
-    let status_pub: ros2_client::Publisher<msg::RobotStatus> = ros::publisher(
-        &mut node,
-        opts.names.remap(topic::STATUS),
-        types::status(),
-        &ros::reliable(16),
-    )?;
-    let offers_pub: ros2_client::Publisher<msg::GenomeOffer> = ros::publisher(
-        &mut node,
-        opts.names.remap(topic::GENOME_OFFERS),
-        types::genome_offer(),
-        &q,
-    )?;
+    let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
+    let status_pub: ros2_client::Publisher<msg::RobotStatus> =
+        ros::publisher(&mut node, st, opts.names.remap(st.name))?;
+    let offers_pub: ros2_client::Publisher<msg::GenomeOffer> =
+        ros::publisher(&mut node, go, opts.names.remap(go.name))?;
     let mut inbox = Inbox {
-        sub: ros::subscription(
-            &mut node,
-            opts.names.remap(topic::GENOME_OFFERS),
-            types::genome_offer(),
-            &q,
-        )?,
+        sub: ros::subscription(&mut node, go, opts.names.remap(go.name))?,
         offers: BTreeMap::new(),
         dropped: 0,
     };
