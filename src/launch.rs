@@ -32,6 +32,10 @@ pub enum NetNs {
     Host,
 }
 
+/// The shell commands that give a fresh network namespace a loopback with multicast (DDS
+/// discovery needs it for more than 12 processes on one host).
+pub const NETNS_SETUP: &str = "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo";
+
 /// Set in the environment of the launcher once it runs inside its private namespace.
 const INSIDE: &str = "EVOSWARM_NETNS_INSIDE";
 
@@ -75,11 +79,13 @@ pub fn enter_private_netns_if_needed() -> Result<()> {
         return Ok(());
     }
     let me = std::env::current_exe().context("locating the evoswarm binary")?;
-    let script = "command -v ip >/dev/null || { echo 'evoswarm: `ip` (iproute2) is needed to set up the \
-                  private network namespace; install it or use --netns host' >&2; exit 2; }; \
-                  ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$@\"";
+    let script = format!(
+        "command -v ip >/dev/null || {{ echo 'evoswarm: `ip` (iproute2) is needed to set up the \
+         private network namespace; install it or use --netns host' >&2; exit 2; }}; \
+         {NETNS_SETUP} && exec \"$@\""
+    );
     let err = std::process::Command::new("unshare")
-        .args(["-rn", "--", "sh", "-c", script, "sh"])
+        .args(["-rn", "--", "sh", "-c", &script, "sh"])
         .arg(&me)
         .args(std::env::args_os().skip(1))
         .env(INSIDE, "1")
@@ -133,14 +139,15 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
 }
 
 /// A child process of the launch, its output going to `log` (and, with `tee`, also to this
-/// process's standard error).
+/// process's standard output and error, by the returned copying tasks, which end with the
+/// child's output).
 fn spawn(
     bin: &Path,
     args: &[String],
     log: &Path,
     domain: u16,
     tee: bool,
-) -> Result<tokio::process::Child> {
+) -> Result<(tokio::process::Child, Vec<tokio::task::JoinHandle<()>>)> {
     let file = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
     let mut cmd = tokio::process::Command::new(bin);
     cmd.args(args)
@@ -164,16 +171,21 @@ fn spawn(
     let mut child = cmd
         .spawn()
         .with_context(|| format!("starting {}", bin.display()))?;
+    let mut copies = Vec::new();
     if tee {
         let file = std::sync::Arc::new(std::sync::Mutex::new(file));
         if let Some(o) = child.stdout.take() {
-            tokio::spawn(tee_lines(o, std::sync::Arc::clone(&file), false));
+            copies.push(tokio::spawn(tee_lines(
+                o,
+                std::sync::Arc::clone(&file),
+                false,
+            )));
         }
         if let Some(e) = child.stderr.take() {
-            tokio::spawn(tee_lines(e, file, true));
+            copies.push(tokio::spawn(tee_lines(e, file, true)));
         }
     }
-    Ok(child)
+    Ok((child, copies))
 }
 
 /// Copies lines from a child to its log file and to this process's stdout or stderr.
@@ -239,13 +251,14 @@ async fn supervise(
             "-r".into(),
             format!("__ns:={}", crate::ros::robot_namespace(i as u32)),
         ];
-        robots.push(spawn(
+        let (robot, _) = spawn(
             &bins.join("robot_node"),
             &args,
             &logs.join(format!("robot_{i}.log")),
             domain,
             false,
-        )?);
+        )?;
+        robots.push(robot);
     }
     let mut arena_args = vec![
         "--config".into(),
@@ -256,31 +269,32 @@ async fn supervise(
     if quiet {
         arena_args.push("--quiet".into());
     }
-    let mut arena = spawn(
+    let (mut arena, copies) = spawn(
         &bins.join("arena_node"),
         &arena_args,
         &logs.join("arena.log"),
         domain,
         !quiet,
     )?;
-    // Let the tee tasks finish copying once the arena has exited.
-    let flush = || tokio::time::sleep(Duration::from_millis(50));
-    let status = tokio::select! {
-        s = arena.wait() => s.context("waiting for the arena")?,
-        _ = sigint.recv() => {
-            eprintln!("launch: interrupted; stopping every process");
+    // The arena's exit status, or the signal that came first (its name, our exit code).
+    let end = tokio::select! {
+        s = arena.wait() => Ok(s.context("waiting for the arena")?),
+        _ = sigint.recv() => Err(("interrupted", 130)),
+        _ = sigterm.recv() => Err(("terminated", 143)),
+    };
+    let status = match end {
+        Ok(status) => status,
+        Err((what, code)) => {
+            eprintln!("launch: {what}; stopping every process");
             robots.push(arena);
             stop_all(&mut robots).await;
-            return Ok(ExitCode::from(130));
-        }
-        _ = sigterm.recv() => {
-            eprintln!("launch: terminated; stopping every process");
-            robots.push(arena);
-            stop_all(&mut robots).await;
-            return Ok(ExitCode::from(143));
+            return Ok(ExitCode::from(code));
         }
     };
-    flush().await;
+    // The arena has exited: its output is complete once the copies reach its end.
+    for c in copies {
+        let _ = c.await;
+    }
     // The robots exit on the arena's end-of-run perception; give them a moment, then stop
     // whatever is left.
     let grace = tokio::time::Instant::now() + Duration::from_secs(5);

@@ -94,12 +94,13 @@ pub struct Totals {
 }
 
 impl Totals {
-    /// Adds one cycle's reports.
-    pub fn add(&mut self, reports: &[arena_sim::Report]) {
+    /// Adds one cycle's reports; `epoch`: the cycle was a reproduction cycle.
+    pub fn add(&mut self, reports: &[arena_sim::Report], epoch: bool) {
         for r in reports {
             self.passings += r.passed as u64;
             self.collisions += r.collided as u64;
         }
+        self.epochs += epoch as u64;
     }
 }
 
@@ -219,11 +220,8 @@ impl Swarm {
             let p = perception_of(&self.world.reports()[i]);
             self.actions[i] = action_of(&b.act(t, &p));
         }
-        if self
-            .brains
-            .first()
-            .is_some_and(|b| b.is_reproduction_cycle(t))
-        {
+        let epoch = t.is_multiple_of(self.cfg.brain.t_repr);
+        if epoch {
             self.reproduce(t);
         }
         for b in &mut self.brains {
@@ -236,7 +234,7 @@ impl Swarm {
             self.world
                 .step_masked(&self.actions, |i| brains[i].sensors_needed())
         };
-        self.totals.add(reports);
+        self.totals.add(reports, epoch);
         for (sum, b) in self.fitness_sums.iter_mut().zip(&self.brains) {
             *sum += b.fitness();
         }
@@ -252,7 +250,6 @@ impl Swarm {
             b.select(near.iter().map(|&j| &self.offers[j as usize]));
         }
         self.offers.clear();
-        self.totals.epochs += 1;
     }
 
     /// Runs the remaining cycles, calling the observer after each.

@@ -229,31 +229,25 @@ fn thirty_robot_processes_run_the_embedded_run() {
     );
 }
 
-#[test]
-fn launch_stops_every_process_on_sigterm() {
-    let out = tmp("sigterm");
-    let mut child = Command::new(evoswarm_bin())
-        .args(["launch", "--robots", "4", "--domain-id", "24", "--out"])
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .args(["--set", "cycles=100000000"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
+/// Waits until `launcher` runs `nodes` node processes and its arena is ready, sends it SIGTERM,
+/// and checks that it exits with 143 and leaves no process behind.
+fn stops_every_process_on_sigterm(mut launcher: Child, out: &Path, nodes: usize) {
+    let pid = launcher.id();
     let mut kids = Vec::new();
     let up = wait_for(Duration::from_secs(60), || {
         kids = children(pid);
-        kids.len() == 5
+        let running = kids
+            .iter()
+            .filter(|k| cmdline(**k).contains("_node"))
+            .count();
+        running == nodes
             && std::fs::read_to_string(out.join("logs/arena.log"))
                 .is_ok_and(|l| l.contains("ready"))
     });
     assert!(up, "the swarm did not start: {kids:?}");
     // SAFETY: kill(2) on the launcher this test started.
     assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
-    let status = child.wait().unwrap();
+    let status = launcher.wait().unwrap();
     assert_eq!(status.code(), Some(143));
     let gone = wait_for(Duration::from_secs(10), || {
         kids.iter()
@@ -264,6 +258,22 @@ fn launch_stops_every_process_on_sigterm() {
         "orphans left: {:?}",
         kids.iter().map(|k| cmdline(*k)).collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn launch_stops_every_process_on_sigterm() {
+    let out = tmp("sigterm");
+    let launcher = Command::new(evoswarm_bin())
+        .args(["launch", "--robots", "4", "--domain-id", "24", "--out"])
+        .arg(&out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(["--set", "cycles=100000000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    stops_every_process_on_sigterm(launcher, &out, 5);
 }
 
 #[test]
@@ -299,9 +309,10 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
     );
     let o = Command::new("unshare")
         .args(["-rn", "sh", "-c"])
-        .arg(
-            "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec python3 \"$@\"",
-        )
+        .arg(format!(
+            "{} && exec python3 \"$@\"",
+            evoswarm::launch::NETNS_SETUP
+        ))
         .arg("sh")
         .arg(script)
         .arg("--bin-dir")
@@ -345,31 +356,6 @@ fn realtime_steps_on_the_clock_whatever_arrives() {
 #[test]
 fn swarm_sh_stops_every_process_on_sigterm() {
     let out = tmp("sh-sigterm");
-    let mut sh = swarm_sh(27, &out, 3, &["--set", "cycles=100000000"]);
-    let pid = sh.id();
-    let mut kids = Vec::new();
-    let up = wait_for(Duration::from_secs(60), || {
-        kids = children(pid);
-        let nodes = kids
-            .iter()
-            .filter(|k| cmdline(**k).contains("_node"))
-            .count();
-        nodes == 4
-            && std::fs::read_to_string(out.join("logs/arena.log"))
-                .is_ok_and(|l| l.contains("ready"))
-    });
-    assert!(up, "the swarm did not start: {kids:?}");
-    // SAFETY: kill(2) on the script this test started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
-    let status = sh.wait().unwrap();
-    assert_eq!(status.code(), Some(143));
-    let gone = wait_for(Duration::from_secs(10), || {
-        kids.iter()
-            .all(|k| !Path::new(&format!("/proc/{k}")).exists() || cmdline(*k).is_empty())
-    });
-    assert!(
-        gone,
-        "orphans left: {:?}",
-        kids.iter().map(|k| cmdline(*k)).collect::<Vec<_>>()
-    );
+    let sh = swarm_sh(27, &out, 3, &["--set", "cycles=100000000"]);
+    stops_every_process_on_sigterm(sh, &out, 4);
 }

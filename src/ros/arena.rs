@@ -106,19 +106,9 @@ enum Incoming {
     Malformed(usize, String),
 }
 
-/// What the arena saw of the execution.
-#[derive(Clone, Debug, Default)]
-pub struct ArenaReport {
-    pub summary: Option<Summary>,
-    /// Robots that were missing at the end.
-    pub missing: Vec<u32>,
-    pub dropped: u64,
-    pub startup_s: f64,
-    pub cycles_per_s: f64,
-}
-
-/// Runs the arena for the whole run and writes the results folder.
-pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
+/// Runs the arena for the whole run, writes the results folder and returns its summary (the
+/// execution's figures, missing robots and dropped messages under `execution`).
+pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let cfg = opts.config.clone();
     let d = cfg.distributed.clone();
     let n = cfg.robots;
@@ -195,16 +185,10 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
             Err(_) => break,
         }
     }
-    for (i, r) in st.ready.iter().enumerate() {
-        if !*r {
-            st.missing[i] = true;
-            log::warn!(
-                "robot {i} did not report ready within {} s: missing",
-                d.start_timeout_s
-            );
-            if !opts.quiet {
-                eprintln!("arena: robot {i} missing from the start");
-            }
+    for i in 0..n {
+        if !st.ready[i] {
+            let why = format!("not ready within {} s", d.start_timeout_s);
+            st.mark_missing(i, &why, opts.quiet);
         }
     }
     let startup_s = t0.elapsed().as_secs_f64();
@@ -222,6 +206,8 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
     let period_ns = (d.period_ms * 1e6) as u64;
     let timeout = Duration::from_secs_f64(d.timeout_s);
     let period = Duration::from_secs_f64(d.period_ms / 1000.0);
+    // Realtime: the cycles of silence after which a robot is missing.
+    let patience = (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64;
     let run_start = Instant::now();
     let mut next_tick = tokio::time::Instant::now() + period;
     let mut actions = vec![Action::STOP; n];
@@ -265,14 +251,9 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
                         Err(_) if tokio::time::Instant::now() >= deadline => {
                             for i in 0..n {
                                 if !st.missing[i] && !st.answered(i, t, status_due, &view) {
-                                    st.missing[i] = true;
-                                    log::warn!("robot {i} missing at cycle {t}");
-                                    if !opts.quiet {
-                                        eprintln!(
-                                            "arena: robot {i} missing: no answer for cycle {t} within {} s; it keeps still",
-                                            d.timeout_s
-                                        );
-                                    }
+                                    let why =
+                                        format!("no answer for cycle {t} within {} s", d.timeout_s);
+                                    st.mark_missing(i, &why, opts.quiet);
                                 }
                             }
                         }
@@ -304,17 +285,10 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
                 }
                 next_tick += period;
                 // Silent for timeout_s: missing (reported; nobody waits for it anyway).
-                let patience = (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64;
                 for i in 0..n {
                     if !st.missing[i] && t.saturating_sub(st.heard[i]) > patience {
-                        st.missing[i] = true;
-                        log::warn!("robot {i} missing at cycle {t}");
-                        if !opts.quiet {
-                            eprintln!(
-                                "arena: robot {i} missing: no operation for {} s; it keeps still",
-                                d.timeout_s
-                            );
-                        }
+                        let why = format!("no operation for {} s", d.timeout_s);
+                        st.mark_missing(i, &why, opts.quiet);
                     }
                 }
                 for (a, op) in actions.iter_mut().zip(&mut st.ops) {
@@ -327,10 +301,7 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
             }
         }
         let reports = view.world.step(&actions);
-        view.totals.add(reports);
-        if repro {
-            view.totals.epochs += 1;
-        }
+        view.totals.add(reports, repro);
         view.cycle = t;
         let stamp = msg::Time::of_cycle(t, period_ns);
         let _ = clock.publish(std_msg::Clock { clock: stamp });
@@ -366,23 +337,17 @@ pub async fn run(opts: ArenaOptions) -> Result<ArenaReport> {
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    let missing: Vec<u32> = (0..n as u32).filter(|&i| st.missing[i as usize]).collect();
     let mut exec = Execution::new("distributed", wall, view.cycle);
-    exec.missing_robots = missing.clone();
+    exec.missing_robots = (0..n as u32).filter(|&i| st.missing[i as usize]).collect();
     exec.dropped_messages = st.dropped;
     exec.resent_perceptions = st.resent;
     exec.startup_s = Some(startup_s);
     let summary = recorder.finish(&view, exec)?;
+    let missing = &summary.execution.missing_robots;
     if !missing.is_empty() && !opts.quiet {
         eprintln!("arena: robots missing at the end: {missing:?}");
     }
-    Ok(ArenaReport {
-        summary: Some(summary),
-        missing,
-        dropped: st.dropped,
-        startup_s,
-        cycles_per_s: view.cycle as f64 / wall.max(1e-9),
-    })
+    Ok(summary)
 }
 
 /// The arena's bookkeeping of what each robot has answered.
@@ -399,6 +364,15 @@ struct State {
 }
 
 impl State {
+    /// Robot `i` stops being waited for; said on the log and (unless quiet) the terminal.
+    fn mark_missing(&mut self, i: usize, why: &str, quiet: bool) {
+        self.missing[i] = true;
+        log::warn!("robot {i} missing: {why}");
+        if !quiet {
+            eprintln!("arena: robot {i} missing: {why}; it keeps still");
+        }
+    }
+
     fn take(&mut self, m: Incoming, view: &mut View, t: u64) {
         match m {
             Incoming::Op(i, op) => {

@@ -16,7 +16,6 @@ struct Usage {
     user_s: f64,
     sys_s: f64,
     voluntary: u64,
-    involuntary: u64,
 }
 
 impl std::ops::AddAssign for Usage {
@@ -24,7 +23,6 @@ impl std::ops::AddAssign for Usage {
         self.user_s += o.user_s;
         self.sys_s += o.sys_s;
         self.voluntary += o.voluntary;
-        self.involuntary += o.involuntary;
     }
 }
 
@@ -44,7 +42,6 @@ fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
             user_s: secs(ru.ru_utime),
             sys_s: secs(ru.ru_stime),
             voluntary: ru.ru_nvcsw as u64,
-            involuntary: ru.ru_nivcsw as u64,
         },
     ))
 }
@@ -52,7 +49,6 @@ fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
 /// One measured swarm.
 struct Measure {
     summary: Summary,
-    wall_s: f64,
     arena: Usage,
     robots: Usage,
 }
@@ -61,7 +57,6 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     std::fs::create_dir_all(dir)?;
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
-    let start = Instant::now();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
         let c = Command::new(bins.join(bin))
@@ -105,14 +100,12 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     for pid in robots {
         robots_usage += wait_usage(pid)?.1;
     }
-    let wall_s = start.elapsed().as_secs_f64();
     if !ok {
         let log = std::fs::read_to_string(dir.join("arena.log")).unwrap_or_default();
         bail!("the arena failed:\n{log}");
     }
     Ok(Measure {
         summary: Summary::read(&out.join("summary.json"))?,
-        wall_s,
         arena: arena_usage,
         robots: robots_usage,
     })
@@ -185,7 +178,6 @@ pub fn distributed(
                 swarm.checksum()
             ));
         }
-        let _ = m.wall_s;
     }
     println!("(each distributed run checked equal to the embedded run of the same seed)");
     let _ = std::fs::remove_dir_all(&base);

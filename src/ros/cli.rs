@@ -197,15 +197,13 @@ fn arena() -> Result<()> {
         namespace,
         names: ros_args,
     };
-    let report = block_on(ros::arena::run(opts))?;
+    let summary = block_on(ros::arena::run(opts))?;
     if !cli.output.quiet {
-        if let Some(s) = &report.summary {
-            println!("{}", crate::inspect::describe(s));
-        }
+        println!("{}", crate::inspect::describe(&summary));
         println!(
             "{:.0} cycles/s, start-up {:.2} s; results in {}",
-            report.cycles_per_s,
-            report.startup_s,
+            summary.execution.cycles_per_s,
+            summary.execution.startup_s.unwrap_or(0.0),
             out.display()
         );
     }
