@@ -46,9 +46,21 @@ fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
     ))
 }
 
+/// UDP datagrams received in this network namespace so far (`/proc/net/snmp`, `Udp:
+/// InDatagrams`): in the swarm's private namespace, the swarm's own traffic and nothing else.
+fn udp_datagrams_received() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/net/snmp").ok()?;
+    let mut udp = text.lines().filter(|l| l.starts_with("Udp:"));
+    let (names, values) = (udp.next()?, udp.next()?);
+    let k = names.split_whitespace().position(|w| w == "InDatagrams")?;
+    values.split_whitespace().nth(k)?.parse().ok()
+}
+
 /// One measured swarm.
 struct Measure {
     summary: Summary,
+    /// UDP datagrams received during the run, discovery included.
+    datagrams: Option<u64>,
     arena: Usage,
     robots: Usage,
 }
@@ -57,6 +69,7 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     std::fs::create_dir_all(dir)?;
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
+    let datagrams_before = udp_datagrams_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
         let c = Command::new(bins.join(bin))
@@ -106,6 +119,9 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     }
     Ok(Measure {
         summary: Summary::read(&out.join("summary.json"))?,
+        datagrams: udp_datagrams_received()
+            .zip(datagrams_before)
+            .map(|(after, before)| after - before),
         arena: arena_usage,
         robots: robots_usage,
     })
@@ -122,13 +138,15 @@ pub fn distributed(
     if netns == crate::launch::NetNs::Private {
         crate::launch::enter_private_netns_if_needed()?;
     }
+    // Datagram counts are the swarm's own only inside its private namespace.
+    let count_datagrams = netns == crate::launch::NetNs::Private;
     let base = std::env::temp_dir().join(format!("evoswarm-bench-{}", std::process::id()));
     println!(
         "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10}",
+        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "robots",
         "start-up",
         "cycles/s",
@@ -137,11 +155,21 @@ pub fn distributed(
         "arena CPU",
         "robot CPU",
         "of which sys",
-        "wakes"
+        "wakes",
+        "datagrams"
     );
     println!(
-        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10}",
-        "", "s", "lockstep", "time", "cycles/s", "µs/cycle", "µs/robot·cyc", "%", "/robot·cyc"
+        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "",
+        "s",
+        "lockstep",
+        "time",
+        "cycles/s",
+        "µs/cycle",
+        "µs/robot·cyc",
+        "%",
+        "/robot·cyc",
+        "/cycle"
     );
     for (k, &n) in sizes.iter().enumerate() {
         let cfg = RunConfig {
@@ -161,7 +189,7 @@ pub fn distributed(
         let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
         let robot_cycles = (n as u64 * cycles) as f64;
         println!(
-            "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1}",
+            "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
             e.startup_s.unwrap_or(f64::NAN),
             e.cycles_per_s,
             e.cycles_per_s * 0.011,
@@ -170,6 +198,10 @@ pub fn distributed(
             (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
             100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
             m.robots.voluntary as f64 / robot_cycles,
+            match m.datagrams.filter(|_| count_datagrams) {
+                Some(d) => format!("{:.0}", d as f64 / cycles as f64),
+                None => "-".into(),
+            },
         );
         if m.summary.checksum != swarm.checksum() {
             return Err(anyhow!(
@@ -179,7 +211,10 @@ pub fn distributed(
             ));
         }
     }
-    println!("(each distributed run checked equal to the embedded run of the same seed)");
+    println!(
+        "(each distributed run checked equal to the embedded run of the same seed; datagrams:\n \
+         every UDP datagram received in the swarm's namespace during the run, discovery included)"
+    );
     let _ = std::fs::remove_dir_all(&base);
     Ok(())
 }
