@@ -16,10 +16,14 @@
 //! `d(x) = ⌊255 · 51^((R − x·A·B)/150)⌋` clamped to `0..=255`, with `R` the sensor's distance from
 //! the centre (13 mm), `A = 1` for walls and `2` for robots (walls reflect IR better), `B = 0.75`
 //! for sensor 1 and `1` otherwise; 0 when nothing is inside the cone. The obstacle kind is the
-//! closest obstacle's; at equal distance a wall counts.
+//! closest obstacle's; at equal distance a wall counts. A robot too far away to give a nonzero
+//! reading is still the closest obstacle: it reads 0 and hides the wall behind it.
+
+/// The number of IR sensors.
+pub const SENSOR_COUNT: usize = 7;
 
 /// Direction (degrees from the heading, counter-clockwise), opening (degrees) and B per sensor.
-pub const SENSORS: [(f64, f64, f64); 7] = [
+pub const SENSORS: [(f64, f64, f64); SENSOR_COUNT] = [
     (0.0, 20.0, 0.75),
     (0.0, 60.0, 1.0),
     (60.0, 60.0, 1.0),

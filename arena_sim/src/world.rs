@@ -9,18 +9,26 @@
 //! ```text
 //! motion := Move(X): forward min(X, max_move) | TurnLeft/TurnRight(X): ±min(X, max_turn)
 //!         | Stop: none | Idle: the motion of the previous step
-//! if the moved body would overlap a wall or a robot: crash (count it); put the robot at a
-//!    random free place within crash_radius of its last position with a random heading,
-//!    trying crash_tries places, else leave it where it was
-//! gate passing: the centre's path crosses x = wall_x inside the opening, either direction
+//! if the moved body would overlap a wall or a robot: crash (count it for the mover only);
+//!    put the robot at a random free place within crash_radius of its last position with a
+//!    random heading, trying crash_tries places, else leave it where it was
+//! side := Left / Right when the whole body is on that side of the middle wall (else unchanged)
+//! gate passing: the side changed by a motion (from fully on one side to fully on the other,
+//!    which the wall allows only through the opening); a change by a crash relocation is not
+//!    a passing
 //! ```
+//!
+//! The side is a hysteresis: a robot whose body straddles the wall line (in the opening) keeps
+//! the side it came from, so it must move its centre by at least a body's width
+//! (`robot_size · (|cos| + |sin|) ≥ 26 mm`) to pass, and circling on the wall line is not a
+//! stream of passings.
 //!
 //! A uniform grid over the field (cells wider than any robot-robot interaction) keeps the cost of
 //! a step linear in the number of robots at fixed density.
 
 use crate::config::{ArenaConfig, FieldConfig};
 use crate::geometry::{Cone, Segment, Square, Vec2};
-use crate::sensors::{Obstacle, SENSORS, ir_value, max_range};
+use crate::sensors::{Obstacle, SENSOR_COUNT, SENSORS, ir_value, max_range};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -109,6 +117,17 @@ pub struct Body {
     pub collisions: u64,
     /// Gate passings since the start.
     pub passings: u64,
+    /// Distance driven forward since the start, mm (successful moves only).
+    pub travelled: f64,
+    /// The side of the middle wall the whole body was on last (`None` before it first was).
+    side: Option<Side>,
+}
+
+/// A side of the middle wall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    Left,
+    Right,
 }
 
 /// What one robot experienced in a step, and what its sensors read afterwards.
@@ -249,8 +268,6 @@ pub struct World {
     half: f64,
     /// Largest wall distance any sensor sees.
     wall_range: f64,
-    /// Largest robot distance any sensor sees.
-    robot_range: f64,
     /// The sensor cones for heading 0 at the origin (turned and moved per robot).
     cones: [Cone; 7],
     /// Per sensor, the square of the largest distance at which a wall / a robot still reads
@@ -311,13 +328,13 @@ impl World {
             reports: Vec::new(),
             half,
             wall_range,
-            robot_range,
         })
     }
 
     fn add(&mut self, pose: Pose) {
         let id = self.bodies.len();
         let (sin, cos) = pose.heading.to_radians().sin_cos();
+        let side = self.side_of(&pose, cos, sin);
         self.bodies.push(Body {
             pose,
             cos,
@@ -325,6 +342,8 @@ impl World {
             motion: Motion::None,
             collisions: 0,
             passings: 0,
+            travelled: 0.0,
+            side,
         });
         self.grid.insert(id, Vec2::new(pose.x, pose.y));
     }
@@ -502,14 +521,15 @@ impl World {
         let mut best = [f64::INFINITY; 7];
         let mut kind = [Obstacle::Wall; 7];
         // `lower` is a lower bound of the squared distance of every point of `seg` (its
-        // unclipped distance): a cone whose best is already closer, or whose range is shorter,
-        // is skipped without clipping.
+        // unclipped distance): a cone whose best is already closer, or that cannot see even a
+        // wall that far, is skipped without clipping. A robot too far away to be read still
+        // hides a wall behind it (the closest obstacle in the cone decides, DESIGN.md item 10):
+        // robots are considered as far as walls are seen, and read 0 beyond their own range.
         let mut see = |seg: &Segment, lower: f64, what: Obstacle| {
-            let a = what as usize;
-            for k in 0..7 {
+            for k in 0..SENSOR_COUNT {
                 if mask & (1 << k) != 0
                     && lower < best[k]
-                    && lower <= self.ranges2[k][a]
+                    && lower <= self.ranges2[k][Obstacle::Wall as usize]
                     && let Some(d) = cones[k].distance2_to(seg)
                     && d < best[k]
                 {
@@ -526,7 +546,7 @@ impl World {
             }
         }
         let diag = self.half * std::f64::consts::SQRT_2;
-        let reach = self.robot_range + diag;
+        let reach = self.wall_range + diag;
         self.grid.near(c, reach, |j| {
             if j == i {
                 return;
@@ -543,7 +563,7 @@ impl World {
             }
         });
         let r = self.cfg.sensor_radius;
-        for k in 0..7 {
+        for k in 0..SENSOR_COUNT {
             if best[k].is_finite() {
                 out[k] = ir_value(best[k].sqrt(), kind[k].reflectivity(), SENSORS[k].2, r);
             }
@@ -647,14 +667,22 @@ impl World {
             if let Some((target, sq)) = target {
                 // The body takes the heading's cos and sin from the square that was checked.
                 let (new, sq) = if self.fits(i, &sq) {
+                    if let Motion::Forward(d) = motion {
+                        self.bodies[i].travelled += d;
+                    }
                     (target, sq)
                 } else {
                     report.collided = true;
                     self.bodies[i].collisions += 1;
                     self.relocate(i, old).unwrap_or((old, self.body_square(i)))
                 };
-                report.passed = self.crosses_gate(old, new);
+                let side = self.side_of(&new, sq.cos, sq.sin);
                 let body = &mut self.bodies[i];
+                if let Some(side) = side {
+                    report.passed =
+                        !report.collided && body.side.is_some_and(|before| before != side);
+                    body.side = Some(side);
+                }
                 body.passings += report.passed as u64;
                 (body.cos, body.sin) = (sq.cos, sq.sin);
                 body.pose = new;
@@ -693,17 +721,22 @@ impl World {
         None
     }
 
-    fn crosses_gate(&self, a: Pose, b: Pose) -> bool {
+    /// The side of the middle wall that the whole body at `p` (heading cos, sin) is on, `None`
+    /// when it straddles the wall line or the field has no gate to pass.
+    fn side_of(&self, p: &Pose, cos: f64, sin: f64) -> Option<Side> {
         let f = &self.cfg.field;
         if !f.middle_wall || f.gate_width <= 0.0 {
-            return false;
+            return None;
         }
+        // Half the extent of the rotated square along x.
+        let reach = self.half * (cos.abs() + sin.abs());
         let x = f.wall_x();
-        if (a.x < x) == (b.x < x) {
-            return false;
+        if p.x + reach < x {
+            Some(Side::Left)
+        } else if p.x - reach > x {
+            Some(Side::Right)
+        } else {
+            None
         }
-        let t = (x - a.x) / (b.x - a.x);
-        let y = a.y + t * (b.y - a.y);
-        (y - f.gate_y()).abs() <= f.gate_width / 2.0
     }
 }

@@ -176,7 +176,7 @@ fn crash_relocation_stays_within_the_radius() {
 }
 
 #[test]
-fn driving_through_the_gate_counts_each_crossing() {
+fn driving_through_the_gate_counts_each_traversal() {
     let cfg = ArenaConfig::default();
     let mut w = world(&cfg, &[pose(700.0, 490.0, 0.0)]);
     for _ in 0..10 {
@@ -414,4 +414,127 @@ fn every_sensor_sees_a_robot_straight_ahead() {
             "sensor 1 with the robot at sensor {k}"
         );
     }
+}
+
+/// The side of the middle wall at `wall` that all four corners of the 26 mm body are on: −1,
+/// +1, or 0 when the body straddles the line. Written from the corners, independently of the
+/// world.
+fn side_of(p: Pose, wall: f64) -> i32 {
+    let (s, c) = p.heading.to_radians().sin_cos();
+    let xs = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)].map(|(a, b)| p.x + 13.0 * (a * c - b * s));
+    if xs.iter().all(|&x| x < wall) {
+        -1
+    } else if xs.iter().all(|&x| x > wall) {
+        1
+    } else {
+        0
+    }
+}
+
+fn side(p: Pose) -> i32 {
+    side_of(p, 720.0)
+}
+
+#[test]
+fn a_robot_circling_on_the_gate_line_scores_one_passing_per_traversal() {
+    // Move(m), TurnLeft(10) alternately: a circle of circumference 36·m around the gate's centre.
+    for (m, laps) in [(2u8, 5), (4, 5)] {
+        let r = 36.0 * m as f64 / std::f64::consts::TAU;
+        let mut w = world(&ArenaConfig::default(), &[pose(720.0, 490.0 - r, 0.0)]);
+        let (mut crossings, mut traversals, mut last) = (0, 0, side(w.pose(0)));
+        for _ in 0..laps * 36 {
+            for a in [Action::new(Command::Move, m), Action::new(Command::TurnLeft, 10)] {
+                let before = w.pose(0);
+                w.step(&[a]);
+                let now = w.pose(0);
+                crossings += ((before.x < 720.0) != (now.x < 720.0)) as u64;
+                let s = side(now);
+                if s != 0 {
+                    traversals += (last != 0 && s != last) as u64;
+                    last = s;
+                }
+            }
+        }
+        let b = &w.bodies()[0];
+        assert_eq!(b.collisions, 0);
+        // The centre crosses the wall line twice per lap either way.
+        assert!(crossings >= 2 * laps as u64 - 1, "m = {m}: {crossings} crossings");
+        assert_eq!(b.passings, traversals, "m = {m}");
+        if m == 2 {
+            // A circle of radius 11.5 mm never takes the body off the line: no passing at all.
+            assert_eq!(b.passings, 0);
+        } else {
+            // Radius 23 mm: the body is fully on each side once per lap.
+            assert!(b.passings >= 2 * laps as u64 - 1, "{}", b.passings);
+        }
+    }
+}
+
+#[test]
+fn a_crash_relocation_is_never_a_passing() {
+    // Robots crowded around the gate, driving at random: every step in which a crash moved a
+    // robot from one side to the other counts no passing, and such steps do happen.
+    // A narrow field, 120 × 300 mm, whose middle wall at x = 60 has a 190 mm gate: the robots
+    // stay crowded around the wall line.
+    let cfg = ArenaConfig {
+        field: FieldConfig {
+            width: 120.0,
+            height: 300.0,
+            ..FieldConfig::default()
+        },
+        ..ArenaConfig::default()
+    };
+    let poses: Vec<Pose> = (0..15)
+        .map(|k| pose(20.0 + 40.0 * (k % 3) as f64, 80.0 + 30.0 * (k / 3) as f64, 0.0))
+        .collect();
+    let mut w = world(&cfg, &poses);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let side = |p: Pose| side_of(p, 60.0);
+    let mut last: Vec<i32> = (0..poses.len()).map(|i| side(w.pose(i))).collect();
+    let (mut crash_changes, mut passings) = (0, 0);
+    for _ in 0..20_000 {
+        let actions = random_actions(&mut rng, poses.len());
+        let reports = w.step(&actions).to_vec();
+        for (i, r) in reports.iter().enumerate() {
+            let s = side(w.pose(i));
+            let changed = s != 0 && last[i] != 0 && s != last[i];
+            if s != 0 {
+                last[i] = s;
+            }
+            if r.collided {
+                assert!(!r.passed, "robot {i} crashed and passed");
+                crash_changes += changed as u64;
+            } else {
+                assert_eq!(r.passed, changed, "robot {i}");
+                passings += r.passed as u64;
+            }
+        }
+    }
+    assert!(crash_changes > 0, "no crash moved a robot across: the test shows nothing");
+    assert!(passings > 0);
+}
+
+#[test]
+fn a_robot_between_a_sensor_and_a_wall_hides_the_wall() {
+    // Robot 0 faces the right wall of the open field at 200 mm (sensor 1 alone would read
+    // ⌊255·51^((13 − 200·0.75)/150)⌋ = 7, sensor 2 ⌊255·51^((13 − 200)/150)⌋ = 1). Robot 1
+    // stands 140 mm ahead: too far to give a reading (sensor 1 reads robots up to 149.6 mm from
+    // the centre, sensor 2 up to 112.2 mm; its near side is at 127 mm: sensor 1 reads
+    // ⌊255·51^((13 − 127·2·0.75)/150)⌋ = 2, sensor 2 reads 0).
+    let alone = world(&open_field(), &[pose(4800.0, 2500.0, 0.0)]);
+    assert_eq!(alone.reports()[0].ir[0], 7);
+    assert_eq!(alone.reports()[0].ir[1], 1);
+    let w = world(
+        &open_field(),
+        &[pose(4800.0, 2500.0, 0.0), pose(4940.0, 2500.0, 0.0)],
+    );
+    let ir = w.reports()[0].ir;
+    assert_eq!(ir[0], 2, "sensor 1 reads the robot, not the wall: {ir:?}");
+    assert_eq!(ir[1], 0, "sensor 2: the robot is the closest obstacle: {ir:?}");
+    // Farther than any robot reading (near side at 160 mm): both read 0.
+    let w = world(
+        &open_field(),
+        &[pose(4800.0, 2500.0, 0.0), pose(4973.0, 2500.0, 0.0)],
+    );
+    assert_eq!(w.reports()[0].ir[..2], [0, 0]);
 }

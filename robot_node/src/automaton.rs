@@ -60,6 +60,10 @@ pub trait Space: Copy + Eq + Hash + Debug + Default + Send + Sync + 'static {
     const SENSOR_COUNT: u8;
     /// Short name for messages and file kinds.
     const KIND: &'static str;
+    /// The order in which the standard value generator names sensors when it finishes an
+    /// unfinished condition (0-based indices; a permutation of `0..SENSOR_COUNT`; see
+    /// [`crate::script::StandardValues::sensor`]).
+    const STANDARD_SENSORS: &'static [u8];
 }
 
 /// Behavioural commands `Cmd` (Sec. 2, "Operations for behavioral automata").
@@ -172,6 +176,11 @@ impl Space for Behaviour {
     const SENSOR_FIRST: u8 = 1;
     const SENSOR_COUNT: u8 = 7;
     const KIND: &'static str = "marb";
+    /// Front first, then outwards in alternating sides, the back last: `h1` (forward, 20°,
+    /// long range), `h2` (forward, 60°), `h3` / `h7` (front left / front right), `h4` / `h6`
+    /// (back left / back right), `h5` (back). The standard command is `Move` (a new state
+    /// drives forward), and a robot that drives forward meets what lies ahead first.
+    const STANDARD_SENSORS: &'static [u8] = &[0, 1, 2, 6, 3, 5, 4];
 }
 
 /// The space of translator automata (MAPT): sensors `h99..h103`.
@@ -185,6 +194,9 @@ impl Space for Translation {
     const SENSOR_FIRST: u8 = 99;
     const SENSOR_COUNT: u8 = 5;
     const KIND: &'static str = "mapt";
+    /// `h100` (the current symbol, what a translator reads first), `h99` (the next symbol),
+    /// then the registers `h101..h103`.
+    const STANDARD_SENSORS: &'static [u8] = &[1, 0, 2, 3, 4];
 }
 
 /// A behavioural automaton.

@@ -35,6 +35,7 @@ use crate::universal::{initial_translator_gene, universal};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::cell::OnceCell;
 use std::sync::Arc;
 
 /// The generator of robot `robot` in run `seed`: ChaCha8 seeded from the run seed, on stream
@@ -111,6 +112,9 @@ pub struct Status {
     /// The current state of the behaviour automaton (`None` before the first transition or for
     /// the empty automaton).
     pub state: Option<u8>,
+    /// Whether the behaviour automaton senses: some reachable state's next state depends on
+    /// the sensor values ([`crate::analysis`], decided exactly from the conditions).
+    pub senses: bool,
     pub stats: BrainStats,
 }
 
@@ -130,6 +134,9 @@ pub struct Brain {
     fitness: Fitness,
     rng: ChaCha8Rng,
     stats: BrainStats,
+    /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
+    /// whenever the behaviour is replaced.
+    senses: OnceCell<bool>,
 }
 
 impl Brain {
@@ -154,15 +161,29 @@ impl Brain {
             fitness: Fitness::default(),
             rng: robot_rng(seed, id),
             stats: BrainStats::default(),
+            senses: OnceCell::new(),
         }
     }
 
     /// Replaces the behaviour gene and decodes it with the current translator (for tools and
     /// tests that start from a given behaviour).
     pub fn set_behaviour_gene(&mut self, gene: Vec<u8>) {
-        self.behaviour = Arc::new(dec(&gene, &self.translator));
+        self.set_behaviour(Arc::new(dec(&gene, &self.translator)));
         self.behaviour_gene = gene;
+    }
+
+    /// Replaces the behaviour automaton; the automaton restarts in its initial state.
+    fn set_behaviour(&mut self, b: Arc<Marb>) {
+        self.behaviour = b;
         self.state = None;
+        self.senses = OnceCell::new();
+    }
+
+    /// Whether the behaviour automaton senses ([`crate::analysis::senses`]).
+    pub fn senses(&self) -> bool {
+        *self
+            .senses
+            .get_or_init(|| crate::analysis::senses(&self.behaviour))
     }
 
     pub fn id(&self) -> u32 {
@@ -209,6 +230,7 @@ impl Brain {
             behaviour_gene_len: self.behaviour_gene.len(),
             translator_gene_len: self.translator_gene.len(),
             state: self.state,
+            senses: self.senses(),
             stats: self.stats,
         }
     }
@@ -283,10 +305,9 @@ impl Brain {
         self.behaviour_gene.clone_from(&parent.behaviour_gene);
         self.translator_gene.clone_from(&parent.translator_gene);
         self.translator = Arc::clone(&parent.translator);
-        self.behaviour = Arc::clone(&parent.behaviour);
+        self.set_behaviour(Arc::clone(&parent.behaviour));
         self.stale_behaviour = false;
         self.fitness.value = parent.fitness;
-        self.state = None;
         self.stats.adoptions += 1;
         Some(parent.robot)
     }
@@ -323,8 +344,7 @@ impl Brain {
                         && a != *self.behaviour
                     {
                         self.stats.behaviour_changes += 1;
-                        self.behaviour = Arc::new(a);
-                        self.state = None;
+                        self.set_behaviour(Arc::new(a));
                     }
                 }
                 Mode::Flexible | Mode::Fixed => {
@@ -341,8 +361,7 @@ impl Brain {
                         let b = dec(&self.behaviour_gene, &self.translator);
                         self.stale_behaviour = false;
                         if b != *self.behaviour {
-                            self.behaviour = Arc::new(b);
-                            self.state = None;
+                            self.set_behaviour(Arc::new(b));
                         }
                     }
                 }

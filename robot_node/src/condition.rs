@@ -430,16 +430,24 @@ impl CondBuilder {
         self.pending.is_empty() && self.finished == 0
     }
 
-    /// The slot that finishing must fill next, or `None` when finished.
-    /// An empty memory is finished by the constant `true` (see `docs/MODEL.md`).
+    /// The slot that finishing must fill next, or `None` when finished: an operand while fewer
+    /// than two are pending and nothing is finished (so an empty memory becomes a whole
+    /// comparison, the paper's "finish cond by using standard values"; see `docs/MODEL.md`),
+    /// the comparison over two pending operands, connectives while two or more conditions are
+    /// on the stack.
     pub fn next_missing(&self) -> Option<Slot> {
         match self.pending.len() {
             1 => Some(Slot::Operand),
             2 => Some(Slot::Comparison),
-            _ if self.finished == 0 => Some(Slot::Constant),
+            _ if self.finished == 0 => Some(Slot::Operand),
             _ if self.finished >= 2 => Some(Slot::Connective),
             _ => None,
         }
+    }
+
+    /// The operands pushed and not yet compared (at most two).
+    pub fn pending(&self) -> &[Operand] {
+        &self.pending
     }
 
     /// Pushes an operand. Caller checks [`Slot::Operand`] fits.

@@ -10,6 +10,7 @@
 //! How the parts relate, bottom up:
 //! - [`condition`]: transition conditions (postfix), their evaluation and the postfix builder;
 //! - [`automaton`]: the generic Moore automaton, with the MARB and MAPT spaces;
+//! - [`analysis`]: exact answers about an automaton from its conditions (does it sense?);
 //! - [`script`]: the script language and its repairing interpreter (builds automata);
 //! - [`translate`]: a MAPT traversing a gene emits a script: `dec(g, t)`, `dec_trans(g, t)`;
 //! - [`universal`]: the universal translator `u`, the encoders, and `g₀` with `dec_trans(g₀, u) = u`;
@@ -19,6 +20,7 @@
 //! - [`config`]: the typed configuration with the paper's Table 1 defaults;
 //! - [`text`]: the text form (parse and print) and Graphviz drawing of automata.
 
+pub mod analysis;
 pub mod automaton;
 pub mod brain;
 pub mod condition;

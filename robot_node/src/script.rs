@@ -16,7 +16,10 @@
 //!   `TH → TO`, `TC → TO`, `TO →` "randomly `TH` or `TC`" (the choice comes from the standard
 //!   value generator, not from an RNG, so that decoding stays a pure function, DESIGN.md item 5);
 //! - `edg` finishes an unfinished condition with standard values before using it, then
-//!   empties the condition memory.
+//!   empties the condition memory ([`FinishRule`]). "If the current condition cond is
+//!   unfinished: finish cond by using standard values": an *empty* memory is unfinished too and
+//!   becomes a whole standard comparison `h_s ◁ c` (standard sensor, comparison and constant),
+//!   so `true` edges come only from scripts that build them with `TC`.
 //!
 //! Operands: the paper's `TH(X)` only adds sensor variables, which would leave the constants
 //! `z ∈ 1..255` of comparisons unreachable. Here `TH(X, Y)` adds a sensor variable (`X` mapped
@@ -119,6 +122,7 @@ pub fn state_name(x: u8) -> u8 {
 #[derive(Clone, Debug, Default)]
 pub struct StandardValues {
     command: u16,
+    sensor: u16,
     parameter: u16,
     additional: u16,
     constant: u16,
@@ -148,6 +152,12 @@ impl StandardValues {
     pub fn additional(&mut self) -> u8 {
         step(&mut self.additional, 0, 59, 256) as u8
     }
+    /// Sensor variables (0-based index) in the order [`Space::STANDARD_SENSORS`]: for MARBs
+    /// `h1, h2, h3, h7, h4, h6, h5` (front first), for MAPTs `h100, h99, h101, h102, h103`.
+    pub fn sensor<S: Space>(&mut self) -> u8 {
+        let order = S::STANDARD_SENSORS;
+        order[step(&mut self.sensor, 0, 1, order.len() as u32) as usize]
+    }
     /// Constants `1..=255`: 30, 94, 158, … (stride 64).
     pub fn constant(&mut self) -> u8 {
         1 + step(&mut self.constant, 29, 64, 255) as u8
@@ -166,17 +176,42 @@ impl StandardValues {
     }
 }
 
+/// How `edg` finishes an unfinished condition.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FinishRule {
+    /// The paper's rule (Sec. 2, `edg`): every unfinished condition, the empty one included, is
+    /// finished with standard values. A missing operand is a standard sensor when no operand or
+    /// a constant is pending, and a standard constant when a sensor is pending, so that a
+    /// finished comparison always compares a sensor with a constant.
+    #[default]
+    Standard,
+    /// The rule of evoswarm before issue 10, kept only to measure what the paper's rule changes
+    /// (`evoswarm gpm-stats`): an empty memory becomes `true`, and a missing operand is always
+    /// a standard constant.
+    LegacyTrue,
+}
+
 /// Executes script instructions against an automaton under construction.
 #[derive(Clone, Debug, Default)]
 pub struct Interpreter<S: Space> {
     automaton: Automaton<S>,
     cond: CondBuilder,
     standard: StandardValues,
+    rule: FinishRule,
 }
 
 impl<S: Space> Interpreter<S> {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An interpreter that finishes conditions by `rule` (the model always uses
+    /// [`FinishRule::Standard`]).
+    pub fn with_rule(rule: FinishRule) -> Self {
+        Interpreter {
+            rule,
+            ..Self::default()
+        }
     }
 
     /// Runs a whole script from scratch.
@@ -248,14 +283,23 @@ impl<S: Space> Interpreter<S> {
     }
 
     fn finish_condition(&mut self) {
+        if self.rule == FinishRule::LegacyTrue && self.cond.is_empty() {
+            self.cond.push_constant(true);
+        }
         while let Some(slot) = self.cond.next_missing() {
             match slot {
-                Slot::Operand => self
-                    .cond
-                    .push_operand(Operand::Const(self.standard.constant())),
+                Slot::Operand => {
+                    let z = match (self.rule, self.cond.pending()) {
+                        (FinishRule::Standard, [] | [Operand::Const(_)]) => {
+                            Operand::Sensor(self.standard.sensor::<S>())
+                        }
+                        _ => Operand::Const(self.standard.constant()),
+                    };
+                    self.cond.push_operand(z);
+                }
                 Slot::Comparison => self.cond.push_comparison(self.standard.comparison()),
-                Slot::Constant => self.cond.push_constant(true),
                 Slot::Connective => self.cond.push_connective(self.standard.connective()),
+                Slot::Constant => unreachable!("finishing never needs an atomic constant"),
             }
         }
     }
@@ -366,11 +410,33 @@ mod tests {
 
     #[test]
     fn edg_finishes_unfinished_conditions_with_standard_values() {
-        // Empty memory: true. One pending operand: standard constant 30 and comparison <.
-        let a: Marb = Interpreter::run(&[i(Edg, 1, 2), i(TH, 3, 0), i(Edg, 2, 1)]);
+        // Empty memory: a whole standard comparison (first standard sensor h1, constant 30,
+        // comparison <), never true. A pending sensor: the next standard constant (94) and
+        // comparison (>=). A pending constant: the next standard sensor (h2) and comparison (~).
+        let a: Marb = Interpreter::run(&[
+            i(Edg, 1, 2),
+            i(TH, 3, 0),
+            i(Edg, 2, 1),
+            i(TH, 50, 200),
+            i(Edg, 2, 2),
+        ]);
         let text = crate::text::print(&a);
+        assert!(text.contains("1 -> 2 : h1 < 30"), "{text}");
+        assert!(text.contains("2 -> 1 : h3 >= 94"), "{text}");
+        assert!(text.contains("2 -> 2 : 50 ~ h2"), "{text}");
+        assert!(!text.contains("true"), "{text}");
+        // The rule before issue 10 (kept for measurements): empty memory → true, a missing
+        // operand is always a constant.
+        let mut old = Interpreter::<crate::automaton::Behaviour>::with_rule(FinishRule::LegacyTrue);
+        for ins in [i(Edg, 1, 2), i(TH, 50, 200), i(Edg, 2, 1)] {
+            old.exec(ins);
+        }
+        let text = crate::text::print(&old.finish());
         assert!(text.contains("1 -> 2 : true"), "{text}");
-        assert!(text.contains("2 -> 1 : h3 < 30"), "{text}");
+        assert!(text.contains("2 -> 1 : 50 < 30"), "{text}");
+        // Sensors of the translator space: h100 first.
+        let t: Mapt = Interpreter::run(&[i(Edg, 1, 1)]);
+        assert!(crate::text::print(&t).contains("1 -> 1 : h100 < 30"));
         // Three finished atoms: joined by standard connectives AND then OR.
         let b: Marb = Interpreter::run(&[i(TC, 0, 0), i(TC, 1, 0), i(TC, 0, 0), i(Edg, 1, 1)]);
         assert!(crate::text::print(&b).contains("1 -> 1 : (true OR (false AND true))"));

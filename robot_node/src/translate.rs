@@ -22,7 +22,7 @@
 //! linear in `|g|` for a given translator. [`dec`] and [`dec_trans`] are pure functions.
 
 use crate::automaton::{Automaton, Behaviour, Mapt, Marb, Space, Translation, TranslatorCmd};
-use crate::script::{Instr, Interpreter, ScriptCmd, wrap};
+use crate::script::{FinishRule, Instr, Interpreter, ScriptCmd, wrap};
 
 /// Index into the virtual sensor tuple of a sensor reference byte (`99..=103` after modulo).
 #[inline]
@@ -73,7 +73,13 @@ pub fn script(gene: &[u8], t: &Mapt) -> Vec<Instr> {
 
 /// Decodes `gene` into an automaton of space `S` with translator `t`.
 pub fn decode<S: Space>(gene: &[u8], t: &Mapt) -> Automaton<S> {
-    let mut interp = Interpreter::<S>::new();
+    decode_with(gene, t, FinishRule::Standard)
+}
+
+/// [`decode`] with another rule for finishing conditions (for measuring what the rule changes;
+/// the model decodes with [`FinishRule::Standard`]).
+pub fn decode_with<S: Space>(gene: &[u8], t: &Mapt, rule: FinishRule) -> Automaton<S> {
+    let mut interp = Interpreter::<S>::with_rule(rule);
     translate(gene, t, |i| interp.exec(i));
     interp.finish()
 }

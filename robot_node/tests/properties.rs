@@ -146,3 +146,35 @@ fn a_huge_gene_decodes_without_overflowing_the_stack() {
     let text = text::print(&b);
     assert_eq!(text::parse::<Behaviour>(&text).unwrap(), b);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The sensing analysis decides exactly what evaluating every sensor tuple would show: for
+    /// conditions over two sensors, all 65,536 tuples are enumerated.
+    #[test]
+    fn next_states_agree_with_enumerating_every_sensor_tuple(
+        out in proptest::collection::vec((1..=3u8, condition(2)), 0..5),
+    ) {
+        let mut a = Marb::new();
+        for q in 1..=3 {
+            a.insert_state(q, Operation::new(BehaviourCmd::Move, 4, 0));
+        }
+        for (to, cond) in out {
+            a.insert_transition(1, to, cond);
+        }
+        let mut seen = [false; 256];
+        for h1 in 0..=255u8 {
+            for h2 in 0..=255u8 {
+                let q = a.next(Some(1), &[h1, h2, 0, 0, 0, 0, 0]).unwrap();
+                seen[q as usize] = true;
+            }
+        }
+        let mut brute: Vec<u8> = (0..=255u8).filter(|&q| seen[q as usize]).collect();
+        let (mut exact, decided) = robot_node::analysis::next_states(&a, 1);
+        exact.sort();
+        brute.sort();
+        prop_assert!(decided);
+        prop_assert_eq!(exact, brute);
+    }
+}
