@@ -163,3 +163,102 @@ mod tests {
         assert_eq!(trace_lines(&Automaton::new(), &rows[..1]), vec!["- Stop"]);
     }
 }
+
+/// The decoding figures of [`gpm_stats_cmd`] for one rule.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GpmStats {
+    /// Share of all edges whose condition is the constant `true`.
+    pub true_edges: f64,
+    /// Share of the genes whose automaton senses (`robot_node::analysis`).
+    pub sensing: f64,
+    pub mean_states: f64,
+    pub mean_transitions: f64,
+}
+
+/// Decodes `genes` with the universal translator under `rule`.
+pub fn gpm_stats(genes: &[Vec<u8>], rule: robot_node::script::FinishRule) -> GpmStats {
+    let (mut edges, mut trues, mut sensing, mut states) = (0usize, 0usize, 0usize, 0usize);
+    for g in genes {
+        let a: robot_node::Marb =
+            robot_node::translate::decode_with(g, robot_node::universal(), rule);
+        for st in a.states() {
+            for t in &st.out {
+                edges += 1;
+                trues += (t.cond == robot_node::condition::Condition::always()) as usize;
+            }
+        }
+        states += a.len();
+        sensing += robot_node::analysis::senses(&a) as usize;
+    }
+    let n = genes.len().max(1) as f64;
+    GpmStats {
+        true_edges: trues as f64 / edges.max(1) as f64,
+        sensing: sensing as f64 / n,
+        mean_states: states as f64 / n,
+        mean_transitions: edges as f64 / n,
+    }
+}
+
+/// Genes grown from empty by `events` mutations M with the behavioural parameters of Table 1
+/// (no selection): bytes near 0, as an evolving robot's genes are.
+pub fn grown_genes(n: usize, events: u64, seed: u64) -> Vec<Vec<u8>> {
+    let p = robot_node::MutationParams::BEHAVIOUR;
+    (0..n)
+        .map(|k| {
+            let mut rng = robot_node::robot_rng(seed, k as u32);
+            let mut g = Vec::new();
+            for _ in 0..events {
+                robot_node::mutation::mutate_gene(&mut g, &p, &mut rng);
+            }
+            g
+        })
+        .collect()
+}
+
+/// `evoswarm gpm-stats`: the effect of the condition-finishing rule (docs/MODEL.md, Sec. 2).
+pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64) -> Result<()> {
+    use robot_node::script::FinishRule;
+    println!(
+        "{genes} genes per row grown by mutation M from empty (Table 1, no selection), decoded by u; seed {seed}"
+    );
+    println!(
+        "events  mean |g|  rule                     true edges  sensing automata  states  transitions"
+    );
+    for &e in events {
+        let g = grown_genes(genes, e, seed);
+        let len = g.iter().map(Vec::len).sum::<usize>() as f64 / g.len().max(1) as f64;
+        for (name, rule) in [
+            ("paper (standard values)", FinishRule::Standard),
+            ("before issue 10 (true)", FinishRule::LegacyTrue),
+        ] {
+            let s = gpm_stats(&g, rule);
+            println!(
+                "{e:>6}  {len:>8.1}  {name:<23}  {:>9.1}%  {:>15.1}%  {:>6.2}  {:>11.2}",
+                s.true_edges * 100.0,
+                s.sensing * 100.0,
+                s.mean_states,
+                s.mean_transitions
+            );
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod gpm_tests {
+    use super::*;
+    use robot_node::script::FinishRule;
+
+    #[test]
+    fn the_papers_finishing_rule_makes_sensing_automata_and_no_true_edges() {
+        let genes = grown_genes(300, 300, 7);
+        let paper = gpm_stats(&genes, FinishRule::Standard);
+        let old = gpm_stats(&genes, FinishRule::LegacyTrue);
+        // True edges come only from TC now: rare. The old rule made most edges true.
+        assert!(paper.true_edges < 0.1, "{paper:?}");
+        assert!(old.true_edges > 0.4, "{old:?}");
+        assert!(paper.sensing > 2.0 * old.sensing, "{paper:?} vs {old:?}");
+        // The rule changes conditions, not the automaton's states.
+        assert_eq!(paper.mean_states, old.mean_states);
+    }
+}

@@ -41,6 +41,80 @@ impl Default for RecordConfig {
     }
 }
 
+/// Robots that start from a given behaviour (and translator) instead of the paper's start
+/// (Sec. 5: the empty behaviour and the universal translator `u`): for hand-written baselines
+/// (with mutation off, a hand-written swarm) and invasion experiments. Each such robot carries
+/// genes that decode to exactly these automata (`robot_node::Brain::start_from`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartConfig {
+    /// The behaviour automaton in the text form (`docs/MODEL.md`); empty: the paper's start.
+    pub behaviour: String,
+    /// A file with the behaviour in the text form. It is read when the configuration is built
+    /// and its text goes into `behaviour`, so a stored `config.toml` repeats the run without it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub behaviour_file: Option<std::path::PathBuf>,
+    /// The translator automaton (MAPT) in the text form; empty: `u`. It must decode the
+    /// behaviour's gene to the behaviour (as `u` does).
+    pub translator: String,
+    /// A file with the translator, read like `behaviour_file`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translator_file: Option<std::path::PathBuf>,
+    /// How many robots start from it, the first ones by id (none: all of them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robots: Option<usize>,
+}
+
+impl StartConfig {
+    /// Reads the files into the texts (see `behaviour_file`).
+    fn read_files(&mut self) -> Result<()> {
+        for (file, text, key) in [
+            (
+                &mut self.behaviour_file,
+                &mut self.behaviour,
+                "start.behaviour_file",
+            ),
+            (
+                &mut self.translator_file,
+                &mut self.translator,
+                "start.translator_file",
+            ),
+        ] {
+            if let Some(path) = file.take() {
+                *text = std::fs::read_to_string(&path)
+                    .with_context(|| format!("{key} = {}", path.display()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The start automata, parsed; `None` for the paper's start.
+    pub fn automata(&self) -> Result<Option<(robot_node::Marb, Option<robot_node::Mapt>)>> {
+        if self.behaviour.trim().is_empty() {
+            if !self.translator.trim().is_empty() {
+                bail!("start.translator is set without start.behaviour");
+            }
+            return Ok(None);
+        }
+        let b = robot_node::text::parse(&self.behaviour)
+            .map_err(|e| anyhow!("start.behaviour: {e}"))?;
+        let t = if self.translator.trim().is_empty() {
+            None
+        } else {
+            Some(
+                robot_node::text::parse(&self.translator)
+                    .map_err(|e| anyhow!("start.translator: {e}"))?,
+            )
+        };
+        Ok(Some((b, t)))
+    }
+
+    /// Whether robot `i` of `n` starts from the given behaviour.
+    pub fn applies_to(&self, i: usize, n: usize) -> bool {
+        !self.behaviour.trim().is_empty() && i < self.robots.unwrap_or(n)
+    }
+}
+
 /// How the arena node steps the world (`distributed.clock`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -109,6 +183,7 @@ pub struct RunConfig {
     pub seed: u64,
     pub brain: BrainConfig,
     pub arena: ArenaConfig,
+    pub start: StartConfig,
     pub record: RecordConfig,
     pub distributed: DistributedConfig,
 }
@@ -121,6 +196,7 @@ impl Default for RunConfig {
             seed: 1,
             brain: BrainConfig::default(),
             arena: ArenaConfig::default(),
+            start: StartConfig::default(),
             record: RecordConfig::default(),
             distributed: DistributedConfig::default(),
         }
@@ -153,6 +229,20 @@ impl RunConfig {
         )?;
         self.brain.validate().map_err(|e| anyhow!("brain.{e}"))?;
         self.arena.validate().map_err(|e| anyhow!("arena.{e}"))?;
+        if let Some(n) = self.start.robots {
+            range(
+                n <= self.robots,
+                "start.robots",
+                n.to_string(),
+                &format!("0..={} (robots)", self.robots),
+            )?;
+        }
+        if let Some((b, t)) = self.start.automata()? {
+            let mut brain = robot_node::Brain::new(0, 0, std::sync::Arc::new(self.brain.clone()));
+            brain
+                .start_from(&b, t.as_ref())
+                .map_err(|e| anyhow!("start: {e}"))?;
+        }
         let r = &self.record;
         range(
             r.interval >= 1,
@@ -281,6 +371,7 @@ impl Layers {
                     };
                     anyhow!("{what}: {}", e.message())
                 })?;
+        cfg.start.read_files()?;
         if let Some(s) = self.seed {
             cfg.seed = s;
         }
@@ -336,6 +427,47 @@ mod tests {
         // The effective configuration reads back to itself.
         let back: RunConfig = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(back, c);
+    }
+
+    #[test]
+    fn a_start_behaviour_comes_from_a_file_and_is_stored_as_text() {
+        let dir = std::env::temp_dir().join(format!("evoswarm-start-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("wall.marb");
+        std::fs::write(
+            &file,
+            "state 1 Move(4)\nstate 2 TurnLeft(10)\n1 -> 2 : h1 >= 30\n",
+        )
+        .unwrap();
+        let set = format!("start.behaviour_file=\"{}\"", file.display());
+        let c = layers(None, &[&set, "start.robots=3"]).build().unwrap();
+        assert!(c.start.behaviour.contains("1 -> 2 : h1 >= 30"));
+        assert_eq!(c.start.behaviour_file, None);
+        assert!(c.start.applies_to(2, 30) && !c.start.applies_to(3, 30));
+        // The stored configuration repeats the run without the file.
+        std::fs::remove_file(&file).unwrap();
+        let back: RunConfig = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+        let e = layers(None, &[&set]).build().unwrap_err();
+        assert!(format!("{e:#}").contains("start.behaviour_file"), "{e:#}");
+        let e = layers(None, &["start.behaviour=state 1 Jump(3)"])
+            .build()
+            .unwrap_err();
+        assert!(format!("{e:#}").starts_with("start.behaviour: "), "{e:#}");
+        let e = layers(
+            None,
+            &["start.behaviour=state 1 Move(4)", "start.robots=31"],
+        )
+        .build()
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "start.robots = 31 is out of range (allowed: 0..=30 (robots))"
+        );
+        let e = layers(None, &["start.translator=state 1 NXT"])
+            .build()
+            .unwrap_err();
+        assert!(e.to_string().contains("without start.behaviour"), "{e}");
     }
 
     #[test]

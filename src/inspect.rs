@@ -51,13 +51,17 @@ pub fn draw_pictures(dir: &Path) -> Result<Vec<String>> {
 
 /// A short human summary of a run.
 pub fn describe(s: &Summary) -> String {
+    let b = &s.behaviour;
+    let w = &b.best_window;
     format!(
         "{} robots, {} cycles, seed {}, {} GPM (eps_trans = {}‰)\n\
-         gate passings per 100 cycles: {:.3}  ({} passings)\n\
+         gate passings per 100 cycles: {:.3}  ({} passings; paper's gate-passing groups: {})\n\
          mean fitness:                 {:.3}\n\
-         group:                        {}\n\
-         collisions:                   {}\n\
-         best robot at the end:        {} (fitness {:.2}, {} states, {} transitions)\n\
+         collisions:                   {} ({:.2} per robot per 1,000 cycles)\n\
+         sensing share:                {:.0}% of the automata over the run, {:.0}% at the end{}\n\
+         best window:                  cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles, {:.0}% sensing, {:.2} mm/cycle\n\
+         behaviour:                    {}\n\
+         best robot at the end:        {} (fitness {:.2}, {} states, {} transitions, {})\n\
          checksum:                     {}\n\
          ran {:.1} s ({:.0} cycles/s, {} runner on {})",
         s.robots,
@@ -67,13 +71,29 @@ pub fn describe(s: &Summary) -> String {
         s.epsilon_trans * 1000.0,
         s.gate_passings_per_100_cycles,
         s.gate_passings,
+        if s.gate_passing_group { "yes" } else { "no" },
         s.mean_fitness,
-        s.group,
         s.collisions,
+        b.run.collisions_per_robot_per_1000,
+        b.run.sensing_share * 100.0,
+        b.final_sensing_share * 100.0,
+        if b.best_senses {
+            ""
+        } else {
+            " (the best robot's does not sense)"
+        },
+        w.from_cycle,
+        w.to_cycle,
+        w.gate_passings_per_100_cycles,
+        w.collisions_per_robot_per_1000,
+        w.sensing_share * 100.0,
+        w.speed,
+        b.class.describe(),
         s.end.best_robot,
         s.end.best_fitness,
         s.end.best_states,
         s.end.best_transitions,
+        if b.best_senses { "senses" } else { "blind" },
         s.checksum,
         s.execution.wall_time_s,
         s.execution.cycles_per_s,

@@ -13,6 +13,7 @@
 
 pub mod args;
 pub mod automata_cmd;
+pub mod behaviour;
 pub mod bench;
 pub mod config;
 pub mod draw;

@@ -156,6 +156,19 @@ enum Command {
         #[arg(long)]
         gene: bool,
     },
+    /// What the condition-finishing rule does to decoded automata: the share of `true` edges and
+    /// of sensing automata among genes as mutation M grows them, under the paper's rule and the
+    /// rule before issue 10.
+    GpmStats {
+        /// Genes per length.
+        #[arg(long, default_value_t = 2000)]
+        genes: usize,
+        /// Mutation events grown per gene (a run has cycles / t_mut = 3,000), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "300,3000")]
+        events: Vec<u64>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Benchmarks that print their figures.
     Bench {
         #[command(subcommand)]
@@ -257,6 +270,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(())
         }
+        Command::GpmStats {
+            genes,
+            events,
+            seed,
+        } => evoswarm::automata_cmd::gpm_stats_cmd(genes, &events, seed),
         Command::Bench { what, seconds } => {
             anyhow::ensure!(
                 seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,

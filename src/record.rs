@@ -3,8 +3,8 @@
 //! | file | what |
 //! |---|---|
 //! | `config.toml` | the effective configuration with its seed (written first: `--config` it to repeat the run) |
-//! | `timeseries.csv` | every `record.interval` cycles: gate passings, fitness, collisions, automaton and gene sizes, counters |
-//! | `summary.json` | the paper's figures (DESIGN.md item 14), a final-state checksum, and under `execution` everything that describes the execution rather than the run |
+//! | `timeseries.csv` | every `record.interval` cycles ([`Row`]): gate passings, fitness, collisions, automaton and gene sizes, counters, sensing share, speed |
+//! | `summary.json` | the paper's figures (DESIGN.md item 14), the behaviour diagnostics and class ([`crate::behaviour`]), a final-state checksum, and under `execution` everything that describes the execution rather than the run |
 //! | `best.marb`, `best.mapt`, `best.dot` (`best.svg` with Graphviz) | the fittest robot's behaviour and translator at the end |
 //! | `trajectory.csv`, `trajectory.svg`, `trajectory.png` | the fittest robots' paths over the last cycles |
 //! | `timeseries.svg` | fitness and gate passings over time |
@@ -14,6 +14,7 @@
 //! fitness averaged over robots and cycles; the run belongs to the gate-passing groups (2 and 3
 //! of Sec. 5) when it exceeds 0.8 passings per 100 cycles.
 
+use crate::behaviour::{Diagnostics, Sample, Tracker};
 use crate::config::RunConfig;
 use crate::runner::{Observer, SwarmView};
 use crate::world_cmd::{trajectory_header, trajectory_row};
@@ -27,12 +28,11 @@ use std::path::{Path, PathBuf};
 /// The threshold of Sec. 5: runs above it belong to the gate-passing groups.
 pub const GATE_GROUP_THRESHOLD: f64 = 0.8;
 
-/// The columns of `timeseries.csv`.
-pub const TIMESERIES_HEADER: &str = "cycle,gate_passings,collisions,mean_fitness,max_fitness,mean_states,mean_transitions,mean_behaviour_gene,mean_translator_gene,mean_translator_states,behaviour_changes,translator_changes,adoptions";
-
-/// One row of the time series; counts are over the interval that ends at `cycle`, except the
-/// three counters at the end, which are totals since the start.
+/// One row of `timeseries.csv` (its columns are these fields, in this order); counts are over
+/// the interval that ends at `cycle`, except the three counters before the last two, which are
+/// totals since the start.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Row {
     pub cycle: u64,
     pub gate_passings: u64,
@@ -47,21 +47,48 @@ pub struct Row {
     pub behaviour_changes: u64,
     pub translator_changes: u64,
     pub adoptions: u64,
+    /// Share of the swarm whose behaviour automaton senses (`robot_node::analysis`).
+    pub sensing_share: f64,
+    /// Forward distance driven per robot and cycle in the interval, mm.
+    pub speed: f64,
+}
+
+/// The swarm's running totals at a row, to count the next row's interval from.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Marks {
+    pub cycle: u64,
+    pub passings: u64,
+    pub collisions: u64,
+    /// Forward distance driven by all robots together, mm.
+    pub travelled: f64,
+}
+
+impl Marks {
+    pub fn of(s: &dyn SwarmView) -> Marks {
+        Marks {
+            cycle: s.cycle(),
+            passings: s.totals().passings,
+            collisions: s.totals().collisions,
+            travelled: s.world().bodies().iter().map(|b| b.travelled).sum(),
+        }
+    }
 }
 
 impl Row {
-    /// The state of the swarm now, with counts since `prev` (the previous row's totals).
-    pub fn of(s: &dyn SwarmView, prev: (u64, u64)) -> Row {
+    /// The state of the swarm now, with counts since `prev` (the previous row's marks).
+    pub fn of(s: &dyn SwarmView, prev: &Marks) -> Row {
         let st: Vec<robot_node::Status> = (0..s.config().robots).map(|i| s.status(i)).collect();
         let n = st.len() as f64;
         let mean = |f: &dyn Fn(&robot_node::Status) -> usize| {
             st.iter().map(|x| f(x) as f64).sum::<f64>() / n
         };
         let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| st.iter().map(|x| f(&x.stats)).sum();
+        let now = Marks::of(s);
+        let cycles = now.cycle.saturating_sub(prev.cycle).max(1) as f64;
         Row {
-            cycle: s.cycle(),
-            gate_passings: s.totals().passings - prev.0,
-            collisions: s.totals().collisions - prev.1,
+            cycle: now.cycle,
+            gate_passings: now.passings - prev.passings,
+            collisions: now.collisions - prev.collisions,
             mean_fitness: st.iter().map(|x| x.fitness).sum::<f64>() / n,
             max_fitness: st
                 .iter()
@@ -75,59 +102,31 @@ impl Row {
             behaviour_changes: sum(&|x| x.behaviour_changes),
             translator_changes: sum(&|x| x.translator_changes),
             adoptions: sum(&|x| x.adoptions),
+            sensing_share: st.iter().filter(|x| x.senses).count() as f64 / n,
+            speed: (now.travelled - prev.travelled) / cycles / n,
         }
     }
 
-    pub fn csv(&self) -> String {
-        format!(
-            "{},{},{},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
-            self.cycle,
-            self.gate_passings,
-            self.collisions,
-            self.mean_fitness,
-            self.max_fitness,
-            self.mean_states,
-            self.mean_transitions,
-            self.mean_behaviour_gene,
-            self.mean_translator_gene,
-            self.mean_translator_states,
-            self.behaviour_changes,
-            self.translator_changes,
-            self.adoptions
-        )
+    /// The row's counts for the behaviour diagnostics.
+    fn sample(&self, prev: &Marks, now: &Marks) -> Sample {
+        Sample {
+            cycle: self.cycle,
+            cycles: self.cycle - prev.cycle,
+            passings: self.gate_passings,
+            collisions: self.collisions,
+            sensing_share: self.sensing_share,
+            travelled: now.travelled - prev.travelled,
+        }
     }
 }
 
-/// Reads `timeseries.csv`.
+/// Reads `timeseries.csv`; an error names the line that does not parse.
 pub fn read_timeseries(path: &Path) -> Result<Vec<Row>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut rows = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let c: Vec<&str> = line.split(',').collect();
-        let bad = || anyhow::anyhow!("{}:{}: malformed time series row", path.display(), k + 1);
-        if c.len() != 13 {
-            return Err(bad());
-        }
-        let u = |i: usize| c[i].parse::<u64>().map_err(|_| bad());
-        let f = |i: usize| c[i].parse::<f64>().map_err(|_| bad());
-        rows.push(Row {
-            cycle: u(0)?,
-            gate_passings: u(1)?,
-            collisions: u(2)?,
-            mean_fitness: f(3)?,
-            max_fitness: f(4)?,
-            mean_states: f(5)?,
-            mean_transitions: f(6)?,
-            mean_behaviour_gene: f(7)?,
-            mean_translator_gene: f(8)?,
-            mean_translator_states: f(9)?,
-            behaviour_changes: u(10)?,
-            translator_changes: u(11)?,
-            adoptions: u(12)?,
-        });
-    }
-    Ok(rows)
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    r.deserialize()
+        .map(|row| row.with_context(|| format!("{}: malformed time series row", path.display())))
+        .collect()
 }
 
 /// What describes the execution rather than the run: excluded when comparing two summaries.
@@ -208,12 +207,12 @@ pub struct Summary {
     pub gate_passings_per_100_cycles: f64,
     /// Fitness averaged over robots and cycles.
     pub mean_fitness: f64,
-    /// Whether the run is in the gate-passing groups (> 0.8 passings per 100 cycles).
+    /// Whether the run is in the gate-passing groups (> 0.8 passings per 100 cycles, Sec. 5).
     pub gate_passing_group: bool,
-    /// `gate passing (groups 2-3)` or `collision avoidance (group 1)`.
-    pub group: String,
     pub collisions: u64,
     pub epochs: u64,
+    /// What behaviour the run evolved ([`crate::behaviour`]).
+    pub behaviour: Diagnostics,
     #[serde(rename = "final")]
     pub end: Final,
     /// FNV-1a over the final state of every robot.
@@ -222,7 +221,7 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn of(s: &dyn SwarmView, execution: Execution) -> Summary {
+    pub fn of(s: &dyn SwarmView, behaviour: Diagnostics, execution: Execution) -> Summary {
         let c = s.config();
         let t = s.totals();
         let cycles = s.cycle().max(1);
@@ -230,7 +229,7 @@ impl Summary {
         let best_id = crate::runner::best(s);
         let best = s.status(best_id);
         // The swarm's state now: the same aggregation as a time-series row.
-        let now = Row::of(s, (0, 0));
+        let now = Row::of(s, &Marks::default());
         let gate = per100 > GATE_GROUP_THRESHOLD;
         Summary {
             robots: c.robots,
@@ -242,13 +241,9 @@ impl Summary {
             gate_passings_per_100_cycles: per100,
             mean_fitness: crate::runner::mean_fitness(s),
             gate_passing_group: gate,
-            group: if gate {
-                "gate passing (groups 2-3)".into()
-            } else {
-                "collision avoidance (group 1)".into()
-            },
             collisions: t.collisions,
             epochs: t.epochs,
+            behaviour,
             end: Final {
                 mean_fitness: now.mean_fitness,
                 best_robot: best_id as u32,
@@ -293,8 +288,9 @@ pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
 pub struct Recorder {
     dir: PathBuf,
     interval: u64,
-    series: BufWriter<File>,
-    prev: (u64, u64),
+    series: csv::Writer<File>,
+    prev: Marks,
+    behaviour: Tracker,
     /// Robots whose poses are kept during the last cycles.
     tracked: usize,
     window_start: u64,
@@ -309,10 +305,8 @@ impl Recorder {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
         let path = dir.join("timeseries.csv");
-        let mut series = BufWriter::new(
-            File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
-        writeln!(series, "{TIMESERIES_HEADER}")?;
+        let series = csv::Writer::from_path(&path)
+            .with_context(|| format!("creating {}", path.display()))?;
         let trace = if cfg.record.trace {
             let path = dir.join("trace.csv");
             let mut f = BufWriter::new(
@@ -328,7 +322,8 @@ impl Recorder {
             dir: dir.to_path_buf(),
             interval: cfg.record.interval,
             series,
-            prev: (0, 0),
+            prev: Marks::default(),
+            behaviour: Tracker::new(cfg.robots, cfg.record.interval),
             tracked,
             window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
             tracks: vec![Vec::new(); tracked],
@@ -346,8 +341,13 @@ impl Recorder {
         if let Some(t) = &mut self.trace {
             t.flush().context("writing trace.csv")?;
         }
-        let summary = Summary::of(s, execution);
-        let best = s.genome(crate::runner::best(s));
+        let last = Row::of(s, &Marks::default());
+        let best_id = crate::runner::best(s);
+        let diagnostics = self
+            .behaviour
+            .finish(last.sensing_share, s.status(best_id).senses);
+        let summary = Summary::of(s, diagnostics, execution);
+        let best = s.genome(best_id);
         std::fs::write(self.dir.join("best.marb"), &best.behaviour)?;
         std::fs::write(self.dir.join("best.mapt"), &best.translator)?;
         let marb: robot_node::Marb = robot_node::text::parse(&best.behaviour)
@@ -379,9 +379,11 @@ impl Observer for Recorder {
     fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if t.is_multiple_of(self.interval) {
-            let row = Row::of(s, self.prev);
-            self.prev = (s.totals().passings, s.totals().collisions);
-            if let Err(e) = writeln!(self.series, "{}", row.csv())
+            let row = Row::of(s, &self.prev);
+            let now = Marks::of(s);
+            self.behaviour.row(row.sample(&self.prev, &now));
+            self.prev = now;
+            if let Err(e) = self.series.serialize(&row)
                 && self.error.is_none()
             {
                 self.error = Some(anyhow::Error::new(e).context("writing timeseries.csv"));

@@ -165,6 +165,23 @@ pub fn perception_of(r: &arena_sim::Report) -> Perception {
     }
 }
 
+/// Robot `i`'s brain at the start of a run of `cfg` (the paper's start, or `cfg.start`):
+/// the one constructor that the embedded runner and the robot node share.
+pub fn new_brain(
+    cfg: &RunConfig,
+    i: u32,
+    brain: Arc<robot_node::BrainConfig>,
+) -> anyhow::Result<Brain> {
+    let mut b = Brain::new(i, cfg.seed, brain);
+    if cfg.start.applies_to(i as usize, cfg.robots)
+        && let Some((behaviour, translator)) = cfg.start.automata()?
+    {
+        b.start_from(&behaviour, translator.as_ref())
+            .map_err(|e| anyhow::anyhow!("start: {e}"))?;
+    }
+    Ok(b)
+}
+
 /// A whole swarm in one process.
 pub struct Swarm {
     cfg: RunConfig,
@@ -188,8 +205,8 @@ impl Swarm {
         let world = World::random(&cfg.arena, cfg.robots, cfg.seed)?;
         let brain_cfg = Arc::new(cfg.brain.clone());
         let brains = (0..cfg.robots)
-            .map(|i| Brain::new(i as u32, cfg.seed, Arc::clone(&brain_cfg)))
-            .collect();
+            .map(|i| new_brain(cfg, i as u32, Arc::clone(&brain_cfg)))
+            .collect::<anyhow::Result<_>>()?;
         Ok(Swarm {
             cfg: cfg.clone(),
             world,

@@ -33,7 +33,8 @@ pub struct Comparison {
     pub hodges_lehmann: f64,
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median (NaN for no values); sorts `v`.
+pub fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n == 0 {

@@ -17,13 +17,13 @@
 //! interrupted sweep restarted with the same arguments skips what is done and redoes only the
 //! runs that had not finished. Nothing in the aggregate depends on `--jobs` or on timing.
 
+use crate::behaviour::Class;
 use crate::config::{Layers, RunConfig};
 use crate::record::{Summary, write_atomic};
 use crate::run_cmd::run_to;
-use crate::stats::mean_sd;
+use crate::stats::{mean_sd, median};
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -341,6 +341,148 @@ fn eps_permille(s: &Summary) -> f64 {
     s.epsilon_trans * 1000.0
 }
 
+/// One run of `aggregate.csv` (its columns are these fields, in this order).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AggregateRow {
+    pub block: String,
+    pub point: String,
+    pub mode: robot_node::Mode,
+    pub epsilon_trans_permille: f64,
+    pub seed: u64,
+    pub robots: usize,
+    pub cycles: u64,
+    pub gate_passings_per_100_cycles: f64,
+    pub mean_fitness: f64,
+    pub gate_passing_group: bool,
+    pub collisions: u64,
+    pub checksum: String,
+    /// The behaviour diagnostics ([`crate::behaviour`]).
+    pub class: Class,
+    pub sensing_share: f64,
+    pub final_sensing_share: f64,
+    pub best_senses: bool,
+    pub collisions_per_robot_per_1000: f64,
+    pub speed: f64,
+    pub best_window_gate_passings_per_100_cycles: f64,
+    pub best_window_collisions_per_robot_per_1000: f64,
+    pub best_window_sensing_share: f64,
+}
+
+impl AggregateRow {
+    fn of(b: &Block, j: &Job, s: &Summary) -> AggregateRow {
+        let d = &s.behaviour;
+        AggregateRow {
+            block: b.name.clone(),
+            point: b.points[j.point].label.clone(),
+            mode: s.mode,
+            epsilon_trans_permille: eps_permille(s),
+            seed: s.seed,
+            robots: s.robots,
+            cycles: s.cycles,
+            gate_passings_per_100_cycles: s.gate_passings_per_100_cycles,
+            mean_fitness: s.mean_fitness,
+            gate_passing_group: s.gate_passing_group,
+            collisions: s.collisions,
+            checksum: s.checksum.clone(),
+            class: d.class,
+            sensing_share: d.run.sensing_share,
+            final_sensing_share: d.final_sensing_share,
+            best_senses: d.best_senses,
+            collisions_per_robot_per_1000: d.run.collisions_per_robot_per_1000,
+            speed: d.run.speed,
+            best_window_gate_passings_per_100_cycles: d.best_window.gate_passings_per_100_cycles,
+            best_window_collisions_per_robot_per_1000: d.best_window.collisions_per_robot_per_1000,
+            best_window_sensing_share: d.best_window.sensing_share,
+        }
+    }
+}
+
+/// One point of `points.csv`: means, standard deviations and shares over its runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointRow {
+    pub block: String,
+    pub point: String,
+    pub mode: robot_node::Mode,
+    pub epsilon_trans_permille: f64,
+    pub runs: usize,
+    pub mean_gate_passings_per_100_cycles: f64,
+    pub sd_gate_passings: f64,
+    pub mean_fitness: f64,
+    pub sd_fitness: f64,
+    pub share_gate_passing_group: f64,
+    /// Share of runs whose fittest robot ends with a sensing automaton.
+    pub share_best_senses: f64,
+    pub mean_sensing_share: f64,
+    pub median_collisions_per_robot_per_1000: f64,
+    pub mean_best_window_gate_passings_per_100_cycles: f64,
+    /// Share of runs in each behaviour class ([`Class`]).
+    pub share_standing: f64,
+    pub share_blind_bouncing: f64,
+    pub share_sensing_bouncing: f64,
+    pub share_blind_circling: f64,
+    pub share_collision_avoidance: f64,
+    pub share_gate_passing: f64,
+}
+
+impl PointRow {
+    fn of(b: &Block, label: &str, runs: &[&Summary]) -> PointRow {
+        let first = runs[0];
+        let of = |f: &dyn Fn(&Summary) -> f64| runs.iter().map(|s| f(s)).collect::<Vec<_>>();
+        let share = |f: &dyn Fn(&Summary) -> bool| {
+            runs.iter().filter(|s| f(s)).count() as f64 / runs.len() as f64
+        };
+        let class = |c: Class| share(&|s| s.behaviour.class == c);
+        let (gp, gsd) = mean_sd(&of(&|s| s.gate_passings_per_100_cycles));
+        let (fm, fsd) = mean_sd(&of(&|s| s.mean_fitness));
+        PointRow {
+            block: b.name.clone(),
+            point: label.to_string(),
+            mode: first.mode,
+            epsilon_trans_permille: eps_permille(first),
+            runs: runs.len(),
+            mean_gate_passings_per_100_cycles: gp,
+            sd_gate_passings: gsd,
+            mean_fitness: fm,
+            sd_fitness: fsd,
+            share_gate_passing_group: share(&|s| s.gate_passing_group),
+            share_best_senses: share(&|s| s.behaviour.best_senses),
+            mean_sensing_share: mean_sd(&of(&|s| s.behaviour.run.sensing_share)).0,
+            median_collisions_per_robot_per_1000: median(&mut of(&|s| {
+                s.behaviour.run.collisions_per_robot_per_1000
+            })),
+            mean_best_window_gate_passings_per_100_cycles: mean_sd(&of(&|s| {
+                s.behaviour.best_window.gate_passings_per_100_cycles
+            }))
+            .0,
+            share_standing: class(Class::Standing),
+            share_blind_bouncing: class(Class::BlindBouncing),
+            share_sensing_bouncing: class(Class::SensingBouncing),
+            share_blind_circling: class(Class::BlindCircling),
+            share_collision_avoidance: class(Class::CollisionAvoidance),
+            share_gate_passing: class(Class::GatePassing),
+        }
+    }
+}
+
+/// Writes `rows` as a CSV file atomically.
+fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let bytes = w.into_inner().map_err(|e| anyhow!("{e}"))?;
+    write_atomic(path, &bytes)
+}
+
+/// Reads a CSV file written by [`write_csv`]; an error names the file.
+pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    r.deserialize()
+        .map(|row| row.with_context(|| format!("{}: malformed row", path.display())))
+        .collect()
+}
+
 /// Writes `aggregate.csv`, `points.csv` and `fig11.svg` from the summaries (job order).
 pub fn write_aggregate(
     sweep: &Sweep,
@@ -348,32 +490,13 @@ pub fn write_aggregate(
     summaries: &[Summary],
     out: &Path,
 ) -> Result<()> {
-    let mut agg = String::from(
-        "block,point,mode,epsilon_trans_permille,seed,robots,cycles,gate_passings_per_100_cycles,mean_fitness,gate_passing_group,collisions,checksum\n",
-    );
-    for (j, s) in jobs.iter().zip(summaries) {
-        let b = &sweep.blocks[j.block];
-        let _ = writeln!(
-            agg,
-            "{},{},{},{:.4},{},{},{},{:.6},{:.6},{},{},{}",
-            b.name,
-            b.points[j.point].label,
-            s.mode,
-            eps_permille(s),
-            s.seed,
-            s.robots,
-            s.cycles,
-            s.gate_passings_per_100_cycles,
-            s.mean_fitness,
-            s.gate_passing_group,
-            s.collisions,
-            s.checksum
-        );
-    }
-    write_atomic(&out.join("aggregate.csv"), agg.as_bytes())?;
-    let mut pts = String::from(
-        "block,point,mode,epsilon_trans_permille,runs,mean_gate_passings_per_100_cycles,sd_gate_passings,mean_fitness,sd_fitness,share_gate_passing_group\n",
-    );
+    let agg: Vec<AggregateRow> = jobs
+        .iter()
+        .zip(summaries)
+        .map(|(j, s)| AggregateRow::of(&sweep.blocks[j.block], j, s))
+        .collect();
+    write_csv(&out.join("aggregate.csv"), &agg)?;
+    let mut pts = Vec::new();
     let mut flexible = Vec::new();
     let mut levels = Vec::new();
     for (bi, b) in sweep.blocks.iter().enumerate() {
@@ -386,24 +509,9 @@ pub fn write_aggregate(
                 .map(|(_, s)| s)
                 .collect();
             let Some(first) = runs.first() else { continue };
-            let (gp, gsd) = mean_sd(
-                &runs
-                    .iter()
-                    .map(|s| s.gate_passings_per_100_cycles)
-                    .collect::<Vec<_>>(),
-            );
-            let (fm, fsd) = mean_sd(&runs.iter().map(|s| s.mean_fitness).collect::<Vec<_>>());
-            let share =
-                runs.iter().filter(|s| s.gate_passing_group).count() as f64 / runs.len() as f64;
-            let _ = writeln!(
-                pts,
-                "{},{},{},{:.4},{},{gp:.6},{gsd:.6},{fm:.6},{fsd:.6},{share:.4}",
-                b.name,
-                p.label,
-                first.mode,
-                eps_permille(first),
-                runs.len()
-            );
+            let row = PointRow::of(b, &p.label, &runs);
+            let (gp, fm) = (row.mean_gate_passings_per_100_cycles, row.mean_fitness);
+            pts.push(row);
             if b.points.len() > 1 && first.mode == robot_node::Mode::Flexible {
                 flexible.push((eps_permille(first), gp, fm));
             }
@@ -441,7 +549,7 @@ pub fn write_aggregate(
             });
         }
     }
-    write_atomic(&out.join("points.csv"), pts.as_bytes())?;
+    write_csv(&out.join("points.csv"), &pts)?;
     if !flexible.is_empty() || !levels.is_empty() {
         crate::plot::fig11(&flexible, &levels, &out.join("fig11.svg"))?;
     }

@@ -197,14 +197,21 @@ fn sweep_results_do_not_depend_on_jobs() {
             std::fs::read_to_string(a.join("points.csv")).unwrap(),
         ),
     ] {
+        let header = text.lines().next().unwrap().split(',').count();
+        assert_eq!(header, if f == "aggregate.csv" { 21 } else { 20 }, "{f}");
         for line in text.lines() {
-            assert_eq!(
-                line.split(',').count(),
-                if f == "aggregate.csv" { columns } else { 10 },
-                "{f}: {line}"
-            );
+            assert_eq!(line.split(',').count(), header, "{f}: {line}");
         }
     }
+    assert_eq!(columns, 21);
+    // The behaviour diagnostics are aggregated: a class per run, shares per point.
+    assert!(
+        agg.lines()
+            .next()
+            .unwrap()
+            .contains(",class,sensing_share,"),
+        "{agg}"
+    );
     assert!(
         agg.contains("grid,brain.mode=flexible+robots=20,flexible,"),
         "{agg}"
@@ -341,4 +348,72 @@ fn a_broken_graphviz_does_not_fail_a_run() {
     );
     assert!(out.join("summary.json").exists());
     assert!(!out.join("best.svg").exists());
+}
+
+/// A hand-written swarm (every robot starts from a given behaviour, mutation off) is classified
+/// by what it does: always-Move bounces blindly, the wall follower passes the gate by sensing.
+#[test]
+fn hand_written_swarms_are_classified_by_what_they_do() {
+    let baselines = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/results/baselines");
+    let run = |name: &str| {
+        let d = tmp(name);
+        let file = format!(
+            "start.behaviour_file=\"{}\"",
+            baselines.join(format!("{name}.marb")).display()
+        );
+        ok(&[
+            "run",
+            "--quiet",
+            "--out",
+            d.to_str().unwrap(),
+            "--set",
+            "cycles=6000",
+            "--set",
+            &file,
+            "--set",
+            "brain.behaviour_mutation.epsilon=0",
+            "--set",
+            "brain.translator_mutation.epsilon=0",
+        ]);
+        (run_part(&d), d)
+    };
+    let (blind, _) = run("always-move");
+    let b = &blind["behaviour"];
+    assert_eq!(b["class"], "blind_bouncing", "{b}");
+    assert_eq!(b["run"]["sensing_share"], 0.0);
+    assert_eq!(b["best_senses"], false);
+    assert!(
+        b["run"]["collisions_per_robot_per_1000"].as_f64().unwrap() > 10.0,
+        "{b}"
+    );
+    let (wall, dir) = run("wall-follower");
+    let w = &wall["behaviour"];
+    assert_eq!(w["class"], "gate_passing", "{w}");
+    assert_eq!(w["run"]["sensing_share"], 1.0);
+    assert_eq!(w["best_senses"], true);
+    assert!(
+        w["run"]["collisions_per_robot_per_1000"].as_f64().unwrap() < 1.0,
+        "{w}"
+    );
+    assert!(
+        w["run"]["gate_passings_per_100_cycles"].as_f64().unwrap() > 2.0,
+        "{w}"
+    );
+    // The stored configuration holds the automaton itself, not the file's name.
+    let cfg = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(
+        cfg.contains("h1 >= 30") && !cfg.contains("behaviour_file"),
+        "{cfg}"
+    );
+    // The time series and inspect show the diagnostics.
+    let ts = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(ts.lines().next().unwrap().ends_with(",sensing_share,speed"));
+    assert!(
+        ts.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(13) == Some("1.0")),
+        "{ts}"
+    );
+    let out = ok(&["inspect", dir.to_str().unwrap()]);
+    assert!(out.contains("sensor-guided gate passing"), "{out}");
 }

@@ -421,7 +421,8 @@ fn every_sensor_sees_a_robot_straight_ahead() {
 /// world.
 fn side_of(p: Pose, wall: f64) -> i32 {
     let (s, c) = p.heading.to_radians().sin_cos();
-    let xs = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)].map(|(a, b)| p.x + 13.0 * (a * c - b * s));
+    let xs = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+        .map(|(a, b)| p.x + 13.0 * (a * c - b * s));
     if xs.iter().all(|&x| x < wall) {
         -1
     } else if xs.iter().all(|&x| x > wall) {
@@ -443,7 +444,10 @@ fn a_robot_circling_on_the_gate_line_scores_one_passing_per_traversal() {
         let mut w = world(&ArenaConfig::default(), &[pose(720.0, 490.0 - r, 0.0)]);
         let (mut crossings, mut traversals, mut last) = (0, 0, side(w.pose(0)));
         for _ in 0..laps * 36 {
-            for a in [Action::new(Command::Move, m), Action::new(Command::TurnLeft, 10)] {
+            for a in [
+                Action::new(Command::Move, m),
+                Action::new(Command::TurnLeft, 10),
+            ] {
                 let before = w.pose(0);
                 w.step(&[a]);
                 let now = w.pose(0);
@@ -458,7 +462,10 @@ fn a_robot_circling_on_the_gate_line_scores_one_passing_per_traversal() {
         let b = &w.bodies()[0];
         assert_eq!(b.collisions, 0);
         // The centre crosses the wall line twice per lap either way.
-        assert!(crossings >= 2 * laps as u64 - 1, "m = {m}: {crossings} crossings");
+        assert!(
+            crossings >= 2 * laps as u64 - 1,
+            "m = {m}: {crossings} crossings"
+        );
         assert_eq!(b.passings, traversals, "m = {m}");
         if m == 2 {
             // A circle of radius 11.5 mm never takes the body off the line: no passing at all.
@@ -485,7 +492,13 @@ fn a_crash_relocation_is_never_a_passing() {
         ..ArenaConfig::default()
     };
     let poses: Vec<Pose> = (0..15)
-        .map(|k| pose(20.0 + 40.0 * (k % 3) as f64, 80.0 + 30.0 * (k / 3) as f64, 0.0))
+        .map(|k| {
+            pose(
+                20.0 + 40.0 * (k % 3) as f64,
+                80.0 + 30.0 * (k / 3) as f64,
+                0.0,
+            )
+        })
         .collect();
     let mut w = world(&cfg, &poses);
     let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -510,7 +523,10 @@ fn a_crash_relocation_is_never_a_passing() {
             }
         }
     }
-    assert!(crash_changes > 0, "no crash moved a robot across: the test shows nothing");
+    assert!(
+        crash_changes > 0,
+        "no crash moved a robot across: the test shows nothing"
+    );
     assert!(passings > 0);
 }
 
@@ -530,7 +546,10 @@ fn a_robot_between_a_sensor_and_a_wall_hides_the_wall() {
     );
     let ir = w.reports()[0].ir;
     assert_eq!(ir[0], 2, "sensor 1 reads the robot, not the wall: {ir:?}");
-    assert_eq!(ir[1], 0, "sensor 2: the robot is the closest obstacle: {ir:?}");
+    assert_eq!(
+        ir[1], 0,
+        "sensor 2: the robot is the closest obstacle: {ir:?}"
+    );
     // Farther than any robot reading (near side at 160 mm): both read 0.
     let w = world(
         &open_field(),

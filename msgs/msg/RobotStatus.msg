@@ -16,6 +16,9 @@ uint32 transitions
 uint32 translator_states
 # The behaviour automaton's current state; -1 when it has none (empty automaton, or just changed).
 int16 state
+# Whether the behaviour automaton senses: some state reachable from its initial state has two or
+# more possible next states depending on the sensor values (robot_node::analysis, exact).
+bool senses
 # Counters since the start (robot_node::BrainStats).
 uint64 behaviour_mutations
 uint64 behaviour_changes

@@ -99,6 +99,7 @@ pub struct RobotStatus {
     pub transitions: u32,
     pub translator_states: u32,
     pub state: i16,
+    pub senses: bool,
     pub behaviour_mutations: u64,
     pub behaviour_changes: u64,
     pub translator_mutations: u64,

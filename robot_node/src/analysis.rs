@@ -154,9 +154,7 @@ fn eval3(cond: &[Tok], assign: &[Option<bool>], stack: &mut Vec<Option<bool>>) -
                         Some(false)
                     }
                     (Connective::And, Some(true), Some(true)) => Some(true),
-                    (Connective::Or, Some(true), _) | (Connective::Or, _, Some(true)) => {
-                        Some(true)
-                    }
+                    (Connective::Or, Some(true), _) | (Connective::Or, _, Some(true)) => Some(true),
                     (Connective::Or, Some(false), Some(false)) => Some(false),
                     _ => None,
                 }
@@ -406,7 +404,9 @@ mod tests {
     #[test]
     fn tautologies_and_shadowed_edges_do_not_sense() {
         // h1 <= 255 is always true: the next state never depends on h1.
-        assert!(!senses(&marb("state 1 Move(4)\nstate 2 Stop\n1 -> 2 : h1 <= 255\n")));
+        assert!(!senses(&marb(
+            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : h1 <= 255\n"
+        )));
         // (h1 < 30 OR h1 >= 30) is a tautology spread over two atoms.
         assert!(!senses(&marb(
             "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : (h1 < 30 OR h1 >= 30)\n"

@@ -31,7 +31,7 @@ use crate::config::{BrainConfig, Mode};
 use crate::fitness::Fitness;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
 use crate::translate::dec;
-use crate::universal::{initial_translator_gene, universal};
+use crate::universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -118,6 +118,19 @@ pub struct Status {
     pub stats: BrainStats,
 }
 
+/// Why a robot cannot start from a given behaviour ([`Brain::start_from`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum StartError {
+    #[error(
+        "the start translator does not decode the behaviour's gene to the behaviour (give a translator that reads genes as the universal translator does, or none)"
+    )]
+    NotDecodable,
+    #[error(
+        "a start translator has no meaning in mold mode (M_old mutates the behaviour automaton itself)"
+    )]
+    TranslatorInMold,
+}
+
 /// One robot's onboard state (see the module docs for its cycle).
 #[derive(Clone, Debug)]
 pub struct Brain {
@@ -163,6 +176,42 @@ impl Brain {
             stats: BrainStats::default(),
             senses: OnceCell::new(),
         }
+    }
+
+    /// Starts this robot from a given behaviour, and optionally a given translator, instead of
+    /// the paper's start (empty behaviour, translator `u`): it carries genes that decode to
+    /// exactly these automata. In the flexible and fixed GPM the translator gene is
+    /// `encode_translator(t)` (so `dec_trans(g_trans, u) = t`; `g₀` for `u`) and the behaviour
+    /// gene is `encode_behaviour(b)`, which `t` must decode to `b` (every translator that reads
+    /// genes as `u` does; `u` itself always); in M_old mode the behaviour automaton is the
+    /// genome and there is no translator.
+    pub fn start_from(
+        &mut self,
+        behaviour: &Marb,
+        translator: Option<&Mapt>,
+    ) -> Result<(), StartError> {
+        match self.config.mode {
+            Mode::Mold => {
+                if translator.is_some() {
+                    return Err(StartError::TranslatorInMold);
+                }
+                self.set_behaviour(Arc::new(behaviour.clone()));
+            }
+            Mode::Flexible | Mode::Fixed => {
+                let t = translator.unwrap_or(universal());
+                let gene = encode_behaviour(behaviour);
+                let decoded = dec(&gene, t);
+                if decoded != *behaviour {
+                    return Err(StartError::NotDecodable);
+                }
+                self.translator_gene = encode_translator(t);
+                self.translator = Arc::new(t.clone());
+                self.behaviour_gene = gene;
+                self.stale_behaviour = false;
+                self.set_behaviour(Arc::new(decoded));
+            }
+        }
+        Ok(())
     }
 
     /// Replaces the behaviour gene and decodes it with the current translator (for tools and
@@ -380,7 +429,6 @@ impl Brain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::universal::encode_behaviour;
     use proptest::prelude::*;
 
     fn config(mode: Mode) -> Arc<BrainConfig> {
@@ -482,6 +530,41 @@ mod tests {
         p.ir[0] = 31;
         assert_eq!(b.act(2, &p).cmd, BehaviourCmd::TurnLeft);
         assert_eq!(b.state(), Some(2));
+    }
+
+    #[test]
+    fn a_robot_starts_from_a_given_behaviour_and_translator() {
+        let wall = crate::text::parse::<crate::automaton::Behaviour>(
+            "state 1 Move(4)\nstate 2 TurnLeft(10)\n1 -> 2 : h1 >= 30\n2 -> 1 : (h1 < 30 AND h7 < 5)\n",
+        )
+        .unwrap();
+        for mode in [Mode::Flexible, Mode::Fixed, Mode::Mold] {
+            let mut b = Brain::new(0, 1, config(mode));
+            b.start_from(&wall, None).unwrap();
+            assert_eq!(b.behaviour(), &wall, "{mode}");
+            assert!(b.senses());
+            if mode != Mode::Mold {
+                assert_eq!(dec(b.behaviour_gene(), b.translator()), wall);
+                assert_eq!(b.translator(), universal());
+                assert_eq!(b.translator_gene(), initial_translator_gene());
+            }
+        }
+        // A translator that does not read genes as u does cannot decode the behaviour's gene.
+        let nxt_only =
+            crate::text::parse::<crate::automaton::Translation>("state 1 NXT\n").unwrap();
+        let mut b = Brain::new(0, 1, config(Mode::Flexible));
+        assert_eq!(
+            b.start_from(&wall, Some(&nxt_only)),
+            Err(StartError::NotDecodable)
+        );
+        let mut m = Brain::new(0, 1, config(Mode::Mold));
+        assert_eq!(
+            m.start_from(&wall, Some(universal())),
+            Err(StartError::TranslatorInMold)
+        );
+        // u given explicitly is the default start translator.
+        b.start_from(&wall, Some(universal())).unwrap();
+        assert_eq!(b.translator_gene(), initial_translator_gene());
     }
 
     #[test]

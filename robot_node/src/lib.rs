@@ -36,7 +36,7 @@ pub use automaton::{
     Automaton, Behaviour, BehaviourCmd, BehaviourOp, Mapt, Marb, Operation, Space, Translation,
     TranslatorCmd,
 };
-pub use brain::{Brain, BrainStats, GenomeOffer, Perception, Status, robot_rng};
+pub use brain::{Brain, BrainStats, GenomeOffer, Perception, StartError, Status, robot_rng};
 pub use config::{BrainConfig, ConfigError, Mode, MutationParams};
 pub use translate::{dec, dec_trans};
 pub use universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};

@@ -295,6 +295,7 @@ pub mod convert {
             transitions: s.transitions as u32,
             translator_states: s.translator_states as u32,
             state: s.state.map_or(-1, i16::from),
+            senses: s.senses,
             behaviour_mutations: s.stats.behaviour_mutations,
             behaviour_changes: s.stats.behaviour_changes,
             translator_mutations: s.stats.translator_mutations,
@@ -324,6 +325,7 @@ pub mod convert {
                 -1 => None,
                 s => Some(u8::try_from(s).ok()?),
             },
+            senses: m.senses,
             stats: robot_node::BrainStats {
                 behaviour_mutations: m.behaviour_mutations,
                 behaviour_changes: m.behaviour_changes,

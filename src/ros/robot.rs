@@ -217,7 +217,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     ros::spawn_spinner(&mut node)?;
 
     let brain_cfg = Arc::new(cfg.brain.clone());
-    let mut brain = Brain::new(opts.robot, cfg.seed, brain_cfg);
+    let mut brain = crate::runner::new_brain(cfg, opts.robot, brain_cfg)?;
     let d = &cfg.distributed;
     let offer_timeout = match d.clock {
         ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),

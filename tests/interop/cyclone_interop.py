@@ -166,7 +166,7 @@ def main():
     def status(cycle):
         return RobotStatus(
             robot=1, cycle=cycle, fitness=0.0, fitness_sum=0.0, states=0, transitions=0,
-            translator_states=0, state=-1, behaviour_mutations=0, behaviour_changes=0,
+            translator_states=0, state=-1, senses=False, behaviour_mutations=0, behaviour_changes=0,
             translator_mutations=0, translator_changes=0, translator_undone=0,
             translator_unstable=0, translator_decodings=0, adoptions=0, dropped_messages=0,
             behaviour_gene=[], translator_gene=[], behaviour="", translator="")
@@ -223,6 +223,8 @@ def main():
     last = [s for s in seen["status"] if s.cycle == cycles][-1]
     check(last.robot == 0 and len(last.translator_gene) > 100 and last.translator.strip(),
           "status carries the genome")
+    check(isinstance(last.senses, bool) and all(s.senses == bool(s.senses) for s in seen["status"]),
+          "status carries whether the automaton senses")
     check(last.dropped_messages >= 1 and last.adoptions == 0,
           f"robot 0 did not drop the malformed offer: dropped {last.dropped_messages}, "
           f"adoptions {last.adoptions}")
