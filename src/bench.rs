@@ -151,6 +151,26 @@ pub fn brain(budget: Duration) {
         b.behaviour_gene().len(),
         fmt(t)
     );
+    // The exact sensing analysis (robot_node::analysis) of automata decoded from genes that
+    // mutation M grew (as gpm-stats makes them).
+    for events in [300, 3000] {
+        let genes = crate::automata_cmd::grown_genes(200, events, 1);
+        let automata: Vec<robot_node::Marb> = genes.iter().map(|g| dec(g, universal())).collect();
+        let undecided: u32 = automata
+            .iter()
+            .map(|a| robot_node::analysis::analyse(a).undecided)
+            .sum();
+        let mut k = 0;
+        let t = time_per_call(budget, || {
+            k = (k + 1) % automata.len();
+            black_box(robot_node::analysis::analyse(&automata[k]));
+        });
+        println!(
+            "sensing analysis of an automaton from a gene grown by {events} mutations ({:.1} states on average): {} per automaton, {undecided} of the 200 automata's questions undecided",
+            automata.iter().map(|a| a.len()).sum::<usize>() as f64 / automata.len() as f64,
+            fmt(t)
+        );
+    }
 }
 
 pub fn world(budget: Duration) -> anyhow::Result<()> {

@@ -18,7 +18,9 @@
 //! DPLL-style search over the truth values of the distinct atomic comparisons, each partial
 //! assignment checked for feasibility over `B^m`: a comparison with a constant narrows one
 //! sensor's set of possible values (a 256-bit set), and comparisons between two sensors are
-//! checked by a backtracking search with forward checking over those sets. Exact. A step
+//! checked by arc consistency over those sets (each comparison's supports are intervals, a
+//! dilation or a complement) with the domains split in halves until every sensor named has one
+//! value. Exact. A step
 //! budget bounds pathological conditions; a question that exhausts it is answered "live" (the
 //! analysis may then over-report sensing) and counted in [`Analysis::undecided`], which evolved
 //! automata have not been seen to reach.
@@ -27,7 +29,7 @@ use crate::automaton::{Automaton, Space};
 use crate::condition::{Atom, CmpOp, Condition, Connective, Operand, Token};
 
 /// Search steps allowed for one liveness question before it is answered "live".
-const BUDGET: u64 = 200_000;
+const BUDGET: u64 = 20_000;
 
 /// A set of byte values.
 type Set = [u64; 4];
@@ -54,10 +56,6 @@ fn is_empty(s: &Set) -> bool {
 
 fn count(s: &Set) -> u32 {
     s.iter().map(|w| w.count_ones()).sum()
-}
-
-fn values(s: &Set) -> impl Iterator<Item = u8> + '_ {
-    (0..=255u8).filter(move |&v| s[v as usize / 64] >> (v % 64) & 1 == 1)
 }
 
 /// The operator that is true exactly where `op` is false.
@@ -252,49 +250,151 @@ impl Solver<'_> {
         Ok(false)
     }
 
-    /// Whether some values of the sensors, each in its set, meet every binary comparison.
-    fn feasible(&mut self, d: [Set; 8], binary: &[(u8, CmpOp, u8)]) -> Result<bool, ()> {
+    /// Whether some values of the sensors, each in its set, meet every binary comparison:
+    /// arc consistency to a fixpoint, then the smallest open domain split in halves. Once
+    /// every named sensor has one value that survived propagation, each comparison holds.
+    fn feasible(&mut self, mut d: [Set; 8], binary: &[(u8, CmpOp, u8)]) -> Result<bool, ()> {
         if binary.is_empty() {
             return Ok(true);
         }
         self.tick()?;
-        // The unfixed sensor with the fewest values that a binary comparison names.
-        let mut pick: Option<usize> = None;
+        if !propagate(&mut d, binary) {
+            return Ok(false);
+        }
+        let mut pick: Option<(usize, u32)> = None;
         for &(a, _, b) in binary {
-            for s in [a as usize, b as usize] {
-                let n = count(&d[s]);
-                if n > 1 && pick.is_none_or(|p| n < count(&d[p])) {
-                    pick = Some(s);
+            for v in [a as usize, b as usize] {
+                let n = count(&d[v]);
+                if n > 1 && pick.is_none_or(|(_, m)| n < m) {
+                    pick = Some((v, n));
                 }
             }
         }
-        let Some(s) = pick else {
-            // Every named sensor has one value: check the comparisons.
-            let one = |x: u8| values(&d[x as usize]).next().expect("non-empty");
-            return Ok(binary.iter().all(|&(a, op, b)| op.apply(one(a), one(b))));
+        let Some((v, _)) = pick else {
+            return Ok(true);
         };
-        let candidates: Vec<u8> = values(&d[s]).collect();
-        for v in candidates {
+        let (lo, hi) = (min(&d[v]), max(&d[v]));
+        let mid = lo + (hi - lo) / 2;
+        for half in [range(lo, mid), range(mid + 1, hi)] {
             let mut e = d;
-            e[s] = set_where(|w| w == v);
-            let mut ok = true;
-            for &(a, op, b) in binary {
-                if a as usize == s && b as usize != s {
-                    e[b as usize] = and(&e[b as usize], &set_where(|w| op.apply(v, w)));
-                } else if b as usize == s && a as usize != s {
-                    e[a as usize] = and(&e[a as usize], &set_where(|w| op.apply(w, v)));
-                }
-                if is_empty(&e[a as usize]) || is_empty(&e[b as usize]) {
-                    ok = false;
-                    break;
-                }
-            }
-            if ok && self.feasible(e, binary)? {
+            e[v] = and(&e[v], &half);
+            if !is_empty(&e[v]) && self.feasible(e, binary)? {
                 return Ok(true);
             }
         }
         Ok(false)
     }
+}
+
+/// Removes from every domain the values that some comparison cannot support, until nothing
+/// changes; false when a domain runs empty.
+fn propagate(d: &mut [Set; 8], binary: &[(u8, CmpOp, u8)]) -> bool {
+    loop {
+        let mut changed = false;
+        for &(a, op, b) in binary {
+            let (a, b) = (a as usize, b as usize);
+            let na = and(&d[a], &supported(op, &d[b]));
+            let nb = and(&d[b], &supported(flip(op), &d[a]));
+            if is_empty(&na) || is_empty(&nb) {
+                return false;
+            }
+            changed |= na != d[a] || nb != d[b];
+            d[a] = na;
+            d[b] = nb;
+        }
+        if !changed {
+            return true;
+        }
+    }
+}
+
+/// The operator with its operands swapped: `a op b` iff `b flip(op) a`.
+fn flip(op: CmpOp) -> CmpOp {
+    match op {
+        CmpOp::Lt => CmpOp::Gt,
+        CmpOp::Gt => CmpOp::Lt,
+        CmpOp::Le => CmpOp::Ge,
+        CmpOp::Ge => CmpOp::Le,
+        o => o,
+    }
+}
+
+/// The values `x` for which some `y` in `ys` makes `x op y` true.
+fn supported(op: CmpOp, ys: &Set) -> Set {
+    let (lo, hi) = (min(ys), max(ys));
+    match op {
+        CmpOp::Lt => range(0, hi - 1),
+        CmpOp::Le => range(0, hi),
+        CmpOp::Gt => range(lo + 1, 255),
+        CmpOp::Ge => range(lo, 255),
+        CmpOp::Eq => *ys,
+        // Only a lone y = v leaves x = v without support.
+        CmpOp::Ne if lo == hi => and(&FULL, &range(lo, lo).map(|w| !w)),
+        CmpOp::Ne => FULL,
+        CmpOp::Approx => (-5..=5).fold([0; 4], |acc, k| or(&acc, &shift(ys, k))),
+        // x is unsupported when every y lies within 5 of it: hi − 5 ≤ x ≤ lo + 5.
+        CmpOp::NotApprox => range(hi - 5, lo + 5).map(|w| !w),
+    }
+}
+
+/// The values `lo..=hi` (clamped to a byte; empty when `lo > hi`).
+fn range(lo: i32, hi: i32) -> Set {
+    let (lo, hi) = (lo.max(0), hi.min(255));
+    let mut s = [0u64; 4];
+    if lo > hi {
+        return s;
+    }
+    for (w, word) in s.iter_mut().enumerate() {
+        let (base, top) = (w as i32 * 64, w as i32 * 64 + 63);
+        let (a, b) = (lo.max(base), hi.min(top));
+        if a <= b {
+            let n = (b - a + 1) as u32;
+            let bits = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+            *word = bits << (a - base);
+        }
+    }
+    s
+}
+
+fn or(a: &Set, b: &Set) -> Set {
+    [a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]]
+}
+
+/// `{v + k : v ∈ s} ∩ B`.
+fn shift(s: &Set, k: i32) -> Set {
+    let wide = (
+        s[0] as u128 | (s[1] as u128) << 64,
+        s[2] as u128 | (s[3] as u128) << 64,
+    );
+    // As a 256-bit number: bit v is value v.
+    let (lo, hi) = wide;
+    let (lo, hi) = match k {
+        0 => (lo, hi),
+        k if k > 0 => {
+            let k = k as u32;
+            (lo << k, hi << k | lo >> (128 - k))
+        }
+        k => {
+            let k = (-k) as u32;
+            (lo >> k | hi << (128 - k), hi >> k)
+        }
+    };
+    [lo as u64, (lo >> 64) as u64, hi as u64, (hi >> 64) as u64]
+}
+
+fn min(s: &Set) -> i32 {
+    s.iter()
+        .enumerate()
+        .find(|(_, w)| **w != 0)
+        .map_or(256, |(i, w)| i as i32 * 64 + w.trailing_zeros() as i32)
+}
+
+fn max(s: &Set) -> i32 {
+    s.iter()
+        .enumerate()
+        .rev()
+        .find(|(_, w)| **w != 0)
+        .map_or(-1, |(i, w)| i as i32 * 64 + 63 - w.leading_zeros() as i32)
 }
 
 /// The states that can follow `q` for some sensor values, and whether every question was
