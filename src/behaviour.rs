@@ -310,29 +310,20 @@ mod tests {
 
     #[test]
     fn classes_follow_the_thresholds() {
-        assert_eq!(Class::of(&figures(3.0, 0.1, 1.0, 0.2)), Class::Standing);
-        assert_eq!(
-            Class::of(&figures(0.7, 13.0, 0.1, 3.0)),
-            Class::BlindBouncing
-        );
-        assert_eq!(
-            Class::of(&figures(0.9, 6.0, 0.9, 3.0)),
-            Class::SensingBouncing
-        );
-        assert_eq!(
-            Class::of(&figures(0.2, 1.0, 0.2, 2.0)),
-            Class::BlindCircling
-        );
-        assert_eq!(
-            Class::of(&figures(0.5, 1.0, 0.8, 2.0)),
-            Class::CollisionAvoidance
-        );
-        assert_eq!(Class::of(&figures(3.4, 0.2, 1.0, 3.5)), Class::GatePassing);
-        // The paper's threshold is strict: exactly 0.8 is not gate passing.
-        assert_eq!(
-            Class::of(&figures(0.8, 1.0, 1.0, 2.0)),
-            Class::CollisionAvoidance
-        );
+        // (gate passings / 100 cycles, collisions / robot / 1,000 cycles, sensing share, speed)
+        let cases = [
+            ((3.0, 0.1, 1.0, 0.2), Class::Standing),
+            ((0.7, 13.0, 0.1, 3.0), Class::BlindBouncing),
+            ((0.9, 6.0, 0.9, 3.0), Class::SensingBouncing),
+            ((0.2, 1.0, 0.2, 2.0), Class::BlindCircling),
+            ((0.5, 1.0, 0.8, 2.0), Class::CollisionAvoidance),
+            ((3.4, 0.2, 1.0, 3.5), Class::GatePassing),
+            // The paper's threshold is strict: exactly 0.8 is not gate passing.
+            ((0.8, 1.0, 1.0, 2.0), Class::CollisionAvoidance),
+        ];
+        for ((g, c, s, v), class) in cases {
+            assert_eq!(Class::of(&figures(g, c, s, v)), class, "{g} {c} {s} {v}");
+        }
         for c in Class::ALL {
             let json = serde_json::to_string(&c).unwrap();
             assert_eq!(json, format!("\"{}\"", c.id()));
