@@ -160,6 +160,25 @@ fn sense_prints_seven_values_per_robot() {
     assert_eq!(stdout(&o), "134 96 78 0 0 0 78\n");
 }
 
+/// Regression (issue 10): a robot too far away to be read hid nothing, so the wall behind it was
+/// sensed. The closest obstacle in the cone decides: here the robot, which reads 0 on sensor 2.
+#[test]
+fn sense_reads_the_closest_obstacle_not_the_wall_behind_a_robot() {
+    let alone = scratch(
+        "alone.toml",
+        "# Facing the right wall 200 mm away.\n[[robot]]\nx = 1240\ny = 700\nheading = 0\n",
+    );
+    let o = evoswarm(&["sense", "--scene", alone.to_str().unwrap()], None);
+    assert_eq!(stdout(&o), "7 1 0 0 0 0 0\n");
+    let between = scratch(
+        "between.toml",
+        "# The same, with a robot 140 mm ahead, between the sensors and the wall.\n[[robot]]\nx = 1240\ny = 700\nheading = 0\n[[robot]]\nx = 1380\ny = 700\nheading = 0\n",
+    );
+    let o = evoswarm(&["sense", "--scene", between.to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().next(), Some("2 0 0 0 0 0 0"));
+}
+
 #[test]
 fn bad_scenes_name_the_robot_and_the_field() {
     let cases = [
