@@ -272,6 +272,13 @@ impl RunConfig {
         Ok(())
     }
 
+    /// Whether a robot reports its status at the end of cycle `t`: every record interval, at
+    /// the last cycle, and every cycle with tracing on. The one rule that the robot node (when
+    /// to publish) and the arena (when to wait for it) share.
+    pub fn status_due(&self, t: u64) -> bool {
+        t.is_multiple_of(self.record.interval) || t == self.cycles || self.record.trace
+    }
+
     /// The effective configuration as TOML (what a results folder stores as `config.toml`).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a RunConfig always serializes")

@@ -6,10 +6,10 @@
 //!
 //! ```text
 //! perception_i(t) = world report of robot i (7 IR values, collision / gate passing of step t−1)
-//! for every robot i in id order:     op_i = brain_i.act(t, perception_i)
-//! if t is a reproduction cycle:      offers = every brain's offer (before anyone selects)
-//!                                    brain_i.select(offers of its k = 7 nearest robots)
-//! for every robot i:                 brain_i.develop(t)           (mutations)
+//! for every robot i in id order:     (op_i, offer_i) = brain_i.begin(t, perception_i)
+//! for every robot i in id order:     brain_i.finish(t, offers of its k = 7 nearest robots)
+//!                                    (offers exist on reproduction cycles only; all were made
+//!                                    before anyone selected)
 //! world.step(op_0 … op_{N−1})        motions in id order, collisions one robot at a time; then
 //!                                    each robot's sensors (only those its next transition reads)
 //! observer.cycle(&swarm)             all side effects (records, progress) happen here
@@ -188,12 +188,11 @@ pub struct Swarm {
     world: World,
     brains: Vec<Brain>,
     actions: Vec<Action>,
-    offers: Vec<GenomeOffer>,
+    /// This cycle's offers, by robot (reproduction cycles only).
+    offers: Vec<Option<GenomeOffer>>,
     /// The cycle last completed (0 before the first).
     cycle: u64,
     totals: Totals,
-    /// Per robot, Σ over cycles of its fitness at the end of each cycle.
-    fitness_sums: Vec<f64>,
     /// Compute all seven sensors of every robot, not only those its next transition reads.
     full_sensing: bool,
 }
@@ -212,10 +211,9 @@ impl Swarm {
             world,
             brains,
             actions: vec![Action::STOP; cfg.robots],
-            offers: Vec::with_capacity(cfg.robots),
+            offers: vec![None; cfg.robots],
             cycle: 0,
             totals: Totals::default(),
-            fitness_sums: vec![0.0; cfg.robots],
             full_sensing: false,
         })
     }
@@ -234,16 +232,25 @@ impl Swarm {
     pub fn step(&mut self) {
         let t = self.cycle + 1;
         for (i, b) in self.brains.iter_mut().enumerate() {
-            let p = perception_of(&self.world.reports()[i]);
-            self.actions[i] = action_of(&b.act(t, &p));
+            let (op, offer) = b.begin(t, &perception_of(&self.world.reports()[i]));
+            self.actions[i] = action_of(&op);
+            self.offers[i] = offer;
         }
-        let epoch = t.is_multiple_of(self.cfg.brain.t_repr);
-        if epoch {
-            self.reproduce(t);
+        let epoch = self.offers.iter().any(Option::is_some);
+        let k = self.cfg.arena.neighbours;
+        for (i, b) in self.brains.iter_mut().enumerate() {
+            let near = if epoch {
+                self.world.neighbours(i, k)
+            } else {
+                Vec::new()
+            };
+            b.finish(
+                t,
+                near.iter()
+                    .filter_map(|&j| self.offers[j as usize].as_ref()),
+            );
         }
-        for b in &mut self.brains {
-            b.develop(t);
-        }
+        self.offers.fill(None);
         let brains = &self.brains;
         let reports = if self.full_sensing {
             self.world.step(&self.actions)
@@ -252,21 +259,7 @@ impl Swarm {
                 .step_masked(&self.actions, |i| brains[i].sensors_needed())
         };
         self.totals.add(reports, epoch);
-        for (sum, b) in self.fitness_sums.iter_mut().zip(&self.brains) {
-            *sum += b.fitness();
-        }
         self.cycle = t;
-    }
-
-    fn reproduce(&mut self, t: u64) {
-        self.offers.clear();
-        self.offers.extend(self.brains.iter().map(|b| b.offer(t)));
-        let k = self.cfg.arena.neighbours;
-        for (i, b) in self.brains.iter_mut().enumerate() {
-            let near = self.world.neighbours(i, k);
-            b.select(near.iter().map(|&j| &self.offers[j as usize]));
-        }
-        self.offers.clear();
     }
 
     /// Runs the remaining cycles, calling the observer after each.
@@ -300,7 +293,7 @@ impl SwarmView for Swarm {
         self.brains[i].status()
     }
     fn fitness_sum(&self, i: usize) -> f64 {
-        self.fitness_sums[i]
+        self.brains[i].fitness_sum()
     }
     fn genome(&self, i: usize) -> GenomeText {
         GenomeText::of(&self.brains[i])

@@ -5,20 +5,23 @@
 //! robot's own seeded generator. It knows nothing of the world: a [`Perception`] comes in, a
 //! [`BehaviourOp`] goes out, and genomes are traded as [`GenomeOffer`]s.
 //!
-//! The order of one cycle `t` (cycles are numbered from 1), implemented by the callers of this
-//! type (the embedded runner, the ROS 2 robot node, the tests) in exactly this sequence:
+//! The order of one cycle `t` (cycles are numbered from 1), written once here in two halves that
+//! every caller (the embedded runner, the ROS 2 robot node, the tests) calls in this sequence;
+//! between them a caller trades offers (in one process, or over the network):
 //!
 //! ```text
-//! brain.act(t, &perception)        1. add the cycle's events (collisions, gate passings)
-//!   -> operation                   2. automaton transition on the 7 IR values; the operation
+//! brain.begin(t, &perception)      1. add the cycle's events (collisions, gate passings)
+//!   -> (operation, own offer)      2. automaton transition on the 7 IR values; the operation
 //!                                     of the state entered (Stop for the empty automaton)
 //!                                  3. t % t_fit  == 0: fitness snapshot (using that operation)
 //!                                  4. t % t_evap == 0: fitness halved
-//! if brain.is_reproduction_cycle(t):
-//!   brain.offer(t)                 5. every robot publishes its genome offer, then
-//!   brain.select(neighbour offers) 6. takes the best of its own and its neighbours' offers
-//! brain.develop(t)                 7. t % t_trans == 0 (flexible GPM): translator mutation
+//!                                  5. t % t_repr == 0: this robot's genome offer
+//! brain.finish(t, neighbour offers)
+//!                                  6. t % t_repr == 0: the best of its own genome and the
+//!                                     offers of its neighbours (made in step 5 of this cycle)
+//!                                  7. t % t_trans == 0 (flexible GPM): translator mutation
 //!                                  8. t % t_mut   == 0: behaviour mutation and retranslation
+//!                                  9. Σ fitness += the fitness at the end of the cycle
 //! ```
 //!
 //! Selection comes before mutation so that the genomes compared at a reproduction epoch are the
@@ -147,6 +150,8 @@ pub struct Brain {
     fitness: Fitness,
     rng: ChaCha8Rng,
     stats: BrainStats,
+    /// Σ over the cycles finished so far of the fitness at the end of each (step 9).
+    fitness_sum: f64,
     /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
     /// whenever the behaviour is replaced.
     senses: OnceCell<bool>,
@@ -174,6 +179,7 @@ impl Brain {
             fitness: Fitness::default(),
             rng: robot_rng(seed, id),
             stats: BrainStats::default(),
+            fitness_sum: 0.0,
             senses: OnceCell::new(),
         }
     }
@@ -244,6 +250,11 @@ impl Brain {
     pub fn fitness(&self) -> f64 {
         self.fitness.value
     }
+    /// Σ over the cycles finished so far of the fitness at the end of each: the run's mean
+    /// fitness is the mean of these over robots, divided by the cycles (DESIGN.md item 14).
+    pub fn fitness_sum(&self) -> f64 {
+        self.fitness_sum
+    }
     pub fn behaviour_gene(&self) -> &[u8] {
         &self.behaviour_gene
     }
@@ -290,7 +301,8 @@ impl Brain {
         self.behaviour.sensors_read(self.state) as u8
     }
 
-    /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation.
+    /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation (part of
+    /// [`Brain::begin`]).
     pub fn act(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
         self.fitness.observe(p.collisions, p.passings);
         self.state = self.behaviour.next(self.state, &p.ir);
@@ -314,7 +326,7 @@ impl Brain {
         cycle.is_multiple_of(self.config.t_repr)
     }
 
-    /// Step 5: this robot's genome offer.
+    /// Step 5: this robot's genome offer (part of [`Brain::begin`]; any cycle, for tools).
     pub fn offer(&self, cycle: u64) -> GenomeOffer {
         GenomeOffer {
             robot: self.id,
@@ -362,8 +374,8 @@ impl Brain {
     }
 
     /// Steps 7–8: translator mutation (flexible GPM, every t_trans) and behaviour mutation
-    /// (every t_mut), each followed by its retranslation.
-    pub fn develop(&mut self, cycle: u64) {
+    /// (every t_mut), each followed by its retranslation (part of [`Brain::finish`]).
+    fn develop(&mut self, cycle: u64) {
         let c = Arc::clone(&self.config);
         if c.mode == Mode::Flexible && cycle.is_multiple_of(c.t_trans) {
             let mut t = (*self.translator).clone();
@@ -418,10 +430,35 @@ impl Brain {
         }
     }
 
-    /// A whole cycle for a robot without neighbours: act, then develop.
-    pub fn step(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
+    /// Steps 1–5 of the cycle: the operation, and on reproduction cycles this robot's offer.
+    pub fn begin(&mut self, cycle: u64, p: &Perception) -> (BehaviourOp, Option<GenomeOffer>) {
         let op = self.act(cycle, p);
+        let offer = self.is_reproduction_cycle(cycle).then(|| self.offer(cycle));
+        (op, offer)
+    }
+
+    /// Steps 6–9 of the cycle: on reproduction cycles the selection among `offers` (the
+    /// neighbours' offers of this cycle; see [`Brain::select`]), then mutation and the fitness
+    /// sum. Returns the adopted parent, if any.
+    pub fn finish<'a>(
+        &mut self,
+        cycle: u64,
+        offers: impl IntoIterator<Item = &'a GenomeOffer>,
+    ) -> Option<u32> {
+        let parent = if self.is_reproduction_cycle(cycle) {
+            self.select(offers)
+        } else {
+            None
+        };
         self.develop(cycle);
+        self.fitness_sum += self.fitness.value;
+        parent
+    }
+
+    /// A whole cycle for a robot without neighbours.
+    pub fn step(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
+        let (op, _) = self.begin(cycle, p);
+        self.finish(cycle, []);
         op
     }
 }
@@ -593,6 +630,25 @@ mod tests {
         let mut nan = o1.clone();
         nan.fitness = f64::NAN;
         assert_eq!(mk(2, -100.0, vec![]).select([&nan]), None);
+    }
+
+    #[test]
+    fn the_cycle_driver_offers_and_selects_on_reproduction_cycles_only() {
+        let cfg = config(Mode::Fixed);
+        let mut rich = Brain::new(1, 9, Arc::clone(&cfg));
+        rich.fitness.value = 50.0;
+        let offer = rich.offer(100);
+        let mut me = Brain::new(0, 9, Arc::clone(&cfg));
+        let (_, own) = me.begin(99, &Perception::default());
+        assert!(own.is_none());
+        // Outside a reproduction cycle an offer is ignored.
+        assert_eq!(me.finish(99, [&offer]), None);
+        let (_, own) = me.begin(100, &Perception::default());
+        assert_eq!(own.map(|o| o.epoch), Some(1));
+        assert_eq!(me.finish(100, [&offer]), Some(1));
+        assert_eq!(me.fitness(), 50.0);
+        // Σ fitness over the two finished cycles: 0 after cycle 99, the adopted 50 after 100.
+        assert_eq!(me.fitness_sum(), 50.0);
     }
 
     #[test]

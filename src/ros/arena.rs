@@ -237,8 +237,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         for (l, p) in links.iter().zip(&perceptions) {
             let _ = l.perception.publish(p.clone());
         }
-        let status_due =
-            t.is_multiple_of(cfg.record.interval) || t == cfg.cycles || cfg.record.trace;
+        let status_due = cfg.status_due(t);
         match d.clock {
             ClockMode::Lockstep => {
                 let deadline = tokio::time::Instant::now() + timeout;

@@ -6,12 +6,13 @@
 //!
 //! ```text
 //! body.sense()                    perception t (IR, events, neighbour ids on epochs)
-//! brain.act(t)                    transition, snapshot, evaporation → operation
-//! t % t_repr == 0:                publish own offer (the genome before selection), wait for
-//!                                 the listed neighbours' offers of this epoch (offer_timeout),
-//!                                 brain.select(those offers, in the order the body listed them)
-//! brain.develop(t)                mutations
-//! status due:                     publish status t (record interval, last cycle, or trace)
+//! brain.begin(t)                  transition, snapshot, evaporation → operation (and on
+//!                                 epochs the own offer: the genome before selection)
+//! epoch:                          publish the own offer, wait for the listed neighbours'
+//!                                 offers of this epoch (offer_timeout)
+//! brain.finish(t, offers)         selection among those offers (in the order the body listed
+//!                                 them), mutations, Σ fitness
+//! cfg.status_due(t):             publish status t (record interval, last cycle, or trace)
 //! body.act(t, operation)          operation t goes out last, so the arena can step as soon as
 //!                                 it has it
 //! ```
@@ -245,7 +246,6 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     // The spinner was only needed for the match counts; stopping it also drops its /clock
     // subscription, so the arena's /clock does not wake every robot every cycle.
     node.stop_spinner();
-    let mut fitness_sum = 0.0;
     let status = |brain: &Brain, cycle: u64, fitness_sum: f64, dropped: u64| {
         let mut m = convert::status_msg(
             opts.robot,
@@ -294,9 +294,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                 }
             }
             _ => {
-                let op = brain.act(t, &sensed.perception);
-                if brain.is_reproduction_cycle(t) {
-                    let own = brain.offer(t);
+                let (op, own) = brain.begin(t, &sensed.perception);
+                let mut heard = Vec::new();
+                if let Some(own) = own {
                     offers_pub
                         .publish(convert::offer_msg(&own))
                         .map_err(|e| anyhow!("publishing the genome offer of cycle {t}: {e:?}"))?;
@@ -307,15 +307,13 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                         .filter(|&j| j != opts.robot)
                         .collect();
                     inbox.gather(own.epoch, &near, offer_timeout).await;
-                    let heard = inbox.take(own.epoch, &near);
+                    heard = inbox.take(own.epoch, &near);
                     report.offers_missed += (near.len() - heard.len()) as u64;
-                    brain.select(&heard);
                 }
-                brain.develop(t);
-                fitness_sum += brain.fitness();
-                let due =
-                    t.is_multiple_of(cfg.record.interval) || t == cfg.cycles || cfg.record.trace;
-                let st = due.then(|| status(&brain, t, fitness_sum, body.dropped + inbox.dropped));
+                brain.finish(t, &heard);
+                let st = cfg
+                    .status_due(t)
+                    .then(|| status(&brain, t, brain.fitness_sum(), body.dropped + inbox.dropped));
                 if let Some(st) = &st {
                     status_pub
                         .publish(st.clone())
