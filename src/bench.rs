@@ -219,7 +219,8 @@ pub fn peak_rss_kib() -> Option<u64> {
 
 /// One whole run of `cfg` on this thread, without recording: cycles/s and the time of the run.
 pub fn run(cfg: &crate::config::RunConfig) -> anyhow::Result<()> {
-    use crate::runner::{Swarm, SwarmView};
+    use crate::runner::Swarm;
+    use crate::swarm::SwarmView;
     println!(
         "{} robots, {} cycles, {} GPM, seed {}, one thread, no recording:",
         cfg.robots, cfg.cycles, cfg.brain.mode, cfg.seed

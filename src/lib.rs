@@ -5,11 +5,15 @@
 //! puts them together and does every side effect:
 //! - [`config`]: the run configuration and its layers (defaults, file, `--set`), and [`args`],
 //!   the command-line flags that fill them;
-//! - [`runner`]: the [`runner::Swarm`] and its cycle, with the [`runner::Observer`] hook;
-//! - [`record`]: results folders (time series, summary, best automaton, trajectory);
+//! - [`swarm`]: the contract both runners share: [`swarm::SwarmView`], the
+//!   [`swarm::Observer`] hook, totals, checksum, the one brain constructor;
+//! - [`runner`]: the embedded [`runner::Swarm`] and its cycle;
+//! - [`record`]: results folders (time series, summary, best automaton, trajectory), and
+//!   [`behaviour`], the behaviour diagnostics and classes they report;
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
-//! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`], [`io`]: the commands.
+//! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
+//! - [`ros`], [`launch`]: the distributed swarm (ROS 2 nodes and the launcher).
 
 pub mod args;
 pub mod automata_cmd;
@@ -27,5 +31,6 @@ pub mod ros;
 pub mod run_cmd;
 pub mod runner;
 pub mod stats;
+pub mod swarm;
 pub mod sweep;
 pub mod world_cmd;

@@ -1,7 +1,7 @@
 //! Progress of a run: a bar on a terminal (cycles, cycles/s, ETA), plain periodic lines
 //! otherwise, nothing with `--quiet`. An [`Observer`], so the loop stays free of I/O.
 
-use crate::runner::{Observer, SwarmView};
+use crate::swarm::{Observer, SwarmView};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};

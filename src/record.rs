@@ -16,7 +16,7 @@
 
 use crate::behaviour::{Diagnostics, Sample, Tracker};
 use crate::config::RunConfig;
-use crate::runner::{Observer, SwarmView};
+use crate::swarm::{Observer, SwarmView};
 use crate::world_cmd::{trajectory_header, trajectory_row};
 use anyhow::{Context, Result};
 use arena_sim::Pose;
@@ -226,7 +226,7 @@ impl Summary {
         let t = s.totals();
         let cycles = s.cycle().max(1);
         let per100 = t.passings as f64 * 100.0 / cycles as f64;
-        let best_id = crate::runner::best(s);
+        let best_id = crate::swarm::best(s);
         let best = s.status(best_id);
         // The swarm's state now: the same aggregation as a time-series row.
         let now = Row::of(s, &Marks::default());
@@ -239,7 +239,7 @@ impl Summary {
             epsilon_trans: c.brain.translator_mutation.epsilon,
             gate_passings: t.passings,
             gate_passings_per_100_cycles: per100,
-            mean_fitness: crate::runner::mean_fitness(s),
+            mean_fitness: crate::swarm::mean_fitness(s),
             gate_passing_group: gate,
             collisions: t.collisions,
             epochs: t.epochs,
@@ -260,7 +260,7 @@ impl Summary {
                     .sum(),
                 adoptions: now.adoptions,
             },
-            checksum: crate::runner::checksum(s),
+            checksum: crate::swarm::checksum(s),
             execution,
         }
     }
@@ -342,7 +342,7 @@ impl Recorder {
             t.flush().context("writing trace.csv")?;
         }
         let last = Row::of(s, &Marks::default());
-        let best_id = crate::runner::best(s);
+        let best_id = crate::swarm::best(s);
         let diagnostics = self
             .behaviour
             .finish(last.sensing_share, s.status(best_id).senses);
@@ -390,7 +390,7 @@ impl Observer for Recorder {
             }
         }
         if let Some(f) = &mut self.trace
-            && let Err(e) = writeln!(f, "{t},{}", crate::runner::checksum(s))
+            && let Err(e) = writeln!(f, "{t},{}", crate::swarm::checksum(s))
             && self.error.is_none()
         {
             self.error = Some(anyhow::Error::new(e).context("writing trace.csv"));

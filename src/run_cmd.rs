@@ -3,7 +3,8 @@
 use crate::config::{Layers, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Execution, Recorder, Summary};
-use crate::runner::{Swarm, SwarmView};
+use crate::runner::Swarm;
+use crate::swarm::SwarmView;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

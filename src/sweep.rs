@@ -474,15 +474,6 @@ fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     write_atomic(path, &bytes)
 }
 
-/// Reads a CSV file written by [`write_csv`]; an error names the file.
-pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
-    let mut r =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    r.deserialize()
-        .map(|row| row.with_context(|| format!("{}: malformed row", path.display())))
-        .collect()
-}
-
 /// Writes `aggregate.csv`, `points.csv` and `fig11.svg` from the summaries (job order).
 pub fn write_aggregate(
     sweep: &Sweep,

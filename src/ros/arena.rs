@@ -26,7 +26,7 @@ use crate::config::{ClockMode, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Execution, Recorder, Summary};
 use crate::ros::{self, convert, topic};
-use crate::runner::{GenomeText, Observer, SwarmView, Totals};
+use crate::swarm::{GenomeText, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
 use arena_sim::{Action, World};
 use evoswarm_msgs::{self as msg, standard as std_msg};

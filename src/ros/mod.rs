@@ -239,7 +239,7 @@ pub mod convert {
 
     /// The arena's action for an operation message; `None` for an unknown command.
     pub fn action(m: &msg::Operation) -> Option<arena_sim::Action> {
-        behaviour_op(m).map(|op| crate::runner::action_of(&op))
+        behaviour_op(m).map(|op| crate::swarm::action_of(&op))
     }
 
     pub fn perception(p: &msg::Perception) -> robot_node::Perception {
@@ -284,7 +284,7 @@ pub mod convert {
         cycle: u64,
         fitness_sum: f64,
         s: &Status,
-        g: &crate::runner::GenomeText,
+        g: &crate::swarm::GenomeText,
     ) -> msg::RobotStatus {
         msg::RobotStatus {
             robot,
@@ -339,8 +339,8 @@ pub mod convert {
         })
     }
 
-    pub fn genome(m: &msg::RobotStatus) -> crate::runner::GenomeText {
-        crate::runner::GenomeText {
+    pub fn genome(m: &msg::RobotStatus) -> crate::swarm::GenomeText {
+        crate::swarm::GenomeText {
             behaviour_gene: m.behaviour_gene.clone(),
             translator_gene: m.translator_gene.clone(),
             behaviour: m.behaviour.clone(),

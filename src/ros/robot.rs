@@ -22,7 +22,7 @@
 
 use crate::config::{ClockMode, RunConfig};
 use crate::ros::{self, convert, topic};
-use crate::runner::GenomeText;
+use crate::swarm::GenomeText;
 use anyhow::{Result, anyhow, bail};
 use evoswarm_msgs as msg;
 use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
@@ -218,7 +218,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     ros::spawn_spinner(&mut node)?;
 
     let brain_cfg = Arc::new(cfg.brain.clone());
-    let mut brain = crate::runner::new_brain(cfg, opts.robot, brain_cfg)?;
+    let mut brain = crate::swarm::new_brain(cfg, opts.robot, brain_cfg)?;
     let d = &cfg.distributed;
     let offer_timeout = match d.clock {
         ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),

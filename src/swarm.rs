@@ -1,0 +1,194 @@
+//! The contract both runners share: what a swarm shows its observers ([`SwarmView`]), the
+//! observer hook itself ([`Observer`]), the run's totals and figures (mean fitness, checksum, the
+//! fittest robot), the one brain constructor, and the mapping between the brain's and the
+//! arena's types. The embedded runner ([`crate::runner::Swarm`]) and the distributed arena node
+//! (`crate::ros::arena`) both implement [`SwarmView`], and the recorder reads either through
+//! it, which is what makes their results folders comparable byte for byte.
+
+use crate::config::RunConfig;
+use arena_sim::{Action, Command, World};
+use robot_node::{BehaviourCmd, BehaviourOp, Brain, Perception, Status};
+use std::sync::Arc;
+
+/// What observers (the recorder, progress) read of a swarm, whichever runner holds it: the
+/// embedded [`crate::runner::Swarm`] answers from its brains, the distributed arena node from the status
+/// reports of its robot processes. Recording both through this one view is what makes their
+/// results folders comparable byte for byte.
+pub trait SwarmView {
+    fn config(&self) -> &RunConfig;
+    /// The cycle last completed (0 before the first).
+    fn cycle(&self) -> u64;
+    fn totals(&self) -> &Totals;
+    fn world(&self) -> &World;
+    /// Robot `i`'s status at the end of the last cycle (the last one it reported, for a robot
+    /// process that went silent).
+    fn status(&self, i: usize) -> Status;
+    /// Σ over cycles of robot `i`'s fitness at the end of each cycle.
+    fn fitness_sum(&self, i: usize) -> f64;
+    /// Robot `i`'s genome and automata.
+    fn genome(&self, i: usize) -> GenomeText;
+}
+
+/// A robot's genome with its automata in the text form (`robot_node::text`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GenomeText {
+    pub behaviour_gene: Vec<u8>,
+    pub translator_gene: Vec<u8>,
+    pub behaviour: String,
+    pub translator: String,
+}
+
+impl GenomeText {
+    pub fn of(b: &Brain) -> GenomeText {
+        GenomeText {
+            behaviour_gene: b.behaviour_gene().to_vec(),
+            translator_gene: b.translator_gene().to_vec(),
+            behaviour: robot_node::text::print(b.behaviour()),
+            translator: robot_node::text::print(b.translator()),
+        }
+    }
+}
+
+/// Side effects of a run hang off this trait; `()` observes nothing.
+pub trait Observer {
+    /// Called after every cycle, with the swarm in its state at the end of that cycle.
+    fn cycle(&mut self, _swarm: &dyn SwarmView) {}
+}
+
+impl Observer for () {}
+
+impl<T: Observer + ?Sized> Observer for &mut T {
+    fn cycle(&mut self, s: &dyn SwarmView) {
+        (**self).cycle(s);
+    }
+}
+
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn cycle(&mut self, s: &dyn SwarmView) {
+        self.0.cycle(s);
+        self.1.cycle(s);
+    }
+}
+
+/// Running totals over the run, as the arena counts them.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Totals {
+    /// Gate passings over the whole swarm, since the start.
+    pub passings: u64,
+    /// Collisions over the whole swarm, since the start.
+    pub collisions: u64,
+    /// Reproduction epochs so far.
+    pub epochs: u64,
+}
+
+impl Totals {
+    /// Adds one cycle's reports; `epoch`: the cycle was a reproduction cycle.
+    pub fn add(&mut self, reports: &[arena_sim::Report], epoch: bool) {
+        for r in reports {
+            self.passings += r.passed as u64;
+            self.collisions += r.collided as u64;
+        }
+        self.epochs += epoch as u64;
+    }
+}
+
+/// The run's mean fitness so far: averaged over robots and cycles (DESIGN.md item 14).
+pub fn mean_fitness(s: &dyn SwarmView) -> f64 {
+    let n = s.config().robots;
+    let sum: f64 = (0..n).map(|i| s.fitness_sum(i)).sum();
+    sum / n as f64 / s.cycle().max(1) as f64
+}
+
+/// A checksum of the whole state (poses, counters, fitness, genes, automata): equal states
+/// give equal checksums on every platform (FNV-1a over a fixed byte encoding).
+pub fn checksum(s: &dyn SwarmView) -> String {
+    let mut h = Fnv::default();
+    h.u64(s.cycle());
+    for (i, body) in s.world().bodies().iter().enumerate() {
+        let st = s.status(i);
+        for v in [body.pose.x, body.pose.y, body.pose.heading, st.fitness] {
+            h.u64(v.to_bits());
+        }
+        h.u64(body.collisions);
+        h.u64(body.passings);
+        let g = s.genome(i);
+        h.bytes(&g.behaviour_gene);
+        h.bytes(&g.translator_gene);
+        h.bytes(g.translator.as_bytes());
+        h.bytes(g.behaviour.as_bytes());
+        h.u64(st.state.map_or(0, |s| s as u64 + 1));
+    }
+    format!("{:016x}", h.0)
+}
+
+/// The fittest robot (ties: lower id).
+pub fn best(s: &dyn SwarmView) -> usize {
+    let mut best = 0;
+    for i in 1..s.config().robots {
+        if s.status(i).fitness > s.status(best).fitness {
+            best = i;
+        }
+    }
+    best
+}
+
+/// The arena's action for a behavioural operation.
+pub fn action_of(op: &BehaviourOp) -> Action {
+    let command = match op.cmd {
+        BehaviourCmd::Move => Command::Move,
+        BehaviourCmd::TurnLeft => Command::TurnLeft,
+        BehaviourCmd::TurnRight => Command::TurnRight,
+        BehaviourCmd::Stop => Command::Stop,
+        BehaviourCmd::Idle => Command::Idle,
+    };
+    Action::new(command, op.x)
+}
+
+/// A robot's perception from the arena's report.
+pub fn perception_of(r: &arena_sim::Report) -> Perception {
+    Perception {
+        ir: r.ir,
+        collisions: r.collided as u32,
+        passings: r.passed as u32,
+    }
+}
+
+/// Robot `i`'s brain at the start of a run of `cfg` (the paper's start, or `cfg.start`):
+/// the one constructor that the embedded runner and the robot node share.
+pub fn new_brain(
+    cfg: &RunConfig,
+    i: u32,
+    brain: Arc<robot_node::BrainConfig>,
+) -> anyhow::Result<Brain> {
+    let mut b = Brain::new(i, cfg.seed, brain);
+    if cfg.start.applies_to(i as usize, cfg.robots)
+        && let Some((behaviour, translator)) = cfg.start.automata()?
+    {
+        b.start_from(&behaviour, translator.as_ref())
+            .map_err(|e| anyhow::anyhow!("start: {e}"))?;
+    }
+    Ok(b)
+}
+
+/// FNV-1a, 64 bit: a tiny hash that is the same everywhere (unlike `DefaultHasher`).
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        for &x in b {
+            self.0 = (self.0 ^ x as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn u64(&mut self, v: u64) {
+        for x in v.to_le_bytes() {
+            self.0 = (self.0 ^ x as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
