@@ -8,8 +8,9 @@
 //! - [`swarm`]: the contract both runners share: [`swarm::SwarmView`], the
 //!   [`swarm::Observer`] hook, totals, checksum, the one brain constructor;
 //! - [`runner`]: the embedded [`runner::Swarm`] and its cycle;
-//! - [`record`]: results folders (time series, summary, best automaton, trajectory), and
-//!   [`behaviour`], the behaviour diagnostics and classes they report;
+//! - [`record`]: results folders (summary, best automaton), with [`timeseries`] and
+//!   [`trajectory`] (their CSV files), [`pictures`] (drawn from the files), and [`behaviour`]
+//!   (the behaviour diagnostics and classes they report);
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
@@ -24,6 +25,7 @@ pub mod draw;
 pub mod inspect;
 pub mod io;
 pub mod launch;
+pub mod pictures;
 pub mod plot;
 pub mod progress;
 pub mod record;
@@ -33,4 +35,6 @@ pub mod runner;
 pub mod stats;
 pub mod swarm;
 pub mod sweep;
+pub mod timeseries;
+pub mod trajectory;
 pub mod world_cmd;

@@ -1,6 +1,6 @@
 //! Plots of runs and sweeps (SVG, drawn with plotters).
 
-use crate::record::Row;
+use crate::timeseries::Row;
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
@@ -100,8 +100,8 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     g.draw_series(LineSeries::new(
         [
-            (0.0, crate::record::GATE_GROUP_THRESHOLD),
-            (xmax, crate::record::GATE_GROUP_THRESHOLD),
+            (0.0, crate::behaviour::GATE_RATE),
+            (xmax, crate::behaviour::GATE_RATE),
         ],
         &GREEN,
     ))

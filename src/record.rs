@@ -14,120 +14,17 @@
 //! fitness averaged over robots and cycles; the run belongs to the gate-passing groups (2 and 3
 //! of Sec. 5) when it exceeds 0.8 passings per 100 cycles.
 
-use crate::behaviour::{Diagnostics, Sample, Tracker};
+use crate::behaviour::{Diagnostics, Tracker};
 use crate::config::RunConfig;
 use crate::swarm::{Observer, SwarmView};
-use crate::world_cmd::{trajectory_header, trajectory_row};
+use crate::timeseries::{Marks, Row};
+use crate::trajectory::{trajectory_header, trajectory_row};
 use anyhow::{Context, Result};
 use arena_sim::Pose;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-
-/// The threshold of Sec. 5: runs above it belong to the gate-passing groups.
-pub const GATE_GROUP_THRESHOLD: f64 = 0.8;
-
-/// One row of `timeseries.csv` (its columns are these fields, in this order); counts are over
-/// the interval that ends at `cycle`, except the three counters before the last two, which are
-/// totals since the start.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Row {
-    pub cycle: u64,
-    pub gate_passings: u64,
-    pub collisions: u64,
-    pub mean_fitness: f64,
-    pub max_fitness: f64,
-    pub mean_states: f64,
-    pub mean_transitions: f64,
-    pub mean_behaviour_gene: f64,
-    pub mean_translator_gene: f64,
-    pub mean_translator_states: f64,
-    pub behaviour_changes: u64,
-    pub translator_changes: u64,
-    pub adoptions: u64,
-    /// Share of the swarm whose behaviour automaton senses (`robot_node::analysis`).
-    pub sensing_share: f64,
-    /// Forward distance driven per robot and cycle in the interval, mm.
-    pub speed: f64,
-}
-
-/// The swarm's running totals at a row, to count the next row's interval from.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Marks {
-    pub cycle: u64,
-    pub passings: u64,
-    pub collisions: u64,
-    /// Forward distance driven by all robots together, mm.
-    pub travelled: f64,
-}
-
-impl Marks {
-    pub fn of(s: &dyn SwarmView) -> Marks {
-        Marks {
-            cycle: s.cycle(),
-            passings: s.totals().passings,
-            collisions: s.totals().collisions,
-            travelled: s.world().bodies().iter().map(|b| b.travelled).sum(),
-        }
-    }
-}
-
-impl Row {
-    /// The state of the swarm now, with counts since `prev` (the previous row's marks).
-    pub fn of(s: &dyn SwarmView, prev: &Marks) -> Row {
-        let st: Vec<robot_node::Status> = (0..s.config().robots).map(|i| s.status(i)).collect();
-        let n = st.len() as f64;
-        let mean = |f: &dyn Fn(&robot_node::Status) -> usize| {
-            st.iter().map(|x| f(x) as f64).sum::<f64>() / n
-        };
-        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| st.iter().map(|x| f(&x.stats)).sum();
-        let now = Marks::of(s);
-        let cycles = now.cycle.saturating_sub(prev.cycle).max(1) as f64;
-        Row {
-            cycle: now.cycle,
-            gate_passings: now.passings - prev.passings,
-            collisions: now.collisions - prev.collisions,
-            mean_fitness: st.iter().map(|x| x.fitness).sum::<f64>() / n,
-            max_fitness: st
-                .iter()
-                .map(|x| x.fitness)
-                .fold(f64::NEG_INFINITY, f64::max),
-            mean_states: mean(&|x| x.states),
-            mean_transitions: mean(&|x| x.transitions),
-            mean_behaviour_gene: mean(&|x| x.behaviour_gene_len),
-            mean_translator_gene: mean(&|x| x.translator_gene_len),
-            mean_translator_states: mean(&|x| x.translator_states),
-            behaviour_changes: sum(&|x| x.behaviour_changes),
-            translator_changes: sum(&|x| x.translator_changes),
-            adoptions: sum(&|x| x.adoptions),
-            sensing_share: st.iter().filter(|x| x.senses).count() as f64 / n,
-            speed: (now.travelled - prev.travelled) / cycles / n,
-        }
-    }
-
-    /// The row's counts for the behaviour diagnostics.
-    fn sample(&self, prev: &Marks, now: &Marks) -> Sample {
-        Sample {
-            cycle: self.cycle,
-            cycles: self.cycle - prev.cycle,
-            passings: self.gate_passings,
-            collisions: self.collisions,
-            sensing_share: self.sensing_share,
-            travelled: now.travelled - prev.travelled,
-        }
-    }
-}
-
-/// Reads `timeseries.csv`; an error names the line that does not parse.
-pub fn read_timeseries(path: &Path) -> Result<Vec<Row>> {
-    let mut r =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    r.deserialize()
-        .map(|row| row.with_context(|| format!("{}: malformed time series row", path.display())))
-        .collect()
-}
 
 /// What describes the execution rather than the run: excluded when comparing two summaries.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -230,7 +127,7 @@ impl Summary {
         let best = s.status(best_id);
         // The swarm's state now: the same aggregation as a time-series row.
         let now = Row::of(s, &Marks::default());
-        let gate = per100 > GATE_GROUP_THRESHOLD;
+        let gate = per100 > crate::behaviour::GATE_RATE;
         Summary {
             robots: c.robots,
             cycles: s.cycle(),
@@ -366,7 +263,7 @@ impl Recorder {
             }
         }
         std::fs::write(self.dir.join("trajectory.csv"), &csv)?;
-        crate::inspect::draw_pictures(&self.dir)?;
+        crate::pictures::draw_pictures(&self.dir)?;
         write_atomic(
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
