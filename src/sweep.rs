@@ -110,12 +110,14 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         let mut f = flexible();
         f.name = "flexible-range".into();
         f.distinct_seeds = true;
-        f.points.retain(|p| {
-            let e: f64 = p.label["eps_trans=".len()..p.label.len() - "permille".len()]
-                .parse()
-                .expect("own label");
-            (0.42..=1.15).contains(&e)
-        });
+        let eps = paper_epsilons_permille();
+        f.points = f
+            .points
+            .into_iter()
+            .zip(eps)
+            .filter(|(_, e)| (0.42..=1.15).contains(e))
+            .map(|(p, _)| p)
+            .collect();
         let mut fixed = single("fixed", "fixed");
         fixed.runs = runs * f.points.len() as u64;
         vec![f, fixed]
@@ -491,7 +493,6 @@ pub fn write_aggregate(
     let mut flexible = Vec::new();
     let mut levels = Vec::new();
     for (bi, b) in sweep.blocks.iter().enumerate() {
-        let mut block_runs = Vec::new();
         for (pi, p) in b.points.iter().enumerate() {
             let runs: Vec<&Summary> = jobs
                 .iter()
@@ -499,45 +500,30 @@ pub fn write_aggregate(
                 .filter(|(j, _)| j.block == bi && j.point == pi)
                 .map(|(_, s)| s)
                 .collect();
-            let Some(first) = runs.first() else { continue };
+            if runs.is_empty() {
+                continue;
+            }
             let row = PointRow::of(b, &p.label, &runs);
             let (gp, fm) = (row.mean_gate_passings_per_100_cycles, row.mean_fitness);
-            pts.push(row);
-            if b.points.len() > 1 && first.mode == robot_node::Mode::Flexible {
-                flexible.push((eps_permille(first), gp, fm));
+            if b.points.len() > 1 && row.mode == robot_node::Mode::Flexible {
+                flexible.push((row.epsilon_trans_permille, gp, fm));
+            } else if b.points.len() == 1 {
+                // A single-point block is a level of Fig. 11 (the fixed GPM, M_old).
+                levels.push(crate::plot::Level {
+                    label: format!(
+                        "{}: {:.0}% of runs in gate-passing groups",
+                        match row.mode {
+                            robot_node::Mode::Flexible => "flexible GPM, M",
+                            robot_node::Mode::Fixed => "fixed GPM, M",
+                            robot_node::Mode::Mold => "fixed GPM, M_old stand-in",
+                        },
+                        row.share_gate_passing_group * 100.0
+                    ),
+                    passings: gp,
+                    fitness: fm,
+                });
             }
-            block_runs.extend(runs);
-        }
-        if b.points.len() == 1
-            && let Some(first) = block_runs.first()
-        {
-            let (gp, _) = mean_sd(
-                &block_runs
-                    .iter()
-                    .map(|s| s.gate_passings_per_100_cycles)
-                    .collect::<Vec<_>>(),
-            );
-            let (fm, _) = mean_sd(
-                &block_runs
-                    .iter()
-                    .map(|s| s.mean_fitness)
-                    .collect::<Vec<_>>(),
-            );
-            let share = block_runs.iter().filter(|s| s.gate_passing_group).count() as f64
-                / block_runs.len() as f64;
-            levels.push(crate::plot::Level {
-                label: format!(
-                    "{}: {:.0}% of runs in gate-passing groups",
-                    match first.mode {
-                        robot_node::Mode::Flexible => "flexible GPM, M",
-                        robot_node::Mode::Fixed => "fixed GPM, M",
-                        robot_node::Mode::Mold => "fixed GPM, M_old stand-in",
-                    },
-                    share * 100.0
-                ),
-                passings: gp,
-                fitness: fm,
-            });
+            pts.push(row);
         }
     }
     write_csv(&out.join("points.csv"), &pts)?;
