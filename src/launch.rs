@@ -160,11 +160,12 @@ fn spawn(
     } else {
         cmd.stdout(file.try_clone()?).stderr(file.try_clone()?);
     }
-    // SAFETY: prctl is async-signal-safe; it only asks the kernel to send SIGTERM to this
-    // child when the launcher dies, so that no child outlives it.
+    // SAFETY: pre_exec runs between fork and exec; prctl is async-signal-safe, and it only asks
+    // the kernel to send SIGTERM to this child when the launcher dies, so that no child
+    // outlives it.
     unsafe {
         cmd.pre_exec(|| {
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGTERM)?;
             Ok(())
         });
     }
@@ -213,10 +214,10 @@ async fn tee_lines(
 async fn stop_all(children: &mut [tokio::process::Child]) {
     for c in children.iter() {
         if let Some(pid) = c.id() {
-            // SAFETY: plain kill(2) on a child we own.
-            unsafe {
-                libc::kill(pid as i32, libc::SIGTERM);
-            }
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(pid as i32),
+                nix::sys::signal::Signal::SIGTERM,
+            );
         }
     }
     let grace = tokio::time::Instant::now() + Duration::from_secs(2);

@@ -26,7 +26,8 @@ impl std::ops::AddAssign for Usage {
     }
 }
 
-/// Waits for child `pid` and returns its exit success and resource usage.
+/// Waits for child `pid` and returns its exit success and resource usage. Raw `wait4(2)`:
+/// `nix` has no call that returns one child's `rusage` (its `getrusage` sums all children).
 fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
     let mut status = 0;
     // SAFETY: an all-zero rusage is valid; wait4 fills it for our own child.

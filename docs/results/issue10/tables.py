@@ -119,7 +119,7 @@ def simple_table(title, files):
 def invasion_table():
     print("Invasion, from each run's time series (`trajectory_of_runs.py`; medians over runs):")
     print()
-    print("| invader | mode | runs | taken over by cycle 2,000 (≥ 50 % sensing) | gate passings / 100 cycles in cycles 0–10k, 10k–50k, 50k–150k, 150k–300k | collisions / robot / 1,000 cycles, 0–10k and 150k–300k | ≥ 50 % sensing at the end |")
+    print("| start | mode | runs | ≥ 50 % sensing at cycle 2,000 | gate passings / 100 cycles in cycles 0–1k, 1k–5k, 5k–10k, 10k–50k, 50k–150k, 150k–300k | collisions / robot / 1,000 cycles in the same stretches | ≥ 50 % sensing at the end |")
     print("|---|---|---|---|---|---|---|")
     for name in ["invasion-wall-follower", "invasion-avoider", "erosion-wall-follower"]:
         p = HERE / f"{name}-trajectory.csv"
@@ -131,10 +131,11 @@ def invasion_table():
             med = lambda k: st.median(float(x[k]) for x in r)
             spread = sum(float(x["sensing_at_2000"]) >= 0.5 for x in r)
             end = sum(float(x["sensing_at_300000"]) >= 0.5 for x in r)
-            gates = ", ".join(f"{med(k):.2f}" for k in ["gate_0_10000", "gate_10000_50000",
-                                                       "gate_50000_150000", "gate_150000_300000"])
-            print(f"| {name} | {mode} | {len(r)} | {spread} | {gates} | {med('collisions_0_10000'):.1f}, "
-                  f"{med('collisions_150000_300000'):.1f} | {end} |")
+            stretches = ["0_1000", "1000_5000", "5000_10000", "10000_50000", "50000_150000",
+                         "150000_300000"]
+            gates = ", ".join(f"{med('gate_' + k):.2f}" for k in stretches)
+            colls = ", ".join(f"{med('collisions_' + k):.1f}" for k in stretches)
+            print(f"| {name} | {mode} | {len(r)} | {spread} | {gates} | {colls} | {end} |")
     print()
 
 
