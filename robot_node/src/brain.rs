@@ -664,9 +664,28 @@ mod tests {
     }
 
     proptest! {
+        /// An offer from outside, corrupted anywhere: it is refused with an error or read as a
+        /// valid offer that round-trips, never a panic or an automaton that breaks later.
         #[test]
-        fn offers_from_outside_never_panic(json in "\\PC{0,200}") {
-            let _ = serde_json::from_str::<GenomeOffer>(&json);
+        fn corrupted_offers_are_refused_or_valid(
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6),
+        ) {
+            let mut b = Brain::new(7, 3, config(Mode::Flexible));
+            for t in 1..=3_000 {
+                b.step(t, &perception(t));
+            }
+            let mut json = serde_json::to_vec(&b.offer(3_000)).unwrap();
+            for (at, byte) in edits {
+                let i = at.index(json.len());
+                json[i] = byte;
+            }
+            if let Ok(o) = serde_json::from_slice::<GenomeOffer>(&json) {
+                // Accepted: the automata inside are valid and the offer reads back the same.
+                prop_assert!(Marb::from_states(o.behaviour.states().to_vec()).is_ok());
+                prop_assert!(Mapt::from_states(o.translator.states().to_vec()).is_ok());
+                let again = serde_json::to_string(&o).unwrap();
+                prop_assert_eq!(serde_json::from_str::<GenomeOffer>(&again).unwrap(), o);
+            }
         }
     }
 }
