@@ -3,14 +3,10 @@
 //! in a private network namespace of its own (the launchers' default) and in a DDS domain of
 //! its own, so tests may run in parallel without hearing each other.
 
-use crate::run::run_part;
+use crate::util::{evoswarm_bin, run_part};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn evoswarm_bin() -> &'static str {
-    env!("CARGO_BIN_EXE_evoswarm")
-}
 
 fn bin_dir() -> PathBuf {
     let arena = PathBuf::from(env!("CARGO_BIN_EXE_arena_node"));
@@ -20,9 +16,7 @@ fn bin_dir() -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("evoswarm-dist-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    crate::util::tmp("dist", name)
 }
 
 /// A run long enough for many behaviour mutations (t_mut = 20), translator mutations that

@@ -1,35 +1,12 @@
 //! `evoswarm run`, `inspect` and `sweep` as separate processes.
 
-use crate::cli::evoswarm;
+use crate::util::{evoswarm, ok, run_part};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("evoswarm-run-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = evoswarm(args, None);
-    assert!(
-        o.status.success(),
-        "evoswarm {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// A summary without its `execution` key.
-pub fn run_part(dir: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
-    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
-    v.as_object_mut()
-        .expect("object")
-        .remove("execution")
-        .expect("has execution");
-    v
+    crate::util::tmp("run", name)
 }
 
 const SHORT: [&str; 8] = [
@@ -153,7 +130,7 @@ fn bad_configurations_are_rejected_before_the_run_with_the_field() {
             "nothing is written for a rejected configuration"
         );
     }
-    let f = crate::cli::scratch("bad-config.toml", "[brain]\nt_mutt = 3\n");
+    let f = crate::util::scratch("bad-config.toml", "[brain]\nt_mutt = 3\n");
     let o = evoswarm(&["run", "--config", f.to_str().unwrap()], None);
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown field `t_mutt`"));
 }

@@ -3,3 +3,4 @@
 mod cli;
 mod distributed;
 mod run;
+mod util;
