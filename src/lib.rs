@@ -14,7 +14,7 @@
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
-//! - [`ros`], [`launch`]: the distributed swarm (ROS 2 nodes and the launcher).
+//! - [`ros`]: the distributed swarm (ROS 2 nodes, their protocol, and the launcher).
 
 pub mod args;
 pub mod automata_cmd;
@@ -24,7 +24,6 @@ pub mod config;
 pub mod draw;
 pub mod inspect;
 pub mod io;
-pub mod launch;
 pub mod pictures;
 pub mod plot;
 pub mod progress;

@@ -45,7 +45,7 @@ enum Command {
         /// private: a network namespace of the swarm's own (no root needed, nothing changes on
         /// the host); host: the host's network.
         #[arg(long, value_enum, default_value = "private")]
-        netns: evoswarm::launch::NetNs,
+        netns: evoswarm::ros::launch::NetNs,
         /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
         #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
         domain_id: Option<u16>,
@@ -199,7 +199,7 @@ enum BenchWhat {
         #[arg(long, default_value_t = 10000)]
         cycles: u64,
         #[arg(long, value_enum, default_value = "private")]
-        netns: evoswarm::launch::NetNs,
+        netns: evoswarm::ros::launch::NetNs,
         /// Folder of the arena_node and robot_node binaries (default: next to evoswarm).
         #[arg(long)]
         bin_dir: Option<PathBuf>,
@@ -223,7 +223,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(n) = robots {
                 layers.set.insert(0, format!("robots={n}"));
             }
-            let code = evoswarm::launch::launch_cmd(&evoswarm::launch::LaunchOptions {
+            let code = evoswarm::ros::launch::launch_cmd(&evoswarm::ros::launch::LaunchOptions {
                 layers,
                 out: output.out,
                 quiet: output.quiet,

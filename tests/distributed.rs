@@ -305,7 +305,7 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
         .args(["-rn", "sh", "-c"])
         .arg(format!(
             "{} && exec python3 \"$@\"",
-            evoswarm::launch::NETNS_SETUP
+            evoswarm::ros::launch::NETNS_SETUP
         ))
         .arg("sh")
         .arg(script)

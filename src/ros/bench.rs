@@ -133,14 +133,14 @@ pub fn distributed(
     sizes: &[usize],
     cycles: u64,
     bin_dir: Option<&Path>,
-    netns: crate::launch::NetNs,
+    netns: crate::ros::launch::NetNs,
 ) -> Result<()> {
-    let bins = crate::launch::bin_dir(bin_dir)?;
-    if netns == crate::launch::NetNs::Private {
-        crate::launch::enter_private_netns_if_needed()?;
+    let bins = crate::ros::launch::bin_dir(bin_dir)?;
+    if netns == crate::ros::launch::NetNs::Private {
+        crate::ros::launch::enter_private_netns_if_needed()?;
     }
     // Datagram counts are the swarm's own only inside its private namespace.
-    let count_datagrams = netns == crate::launch::NetNs::Private;
+    let count_datagrams = netns == crate::ros::launch::NetNs::Private;
     let base = std::env::temp_dir().join(format!("evoswarm-bench-{}", std::process::id()));
     println!(
         "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
