@@ -7,7 +7,7 @@ use crate::config::RunConfig;
 use crate::record::Summary;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
-use std::process::{Command, Stdio};
+
 use std::time::Instant;
 
 /// CPU time and context switches of one finished child.
@@ -73,10 +73,7 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     let datagrams_before = udp_datagrams_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
-        let c = Command::new(bins.join(bin))
-            .args(args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .stdin(Stdio::null())
+        let c = crate::ros::launch::node_command(&bins.join(bin), args, domain)
             .stdout(f.try_clone()?)
             .stderr(f)
             .spawn()

@@ -138,6 +138,26 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     rt.block_on(supervise(&cfg, &bins, &cfg_file, &out, domain, opts.quiet))
 }
 
+/// The command that starts a node process `bin` with `args` in DDS domain `domain`, with no
+/// standard input, that the kernel stops (SIGTERM) when the process that started it dies, so
+/// that no node outlives its launcher: shared by `evoswarm launch` and `bench distributed`.
+pub fn node_command(bin: &Path, args: &[String], domain: u16) -> std::process::Command {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = std::process::Command::new(bin);
+    cmd.args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(std::process::Stdio::null());
+    // SAFETY: pre_exec runs between fork and exec; prctl is async-signal-safe, and it only asks
+    // the kernel to send SIGTERM to this child when its parent dies.
+    unsafe {
+        cmd.pre_exec(|| {
+            nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGTERM)?;
+            Ok(())
+        });
+    }
+    cmd
+}
+
 /// A child process of the launch, its output going to `log` (and, with `tee`, also to this
 /// process's standard output and error, by the returned copying tasks, which end with the
 /// child's output).
@@ -149,25 +169,13 @@ fn spawn(
     tee: bool,
 ) -> Result<(tokio::process::Child, Vec<tokio::task::JoinHandle<()>>)> {
     let file = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
-    let mut cmd = tokio::process::Command::new(bin);
-    cmd.args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(std::process::Stdio::null())
-        .kill_on_drop(true);
+    let mut cmd = tokio::process::Command::from(node_command(bin, args, domain));
+    cmd.kill_on_drop(true);
     if tee {
         cmd.stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped());
     } else {
         cmd.stdout(file.try_clone()?).stderr(file.try_clone()?);
-    }
-    // SAFETY: pre_exec runs between fork and exec; prctl is async-signal-safe, and it only asks
-    // the kernel to send SIGTERM to this child when the launcher dies, so that no child
-    // outlives it.
-    unsafe {
-        cmd.pre_exec(|| {
-            nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGTERM)?;
-            Ok(())
-        });
     }
     let mut child = cmd
         .spawn()
