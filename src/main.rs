@@ -57,29 +57,8 @@ enum Command {
     Sweep {
         #[command(flatten)]
         cfg: ConfigArgs,
-        /// The paper's blocks: flexible (50 eps_trans values from 0.01 to 2.00 permille), fixed
-        /// (M at eps = 5 permille), mold (the M_old stand-in), paper (all three), or question
-        /// (the 18 eps_trans values within 0.42..1.15 permille against fixed, as many runs each).
-        #[arg(long)]
-        preset: Option<String>,
-        /// A custom grid axis KEY=V1,V2,... (repeatable; the grid is their product).
-        #[arg(long, value_name = "KEY=V1,V2,...")]
-        vary: Vec<String>,
-        /// Seeds 1..=N per point (presets: per eps_trans value; the single-setting blocks get
-        /// 50 × N so that every block has as many runs; default 10, the paper's).
-        #[arg(long, default_value_t = 10)]
-        runs: u64,
-        /// Cycles per run (default: the configuration's, the paper's 300,000).
-        #[arg(long)]
-        cycles: Option<u64>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Sweep folder (default: sweeps/<preset>); rerun with the same arguments to resume.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        sweep: SweepArgs,
     },
     /// Compare two selections of runs from sweep aggregates (Welch CI, Mann–Whitney U, effect sizes).
     Compare {
@@ -179,6 +158,34 @@ enum Command {
     },
 }
 
+/// What `evoswarm sweep` runs besides the configuration: which blocks, how many seeds, where.
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The paper's blocks: flexible (50 eps_trans values from 0.01 to 2.00 permille), fixed
+    /// (M at eps = 5 permille), mold (the M_old stand-in), paper (all three), or question
+    /// (the 18 eps_trans values within 0.42..1.15 permille against fixed, as many runs each).
+    #[arg(long)]
+    preset: Option<String>,
+    /// A custom grid axis KEY=V1,V2,... (repeatable; the grid is their product).
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    vary: Vec<String>,
+    /// Seeds 1..=N per point (presets: per eps_trans value; the single-setting blocks get
+    /// 50 × N so that every block has as many runs; default 10, the paper's).
+    #[arg(long, default_value_t = 10)]
+    runs: u64,
+    /// Cycles per run (default: the configuration's, the paper's 300,000).
+    #[arg(long)]
+    cycles: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Sweep folder (default: sweeps/<preset>); rerun with the same arguments to resume.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[arg(long)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum BenchWhat {
     /// Decode throughput for genes of 300 and 3,000 bytes, the translator fixpoint, a brain cycle.
@@ -235,16 +242,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
         Command::Compare { a, b, metric } => evoswarm::stats::compare_cmd(&a, &b, &metric),
-        Command::Sweep {
-            cfg,
-            preset,
-            vary,
-            runs,
-            cycles,
-            jobs,
-            out,
-            quiet,
-        } => sweep_cmd(cfg, preset, vary, runs, cycles, jobs, out, quiet),
+        Command::Sweep { cfg, sweep } => sweep_cmd(cfg, sweep),
         Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
         Command::Decode {
             gene,
@@ -300,18 +298,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     done.map(|()| ExitCode::SUCCESS)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn sweep_cmd(
-    cfg: ConfigArgs,
-    preset: Option<String>,
-    vary: Vec<String>,
-    runs: u64,
-    cycles: Option<u64>,
-    jobs: Option<usize>,
-    out: Option<PathBuf>,
-    quiet: bool,
-) -> anyhow::Result<()> {
+fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
     use evoswarm::sweep;
+    let SweepArgs {
+        preset,
+        vary,
+        runs,
+        cycles,
+        jobs,
+        out,
+        quiet,
+    } = args;
     anyhow::ensure!(
         cfg.seed.is_none(),
         "--seed: a sweep runs seeds 1..=--runs at every point"
