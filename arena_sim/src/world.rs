@@ -239,6 +239,49 @@ impl Grid {
         }
     }
     /// Calls `f` for every robot in the cells overlapping the square of half side `r` around `p`.
+    /// The `k` ids other than `me` whose `centre` is nearest to `c` (ties: lower id first),
+    /// nearest first: rings of cells around `c`, outwards until no farther ring can hold a
+    /// nearer one.
+    fn nearest(&self, me: u32, c: Vec2, k: usize, centre: impl Fn(u32) -> Vec2) -> Vec<u32> {
+        if k == 0 {
+            return Vec::new();
+        }
+        let mut found: Vec<(f64, u32)> = Vec::new();
+        let (cx, cy) = self.coords(c);
+        let max_ring = self.cols.max(self.rows);
+        let by_distance = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        for ring in 0..=max_ring {
+            let (x0, x1) = (cx as isize - ring as isize, cx as isize + ring as isize);
+            let (y0, y1) = (cy as isize - ring as isize, cy as isize + ring as isize);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let on_ring = x == x0 || x == x1 || y == y0 || y == y1;
+                    let inside =
+                        x >= 0 && y >= 0 && (x as usize) < self.cols && (y as usize) < self.rows;
+                    if !on_ring || !inside {
+                        continue;
+                    }
+                    for &j in &self.cells[y as usize * self.cols + x as usize] {
+                        if j != me {
+                            found.push(((centre(j) - c).len2(), j));
+                        }
+                    }
+                }
+            }
+            // Every robot in a farther ring is at least `ring · cell` away.
+            if found.len() >= k {
+                found.sort_by(by_distance);
+                let limit = ring as f64 * self.cell;
+                if found[k - 1].0 <= limit * limit {
+                    break;
+                }
+            }
+        }
+        found.sort_by(by_distance);
+        found.truncate(k);
+        found.into_iter().map(|(_, j)| j).collect()
+    }
+
     fn near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
         let (x0, y0) = self.coords(Vec2::new(p.x - r, p.y - r));
         let (x1, y1) = self.coords(Vec2::new(p.x + r, p.y + r));
@@ -574,46 +617,12 @@ impl World {
     /// The ids of the `k` robots nearest to robot `i` by centre distance (ties: lower id first),
     /// nearest first.
     pub fn neighbours(&self, i: usize, k: usize) -> Vec<u32> {
-        let n = self.bodies.len();
-        let k = k.min(n.saturating_sub(1));
-        if k == 0 {
-            return Vec::new();
-        }
-        let p = self.bodies[i].pose;
-        let c = Vec2::new(p.x, p.y);
-        let mut found: Vec<(f64, u32)> = Vec::new();
-        let g = &self.grid;
-        let (cx, cy) = g.coords(c);
-        let max_ring = g.cols.max(g.rows);
-        for ring in 0..=max_ring {
-            let (x0, x1) = (cx as isize - ring as isize, cx as isize + ring as isize);
-            let (y0, y1) = (cy as isize - ring as isize, cy as isize + ring as isize);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let on_ring = x == x0 || x == x1 || y == y0 || y == y1;
-                    if !on_ring || x < 0 || y < 0 || x >= g.cols as isize || y >= g.rows as isize {
-                        continue;
-                    }
-                    for &j in &g.cells[y as usize * g.cols + x as usize] {
-                        if j as usize != i {
-                            let q = self.bodies[j as usize].pose;
-                            found.push(((Vec2::new(q.x, q.y) - c).len2(), j));
-                        }
-                    }
-                }
-            }
-            // Every robot in a farther ring is at least `ring · cell` away.
-            if found.len() >= k {
-                found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let limit = ring as f64 * g.cell;
-                if found[k - 1].0 <= limit * limit {
-                    break;
-                }
-            }
-        }
-        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        found.truncate(k);
-        found.into_iter().map(|(_, j)| j).collect()
+        let k = k.min(self.bodies.len().saturating_sub(1));
+        let centre = |j: u32| {
+            let p = self.bodies[j as usize].pose;
+            Vec2::new(p.x, p.y)
+        };
+        self.grid.nearest(i as u32, centre(i as u32), k, centre)
     }
 
     /// Applies one action per robot (robot-id order) and returns every robot's report; robots
