@@ -21,7 +21,9 @@ use serde::{Deserialize, Serialize};
 pub struct RecordConfig {
     /// Cycles between rows of the time series.
     pub interval: u64,
-    /// How many robots the trajectory picture shows (the fittest at the end).
+    /// How many robots the trajectory picture shows: the fittest at the end among robots
+    /// 0..=99 (the recorder keeps the poses of the first 100 robots only, so that memory stays
+    /// bounded: 100 × `trajectory_cycles` poses).
     pub trajectory_robots: usize,
     /// How many final cycles the trajectory picture covers.
     pub trajectory_cycles: u64,

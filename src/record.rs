@@ -26,6 +26,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+/// The robots whose poses the recorder keeps for the trajectory picture: ids below this.
+pub const TRACKED_ROBOTS: usize = 100;
+
 /// What describes the execution rather than the run: excluded when comparing two summaries.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Execution {
@@ -214,7 +217,8 @@ impl Recorder {
         } else {
             None
         };
-        let tracked = cfg.robots.min(100);
+        // Poses of the first 100 robots only (see `record.trajectory_robots`).
+        let tracked = cfg.robots.min(TRACKED_ROBOTS);
         Ok(Recorder {
             dir: dir.to_path_buf(),
             interval: cfg.record.interval,
