@@ -26,8 +26,9 @@ pub const WINDOW_CYCLES: u64 = 30_000;
 pub const SENSING_SHARE: f64 = 0.5;
 
 /// Collisions per robot per 1,000 cycles at and above which robots are bouncing. Measured
-/// baselines (docs/RESULTS.md): always-Move 22, the hand-written wall follower 0.2; the
-/// median of the old model's runs 12–14.
+/// baselines (docs/RESULTS.md section 2, medians of 10 hand-written swarms): always-Move 20.9,
+/// the Fig. 5a avoider at full speed 0.79, the wall follower 0.01; the median of the old
+/// model's runs was 12–14.
 pub const COLLISION_RATE: f64 = 5.0;
 
 /// Gate passings per 100 cycles above which a behaviour passes the gate: the paper's threshold

@@ -54,7 +54,7 @@ def paper_table():
     old = rows(OLD / "paper-aggregate.csv")
     new = rows(HERE / "paper-aggregate.csv")
     paper = {"flexible": (0.79, 12.86), "fixed": (0.77, 13.16), "mold": (None, None)}
-    print("| block | paper: gate passings / fitness | old model (6,500 runs… see text) | corrected model |")
+    print("| block | paper: gate passings / fitness | old model | corrected model |")
     print("|---|---|---|---|")
     for b in ["flexible", "fixed", "mold"]:
         o = block_figures([r for r in old if r["block"] == b], False)
