@@ -121,7 +121,8 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn of(s: &dyn SwarmView, behaviour: Diagnostics, execution: Execution) -> Summary {
+    /// The summary of the swarm now; `behaviour` has followed the run's time-series rows.
+    pub fn of(s: &dyn SwarmView, behaviour: &Tracker, execution: Execution) -> Summary {
         let c = s.config();
         let t = s.totals();
         let cycles = s.cycle().max(1);
@@ -130,6 +131,7 @@ impl Summary {
         let best = s.status(best_id);
         // The swarm's state now: the same aggregation as a time-series row.
         let now = Row::of(s, &Marks::default());
+        let behaviour = behaviour.finish(now.sensing_share, best.senses);
         let gate = per100 > crate::behaviour::GATE_RATE;
         Summary {
             robots: c.robots,
@@ -242,13 +244,8 @@ impl Recorder {
         if let Some(t) = &mut self.trace {
             t.flush().context("writing trace.csv")?;
         }
-        let last = Row::of(s, &Marks::default());
-        let best_id = crate::swarm::best(s);
-        let diagnostics = self
-            .behaviour
-            .finish(last.sensing_share, s.status(best_id).senses);
-        let summary = Summary::of(s, diagnostics, execution);
-        let best = s.genome(best_id);
+        let summary = Summary::of(s, &self.behaviour, execution);
+        let best = s.genome(summary.end.best_robot as usize);
         std::fs::write(self.dir.join("best.marb"), &best.behaviour)?;
         std::fs::write(self.dir.join("best.mapt"), &best.translator)?;
         let marb: robot_node::Marb = robot_node::text::parse(&best.behaviour)
@@ -280,8 +277,8 @@ impl Observer for Recorder {
     fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if t.is_multiple_of(self.interval) {
-            let row = Row::of(s, &self.prev);
             let now = Marks::of(s);
+            let row = Row::between(s, &self.prev, &now);
             self.behaviour.row(row.sample(&self.prev, &now));
             self.prev = now;
             if let Err(e) = self.series.serialize(&row)

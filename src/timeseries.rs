@@ -57,13 +57,17 @@ impl Marks {
 impl Row {
     /// The state of the swarm now, with counts since `prev` (the previous row's marks).
     pub fn of(s: &dyn SwarmView, prev: &Marks) -> Row {
+        Row::between(s, prev, &Marks::of(s))
+    }
+
+    /// [`Row::of`] with the swarm's marks now already taken.
+    pub fn between(s: &dyn SwarmView, prev: &Marks, now: &Marks) -> Row {
         let st: Vec<robot_node::Status> = (0..s.config().robots).map(|i| s.status(i)).collect();
         let n = st.len() as f64;
         let mean = |f: &dyn Fn(&robot_node::Status) -> usize| {
             st.iter().map(|x| f(x) as f64).sum::<f64>() / n
         };
         let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| st.iter().map(|x| f(&x.stats)).sum();
-        let now = Marks::of(s);
         let cycles = now.cycle.saturating_sub(prev.cycle).max(1) as f64;
         Row {
             cycle: now.cycle,
