@@ -1,7 +1,7 @@
 //! Progress of a run: a bar on a terminal (cycles, cycles/s, ETA), plain periodic lines
 //! otherwise, nothing with `--quiet`. An [`Observer`], so the loop stays free of I/O.
 
-use crate::swarm::{Observer, SwarmView};
+use crate::swarm::{Execution, Observer, SwarmView};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -38,15 +38,15 @@ impl Progress {
             every: Duration::from_secs(10),
         }
     }
+}
 
-    pub fn finish(&self) {
+impl Observer for Progress {
+    fn end(&mut self, _s: &dyn SwarmView, _e: &Execution) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
     }
-}
 
-impl Observer for Progress {
     fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if !t.is_multiple_of(1000) && t != self.total {

@@ -16,7 +16,7 @@
 
 use crate::behaviour::{Diagnostics, Tracker};
 use crate::config::RunConfig;
-use crate::swarm::{Observer, SwarmView};
+use crate::swarm::{Execution, Observer, SwarmView};
 use crate::timeseries::{Marks, Row};
 use crate::trajectory::{trajectory_header, trajectory_row};
 use anyhow::{Context, Result};
@@ -28,52 +28,6 @@ use std::path::{Path, PathBuf};
 
 /// The robots whose poses the recorder keeps for the trajectory picture: ids below this.
 pub const TRACKED_ROBOTS: usize = 100;
-
-/// What describes the execution rather than the run: excluded when comparing two summaries.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Execution {
-    /// `embedded` or `distributed`.
-    pub runner: String,
-    pub wall_time_s: f64,
-    pub cycles_per_s: f64,
-    pub host: String,
-    pub version: String,
-    /// Distributed runs: robot processes that had stopped answering by the end.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub missing_robots: Vec<u32>,
-    /// Distributed runs: malformed messages the arena counted and dropped.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub dropped_messages: u64,
-    /// Distributed runs: perceptions the arena sent again because no answer had come in time
-    /// (a lost datagram, or a robot still waiting for its neighbours' offers).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub resent_perceptions: u64,
-    /// Distributed runs: seconds until every robot was ready (discovery).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub startup_s: Option<f64>,
-}
-
-fn is_zero(v: &u64) -> bool {
-    *v == 0
-}
-
-impl Execution {
-    pub fn new(runner: &str, wall_time_s: f64, cycles: u64) -> Execution {
-        Execution {
-            runner: runner.to_string(),
-            wall_time_s,
-            cycles_per_s: cycles as f64 / wall_time_s.max(1e-9),
-            host: std::fs::read_to_string("/proc/sys/kernel/hostname")
-                .map(|s| s.trim().to_string())
-                .unwrap_or_else(|_| "unknown".into()),
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            missing_robots: Vec::new(),
-            dropped_messages: 0,
-            resent_perceptions: 0,
-            startup_s: None,
-        }
-    }
-}
 
 /// The state of the swarm at the end of the run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -199,6 +153,8 @@ pub struct Recorder {
     tracks: Vec<Vec<(u64, Pose)>>,
     trace: Option<BufWriter<File>>,
     error: Option<anyhow::Error>,
+    /// What [`Observer::end`] wrote: the summary, or why it could not.
+    outcome: Option<Result<Summary>>,
 }
 
 impl Recorder {
@@ -232,11 +188,19 @@ impl Recorder {
             tracks: vec![Vec::new(); tracked],
             trace,
             error: None,
+            outcome: None,
         })
     }
 
+    /// The run's summary once [`Observer::end`] has written the folder, or the first error of
+    /// the run.
+    pub fn into_summary(self) -> Result<Summary> {
+        self.outcome
+            .unwrap_or_else(|| Err(anyhow::anyhow!("the run ended before the recorder's end")))
+    }
+
     /// Writes everything that is written at the end; returns the summary.
-    pub fn finish(mut self, s: &dyn SwarmView, execution: Execution) -> Result<Summary> {
+    fn write_end(&mut self, s: &dyn SwarmView, execution: Execution) -> Result<Summary> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -274,6 +238,11 @@ impl Recorder {
 }
 
 impl Observer for Recorder {
+    fn end(&mut self, s: &dyn SwarmView, execution: &Execution) {
+        let outcome = self.write_end(s, execution.clone());
+        self.outcome = Some(outcome);
+    }
+
     fn cycle(&mut self, s: &dyn SwarmView) {
         let t = s.cycle();
         if t.is_multiple_of(self.interval) {

@@ -2,12 +2,10 @@
 
 use crate::config::{Layers, RunConfig};
 use crate::progress::Progress;
-use crate::record::{Execution, Recorder, Summary};
+use crate::record::{Recorder, Summary};
 use crate::runner::Swarm;
-use crate::swarm::SwarmView;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// A fresh folder under `runs/`: `runs/<mode>-seed<seed>`, numbered when it exists already.
 pub fn default_out(cfg: &RunConfig) -> PathBuf {
@@ -26,12 +24,8 @@ pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool) -> Result<Summary> {
     let mut recorder = Recorder::create(out, cfg)?;
     let mut swarm = Swarm::new(cfg)?;
     let mut progress = Progress::new(cfg.cycles, quiet);
-    let start = Instant::now();
-    let mut observers = (&mut recorder, &mut progress);
-    swarm.run(&mut observers);
-    progress.finish();
-    let exec = Execution::new("embedded", start.elapsed().as_secs_f64(), swarm.cycle());
-    recorder.finish(&swarm, exec)
+    swarm.run(&mut (&mut recorder, &mut progress));
+    recorder.into_summary()
 }
 
 pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {

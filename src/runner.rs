@@ -19,7 +19,8 @@
 
 use crate::config::RunConfig;
 use crate::swarm::{
-    GenomeText, Observer, SwarmView, Totals, action_of, checksum, new_brain, perception_of,
+    Execution, GenomeText, Observer, SwarmView, Totals, action_of, checksum, new_brain,
+    perception_of,
 };
 use arena_sim::{Action, World};
 use robot_node::{Brain, GenomeOffer, Status};
@@ -105,12 +106,17 @@ impl Swarm {
         self.cycle = t;
     }
 
-    /// Runs the remaining cycles, calling the observer after each.
+    /// Runs the remaining cycles: the observer's `begin`, its `cycle` after each, and its `end`
+    /// with the execution's wall time.
     pub fn run(&mut self, observer: &mut impl Observer) {
+        let start = std::time::Instant::now();
+        observer.begin(self);
         while self.cycle < self.cfg.cycles {
             self.step();
             observer.cycle(self);
         }
+        let execution = Execution::new("embedded", start.elapsed().as_secs_f64(), self.cycle);
+        observer.end(self, &execution);
     }
 
     /// See [`checksum`].

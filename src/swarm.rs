@@ -8,6 +8,7 @@
 use crate::config::RunConfig;
 use arena_sim::{Action, Command, World};
 use robot_node::{BehaviourCmd, BehaviourOp, Brain, Perception, Status};
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// What observers (the recorder, progress) read of a swarm, whichever runner holds it: the
@@ -49,24 +50,91 @@ impl GenomeText {
     }
 }
 
-/// Side effects of a run hang off this trait; `()` observes nothing.
+/// Side effects of a run hang off this trait; `()` observes nothing. A runner calls
+/// `begin` once before the first cycle, `cycle` after every cycle, and `end` once after the
+/// last, so no caller finishes an observer by hand.
 pub trait Observer {
-    /// Called after every cycle, with the swarm in its state at the end of that cycle.
+    /// Before the first cycle, with the swarm in its start state.
+    fn begin(&mut self, _swarm: &dyn SwarmView) {}
+    /// After every cycle, with the swarm in its state at the end of that cycle.
     fn cycle(&mut self, _swarm: &dyn SwarmView) {}
+    /// After the last cycle, with what describes the execution (wall time, the runner's
+    /// counters).
+    fn end(&mut self, _swarm: &dyn SwarmView, _execution: &Execution) {}
 }
 
 impl Observer for () {}
 
 impl<T: Observer + ?Sized> Observer for &mut T {
+    fn begin(&mut self, s: &dyn SwarmView) {
+        (**self).begin(s);
+    }
     fn cycle(&mut self, s: &dyn SwarmView) {
         (**self).cycle(s);
+    }
+    fn end(&mut self, s: &dyn SwarmView, e: &Execution) {
+        (**self).end(s, e);
     }
 }
 
 impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn begin(&mut self, s: &dyn SwarmView) {
+        self.0.begin(s);
+        self.1.begin(s);
+    }
     fn cycle(&mut self, s: &dyn SwarmView) {
         self.0.cycle(s);
         self.1.cycle(s);
+    }
+    fn end(&mut self, s: &dyn SwarmView, e: &Execution) {
+        self.0.end(s, e);
+        self.1.end(s, e);
+    }
+}
+
+/// What describes the execution rather than the run: excluded when comparing two summaries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Execution {
+    /// `embedded` or `distributed`.
+    pub runner: String,
+    pub wall_time_s: f64,
+    pub cycles_per_s: f64,
+    pub host: String,
+    pub version: String,
+    /// Distributed runs: robot processes that had stopped answering by the end.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_robots: Vec<u32>,
+    /// Distributed runs: malformed messages the arena counted and dropped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dropped_messages: u64,
+    /// Distributed runs: perceptions the arena sent again because no answer had come in time
+    /// (a lost datagram, or a robot still waiting for its neighbours' offers).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub resent_perceptions: u64,
+    /// Distributed runs: seconds until every robot was ready (discovery).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub startup_s: Option<f64>,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
+}
+
+impl Execution {
+    pub fn new(runner: &str, wall_time_s: f64, cycles: u64) -> Execution {
+        Execution {
+            runner: runner.to_string(),
+            wall_time_s,
+            cycles_per_s: cycles as f64 / wall_time_s.max(1e-9),
+            host: std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|s| s.trim().to_string())
+                .unwrap_or_else(|_| "unknown".into()),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            missing_robots: Vec::new(),
+            dropped_messages: 0,
+            resent_perceptions: 0,
+            startup_s: None,
+        }
     }
 }
 

@@ -24,9 +24,9 @@
 
 use crate::config::{ClockMode, RunConfig};
 use crate::progress::Progress;
-use crate::record::{Execution, Recorder, Summary};
+use crate::record::{Recorder, Summary};
 use crate::ros::{self, convert, topic};
-use crate::swarm::{GenomeText, Observer, SwarmView, Totals};
+use crate::swarm::{Execution, GenomeText, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
 use arena_sim::{Action, World};
 use evoswarm_msgs::{self as msg, standard as std_msg};
@@ -209,6 +209,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     // Realtime: the cycles of silence after which a robot is missing.
     let patience = (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64;
     let run_start = Instant::now();
+    (&mut recorder, &mut progress).begin(&view);
     let mut next_tick = tokio::time::Instant::now() + period;
     let mut actions = vec![Action::STOP; n];
     for t in 1..=cfg.cycles {
@@ -312,10 +313,8 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
                 log::warn!("publishing markers: {e:?}");
             }
         }
-        let mut observers = (&mut recorder, &mut progress);
-        observers.cycle(&view);
+        (&mut recorder, &mut progress).cycle(&view);
     }
-    progress.finish();
     if d.clock == ClockMode::Realtime {
         // The last statuses may still be on their way.
         let deadline = tokio::time::Instant::now() + timeout;
@@ -341,7 +340,8 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     exec.dropped_messages = st.dropped;
     exec.resent_perceptions = st.resent;
     exec.startup_s = Some(startup_s);
-    let summary = recorder.finish(&view, exec)?;
+    (&mut recorder, &mut progress).end(&view, &exec);
+    let summary = recorder.into_summary()?;
     let missing = &summary.execution.missing_robots;
     if !missing.is_empty() && !opts.quiet {
         eprintln!("arena: robots missing at the end: {missing:?}");
