@@ -25,6 +25,7 @@
 use crate::config::{ClockMode, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
+use crate::ros::roster::{Incoming, Roster};
 use crate::ros::{self, convert, topic};
 use crate::swarm::{Execution, GenomeText, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
@@ -57,7 +58,8 @@ struct View {
     world: World,
     totals: Totals,
     cycle: u64,
-    last: Vec<Option<msg::RobotStatus>>,
+    /// Every robot's newest operation and status, and whether it is waited for.
+    roster: Roster,
     /// The genome of a robot that never reported: the start genome.
     start: GenomeText,
     start_status: Status,
@@ -77,16 +79,21 @@ impl SwarmView for View {
         &self.world
     }
     fn status(&self, i: usize) -> Status {
-        self.last[i]
+        self.roster.slots[i]
+            .status
             .as_ref()
             .and_then(convert::status)
             .unwrap_or(self.start_status)
     }
     fn fitness_sum(&self, i: usize) -> f64 {
-        self.last[i].as_ref().map_or(0.0, |s| s.fitness_sum)
+        self.roster.slots[i]
+            .status
+            .as_ref()
+            .map_or(0.0, |s| s.fitness_sum)
     }
     fn genome(&self, i: usize) -> GenomeText {
-        self.last[i]
+        self.roster.slots[i]
+            .status
             .as_ref()
             .map_or_else(|| self.start.clone(), convert::genome)
     }
@@ -97,13 +104,6 @@ struct Link {
     perception: ros2_client::Publisher<msg::Perception>,
     operation: ros2_client::Subscription<msg::Operation>,
     status: ros2_client::Subscription<msg::RobotStatus>,
-}
-
-/// What came in from the robots.
-enum Incoming {
-    Op(usize, msg::Operation),
-    Status(usize, msg::RobotStatus),
-    Malformed(usize, String),
 }
 
 /// Runs the arena for the whole run, writes the results folder and returns its summary (the
@@ -160,42 +160,34 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         cfg: cfg.clone(),
         totals: Totals::default(),
         cycle: 0,
-        last: vec![None; n],
+        roster: Roster::new(n),
         start: GenomeText::of(&start_brain),
         start_status: start_brain.status(),
     };
     let mut recorder = Recorder::create(&opts.out, &cfg)?;
     let mut progress = Progress::new(cfg.cycles, opts.quiet);
-    let mut st = State {
-        ops: vec![None; n],
-        missing: vec![false; n],
-        ready: vec![false; n],
-        heard: vec![0; n],
-        dropped: 0,
-        resent: 0,
-    };
 
     // Start: every robot reports status 0 when its genome topic has matched all the others.
     let t0 = Instant::now();
     let start_deadline = tokio::time::Instant::now() + Duration::from_secs_f64(d.start_timeout_s);
-    while !st.ready.iter().all(|r| *r) {
+    while !view.roster.all_ready() {
         match tokio::time::timeout_at(start_deadline, incoming.next()).await {
-            Ok(Some(m)) => st.take(m, &mut view, 0),
+            Ok(Some(m)) => view.roster.take(m, 0),
             Ok(None) => break,
             Err(_) => break,
         }
     }
     for i in 0..n {
-        if !st.ready[i] {
+        if !view.roster.slots[i].ready {
             let why = format!("not ready within {} s", d.start_timeout_s);
-            st.mark_missing(i, &why, opts.quiet);
+            view.roster.mark_missing(i, &why, opts.quiet);
         }
     }
     let startup_s = t0.elapsed().as_secs_f64();
     if !opts.quiet {
         eprintln!(
             "arena: {} of {n} robots ready after {startup_s:.2} s; {} clock",
-            st.ready.iter().filter(|r| **r).count(),
+            view.roster.slots.iter().filter(|s| s.ready).count(),
             match d.clock {
                 ClockMode::Lockstep => "lockstep",
                 ClockMode::Realtime => "realtime",
@@ -227,7 +219,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
                         view.world
                             .neighbours(i, cfg.arena.neighbours)
                             .into_iter()
-                            .filter(|&j| !st.missing[j as usize])
+                            .filter(|&j| !view.roster.slots[j as usize].missing)
                             .collect()
                     } else {
                         Vec::new()
@@ -243,25 +235,29 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
             ClockMode::Lockstep => {
                 let deadline = tokio::time::Instant::now() + timeout;
                 let mut retry = tokio::time::Instant::now() + RETRY;
-                while !st.complete(t, status_due, &view) {
+                while !view.roster.complete(t, status_due) {
                     let wake = retry.min(deadline);
                     match tokio::time::timeout_at(wake, incoming.next()).await {
-                        Ok(Some(m)) => st.take(m, &mut view, t),
+                        Ok(Some(m)) => view.roster.take(m, t),
                         Ok(None) => break,
                         Err(_) if tokio::time::Instant::now() >= deadline => {
                             for i in 0..n {
-                                if !st.missing[i] && !st.answered(i, t, status_due, &view) {
+                                if !view.roster.slots[i].missing
+                                    && !view.roster.answered(i, t, status_due)
+                                {
                                     let why =
                                         format!("no answer for cycle {t} within {} s", d.timeout_s);
-                                    st.mark_missing(i, &why, opts.quiet);
+                                    view.roster.mark_missing(i, &why, opts.quiet);
                                 }
                             }
                         }
                         Err(_) => {
                             for i in 0..n {
-                                if !st.missing[i] && !st.answered(i, t, status_due, &view) {
+                                if !view.roster.slots[i].missing
+                                    && !view.roster.answered(i, t, status_due)
+                                {
                                     let _ = links[i].perception.publish(perceptions[i].clone());
-                                    st.resent += 1;
+                                    view.roster.resent += 1;
                                 }
                             }
                             retry = tokio::time::Instant::now() + RETRY;
@@ -270,10 +266,10 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
                 }
                 // Take what else has arrived (a missing robot may be back).
                 while let Some(Some(m)) = incoming.next().now_or_never() {
-                    st.take(m, &mut view, t);
+                    view.roster.take(m, t);
                 }
-                for (a, op) in actions.iter_mut().zip(&st.ops) {
-                    *a = match op {
+                for (a, slot) in actions.iter_mut().zip(&view.roster.slots) {
+                    *a = match &slot.op {
                         Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
                         _ => Action::STOP,
                     };
@@ -281,19 +277,20 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
             }
             ClockMode::Realtime => {
                 while let Ok(Some(m)) = tokio::time::timeout_at(next_tick, incoming.next()).await {
-                    st.take(m, &mut view, t);
+                    view.roster.take(m, t);
                 }
                 next_tick += period;
                 // Silent for timeout_s: missing (reported; nobody waits for it anyway).
                 for i in 0..n {
-                    if !st.missing[i] && t.saturating_sub(st.heard[i]) > patience {
+                    let slot = &view.roster.slots[i];
+                    if !slot.missing && t.saturating_sub(slot.heard) > patience {
                         let why = format!("no operation for {} s", d.timeout_s);
-                        st.mark_missing(i, &why, opts.quiet);
+                        view.roster.mark_missing(i, &why, opts.quiet);
                     }
                 }
-                for (a, op) in actions.iter_mut().zip(&mut st.ops) {
+                for (a, slot) in actions.iter_mut().zip(&mut view.roster.slots) {
                     // The newest operation that has not been applied yet.
-                    *a = match op.take() {
+                    *a = match slot.op.take() {
                         Some(op) => convert::action(&op).unwrap_or(Action::STOP),
                         None => Action::STOP,
                     };
@@ -318,11 +315,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     if d.clock == ClockMode::Realtime {
         // The last statuses may still be on their way.
         let deadline = tokio::time::Instant::now() + timeout;
-        while (0..n)
-            .any(|i| !st.missing[i] && view.last[i].as_ref().is_none_or(|s| s.cycle < cfg.cycles))
-        {
+        while (0..n).any(|i| {
+            let slot = &view.roster.slots[i];
+            !slot.missing && slot.status.as_ref().is_none_or(|s| s.cycle < cfg.cycles)
+        }) {
             match tokio::time::timeout_at(deadline, incoming.next()).await {
-                Ok(Some(m)) => st.take(m, &mut view, cfg.cycles),
+                Ok(Some(m)) => view.roster.take(m, cfg.cycles),
                 _ => break,
             }
         }
@@ -336,9 +334,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     let mut exec = Execution::new("distributed", wall, view.cycle);
-    exec.missing_robots = (0..n as u32).filter(|&i| st.missing[i as usize]).collect();
-    exec.dropped_messages = st.dropped;
-    exec.resent_perceptions = st.resent;
+    exec.missing_robots = view.roster.missing();
+    exec.dropped_messages = view.roster.dropped;
+    exec.resent_perceptions = view.roster.resent;
     exec.startup_s = Some(startup_s);
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
@@ -347,75 +345,6 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         eprintln!("arena: robots missing at the end: {missing:?}");
     }
     Ok(summary)
-}
-
-/// The arena's bookkeeping of what each robot has answered.
-struct State {
-    /// The newest operation of each robot.
-    ops: Vec<Option<msg::Operation>>,
-    missing: Vec<bool>,
-    ready: Vec<bool>,
-    /// The cycle during which each robot's newest operation arrived.
-    heard: Vec<u64>,
-    dropped: u64,
-    /// Perceptions sent again because no answer had come within `RETRY`.
-    resent: u64,
-}
-
-impl State {
-    /// Robot `i` stops being waited for; said on the log and (unless quiet) the terminal.
-    fn mark_missing(&mut self, i: usize, why: &str, quiet: bool) {
-        self.missing[i] = true;
-        log::warn!("robot {i} missing: {why}");
-        if !quiet {
-            eprintln!("arena: robot {i} missing: {why}; it keeps still");
-        }
-    }
-
-    fn take(&mut self, m: Incoming, view: &mut View, t: u64) {
-        match m {
-            Incoming::Op(i, op) => {
-                if op.robot as usize != i || op.cycle > t || convert::action(&op).is_none() {
-                    self.dropped += 1;
-                    log::warn!("dropped a malformed operation on robot {i}'s topic: {op:?}");
-                    return;
-                }
-                // Lockstep: an answer to this cycle; realtime: one at most a cycle late.
-                if self.missing[i] && op.cycle + 1 >= t {
-                    self.missing[i] = false;
-                    log::warn!("robot {i} is back at cycle {t}");
-                }
-                self.heard[i] = t;
-                self.ops[i] = Some(op);
-            }
-            Incoming::Status(i, s) => {
-                if s.robot as usize != i || convert::status(&s).is_none() {
-                    self.dropped += 1;
-                    log::warn!("dropped a malformed status on robot {i}'s topic");
-                    return;
-                }
-                if s.cycle == 0 {
-                    self.ready[i] = true;
-                }
-                if view.last[i].as_ref().is_none_or(|l| l.cycle <= s.cycle) {
-                    view.last[i] = Some(s);
-                }
-            }
-            Incoming::Malformed(i, e) => {
-                self.dropped += 1;
-                log::warn!("dropped an undecodable message from robot {i}: {e}");
-            }
-        }
-    }
-
-    fn answered(&self, i: usize, t: u64, status_due: bool, view: &View) -> bool {
-        self.ops[i].as_ref().is_some_and(|o| o.cycle == t)
-            && (!status_due || view.last[i].as_ref().is_some_and(|s| s.cycle == t))
-    }
-
-    fn complete(&self, t: u64, status_due: bool, view: &View) -> bool {
-        (0..self.ops.len()).all(|i| self.missing[i] || self.answered(i, t, status_due, view))
-    }
 }
 
 /// The robots' poses in m, frame `arena` (origin at the field's corner, x along the long side).
@@ -558,124 +487,4 @@ pub fn check(cfg: &RunConfig) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn setup(n: usize) -> (State, View) {
-        let cfg = RunConfig {
-            robots: n,
-            ..RunConfig::default()
-        };
-        let b = Brain::new(0, cfg.seed, Arc::new(cfg.brain.clone()));
-        let view = View {
-            world: World::random(&cfg.arena, n, cfg.seed).unwrap(),
-            cfg,
-            totals: Totals::default(),
-            cycle: 0,
-            last: vec![None; n],
-            start: GenomeText::of(&b),
-            start_status: b.status(),
-        };
-        let st = State {
-            ops: vec![None; n],
-            missing: vec![false; n],
-            ready: vec![false; n],
-            heard: vec![0; n],
-            dropped: 0,
-            resent: 0,
-        };
-        (st, view)
-    }
-
-    fn op(robot: u32, cycle: u64, command: u8) -> Incoming {
-        Incoming::Op(
-            robot as usize,
-            msg::Operation {
-                robot,
-                cycle,
-                command,
-                parameter: 4,
-                additional: 0,
-            },
-        )
-    }
-
-    fn status(robot: u32, cycle: u64) -> Incoming {
-        Incoming::Status(
-            robot as usize,
-            msg::RobotStatus {
-                robot,
-                cycle,
-                state: -1,
-                ..Default::default()
-            },
-        )
-    }
-
-    #[test]
-    fn a_cycle_is_complete_when_every_robot_that_is_not_missing_answered() {
-        let (mut st, mut view) = setup(3);
-        st.take(op(0, 5, msg::Operation::MOVE), &mut view, 5);
-        st.take(op(1, 5, msg::Operation::STOP), &mut view, 5);
-        assert!(!st.complete(5, false, &view));
-        st.missing[2] = true;
-        assert!(st.complete(5, false, &view));
-        // With a status due, the operation alone is not enough.
-        assert!(!st.complete(5, true, &view));
-        st.take(status(0, 5), &mut view, 5);
-        st.take(status(1, 5), &mut view, 5);
-        assert!(st.complete(5, true, &view));
-        // An answer to this cycle brings a missing robot back.
-        st.take(op(2, 5, msg::Operation::MOVE), &mut view, 5);
-        assert!(!st.missing[2]);
-    }
-
-    #[test]
-    fn malformed_operations_and_statuses_are_counted_and_dropped() {
-        let (mut st, mut view) = setup(2);
-        st.take(op(0, 3, 77), &mut view, 3); // unknown command
-        st.take(op(0, 9, msg::Operation::MOVE), &mut view, 3); // a cycle not yet sent
-        st.take(
-            Incoming::Op(
-                1,
-                msg::Operation {
-                    robot: 0,
-                    cycle: 3,
-                    command: 0,
-                    parameter: 0,
-                    additional: 0,
-                },
-            ),
-            &mut view,
-            3,
-        ); // robot 0 on robot 1's topic
-        let mut bad = msg::RobotStatus {
-            robot: 1,
-            cycle: 3,
-            state: 300,
-            ..Default::default()
-        };
-        st.take(Incoming::Status(1, bad.clone()), &mut view, 3); // state out of range
-        bad.state = 2;
-        bad.robot = 0;
-        st.take(Incoming::Status(1, bad), &mut view, 3); // wrong topic
-        st.take(Incoming::Malformed(0, "bytes".into()), &mut view, 3);
-        assert_eq!(st.dropped, 6);
-        assert!(st.ops.iter().all(Option::is_none));
-        assert!(view.last.iter().all(Option::is_none));
-    }
-
-    #[test]
-    fn an_older_status_never_replaces_a_newer_one() {
-        let (mut st, mut view) = setup(1);
-        st.take(status(0, 200), &mut view, 200);
-        st.take(status(0, 100), &mut view, 200);
-        assert_eq!(view.last[0].as_ref().unwrap().cycle, 200);
-        st.take(status(0, 0), &mut view, 200);
-        assert!(st.ready[0], "status 0 means ready");
-        assert_eq!(view.last[0].as_ref().unwrap().cycle, 200);
-    }
 }

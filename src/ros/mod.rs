@@ -30,6 +30,7 @@ pub mod cli;
 pub mod convert;
 pub mod launch;
 pub mod robot;
+pub mod roster;
 
 use crate::config::Discovery;
 use anyhow::{Result, anyhow};

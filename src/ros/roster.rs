@@ -1,0 +1,212 @@
+//! The arena's roster: one slot per robot with what it last said (its newest operation and
+//! status) and whether the arena still waits for it. Only the arena node writes it; the
+//! recorder reads the statuses through the arena's view.
+
+use crate::ros::{convert, msg};
+
+/// What came in from the robots.
+pub enum Incoming {
+    Op(usize, msg::Operation),
+    Status(usize, msg::RobotStatus),
+    Malformed(usize, String),
+}
+
+/// One robot, as the arena knows it.
+#[derive(Clone, Debug, Default)]
+pub struct Slot {
+    /// The newest operation.
+    pub op: Option<msg::Operation>,
+    /// The newest status (an older one never replaces it).
+    pub status: Option<msg::RobotStatus>,
+    /// Not waited for (silent too long); it keeps still until it answers again.
+    pub missing: bool,
+    /// Reported status 0 (its genome topic matched every other robot's).
+    pub ready: bool,
+    /// The cycle during which its newest operation arrived.
+    pub heard: u64,
+}
+
+/// Every robot's slot, and the counters of the arena's side of the protocol.
+#[derive(Clone, Debug)]
+pub struct Roster {
+    pub slots: Vec<Slot>,
+    /// Malformed messages counted and dropped.
+    pub dropped: u64,
+    /// Perceptions sent again because no answer had come in time.
+    pub resent: u64,
+}
+
+impl Roster {
+    pub fn new(n: usize) -> Roster {
+        Roster {
+            slots: vec![Slot::default(); n],
+            dropped: 0,
+            resent: 0,
+        }
+    }
+
+    /// Robot `i` stops being waited for; said on the log and (unless quiet) the terminal.
+    pub fn mark_missing(&mut self, i: usize, why: &str, quiet: bool) {
+        self.slots[i].missing = true;
+        log::warn!("robot {i} missing: {why}");
+        if !quiet {
+            eprintln!("arena: robot {i} missing: {why}; it keeps still");
+        }
+    }
+
+    /// Takes one message that arrived during cycle `t`; a malformed one is counted and dropped.
+    pub fn take(&mut self, m: Incoming, t: u64) {
+        match m {
+            Incoming::Op(i, op) => {
+                if op.robot as usize != i || op.cycle > t || convert::action(&op).is_none() {
+                    self.dropped += 1;
+                    log::warn!("dropped a malformed operation on robot {i}'s topic: {op:?}");
+                    return;
+                }
+                let slot = &mut self.slots[i];
+                // Lockstep: an answer to this cycle; realtime: one at most a cycle late.
+                if slot.missing && op.cycle + 1 >= t {
+                    slot.missing = false;
+                    log::warn!("robot {i} is back at cycle {t}");
+                }
+                slot.heard = t;
+                slot.op = Some(op);
+            }
+            Incoming::Status(i, s) => {
+                if s.robot as usize != i || convert::status(&s).is_none() {
+                    self.dropped += 1;
+                    log::warn!("dropped a malformed status on robot {i}'s topic");
+                    return;
+                }
+                let slot = &mut self.slots[i];
+                if s.cycle == 0 {
+                    slot.ready = true;
+                }
+                if slot.status.as_ref().is_none_or(|l| l.cycle <= s.cycle) {
+                    slot.status = Some(s);
+                }
+            }
+            Incoming::Malformed(i, e) => {
+                self.dropped += 1;
+                log::warn!("dropped an undecodable message from robot {i}: {e}");
+            }
+        }
+    }
+
+    /// Robot `i` answered cycle `t`: its operation, and its status when one is due.
+    pub fn answered(&self, i: usize, t: u64, status_due: bool) -> bool {
+        let s = &self.slots[i];
+        s.op.as_ref().is_some_and(|o| o.cycle == t)
+            && (!status_due || s.status.as_ref().is_some_and(|s| s.cycle == t))
+    }
+
+    /// Every robot that is not missing answered cycle `t`.
+    pub fn complete(&self, t: u64, status_due: bool) -> bool {
+        (0..self.slots.len()).all(|i| self.slots[i].missing || self.answered(i, t, status_due))
+    }
+
+    pub fn all_ready(&self) -> bool {
+        self.slots.iter().all(|s| s.ready)
+    }
+
+    /// The ids of the robots missing now.
+    pub fn missing(&self) -> Vec<u32> {
+        (0..self.slots.len() as u32)
+            .filter(|&i| self.slots[i as usize].missing)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn op(robot: u32, cycle: u64, command: u8) -> Incoming {
+        Incoming::Op(
+            robot as usize,
+            msg::Operation {
+                robot,
+                cycle,
+                command,
+                parameter: 4,
+                additional: 0,
+            },
+        )
+    }
+
+    fn status(robot: u32, cycle: u64) -> Incoming {
+        Incoming::Status(
+            robot as usize,
+            msg::RobotStatus {
+                robot,
+                cycle,
+                state: -1,
+                ..Default::default()
+            },
+        )
+    }
+
+    #[test]
+    fn a_cycle_is_complete_when_every_robot_that_is_not_missing_answered() {
+        let mut r = Roster::new(3);
+        r.take(op(0, 5, msg::Operation::MOVE), 5);
+        r.take(op(1, 5, msg::Operation::STOP), 5);
+        assert!(!r.complete(5, false));
+        r.slots[2].missing = true;
+        assert!(r.complete(5, false));
+        // With a status due, the operation alone is not enough.
+        assert!(!r.complete(5, true));
+        r.take(status(0, 5), 5);
+        r.take(status(1, 5), 5);
+        assert!(r.complete(5, true));
+        // An answer to this cycle brings a missing robot back.
+        r.take(op(2, 5, msg::Operation::MOVE), 5);
+        assert!(!r.slots[2].missing);
+        assert!(r.missing().is_empty());
+    }
+
+    #[test]
+    fn malformed_operations_and_statuses_are_counted_and_dropped() {
+        let mut r = Roster::new(2);
+        r.take(op(0, 3, 77), 3); // unknown command
+        r.take(op(0, 9, msg::Operation::MOVE), 3); // a cycle not yet sent
+        r.take(
+            Incoming::Op(
+                1,
+                msg::Operation {
+                    robot: 0,
+                    cycle: 3,
+                    command: 0,
+                    parameter: 0,
+                    additional: 0,
+                },
+            ),
+            3,
+        ); // robot 0 on robot 1's topic
+        let mut bad = msg::RobotStatus {
+            robot: 1,
+            cycle: 3,
+            state: 300,
+            ..Default::default()
+        };
+        r.take(Incoming::Status(1, bad.clone()), 3); // state out of range
+        bad.state = 2;
+        bad.robot = 0;
+        r.take(Incoming::Status(1, bad), 3); // wrong topic
+        r.take(Incoming::Malformed(0, "bytes".into()), 3);
+        assert_eq!(r.dropped, 6);
+        assert!(r.slots.iter().all(|s| s.op.is_none() && s.status.is_none()));
+    }
+
+    #[test]
+    fn an_older_status_never_replaces_a_newer_one() {
+        let mut r = Roster::new(1);
+        r.take(status(0, 200), 200);
+        r.take(status(0, 100), 200);
+        assert_eq!(r.slots[0].status.as_ref().unwrap().cycle, 200);
+        r.take(status(0, 0), 200);
+        assert!(r.slots[0].ready, "status 0 means ready");
+        assert!(r.all_ready());
+        assert_eq!(r.slots[0].status.as_ref().unwrap().cycle, 200);
+    }
+}
