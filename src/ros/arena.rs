@@ -21,8 +21,14 @@
 //! Start: the arena waits (start_timeout_s) until every robot has reported status 0 (its genome
 //! topic matched with all others). End: after the last cycle's statuses, perception 0 tells the
 //! robots to exit.
+//!
+//! The parts, each readable alone: `Topics` (every endpoint, the inbox of what robots send, the
+//! tool topics), `wait_ready` (the start handshake), `perceptions` (what each robot is told),
+//! `Clock` (lockstep and realtime as two strategies behind `gather` and `settle`), and the
+//! roster of per-robot slots ([`crate::ros::roster`]) that the view owns and the recorder
+//! reads. `run` puts them together in the order above.
 
-use crate::config::{ClockMode, RunConfig};
+use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
@@ -106,53 +112,277 @@ struct Link {
     status: ros2_client::Subscription<msg::RobotStatus>,
 }
 
+/// Every topic of the arena: each robot's link, and the swarm-wide tool topics.
+struct Topics {
+    links: Vec<Link>,
+    clock: ros2_client::Publisher<std_msg::Clock>,
+    poses: ros2_client::Publisher<std_msg::PoseArray>,
+    markers: ros2_client::Publisher<std_msg::MarkerArray>,
+}
+
+/// Everything the robots send, as one stream.
+type Inbox<'a> = SelectAll<LocalBoxStream<'a, Incoming>>;
+
+impl Topics {
+    fn open(node: &mut ros2_client::Node, n: usize, names: &ros::args::RosArgs) -> Result<Topics> {
+        let mut links = Vec::with_capacity(n);
+        for i in 0..n as u32 {
+            let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
+            let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
+            links.push(Link {
+                perception: ros::publisher(node, p, &name(p))?,
+                operation: ros::subscription(node, o, &name(o))?,
+                status: ros::subscription(node, s, &name(s))?,
+            });
+        }
+        let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
+        Ok(Topics {
+            links,
+            clock: ros::publisher(node, c, names.remap(c.name))?,
+            poses: ros::publisher(node, p, names.remap(p.name))?,
+            markers: ros::publisher(node, m, names.remap(m.name))?,
+        })
+    }
+
+    /// The robots' operations and statuses as they arrive; undecodable ones as `Malformed`.
+    fn inbox(&self) -> Inbox<'_> {
+        let mut inbox: Inbox<'_> = SelectAll::new();
+        for (i, l) in self.links.iter().enumerate() {
+            inbox.push(
+                l.operation
+                    .async_stream()
+                    .map(move |r| match r {
+                        Ok((m, _)) => Incoming::Op(i, m),
+                        Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
+                    })
+                    .boxed_local(),
+            );
+            inbox.push(
+                l.status
+                    .async_stream()
+                    .map(move |r| match r {
+                        Ok((m, _)) => Incoming::Status(i, m),
+                        Err(e) => Incoming::Malformed(i, format!("status: {e:?}")),
+                    })
+                    .boxed_local(),
+            );
+        }
+        inbox
+    }
+
+    /// /clock every cycle; poses and markers every `viz_interval` cycles.
+    fn publish_tools(&self, view: &View, stamp: msg::Time, viz_interval: u64) {
+        let _ = self.clock.publish(std_msg::Clock { clock: stamp });
+        if viz_interval > 0 && view.cycle.is_multiple_of(viz_interval) {
+            if let Err(e) = self.poses.publish(pose_array(view, stamp)) {
+                log::warn!("publishing poses: {e:?}");
+            }
+            if let Err(e) = self.markers.publish(marker_array(view, stamp)) {
+                log::warn!("publishing markers: {e:?}");
+            }
+        }
+    }
+}
+
+/// The start handshake: waits up to `timeout` until every robot has reported status 0 (its
+/// genome topic matched with all others); the others are missing. Returns the seconds it took.
+async fn wait_ready(inbox: &mut Inbox<'_>, view: &mut View, timeout: Duration, quiet: bool) -> f64 {
+    let t0 = Instant::now();
+    let deadline = tokio::time::Instant::now() + timeout;
+    while !view.roster.all_ready() {
+        match tokio::time::timeout_at(deadline, inbox.next()).await {
+            Ok(Some(m)) => view.roster.take(m, 0),
+            Ok(None) | Err(_) => break,
+        }
+    }
+    for i in 0..view.roster.slots.len() {
+        if !view.roster.slots[i].ready {
+            let why = format!("not ready within {} s", timeout.as_secs_f64());
+            view.roster.mark_missing(i, &why, quiet);
+        }
+    }
+    t0.elapsed().as_secs_f64()
+}
+
+/// Every robot's perception of cycle `t`: the report of the last step, and on reproduction
+/// cycles the k nearest robots that are not missing.
+fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::Perception> {
+    let k = view.cfg.arena.neighbours;
+    (0..view.cfg.robots)
+        .map(|i| {
+            let r = &view.world.reports()[i];
+            msg::Perception {
+                stamp,
+                cycle: t,
+                ir: r.ir,
+                collisions: r.collided as u32,
+                gate_passings: r.passed as u32,
+                neighbours: if epoch {
+                    view.world
+                        .neighbours(i, k)
+                        .into_iter()
+                        .filter(|&j| !view.roster.slots[j as usize].missing)
+                        .collect()
+                } else {
+                    Vec::new()
+                },
+            }
+        })
+        .collect()
+}
+
+/// When the arena steps the world (`distributed.clock`): the two strategies behind one
+/// interface, [`Clock::gather`].
+struct Clock {
+    mode: ClockMode,
+    /// Say on the terminal when a robot goes missing.
+    quiet: bool,
+}
+
+/// The state of a [`Clock`]'s strategy.
+enum ClockMode {
+    /// Wait for every robot's operation of cycle t (up to `timeout`, re-sending every
+    /// [`RETRY`]); then step. The run is the embedded runner's, cycle by cycle.
+    Lockstep { timeout: Duration },
+    /// Step every `period` whatever has arrived; a robot silent for `patience` cycles is
+    /// reported missing.
+    Realtime {
+        period: Duration,
+        next_tick: tokio::time::Instant,
+        patience: u64,
+    },
+}
+
+impl Clock {
+    fn new(d: &crate::config::DistributedConfig, quiet: bool) -> Clock {
+        let period = Duration::from_secs_f64(d.period_ms / 1000.0);
+        let mode = match d.clock {
+            config::ClockMode::Lockstep => ClockMode::Lockstep {
+                timeout: Duration::from_secs_f64(d.timeout_s),
+            },
+            config::ClockMode::Realtime => ClockMode::Realtime {
+                period,
+                next_tick: tokio::time::Instant::now() + period,
+                patience: (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64,
+            },
+        };
+        Clock { mode, quiet }
+    }
+
+    /// Collects cycle `t`'s operations into `actions` (Stop for a robot without one), as this
+    /// clock decides, after `sent` went out on `links`.
+    async fn gather(
+        &mut self,
+        t: u64,
+        view: &mut View,
+        inbox: &mut Inbox<'_>,
+        links: &[Link],
+        sent: &[msg::Perception],
+        actions: &mut [Action],
+    ) {
+        let timeout_s = view.cfg.distributed.timeout_s;
+        let quiet = self.quiet;
+        match &mut self.mode {
+            ClockMode::Lockstep { timeout } => {
+                let status_due = view.cfg.status_due(t);
+                let deadline = tokio::time::Instant::now() + *timeout;
+                let mut retry = tokio::time::Instant::now() + RETRY;
+                while !view.roster.complete(t, status_due) {
+                    match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
+                        Ok(Some(m)) => view.roster.take(m, t),
+                        Ok(None) => break,
+                        Err(_) => {
+                            let late = tokio::time::Instant::now() >= deadline;
+                            for i in 0..links.len() {
+                                let r = &mut view.roster;
+                                if r.slots[i].missing || r.answered(i, t, status_due) {
+                                    continue;
+                                }
+                                if late {
+                                    let why =
+                                        format!("no answer for cycle {t} within {timeout_s} s");
+                                    r.mark_missing(i, &why, quiet);
+                                } else {
+                                    let _ = links[i].perception.publish(sent[i].clone());
+                                    r.resent += 1;
+                                }
+                            }
+                            retry = tokio::time::Instant::now() + RETRY;
+                        }
+                    }
+                }
+                // Take what else has arrived (a missing robot may be back).
+                while let Some(Some(m)) = inbox.next().now_or_never() {
+                    view.roster.take(m, t);
+                }
+                for (a, slot) in actions.iter_mut().zip(&view.roster.slots) {
+                    *a = match &slot.op {
+                        Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
+                        _ => Action::STOP,
+                    };
+                }
+            }
+            ClockMode::Realtime {
+                period,
+                next_tick,
+                patience,
+            } => {
+                while let Ok(Some(m)) = tokio::time::timeout_at(*next_tick, inbox.next()).await {
+                    view.roster.take(m, t);
+                }
+                *next_tick += *period;
+                // Silent for timeout_s: missing (reported; nobody waits for it anyway).
+                for i in 0..links.len() {
+                    let slot = &view.roster.slots[i];
+                    if !slot.missing && t.saturating_sub(slot.heard) > *patience {
+                        let why = format!("no operation for {timeout_s} s");
+                        view.roster.mark_missing(i, &why, quiet);
+                    }
+                }
+                for (a, slot) in actions.iter_mut().zip(&mut view.roster.slots) {
+                    // The newest operation that has not been applied yet.
+                    *a = match slot.op.take() {
+                        Some(op) => convert::action(&op).unwrap_or(Action::STOP),
+                        None => Action::STOP,
+                    };
+                }
+            }
+        }
+    }
+
+    /// After the last cycle: realtime robots' last statuses may still be on their way.
+    async fn settle(&self, view: &mut View, inbox: &mut Inbox<'_>) {
+        let ClockMode::Realtime { .. } = self.mode else {
+            return;
+        };
+        let deadline =
+            tokio::time::Instant::now() + Duration::from_secs_f64(view.cfg.distributed.timeout_s);
+        let last = view.cfg.cycles;
+        while view
+            .roster
+            .slots
+            .iter()
+            .any(|slot| !slot.missing && slot.status.as_ref().is_none_or(|s| s.cycle < last))
+        {
+            match tokio::time::timeout_at(deadline, inbox.next()).await {
+                Ok(Some(m)) => view.roster.take(m, last),
+                _ => break,
+            }
+        }
+    }
+}
+
 /// Runs the arena for the whole run, writes the results folder and returns its summary (the
-/// execution's figures, missing robots and dropped messages under `execution`).
+/// execution's figures, missing robots and dropped messages under `execution`). The order of a
+/// cycle is in the module docs.
 pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let cfg = opts.config.clone();
     let d = cfg.distributed.clone();
     let n = cfg.robots;
     let ctx = ros::context(opts.domain, d.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
-    let mut links = Vec::with_capacity(n);
-    for i in 0..n as u32 {
-        let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
-        let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
-        links.push(Link {
-            perception: ros::publisher(&mut node, p, &name(p))?,
-            operation: ros::subscription(&mut node, o, &name(o))?,
-            status: ros::subscription(&mut node, s, &name(s))?,
-        });
-    }
-    let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
-    let clock: ros2_client::Publisher<std_msg::Clock> =
-        ros::publisher(&mut node, c, opts.names.remap(c.name))?;
-    let poses: ros2_client::Publisher<std_msg::PoseArray> =
-        ros::publisher(&mut node, p, opts.names.remap(p.name))?;
-    let markers: ros2_client::Publisher<std_msg::MarkerArray> =
-        ros::publisher(&mut node, m, opts.names.remap(m.name))?;
-
-    let mut incoming: SelectAll<LocalBoxStream<'_, Incoming>> = SelectAll::new();
-    for (i, l) in links.iter().enumerate() {
-        incoming.push(
-            l.operation
-                .async_stream()
-                .map(move |r| match r {
-                    Ok((m, _)) => Incoming::Op(i, m),
-                    Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
-                })
-                .boxed_local(),
-        );
-        incoming.push(
-            l.status
-                .async_stream()
-                .map(move |r| match r {
-                    Ok((m, _)) => Incoming::Status(i, m),
-                    Err(e) => Incoming::Malformed(i, format!("status: {e:?}")),
-                })
-                .boxed_local(),
-        );
-    }
+    let topics = Topics::open(&mut node, n, &opts.names)?;
+    let mut inbox = topics.inbox();
 
     let start_brain = Brain::new(0, cfg.seed, Arc::new(cfg.brain.clone()));
     let mut view = View {
@@ -167,168 +397,45 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let mut recorder = Recorder::create(&opts.out, &cfg)?;
     let mut progress = Progress::new(cfg.cycles, opts.quiet);
 
-    // Start: every robot reports status 0 when its genome topic has matched all the others.
-    let t0 = Instant::now();
-    let start_deadline = tokio::time::Instant::now() + Duration::from_secs_f64(d.start_timeout_s);
-    while !view.roster.all_ready() {
-        match tokio::time::timeout_at(start_deadline, incoming.next()).await {
-            Ok(Some(m)) => view.roster.take(m, 0),
-            Ok(None) => break,
-            Err(_) => break,
-        }
-    }
-    for i in 0..n {
-        if !view.roster.slots[i].ready {
-            let why = format!("not ready within {} s", d.start_timeout_s);
-            view.roster.mark_missing(i, &why, opts.quiet);
-        }
-    }
-    let startup_s = t0.elapsed().as_secs_f64();
+    let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
+    let startup_s = wait_ready(&mut inbox, &mut view, start_timeout, opts.quiet).await;
     if !opts.quiet {
         eprintln!(
             "arena: {} of {n} robots ready after {startup_s:.2} s; {} clock",
             view.roster.slots.iter().filter(|s| s.ready).count(),
             match d.clock {
-                ClockMode::Lockstep => "lockstep",
-                ClockMode::Realtime => "realtime",
+                config::ClockMode::Lockstep => "lockstep",
+                config::ClockMode::Realtime => "realtime",
             }
         );
     }
 
     let period_ns = (d.period_ms * 1e6) as u64;
-    let timeout = Duration::from_secs_f64(d.timeout_s);
-    let period = Duration::from_secs_f64(d.period_ms / 1000.0);
-    // Realtime: the cycles of silence after which a robot is missing.
-    let patience = (d.timeout_s * 1000.0 / d.period_ms).ceil() as u64;
     let run_start = Instant::now();
     (&mut recorder, &mut progress).begin(&view);
-    let mut next_tick = tokio::time::Instant::now() + period;
+    let mut clock = Clock::new(&d, opts.quiet);
     let mut actions = vec![Action::STOP; n];
     for t in 1..=cfg.cycles {
-        let repro = t.is_multiple_of(cfg.brain.t_repr);
-        let perceptions: Vec<msg::Perception> = (0..n)
-            .map(|i| {
-                let r = &view.world.reports()[i];
-                msg::Perception {
-                    stamp: msg::Time::of_cycle(t, period_ns),
-                    cycle: t,
-                    ir: r.ir,
-                    collisions: r.collided as u32,
-                    gate_passings: r.passed as u32,
-                    neighbours: if repro {
-                        view.world
-                            .neighbours(i, cfg.arena.neighbours)
-                            .into_iter()
-                            .filter(|&j| !view.roster.slots[j as usize].missing)
-                            .collect()
-                    } else {
-                        Vec::new()
-                    },
-                }
-            })
-            .collect();
-        for (l, p) in links.iter().zip(&perceptions) {
+        let epoch = t.is_multiple_of(cfg.brain.t_repr);
+        let stamp = msg::Time::of_cycle(t, period_ns);
+        let sent = perceptions(&view, t, stamp, epoch);
+        for (l, p) in topics.links.iter().zip(&sent) {
             let _ = l.perception.publish(p.clone());
         }
-        let status_due = cfg.status_due(t);
-        match d.clock {
-            ClockMode::Lockstep => {
-                let deadline = tokio::time::Instant::now() + timeout;
-                let mut retry = tokio::time::Instant::now() + RETRY;
-                while !view.roster.complete(t, status_due) {
-                    let wake = retry.min(deadline);
-                    match tokio::time::timeout_at(wake, incoming.next()).await {
-                        Ok(Some(m)) => view.roster.take(m, t),
-                        Ok(None) => break,
-                        Err(_) if tokio::time::Instant::now() >= deadline => {
-                            for i in 0..n {
-                                if !view.roster.slots[i].missing
-                                    && !view.roster.answered(i, t, status_due)
-                                {
-                                    let why =
-                                        format!("no answer for cycle {t} within {} s", d.timeout_s);
-                                    view.roster.mark_missing(i, &why, opts.quiet);
-                                }
-                            }
-                        }
-                        Err(_) => {
-                            for i in 0..n {
-                                if !view.roster.slots[i].missing
-                                    && !view.roster.answered(i, t, status_due)
-                                {
-                                    let _ = links[i].perception.publish(perceptions[i].clone());
-                                    view.roster.resent += 1;
-                                }
-                            }
-                            retry = tokio::time::Instant::now() + RETRY;
-                        }
-                    }
-                }
-                // Take what else has arrived (a missing robot may be back).
-                while let Some(Some(m)) = incoming.next().now_or_never() {
-                    view.roster.take(m, t);
-                }
-                for (a, slot) in actions.iter_mut().zip(&view.roster.slots) {
-                    *a = match &slot.op {
-                        Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
-                        _ => Action::STOP,
-                    };
-                }
-            }
-            ClockMode::Realtime => {
-                while let Ok(Some(m)) = tokio::time::timeout_at(next_tick, incoming.next()).await {
-                    view.roster.take(m, t);
-                }
-                next_tick += period;
-                // Silent for timeout_s: missing (reported; nobody waits for it anyway).
-                for i in 0..n {
-                    let slot = &view.roster.slots[i];
-                    if !slot.missing && t.saturating_sub(slot.heard) > patience {
-                        let why = format!("no operation for {} s", d.timeout_s);
-                        view.roster.mark_missing(i, &why, opts.quiet);
-                    }
-                }
-                for (a, slot) in actions.iter_mut().zip(&mut view.roster.slots) {
-                    // The newest operation that has not been applied yet.
-                    *a = match slot.op.take() {
-                        Some(op) => convert::action(&op).unwrap_or(Action::STOP),
-                        None => Action::STOP,
-                    };
-                }
-            }
-        }
+        clock
+            .gather(t, &mut view, &mut inbox, &topics.links, &sent, &mut actions)
+            .await;
         let reports = view.world.step(&actions);
-        view.totals.add(reports, repro);
+        view.totals.add(reports, epoch);
         view.cycle = t;
-        let stamp = msg::Time::of_cycle(t, period_ns);
-        let _ = clock.publish(std_msg::Clock { clock: stamp });
-        if d.viz_interval > 0 && t.is_multiple_of(d.viz_interval) {
-            if let Err(e) = poses.publish(pose_array(&view, stamp)) {
-                log::warn!("publishing poses: {e:?}");
-            }
-            if let Err(e) = markers.publish(marker_array(&view, stamp)) {
-                log::warn!("publishing markers: {e:?}");
-            }
-        }
+        topics.publish_tools(&view, stamp, d.viz_interval);
         (&mut recorder, &mut progress).cycle(&view);
     }
-    if d.clock == ClockMode::Realtime {
-        // The last statuses may still be on their way.
-        let deadline = tokio::time::Instant::now() + timeout;
-        while (0..n).any(|i| {
-            let slot = &view.roster.slots[i];
-            !slot.missing && slot.status.as_ref().is_none_or(|s| s.cycle < cfg.cycles)
-        }) {
-            match tokio::time::timeout_at(deadline, incoming.next()).await {
-                Ok(Some(m)) => view.roster.take(m, cfg.cycles),
-                _ => break,
-            }
-        }
-    }
+    clock.settle(&mut view, &mut inbox).await;
     let wall = run_start.elapsed().as_secs_f64();
     // The end: perception 0, a few times (a robot that misses it exits on its own later).
     for _ in 0..3 {
-        for l in &links {
+        for l in &topics.links {
             let _ = l.perception.publish(msg::Perception::default());
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
