@@ -191,6 +191,106 @@ pub struct RobotReport {
     pub dropped: u64,
 }
 
+/// How long a robot waits for its neighbours' offers in an epoch: `offer_timeout_s`, and in
+/// realtime at most two cycle periods (nobody waits longer than the world does).
+fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
+    match d.clock {
+        ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),
+        ClockMode::Realtime => {
+            Duration::from_secs_f64(d.offer_timeout_s.min(2.0 * d.period_ms / 1000.0))
+        }
+    }
+}
+
+/// Waits (up to `start_timeout_s`) until the genome topic has matched every other robot both
+/// ways; warns and goes on if it has not.
+async fn wait_matched(
+    node: &ros2_client::Node,
+    offers_pub: &ros2_client::Publisher<msg::GenomeOffer>,
+    inbox: &Inbox,
+    opts: &RobotOptions,
+) {
+    let cfg = &opts.config;
+    let others = cfg.robots - 1;
+    let matched = ros::wait_until(
+        Duration::from_secs_f64(cfg.distributed.start_timeout_s),
+        || {
+            offers_pub.get_subscription_count(node) >= others
+                && inbox.sub.get_publisher_count(node) >= others
+        },
+    )
+    .await;
+    if !matched {
+        log::warn!(
+            "robot {}: the genome topic matched {} readers and {} writers of {others} robots; going on",
+            opts.robot,
+            offers_pub.get_subscription_count(node),
+            inbox.sub.get_publisher_count(node)
+        );
+    }
+}
+
+/// An epoch's trade: publishes this robot's offer, waits (up to `timeout`) for the offers of
+/// the neighbours `near`, and returns those that came, decoded, in the order of `near`.
+async fn exchange_offers(
+    own: &GenomeOffer,
+    near: &[u32],
+    offers_pub: &ros2_client::Publisher<msg::GenomeOffer>,
+    inbox: &mut Inbox,
+    timeout: Duration,
+) -> Result<Vec<GenomeOffer>> {
+    offers_pub
+        .publish(convert::offer_msg(own))
+        .map_err(|e| anyhow!("publishing the genome offer of epoch {}: {e:?}", own.epoch))?;
+    inbox.gather(own.epoch, near, timeout).await;
+    Ok(inbox.take(own.epoch, near))
+}
+
+/// Robot `robot`'s status message at the end of `cycle`.
+fn status_msg(robot: u32, brain: &Brain, cycle: u64, dropped: u64) -> msg::RobotStatus {
+    let mut m = convert::status_msg(
+        robot,
+        cycle,
+        brain.fitness_sum(),
+        &brain.status(),
+        &GenomeText::of(brain),
+    );
+    m.dropped_messages = dropped;
+    m
+}
+
+/// Why a robot gives up: no perception for `start_timeout_s`.
+fn no_arena(opts: &RobotOptions) -> anyhow::Error {
+    let cfg = &opts.config;
+    anyhow!(
+        "no perception from the arena for {} s (distributed.start_timeout_s): is an arena_node \
+         running in DDS domain {} with robots = {}?",
+        cfg.distributed.start_timeout_s,
+        opts.domain,
+        cfg.robots
+    )
+}
+
+/// Reports status 0 (ready) every 250 ms until the first perception comes, for at most
+/// `start_timeout_s`.
+async fn first_perception(
+    body: &mut TopicBody,
+    status_pub: &ros2_client::Publisher<msg::RobotStatus>,
+    brain: &Brain,
+    opts: &RobotOptions,
+) -> Result<Option<Sensed>> {
+    let silence = Duration::from_secs_f64(opts.config.distributed.start_timeout_s);
+    let waiting = tokio::time::Instant::now();
+    loop {
+        let _ = status_pub.publish(status_msg(opts.robot, brain, 0, 0));
+        match tokio::time::timeout(Duration::from_millis(250), body.sense()).await {
+            Ok(s) => return s,
+            Err(_) if waiting.elapsed() >= silence => return Err(no_arena(opts)),
+            Err(_) => continue,
+        }
+    }
+}
+
 /// Runs robot `opts.robot` until the arena ends the run.
 pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let cfg = &opts.config;
@@ -220,63 +320,16 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let brain_cfg = Arc::new(cfg.brain.clone());
     let mut brain = crate::swarm::new_brain(cfg, opts.robot, brain_cfg)?;
     let d = &cfg.distributed;
-    let offer_timeout = match d.clock {
-        ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),
-        ClockMode::Realtime => {
-            Duration::from_secs_f64(d.offer_timeout_s.min(2.0 * d.period_ms / 1000.0))
-        }
-    };
-
+    let offer_timeout = offer_timeout(d);
     // Ready: the genome topic matched with every other robot (both ways), then report
     // status 0 until the first perception comes.
-    let others = cfg.robots - 1;
-    let matched = ros::wait_until(Duration::from_secs_f64(d.start_timeout_s), || {
-        offers_pub.get_subscription_count(&node) >= others
-            && inbox.sub.get_publisher_count(&node) >= others
-    })
-    .await;
-    if !matched {
-        log::warn!(
-            "robot {}: the genome topic matched {} readers and {} writers of {others} robots; going on",
-            opts.robot,
-            offers_pub.get_subscription_count(&node),
-            inbox.sub.get_publisher_count(&node)
-        );
-    }
+    wait_matched(&node, &offers_pub, &inbox, &opts).await;
     // The spinner was only needed for the match counts; stopping it also drops its /clock
     // subscription, so the arena's /clock does not wake every robot every cycle.
     node.stop_spinner();
-    let status = |brain: &Brain, cycle: u64, fitness_sum: f64, dropped: u64| {
-        let mut m = convert::status_msg(
-            opts.robot,
-            cycle,
-            fitness_sum,
-            &brain.status(),
-            &GenomeText::of(brain),
-        );
-        m.dropped_messages = dropped;
-        m
-    };
     // Without an arena a robot gives up after `start_timeout_s`, at the start as in the run.
     let silence = Duration::from_secs_f64(d.start_timeout_s);
-    let give_up = || {
-        anyhow!(
-            "no perception from the arena for {} s (distributed.start_timeout_s): is an arena_node \
-             running in DDS domain {} with robots = {}?",
-            d.start_timeout_s,
-            opts.domain,
-            cfg.robots
-        )
-    };
-    let waiting = tokio::time::Instant::now();
-    let first = loop {
-        let _ = status_pub.publish(status(&brain, 0, 0.0, 0));
-        match tokio::time::timeout(Duration::from_millis(250), body.sense()).await {
-            Ok(s) => break s?,
-            Err(_) if waiting.elapsed() >= silence => return Err(give_up()),
-            Err(_) => continue,
-        }
-    };
+    let first = first_perception(&mut body, &status_pub, &brain, &opts).await?;
 
     let mut report = RobotReport::default();
     let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>)> = None;
@@ -295,25 +348,26 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             }
             _ => {
                 let (op, own) = brain.begin(t, &sensed.perception);
-                let mut heard = Vec::new();
-                if let Some(own) = own {
-                    offers_pub
-                        .publish(convert::offer_msg(&own))
-                        .map_err(|e| anyhow!("publishing the genome offer of cycle {t}: {e:?}"))?;
-                    let near: Vec<u32> = sensed
-                        .neighbours
-                        .iter()
-                        .copied()
-                        .filter(|&j| j != opts.robot)
-                        .collect();
-                    inbox.gather(own.epoch, &near, offer_timeout).await;
-                    heard = inbox.take(own.epoch, &near);
-                    report.offers_missed += (near.len() - heard.len()) as u64;
-                }
+                let heard = match own {
+                    Some(own) => {
+                        let near: Vec<u32> = sensed
+                            .neighbours
+                            .iter()
+                            .copied()
+                            .filter(|&j| j != opts.robot)
+                            .collect();
+                        let heard =
+                            exchange_offers(&own, &near, &offers_pub, &mut inbox, offer_timeout)
+                                .await?;
+                        report.offers_missed += (near.len() - heard.len()) as u64;
+                        heard
+                    }
+                    None => Vec::new(),
+                };
                 brain.finish(t, &heard);
                 let st = cfg
                     .status_due(t)
-                    .then(|| status(&brain, t, brain.fitness_sum(), body.dropped + inbox.dropped));
+                    .then(|| status_msg(opts.robot, &brain, t, body.dropped + inbox.dropped));
                 if let Some(st) = &st {
                     status_pub
                         .publish(st.clone())
@@ -326,7 +380,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
         }
         next = tokio::time::timeout(silence, body.sense())
             .await
-            .map_err(|_| give_up())??;
+            .map_err(|_| no_arena(&opts))??;
     }
     report.dropped = body.dropped + inbox.dropped;
     Ok(report)
