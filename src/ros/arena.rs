@@ -39,7 +39,7 @@ use arena_sim::{Action, World};
 use evoswarm_msgs::{self as msg, standard as std_msg};
 use futures::stream::{LocalBoxStream, SelectAll};
 use futures::{FutureExt, StreamExt};
-use robot_node::{Brain, Status};
+use robot_node::Status;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -66,9 +66,9 @@ struct View {
     cycle: u64,
     /// Every robot's newest operation and status, and whether it is waited for.
     roster: Roster,
-    /// The genome of a robot that never reported: the start genome.
-    start: GenomeText,
-    start_status: Status,
+    /// Per robot, its genome and status at the start (from `swarm::new_brain`, so `start.*`
+    /// counts): what the records show of a robot that never reported.
+    start: Vec<(GenomeText, Status)>,
 }
 
 impl SwarmView for View {
@@ -89,7 +89,7 @@ impl SwarmView for View {
             .status
             .as_ref()
             .and_then(convert::status)
-            .unwrap_or(self.start_status)
+            .unwrap_or(self.start[i].1)
     }
     fn fitness_sum(&self, i: usize) -> f64 {
         self.roster.slots[i]
@@ -101,7 +101,7 @@ impl SwarmView for View {
         self.roster.slots[i]
             .status
             .as_ref()
-            .map_or_else(|| self.start.clone(), convert::genome)
+            .map_or_else(|| self.start[i].0.clone(), convert::genome)
     }
 }
 
@@ -384,15 +384,20 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let topics = Topics::open(&mut node, n, &opts.names)?;
     let mut inbox = topics.inbox();
 
-    let start_brain = Brain::new(0, cfg.seed, Arc::new(cfg.brain.clone()));
+    let brain_cfg = Arc::new(cfg.brain.clone());
+    let start = (0..n as u32)
+        .map(|i| {
+            let b = crate::swarm::new_brain(&cfg, i, Arc::clone(&brain_cfg))?;
+            Ok((GenomeText::of(&b), b.status()))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut view = View {
         world: World::random(&cfg.arena, n, cfg.seed)?,
         cfg: cfg.clone(),
         totals: Totals::default(),
         cycle: 0,
         roster: Roster::new(n),
-        start: GenomeText::of(&start_brain),
-        start_status: start_brain.status(),
+        start,
     };
     let mut recorder = Recorder::create(&opts.out, &cfg)?;
     let mut progress = Progress::new(cfg.cycles, opts.quiet);
