@@ -220,7 +220,6 @@ pub struct Tracker {
     rows: usize,
     window: VecDeque<Sample>,
     run: Sum,
-    first_cycle: u64,
     /// The best full window so far: its sum and first and last cycle.
     best: Option<(Sum, u64, u64)>,
 }
@@ -233,7 +232,6 @@ impl Tracker {
             rows: (WINDOW_CYCLES / interval.max(1)).max(1) as usize,
             window: VecDeque::new(),
             run: Sum::default(),
-            first_cycle: 1,
             best: None,
         }
     }
@@ -246,6 +244,8 @@ impl Tracker {
             self.window.pop_front();
         }
         if self.window.len() == self.rows {
+            // Summed afresh (a few hundred rows) rather than kept by adding and subtracting:
+            // float sums that subtract drift, and the best window must not depend on that.
             let now = Sum::of(&self.window);
             if self
                 .best
@@ -261,7 +261,7 @@ impl Tracker {
     /// The diagnostics at the end of the run.
     pub fn finish(&self, final_sensing_share: f64, best_senses: bool) -> Diagnostics {
         let last = self.window.back().map_or(0, |s| s.cycle);
-        let run = self.run.figures(self.robots, self.first_cycle, last);
+        let run = self.run.figures(self.robots, 1, last);
         let best_window = match &self.best {
             Some((sum, from, to)) => sum.figures(self.robots, *from, *to),
             // Shorter than a window: the whole run is the window.

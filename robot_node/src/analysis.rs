@@ -503,34 +503,29 @@ mod tests {
 
     #[test]
     fn tautologies_and_shadowed_edges_do_not_sense() {
-        // h1 <= 255 is always true: the next state never depends on h1.
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : h1 <= 255\n"
-        )));
-        // (h1 < 30 OR h1 >= 30) is a tautology spread over two atoms.
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : (h1 < 30 OR h1 >= 30)\n"
-        )));
-        // An edge after a true edge never fires.
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\nstate 3 Stop\n1 -> 2 : true\n1 -> 3 : h1 > 30\n"
-        )));
-        // Two live edges to the same state: the next state does not depend on the sensors.
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : h1 > 30\n1 -> 2 : h1 <= 30\n"
-        )));
-        // Contradictions between sensors: h1 < h2 AND h2 < h1 never holds.
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : (h1 < h2 AND h2 < h1)\n"
-        )));
-        // A chain h1 < h2 < h3 with h1 > 253 is impossible (h3 would exceed 255) ...
-        assert!(!senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : ((h1 < h2 AND h2 < h3) AND h1 > 253)\n"
-        )));
-        // ... and with h1 > 252 possible (253 < 254 < 255).
-        assert!(senses(&marb(
-            "state 1 Move(4)\nstate 2 Stop\n1 -> 2 : ((h1 < h2 AND h2 < h3) AND h1 > 252)\n"
-        )));
+        // (transitions out of state 1, whether the automaton senses)
+        let cases = [
+            // h1 <= 255 is always true: the next state never depends on h1.
+            ("1 -> 2 : h1 <= 255", false),
+            // A tautology spread over two atoms.
+            ("1 -> 2 : (h1 < 30 OR h1 >= 30)", false),
+            // An edge after a true edge never fires.
+            ("1 -> 2 : true\n1 -> 3 : h1 > 30", false),
+            // Two live edges to the same state: the next state does not depend on the sensors.
+            ("1 -> 2 : h1 > 30\n1 -> 2 : h1 <= 30", false),
+            // Contradictions between sensors: h1 < h2 AND h2 < h1 never holds.
+            ("1 -> 2 : (h1 < h2 AND h2 < h1)", false),
+            // A chain h1 < h2 < h3 with h1 > 253 is impossible (h3 would exceed 255) ...
+            ("1 -> 2 : ((h1 < h2 AND h2 < h3) AND h1 > 253)", false),
+            // ... and with h1 > 252 possible (253 < 254 < 255).
+            ("1 -> 2 : ((h1 < h2 AND h2 < h3) AND h1 > 252)", true),
+        ];
+        for (edges, expected) in cases {
+            let a = marb(&format!(
+                "state 1 Move(4)\nstate 2 Stop\nstate 3 Stop\n{edges}\n"
+            ));
+            assert_eq!(senses(&a), expected, "{edges}");
+        }
     }
 
     #[test]

@@ -223,8 +223,12 @@ def main():
     last = [s for s in seen["status"] if s.cycle == cycles][-1]
     check(last.robot == 0 and len(last.translator_gene) > 100 and last.translator.strip(),
           "status carries the genome")
-    check(isinstance(last.senses, bool) and all(s.senses == bool(s.senses) for s in seen["status"]),
-          "status carries whether the automaton senses")
+    # `senses` decodes in place: an automaton whose transitions name no sensor cannot sense.
+    # (Seed 5: robot 0's automaton at cycle 100 is still sensor-free, so the check is not empty.)
+    blind = [s for s in seen["status"] if s.cycle > 0
+             and not any(" h" in l for l in s.behaviour.splitlines() if "->" in l)]
+    check(blind and all(s.senses is False for s in blind),
+          f"sensor-free automata report senses = false: {[(s.cycle, s.senses) for s in blind]}")
     check(last.dropped_messages >= 1 and last.adoptions == 0,
           f"robot 0 did not drop the malformed offer: dropped {last.dropped_messages}, "
           f"adoptions {last.adoptions}")
