@@ -313,9 +313,9 @@ pub struct World {
     wall_range: f64,
     /// The sensor cones for heading 0 at the origin (turned and moved per robot).
     cones: [Cone; 7],
-    /// Per sensor, the square of the largest distance at which a wall / a robot still reads
-    /// nonzero.
-    ranges2: [[f64; 2]; 7],
+    /// Per sensor, the square of the largest distance at which a wall still reads nonzero:
+    /// beyond it nothing is read, and nothing nearer than a wall hides anything.
+    wall_ranges2: [f64; SENSOR_COUNT],
 }
 
 impl World {
@@ -357,11 +357,10 @@ impl World {
             .max(cfg.robot_size * 2f64.sqrt() + cfg.max_move + cfg.crash_radius)
             .max(1.0);
         let cones = SENSORS.map(|(dir, open, _)| Cone::new(Vec2::default(), dir, open));
-        let ranges2 =
-            SENSORS.map(|(_, _, b)| [max_range(1.0, b, r).powi(2), max_range(2.0, b, r).powi(2)]);
+        let wall_ranges2 = SENSORS.map(|(_, _, b)| max_range(1.0, b, r).powi(2));
         Ok(World {
             cones,
-            ranges2,
+            wall_ranges2,
             grid: Grid::new(f, cell),
             cfg: cfg.clone(),
             walls,
@@ -572,7 +571,7 @@ impl World {
             for k in 0..SENSOR_COUNT {
                 if mask & (1 << k) != 0
                     && lower < best[k]
-                    && lower <= self.ranges2[k][Obstacle::Wall as usize]
+                    && lower <= self.wall_ranges2[k]
                     && let Some(d) = cones[k].distance2_to(seg)
                     && d < best[k]
                 {
