@@ -210,11 +210,18 @@ impl Recorder {
         }
         let summary = Summary::of(s, &self.behaviour, execution);
         let best = s.genome(summary.end.best_robot as usize);
-        std::fs::write(self.dir.join("best.marb"), &best.behaviour)?;
-        std::fs::write(self.dir.join("best.mapt"), &best.translator)?;
-        let marb: robot_node::Marb = robot_node::text::parse(&best.behaviour)
-            .context("the best robot's behaviour automaton")?;
-        std::fs::write(self.dir.join("best.dot"), robot_node::text::dot(&marb))?;
+        std::fs::write(
+            self.dir.join("best.marb"),
+            robot_node::text::print(&*best.behaviour),
+        )?;
+        std::fs::write(
+            self.dir.join("best.mapt"),
+            robot_node::text::print(&*best.translator),
+        )?;
+        std::fs::write(
+            self.dir.join("best.dot"),
+            robot_node::text::dot(&*best.behaviour),
+        )?;
         // The fittest robots among the tracked ones.
         let fitness: Vec<f64> = (0..self.tracked).map(|i| s.status(i).fitness).collect();
         let mut ids: Vec<usize> = (0..self.tracked).collect();

@@ -19,8 +19,7 @@
 
 use crate::config::RunConfig;
 use crate::swarm::{
-    Execution, GenomeText, Observer, SwarmView, Totals, action_of, checksum, new_brain,
-    perception_of,
+    Execution, Observer, SwarmView, Totals, action_of, checksum, new_brain, perception_of,
 };
 use arena_sim::{Action, World};
 use robot_node::{Brain, GenomeOffer, Status};
@@ -144,8 +143,8 @@ impl SwarmView for Swarm {
     fn fitness_sum(&self, i: usize) -> f64 {
         self.brains[i].fitness_sum()
     }
-    fn genome(&self, i: usize) -> GenomeText {
-        GenomeText::of(&self.brains[i])
+    fn genome(&self, i: usize) -> &robot_node::Genome {
+        self.brains[i].genome()
     }
 }
 

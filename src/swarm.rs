@@ -7,7 +7,7 @@
 
 use crate::config::RunConfig;
 use arena_sim::{Action, Command, World};
-use robot_node::{BehaviourCmd, BehaviourOp, Brain, Perception, Status};
+use robot_node::{BehaviourCmd, BehaviourOp, Brain, Genome, Perception, Status};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -26,28 +26,9 @@ pub trait SwarmView {
     fn status(&self, i: usize) -> Status;
     /// Σ over cycles of robot `i`'s fitness at the end of each cycle.
     fn fitness_sum(&self, i: usize) -> f64;
-    /// Robot `i`'s genome and automata.
-    fn genome(&self, i: usize) -> GenomeText;
-}
-
-/// A robot's genome with its automata in the text form (`robot_node::text`).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct GenomeText {
-    pub behaviour_gene: Vec<u8>,
-    pub translator_gene: Vec<u8>,
-    pub behaviour: String,
-    pub translator: String,
-}
-
-impl GenomeText {
-    pub fn of(b: &Brain) -> GenomeText {
-        GenomeText {
-            behaviour_gene: b.behaviour_gene().to_vec(),
-            translator_gene: b.translator_gene().to_vec(),
-            behaviour: robot_node::text::print(b.behaviour()),
-            translator: robot_node::text::print(b.translator()),
-        }
-    }
+    /// Robot `i`'s genome: both genes and both automata (typed; a robot process's automata are
+    /// parsed once, when its status arrives).
+    fn genome(&self, i: usize) -> &Genome;
 }
 
 /// Side effects of a run hang off this trait; `()` observes nothing. A runner calls
@@ -168,7 +149,8 @@ pub fn mean_fitness(s: &dyn SwarmView) -> f64 {
 }
 
 /// A checksum of the whole state (poses, counters, fitness, genes, automata): equal states
-/// give equal checksums on every platform (FNV-1a over a fixed byte encoding).
+/// give equal checksums on every platform (FNV-1a over a fixed byte encoding; each genome
+/// enters as its canonical encoding, [`Genome::canonical`]).
 pub fn checksum(s: &dyn SwarmView) -> String {
     let mut h = Fnv::default();
     h.u64(s.cycle());
@@ -179,11 +161,7 @@ pub fn checksum(s: &dyn SwarmView) -> String {
         }
         h.u64(body.collisions);
         h.u64(body.passings);
-        let g = s.genome(i);
-        h.bytes(&g.behaviour_gene);
-        h.bytes(&g.translator_gene);
-        h.bytes(g.translator.as_bytes());
-        h.bytes(g.behaviour.as_bytes());
+        h.bytes(&s.genome(i).canonical());
         h.u64(st.state.map_or(0, |s| s as u64 + 1));
     }
     format!("{:016x}", h.0)

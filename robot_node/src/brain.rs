@@ -32,9 +32,10 @@
 use crate::automaton::{BehaviourCmd, BehaviourOp, Mapt, Marb};
 use crate::config::{BrainConfig, Mode};
 use crate::fitness::Fitness;
+use crate::genome::Genome;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
 use crate::translate::dec;
-use crate::universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};
+use crate::universal::{encode_behaviour, encode_translator, universal};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -62,9 +63,8 @@ pub struct Perception {
 
 /// A robot's genome as it offers it to its neighbours at a reproduction epoch.
 ///
-/// In the flexible GPM the translator is state (it results from the fixpoint iteration, not from
-/// the translator gene alone), so it travels with the offer and is cloned with the parent; the
-/// behaviour automaton travels too (in M_old mode it *is* the genome).
+/// The whole [`Genome`] travels, automata included: in the flexible GPM the translator is state,
+/// and the child clones the parent's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GenomeOffer {
@@ -72,10 +72,7 @@ pub struct GenomeOffer {
     /// `t / t_repr` of the epoch the offer was made in.
     pub epoch: u64,
     pub fitness: f64,
-    pub behaviour_gene: Vec<u8>,
-    pub translator_gene: Vec<u8>,
-    pub translator: Arc<Mapt>,
-    pub behaviour: Arc<Marb>,
+    pub genome: Genome,
 }
 
 /// Counters of what happened inside a brain (for monitoring and tests).
@@ -139,10 +136,7 @@ pub enum StartError {
 pub struct Brain {
     id: u32,
     config: Arc<BrainConfig>,
-    behaviour_gene: Vec<u8>,
-    translator_gene: Vec<u8>,
-    translator: Arc<Mapt>,
-    behaviour: Arc<Marb>,
+    genome: Genome,
     /// Set when the translator changed since the behaviour was last decoded.
     stale_behaviour: bool,
     state: Option<u8>,
@@ -162,17 +156,10 @@ impl Brain {
     /// automaton (it outputs Stop), and the universal translator `u` with its self-reproducing
     /// gene `g₀`. `config` must be valid ([`BrainConfig::validate`]).
     pub fn new(id: u32, seed: u64, config: Arc<BrainConfig>) -> Self {
-        let translator_gene = match config.mode {
-            Mode::Mold => Vec::new(),
-            Mode::Flexible | Mode::Fixed => initial_translator_gene().to_vec(),
-        };
         Brain {
             id,
+            genome: Genome::paper_start(config.mode),
             config,
-            behaviour_gene: Vec::new(),
-            translator_gene,
-            translator: Arc::new(universal().clone()),
-            behaviour: Arc::new(Marb::new()),
             stale_behaviour: false,
             state: None,
             last_op: BehaviourOp::STOP,
@@ -210,9 +197,9 @@ impl Brain {
                 if decoded != *behaviour {
                     return Err(StartError::NotDecodable);
                 }
-                self.translator_gene = encode_translator(t);
-                self.translator = Arc::new(t.clone());
-                self.behaviour_gene = gene;
+                self.genome.translator_gene = encode_translator(t);
+                self.genome.translator = Arc::new(t.clone());
+                self.genome.behaviour_gene = gene;
                 self.stale_behaviour = false;
                 self.set_behaviour(Arc::new(decoded));
             }
@@ -223,13 +210,13 @@ impl Brain {
     /// Replaces the behaviour gene and decodes it with the current translator (for tools and
     /// tests that start from a given behaviour).
     pub fn set_behaviour_gene(&mut self, gene: Vec<u8>) {
-        self.set_behaviour(Arc::new(dec(&gene, &self.translator)));
-        self.behaviour_gene = gene;
+        self.set_behaviour(Arc::new(dec(&gene, &self.genome.translator)));
+        self.genome.behaviour_gene = gene;
     }
 
     /// Replaces the behaviour automaton; the automaton restarts in its initial state.
     fn set_behaviour(&mut self, b: Arc<Marb>) {
-        self.behaviour = b;
+        self.genome.behaviour = b;
         self.state = None;
         self.senses = OnceCell::new();
     }
@@ -238,7 +225,7 @@ impl Brain {
     pub fn senses(&self) -> bool {
         *self
             .senses
-            .get_or_init(|| crate::analysis::senses(&self.behaviour))
+            .get_or_init(|| crate::analysis::senses(&self.genome.behaviour))
     }
 
     pub fn id(&self) -> u32 {
@@ -255,17 +242,21 @@ impl Brain {
     pub fn fitness_sum(&self) -> f64 {
         self.fitness_sum
     }
+    /// Both genes and both automata.
+    pub fn genome(&self) -> &Genome {
+        &self.genome
+    }
     pub fn behaviour_gene(&self) -> &[u8] {
-        &self.behaviour_gene
+        &self.genome.behaviour_gene
     }
     pub fn translator_gene(&self) -> &[u8] {
-        &self.translator_gene
+        &self.genome.translator_gene
     }
     pub fn translator(&self) -> &Mapt {
-        &self.translator
+        &self.genome.translator
     }
     pub fn behaviour(&self) -> &Marb {
-        &self.behaviour
+        &self.genome.behaviour
     }
     /// The current state of the behaviour automaton (`None` before the first step and after the
     /// automaton was replaced).
@@ -284,11 +275,11 @@ impl Brain {
     pub fn status(&self) -> Status {
         Status {
             fitness: self.fitness.value,
-            states: self.behaviour.len(),
-            transitions: self.behaviour.transition_count(),
-            translator_states: self.translator.len(),
-            behaviour_gene_len: self.behaviour_gene.len(),
-            translator_gene_len: self.translator_gene.len(),
+            states: self.genome.behaviour.len(),
+            transitions: self.genome.behaviour.transition_count(),
+            translator_states: self.genome.translator.len(),
+            behaviour_gene_len: self.genome.behaviour_gene.len(),
+            translator_gene_len: self.genome.translator_gene.len(),
             state: self.state,
             senses: self.senses(),
             stats: self.stats,
@@ -298,17 +289,17 @@ impl Brain {
     /// The IR sensors the next [`Brain::act`] may read (bit `k` for sensor `k + 1`); the
     /// others cannot change what it does.
     pub fn sensors_needed(&self) -> u8 {
-        self.behaviour.sensors_read(self.state) as u8
+        self.genome.behaviour.sensors_read(self.state) as u8
     }
 
     /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation (part of
     /// [`Brain::begin`]).
     pub fn act(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
         self.fitness.observe(p.collisions, p.passings);
-        self.state = self.behaviour.next(self.state, &p.ir);
+        self.state = self.genome.behaviour.next(self.state, &p.ir);
         let op = self
             .state
-            .and_then(|q| self.behaviour.op(q))
+            .and_then(|q| self.genome.behaviour.op(q))
             .unwrap_or(BehaviourOp::STOP);
         self.last_op = op;
         let c = &self.config;
@@ -332,10 +323,7 @@ impl Brain {
             robot: self.id,
             epoch: cycle / self.config.t_repr,
             fitness: self.fitness.value,
-            behaviour_gene: self.behaviour_gene.clone(),
-            translator_gene: self.translator_gene.clone(),
-            translator: Arc::clone(&self.translator),
-            behaviour: Arc::clone(&self.behaviour),
+            genome: self.genome.clone(),
         }
     }
 
@@ -363,10 +351,14 @@ impl Brain {
             }
         }
         let parent = best?;
-        self.behaviour_gene.clone_from(&parent.behaviour_gene);
-        self.translator_gene.clone_from(&parent.translator_gene);
-        self.translator = Arc::clone(&parent.translator);
-        self.set_behaviour(Arc::clone(&parent.behaviour));
+        self.genome
+            .behaviour_gene
+            .clone_from(&parent.genome.behaviour_gene);
+        self.genome
+            .translator_gene
+            .clone_from(&parent.genome.translator_gene);
+        self.genome.translator = Arc::clone(&parent.genome.translator);
+        self.set_behaviour(Arc::clone(&parent.genome.behaviour));
         self.stale_behaviour = false;
         self.fitness.value = parent.fitness;
         self.stats.adoptions += 1;
@@ -378,9 +370,9 @@ impl Brain {
     fn develop(&mut self, cycle: u64) {
         let c = Arc::clone(&self.config);
         if c.mode == Mode::Flexible && cycle.is_multiple_of(c.t_trans) {
-            let mut t = (*self.translator).clone();
+            let mut t = (*self.genome.translator).clone();
             let r = mutate_translator(
-                &mut self.translator_gene,
+                &mut self.genome.translator_gene,
                 &mut t,
                 &c.translator_mutation,
                 c.max_retranslations,
@@ -392,7 +384,7 @@ impl Brain {
             self.stats.translator_unstable += (!r.stable && !r.undone) as u64;
             if r.changed {
                 self.stats.translator_changes += 1;
-                self.translator = Arc::new(t);
+                self.genome.translator = Arc::new(t);
                 self.stale_behaviour = true;
             }
         }
@@ -400,9 +392,9 @@ impl Brain {
             self.stats.behaviour_mutations += 1;
             match c.mode {
                 Mode::Mold => {
-                    let mut a = (*self.behaviour).clone();
+                    let mut a = (*self.genome.behaviour).clone();
                     if mutate_automaton(&mut a, &c.mold, &mut self.rng).is_some()
-                        && a != *self.behaviour
+                        && a != *self.genome.behaviour
                     {
                         self.stats.behaviour_changes += 1;
                         self.set_behaviour(Arc::new(a));
@@ -410,7 +402,7 @@ impl Brain {
                 }
                 Mode::Flexible | Mode::Fixed => {
                     let m = mutate_gene(
-                        &mut self.behaviour_gene,
+                        &mut self.genome.behaviour_gene,
                         &c.behaviour_mutation,
                         &mut self.rng,
                     );
@@ -419,9 +411,9 @@ impl Brain {
                     // Retranslation after every mutation; skipped only when neither the gene
                     // nor the translator changed, as it would then give the same automaton.
                     if gene_changed || self.stale_behaviour {
-                        let b = dec(&self.behaviour_gene, &self.translator);
+                        let b = dec(&self.genome.behaviour_gene, &self.genome.translator);
                         self.stale_behaviour = false;
-                        if b != *self.behaviour {
+                        if b != *self.genome.behaviour {
                             self.set_behaviour(Arc::new(b));
                         }
                     }
@@ -466,6 +458,7 @@ impl Brain {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::universal::initial_translator_gene;
     use proptest::prelude::*;
 
     fn config(mode: Mode) -> Arc<BrainConfig> {
@@ -622,7 +615,7 @@ mod tests {
         assert_eq!(me.select([&o9, &o1, &o3]), Some(1));
         assert_eq!(me.fitness(), 7.0);
         assert_eq!(me.behaviour_gene(), &[0, 3, 3]);
-        assert_eq!(me.behaviour(), &*o1.behaviour);
+        assert_eq!(me.behaviour(), &*o1.genome.behaviour);
         assert_eq!(me.state(), None);
         // A tie with the robot's own genome keeps its own.
         let mut me2 = mk(0, 7.0, vec![0, 1, 1]);
@@ -681,8 +674,8 @@ mod tests {
             }
             if let Ok(o) = serde_json::from_slice::<GenomeOffer>(&json) {
                 // Accepted: the automata inside are valid and the offer reads back the same.
-                prop_assert!(Marb::from_states(o.behaviour.states().to_vec()).is_ok());
-                prop_assert!(Mapt::from_states(o.translator.states().to_vec()).is_ok());
+                prop_assert!(Marb::from_states(o.genome.behaviour.states().to_vec()).is_ok());
+                prop_assert!(Mapt::from_states(o.genome.translator.states().to_vec()).is_ok());
                 let again = serde_json::to_string(&o).unwrap();
                 prop_assert_eq!(serde_json::from_str::<GenomeOffer>(&again).unwrap(), o);
             }

@@ -16,6 +16,7 @@
 //! - [`universal`]: the universal translator `u`, the encoders, and `g₀` with `dec_trans(g₀, u) = u`;
 //! - [`mutation`]: mutation M on genes, the translator fixpoint, the M_old stand-in;
 //! - [`fitness`]: the onboard fitness snapshot and evaporation;
+//! - [`genome`]: both genes and both automata as one value, with its canonical encoding;
 //! - [`brain`]: one robot: genome, translator, behaviour, fitness, RNG, and its cycle;
 //! - [`config`]: the typed configuration with the paper's Table 1 defaults;
 //! - [`text`]: the text form (parse and print) and Graphviz drawing of automata.
@@ -26,6 +27,7 @@ pub mod brain;
 pub mod condition;
 pub mod config;
 pub mod fitness;
+pub mod genome;
 pub mod mutation;
 pub mod script;
 pub mod text;
@@ -38,5 +40,6 @@ pub use automaton::{
 };
 pub use brain::{Brain, BrainStats, GenomeOffer, Perception, StartError, Status, robot_rng};
 pub use config::{BrainConfig, ConfigError, Mode, MutationParams};
+pub use genome::Genome;
 pub use translate::{dec, dec_trans};
 pub use universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};

@@ -33,13 +33,13 @@ use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
 use crate::ros::{self, convert, topic};
-use crate::swarm::{Execution, GenomeText, Observer, SwarmView, Totals};
+use crate::swarm::{Execution, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
 use arena_sim::{Action, World};
 use evoswarm_msgs::{self as msg, standard as std_msg};
 use futures::stream::{LocalBoxStream, SelectAll};
 use futures::{FutureExt, StreamExt};
-use robot_node::Status;
+use robot_node::{Genome, Status};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -68,7 +68,7 @@ struct View {
     roster: Roster,
     /// Per robot, its genome and status at the start (from `swarm::new_brain`, so `start.*`
     /// counts): what the records show of a robot that never reported.
-    start: Vec<(GenomeText, Status)>,
+    start: Vec<(Genome, Status)>,
 }
 
 impl SwarmView for View {
@@ -86,22 +86,21 @@ impl SwarmView for View {
     }
     fn status(&self, i: usize) -> Status {
         self.roster.slots[i]
-            .status
+            .report
             .as_ref()
-            .and_then(convert::status)
-            .unwrap_or(self.start[i].1)
+            .map_or(self.start[i].1, |r| r.status)
     }
     fn fitness_sum(&self, i: usize) -> f64 {
         self.roster.slots[i]
-            .status
+            .report
             .as_ref()
-            .map_or(0.0, |s| s.fitness_sum)
+            .map_or(0.0, |r| r.fitness_sum)
     }
-    fn genome(&self, i: usize) -> GenomeText {
+    fn genome(&self, i: usize) -> &Genome {
         self.roster.slots[i]
-            .status
+            .report
             .as_ref()
-            .map_or_else(|| self.start[i].0.clone(), convert::genome)
+            .map_or(&self.start[i].0, |r| &r.genome)
     }
 }
 
@@ -362,7 +361,7 @@ impl Clock {
             .roster
             .slots
             .iter()
-            .any(|slot| !slot.missing && slot.status.as_ref().is_none_or(|s| s.cycle < last))
+            .any(|slot| !slot.missing && slot.report.as_ref().is_none_or(|r| r.cycle < last))
         {
             match tokio::time::timeout_at(deadline, inbox.next()).await {
                 Ok(Some(m)) => view.roster.take(m, last),
@@ -388,7 +387,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let start = (0..n as u32)
         .map(|i| {
             let b = crate::swarm::new_brain(&cfg, i, Arc::clone(&brain_cfg))?;
-            Ok((GenomeText::of(&b), b.status()))
+            Ok((b.genome().clone(), b.status()))
         })
         .collect::<Result<Vec<_>>>()?;
     let mut view = View {

@@ -4,7 +4,7 @@
 use crate::ros::msg;
 use anyhow::{Result, anyhow};
 use robot_node::automaton::CommandSet;
-use robot_node::{BehaviourCmd, BehaviourOp, Status};
+use robot_node::{BehaviourCmd, BehaviourOp, Genome, Status};
 use std::sync::Arc;
 
 /// The `Operation.msg` constant of a behavioural command.
@@ -52,27 +52,47 @@ pub fn offer_msg(o: &robot_node::GenomeOffer) -> msg::GenomeOffer {
         robot: o.robot,
         epoch: o.epoch,
         fitness: o.fitness,
-        behaviour_gene: o.behaviour_gene.clone(),
-        translator_gene: o.translator_gene.clone(),
-        translator: robot_node::text::print(&*o.translator),
-        behaviour: robot_node::text::print(&*o.behaviour),
+        behaviour_gene: o.genome.behaviour_gene.clone(),
+        translator_gene: o.genome.translator_gene.clone(),
+        translator: robot_node::text::print(&*o.genome.translator),
+        behaviour: robot_node::text::print(&*o.genome.behaviour),
     }
+}
+
+/// The genome of a message's genes and automata in the text form; an error names the automaton
+/// that did not parse.
+fn genome(
+    behaviour_gene: &[u8],
+    translator_gene: &[u8],
+    behaviour: &str,
+    translator: &str,
+) -> Result<Genome> {
+    let translator: robot_node::Mapt =
+        robot_node::text::parse(translator).map_err(|e| anyhow!("translator: {e}"))?;
+    let behaviour: robot_node::Marb =
+        robot_node::text::parse(behaviour).map_err(|e| anyhow!("behaviour: {e}"))?;
+    Ok(Genome {
+        behaviour_gene: behaviour_gene.to_vec(),
+        translator_gene: translator_gene.to_vec(),
+        translator: Arc::new(translator),
+        behaviour: Arc::new(behaviour),
+    })
 }
 
 /// The model's offer from a message; an error names what did not parse.
 pub fn offer(m: &msg::GenomeOffer) -> Result<robot_node::GenomeOffer> {
-    let translator: robot_node::Mapt = robot_node::text::parse(&m.translator)
-        .map_err(|e| anyhow!("offer of robot {}: translator: {e}", m.robot))?;
-    let behaviour: robot_node::Marb = robot_node::text::parse(&m.behaviour)
-        .map_err(|e| anyhow!("offer of robot {}: behaviour: {e}", m.robot))?;
+    let genome = genome(
+        &m.behaviour_gene,
+        &m.translator_gene,
+        &m.behaviour,
+        &m.translator,
+    )
+    .map_err(|e| anyhow!("offer of robot {}: {e}", m.robot))?;
     Ok(robot_node::GenomeOffer {
         robot: m.robot,
         epoch: m.epoch,
         fitness: m.fitness,
-        behaviour_gene: m.behaviour_gene.clone(),
-        translator_gene: m.translator_gene.clone(),
-        translator: Arc::new(translator),
-        behaviour: Arc::new(behaviour),
+        genome,
     })
 }
 
@@ -81,7 +101,7 @@ pub fn status_msg(
     cycle: u64,
     fitness_sum: f64,
     s: &Status,
-    g: &crate::swarm::GenomeText,
+    g: &Genome,
 ) -> msg::RobotStatus {
     msg::RobotStatus {
         robot,
@@ -104,24 +124,39 @@ pub fn status_msg(
         dropped_messages: 0,
         behaviour_gene: g.behaviour_gene.clone(),
         translator_gene: g.translator_gene.clone(),
-        behaviour: g.behaviour.clone(),
-        translator: g.translator.clone(),
+        behaviour: robot_node::text::print(&*g.behaviour),
+        translator: robot_node::text::print(&*g.translator),
     }
 }
 
-/// The model's status from a message; `None` when a field is out of range.
-pub fn status(m: &msg::RobotStatus) -> Option<Status> {
-    Some(Status {
+/// A robot's status report as the arena keeps it: typed, its automata parsed once on arrival.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The cycle at whose end it was taken.
+    pub cycle: u64,
+    pub status: Status,
+    /// Σ over cycles 1..=cycle of the robot's fitness at the end of each.
+    pub fitness_sum: f64,
+    pub genome: Genome,
+}
+
+/// The report of a status message; an error names the field that is out of range or the
+/// automaton that did not parse.
+pub fn report(m: &msg::RobotStatus) -> Result<Report> {
+    let state = match m.state {
+        -1 => None,
+        s => Some(
+            u8::try_from(s).map_err(|_| anyhow!("state {s} is outside -1..=255 (-1: no state)"))?,
+        ),
+    };
+    let status = Status {
         fitness: m.fitness,
         states: m.states as usize,
         transitions: m.transitions as usize,
         translator_states: m.translator_states as usize,
         behaviour_gene_len: m.behaviour_gene.len(),
         translator_gene_len: m.translator_gene.len(),
-        state: match m.state {
-            -1 => None,
-            s => Some(u8::try_from(s).ok()?),
-        },
+        state,
         senses: m.senses,
         stats: robot_node::BrainStats {
             behaviour_mutations: m.behaviour_mutations,
@@ -133,14 +168,17 @@ pub fn status(m: &msg::RobotStatus) -> Option<Status> {
             translator_decodings: m.translator_decodings,
             adoptions: m.adoptions,
         },
+    };
+    let genome = genome(
+        &m.behaviour_gene,
+        &m.translator_gene,
+        &m.behaviour,
+        &m.translator,
+    )?;
+    Ok(Report {
+        cycle: m.cycle,
+        status,
+        fitness_sum: m.fitness_sum,
+        genome,
     })
-}
-
-pub fn genome(m: &msg::RobotStatus) -> crate::swarm::GenomeText {
-    crate::swarm::GenomeText {
-        behaviour_gene: m.behaviour_gene.clone(),
-        translator_gene: m.translator_gene.clone(),
-        behaviour: m.behaviour.clone(),
-        translator: m.translator.clone(),
-    }
 }

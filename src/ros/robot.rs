@@ -22,7 +22,6 @@
 
 use crate::config::{ClockMode, RunConfig};
 use crate::ros::{self, convert, topic};
-use crate::swarm::GenomeText;
 use anyhow::{Result, anyhow, bail};
 use evoswarm_msgs as msg;
 use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
@@ -253,7 +252,7 @@ fn status_msg(robot: u32, brain: &Brain, cycle: u64, dropped: u64) -> msg::Robot
         cycle,
         brain.fitness_sum(),
         &brain.status(),
-        &GenomeText::of(brain),
+        brain.genome(),
     );
     m.dropped_messages = dropped;
     m

@@ -1,8 +1,9 @@
 //! The arena's roster: one slot per robot with what it last said (its newest operation and
-//! status) and whether the arena still waits for it. Only the arena node writes it; the
-//! recorder reads the statuses through the arena's view.
+//! status report, typed and parsed once on arrival) and whether the arena still waits for it.
+//! Only the arena node writes it; the recorder reads the reports through the arena's view.
 
-use crate::ros::{convert, msg};
+use crate::ros::convert::{self, Report};
+use crate::ros::msg;
 
 /// What came in from the robots.
 pub enum Incoming {
@@ -16,8 +17,8 @@ pub enum Incoming {
 pub struct Slot {
     /// The newest operation.
     pub op: Option<msg::Operation>,
-    /// The newest status (an older one never replaces it).
-    pub status: Option<msg::RobotStatus>,
+    /// The newest status report (an older one never replaces it).
+    pub report: Option<Report>,
     /// Not waited for (silent too long); it keeps still until it answers again.
     pub missing: bool,
     /// Reported status 0 (its genome topic matched every other robot's).
@@ -73,17 +74,25 @@ impl Roster {
                 slot.op = Some(op);
             }
             Incoming::Status(i, s) => {
-                if s.robot as usize != i || convert::status(&s).is_none() {
-                    self.dropped += 1;
-                    log::warn!("dropped a malformed status on robot {i}'s topic");
-                    return;
-                }
+                let report = if s.robot as usize != i {
+                    Err(anyhow::anyhow!("it names robot {}", s.robot))
+                } else {
+                    convert::report(&s)
+                };
+                let report = match report {
+                    Ok(r) => r,
+                    Err(e) => {
+                        self.dropped += 1;
+                        log::warn!("dropped a malformed status on robot {i}'s topic: {e:#}");
+                        return;
+                    }
+                };
                 let slot = &mut self.slots[i];
-                if s.cycle == 0 {
+                if report.cycle == 0 {
                     slot.ready = true;
                 }
-                if slot.status.as_ref().is_none_or(|l| l.cycle <= s.cycle) {
-                    slot.status = Some(s);
+                if slot.report.as_ref().is_none_or(|l| l.cycle <= report.cycle) {
+                    slot.report = Some(report);
                 }
             }
             Incoming::Malformed(i, e) => {
@@ -97,7 +106,7 @@ impl Roster {
     pub fn answered(&self, i: usize, t: u64, status_due: bool) -> bool {
         let s = &self.slots[i];
         s.op.as_ref().is_some_and(|o| o.cycle == t)
-            && (!status_due || s.status.as_ref().is_some_and(|s| s.cycle == t))
+            && (!status_due || s.report.as_ref().is_some_and(|r| r.cycle == t))
     }
 
     /// Every robot that is not missing answered cycle `t`.
@@ -192,10 +201,13 @@ mod tests {
         r.take(Incoming::Status(1, bad.clone()), 3); // state out of range
         bad.state = 2;
         bad.robot = 0;
-        r.take(Incoming::Status(1, bad), 3); // wrong topic
+        r.take(Incoming::Status(1, bad.clone()), 3); // wrong topic
+        bad.robot = 1;
+        bad.behaviour = "state 1 Fly(3)".into();
+        r.take(Incoming::Status(1, bad.clone()), 3); // an automaton that does not parse
         r.take(Incoming::Malformed(0, "bytes".into()), 3);
-        assert_eq!(r.dropped, 6);
-        assert!(r.slots.iter().all(|s| s.op.is_none() && s.status.is_none()));
+        assert_eq!(r.dropped, 7);
+        assert!(r.slots.iter().all(|s| s.op.is_none() && s.report.is_none()));
     }
 
     #[test]
@@ -203,10 +215,10 @@ mod tests {
         let mut r = Roster::new(1);
         r.take(status(0, 200), 200);
         r.take(status(0, 100), 200);
-        assert_eq!(r.slots[0].status.as_ref().unwrap().cycle, 200);
+        assert_eq!(r.slots[0].report.as_ref().unwrap().cycle, 200);
         r.take(status(0, 0), 200);
         assert!(r.slots[0].ready, "status 0 means ready");
         assert!(r.all_ready());
-        assert_eq!(r.slots[0].status.as_ref().unwrap().cycle, 200);
+        assert_eq!(r.slots[0].report.as_ref().unwrap().cycle, 200);
     }
 }

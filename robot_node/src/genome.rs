@@ -1,0 +1,96 @@
+//! A robot's genome as one value: the two genes and the two automata they stand for.
+//!
+//! In the flexible GPM the translator automaton is state (it results from the fixpoint
+//! iteration, not from the translator gene alone), and in M_old mode the behaviour automaton *is*
+//! the genome; so a [`Genome`] always carries both automata beside both genes, and whatever copies
+//! a genome (selection, an offer on the wire, a record) copies all four together. The automata are
+//! shared (`Arc`): cloning a genome copies the genes and two pointers.
+//!
+//! [`Genome::canonical`] is the genome's one byte encoding for comparing and hashing: the genes
+//! and, for each automaton, the gene that the universal translator `u` decodes to it
+//! ([`crate::universal::encode`]), which is a function of the automaton and tells any two
+//! automata apart (`dec(encode(a), u) = a`).
+
+use crate::automaton::{Mapt, Marb};
+use crate::config::Mode;
+use crate::universal::{encode, initial_translator_gene, universal};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Both genes and both automata of one robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Genome {
+    /// The behaviour gene (bytes); empty in M_old mode, where the automaton is the genome.
+    pub behaviour_gene: Vec<u8>,
+    /// The translator gene (bytes); empty in M_old mode.
+    pub translator_gene: Vec<u8>,
+    /// The translator automaton (MAPT).
+    pub translator: Arc<Mapt>,
+    /// The behaviour automaton (MARB).
+    pub behaviour: Arc<Marb>,
+}
+
+impl Genome {
+    /// The paper's start (Sec. 5): empty behaviour gene and automaton, the universal translator
+    /// `u` and, in the flexible and fixed GPM, its self-reproducing gene `g₀`.
+    pub fn paper_start(mode: Mode) -> Genome {
+        let translator_gene = match mode {
+            Mode::Mold => Vec::new(),
+            Mode::Flexible | Mode::Fixed => initial_translator_gene().to_vec(),
+        };
+        Genome {
+            behaviour_gene: Vec::new(),
+            translator_gene,
+            translator: Arc::new(universal().clone()),
+            behaviour: Arc::new(Marb::new()),
+        }
+    }
+
+    /// The canonical encoding, in this order, each part preceded by its length as 8
+    /// little-endian bytes: behaviour gene, translator gene, `encode(translator)`,
+    /// `encode(behaviour)`. Equal genomes give equal bytes and unequal ones unequal bytes.
+    pub fn canonical(&self) -> Vec<u8> {
+        let parts = [
+            self.behaviour_gene.clone(),
+            self.translator_gene.clone(),
+            encode(&*self.translator),
+            encode(&*self.behaviour),
+        ];
+        let mut out = Vec::with_capacity(parts.iter().map(|p| p.len() + 8).sum());
+        for p in parts {
+            out.extend_from_slice(&(p.len() as u64).to_le_bytes());
+            out.extend_from_slice(&p);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::automaton::{BehaviourCmd, BehaviourOp};
+
+    #[test]
+    fn canonical_tells_automata_apart_that_share_genes() {
+        let a = Genome::paper_start(Mode::Mold);
+        let mut b = a.clone();
+        let mut m = Marb::new();
+        m.insert_state(1, BehaviourOp::new(BehaviourCmd::Move, 3, 0));
+        b.behaviour = Arc::new(m);
+        assert_eq!(a.behaviour_gene, b.behaviour_gene);
+        assert_ne!(a.canonical(), b.canonical());
+        assert_eq!(a.canonical(), a.clone().canonical());
+    }
+
+    #[test]
+    fn canonical_parts_are_delimited() {
+        // Moving a byte from one gene to the other changes the encoding.
+        let mut a = Genome::paper_start(Mode::Mold);
+        a.behaviour_gene = vec![1, 2];
+        let mut b = a.clone();
+        b.behaviour_gene = vec![1];
+        b.translator_gene = vec![2];
+        assert_ne!(a.canonical(), b.canonical());
+    }
+}
