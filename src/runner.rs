@@ -19,11 +19,10 @@
 
 use crate::config::RunConfig;
 use crate::swarm::{
-    Execution, Observer, SwarmView, Totals, action_of, checksum, new_brain, perception_of,
+    Execution, Observer, SwarmView, Totals, action_of, checksum, new_brains, perception_of,
 };
 use arena_sim::{Action, World};
 use robot_node::{Brain, GenomeOffer, Status};
-use std::sync::Arc;
 
 /// A whole swarm in one process.
 pub struct Swarm {
@@ -45,10 +44,7 @@ impl Swarm {
     /// `cfg` must be valid ([`RunConfig::validate`]).
     pub fn new(cfg: &RunConfig) -> anyhow::Result<Swarm> {
         let world = World::random(&cfg.arena, cfg.robots, cfg.seed)?;
-        let brain_cfg = Arc::new(cfg.brain.clone());
-        let brains = (0..cfg.robots)
-            .map(|i| new_brain(cfg, i as u32, Arc::clone(&brain_cfg)))
-            .collect::<anyhow::Result<_>>()?;
+        let brains = new_brains(cfg, 0..cfg.robots as u32)?;
         Ok(Swarm {
             cfg: cfg.clone(),
             world,

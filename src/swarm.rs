@@ -199,21 +199,27 @@ pub fn perception_of(r: &arena_sim::Report) -> Perception {
     }
 }
 
-/// Robot `i`'s brain at the start of a run of `cfg` (the paper's start, or `cfg.start`):
-/// the one constructor that the embedded runner and the robot node share.
-pub fn new_brain(
+/// The brains of robots `ids` at the start of a run of `cfg` (the paper's start, or
+/// `cfg.start`, whose automata are parsed once here): the one constructor that the embedded
+/// runner, the robot node and the arena (for robots that never report) share.
+pub fn new_brains(
     cfg: &RunConfig,
-    i: u32,
-    brain: Arc<robot_node::BrainConfig>,
-) -> anyhow::Result<Brain> {
-    let mut b = Brain::new(i, cfg.seed, brain);
-    if cfg.start.applies_to(i as usize, cfg.robots)
-        && let Some((behaviour, translator)) = cfg.start.automata()?
-    {
-        b.start_from(&behaviour, translator.as_ref())
-            .map_err(|e| anyhow::anyhow!("start: {e}"))?;
-    }
-    Ok(b)
+    ids: impl IntoIterator<Item = u32>,
+) -> anyhow::Result<Vec<Brain>> {
+    let brain_cfg = Arc::new(cfg.brain.clone());
+    let start = cfg.start.automata()?;
+    ids.into_iter()
+        .map(|i| {
+            let mut b = Brain::new(i, cfg.seed, Arc::clone(&brain_cfg));
+            if cfg.start.applies_to(i as usize, cfg.robots)
+                && let Some((behaviour, translator)) = &start
+            {
+                b.start_from(behaviour, translator.as_ref())
+                    .map_err(|e| anyhow::anyhow!("start: {e}"))?;
+            }
+            Ok(b)
+        })
+        .collect()
 }
 
 /// FNV-1a, 64 bit: a tiny hash that is the same everywhere (unlike `DefaultHasher`).

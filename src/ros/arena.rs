@@ -41,7 +41,6 @@ use futures::stream::{LocalBoxStream, SelectAll};
 use futures::{FutureExt, StreamExt};
 use robot_node::{Genome, Status};
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How often the arena re-sends a perception that has not been answered.
@@ -66,7 +65,7 @@ struct View {
     cycle: u64,
     /// Every robot's newest operation and status, and whether it is waited for.
     roster: Roster,
-    /// Per robot, its genome and status at the start (from `swarm::new_brain`, so `start.*`
+    /// Per robot, its genome and status at the start (from `swarm::new_brains`, so `start.*`
     /// counts): what the records show of a robot that never reported.
     start: Vec<(Genome, Status)>,
 }
@@ -383,13 +382,10 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let topics = Topics::open(&mut node, n, &opts.names)?;
     let mut inbox = topics.inbox();
 
-    let brain_cfg = Arc::new(cfg.brain.clone());
-    let start = (0..n as u32)
-        .map(|i| {
-            let b = crate::swarm::new_brain(&cfg, i, Arc::clone(&brain_cfg))?;
-            Ok((b.genome().clone(), b.status()))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let start = crate::swarm::new_brains(&cfg, 0..n as u32)?
+        .iter()
+        .map(|b| (b.genome().clone(), b.status()))
+        .collect();
     let mut view = View {
         world: World::random(&cfg.arena, n, cfg.seed)?,
         cfg: cfg.clone(),

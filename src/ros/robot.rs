@@ -27,7 +27,6 @@ use evoswarm_msgs as msg;
 use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
 use std::collections::BTreeMap;
 use std::future::Future;
-use std::sync::Arc;
 use std::time::Duration;
 
 /// One cycle's perception, as a body senses it.
@@ -316,8 +315,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     };
     ros::spawn_spinner(&mut node)?;
 
-    let brain_cfg = Arc::new(cfg.brain.clone());
-    let mut brain = crate::swarm::new_brain(cfg, opts.robot, brain_cfg)?;
+    let mut brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
     let d = &cfg.distributed;
     let offer_timeout = offer_timeout(d);
     // Ready: the genome topic matched with every other robot (both ways), then report
