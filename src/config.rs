@@ -440,8 +440,8 @@ mod tests {
 
     #[test]
     fn a_start_behaviour_comes_from_a_file_and_is_stored_as_text() {
-        let dir = std::env::temp_dir().join(format!("evoswarm-start-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let file = dir.join("wall.marb");
         std::fs::write(
             &file,

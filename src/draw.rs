@@ -287,8 +287,8 @@ mod tests {
             2,
             "robot body and heading mark"
         );
-        let dir = std::env::temp_dir().join(format!("evoswarm-draw-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let written = p.save(&dir.join("t"), 0.5).unwrap();
         let png = std::fs::read(&written[1]).unwrap();
         assert_eq!(&png[1..4], b"PNG");

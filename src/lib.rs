@@ -13,6 +13,8 @@
 //!   (the behaviour diagnostics and classes they report);
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
+//! - [`stats`] (two-sample statistics) and [`compare`] (`evoswarm compare` on sweep
+//!   aggregates read back as [`sweep::AggregateRow`]s);
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
 //! - [`ros`]: the distributed swarm (ROS 2 nodes, their protocol, and the launcher).
 
@@ -20,6 +22,7 @@ pub mod args;
 pub mod automata_cmd;
 pub mod behaviour;
 pub mod bench;
+pub mod compare;
 pub mod config;
 pub mod draw;
 pub mod inspect;

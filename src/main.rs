@@ -63,12 +63,12 @@ enum Command {
     /// Compare two selections of runs from sweep aggregates (Welch CI, Mann–Whitney U, effect sizes).
     Compare {
         /// FILE[:BLOCK[:EPS_LO-EPS_HI]], e.g. sweeps/paper/aggregate.csv:flexible:0.42-1.15
-        a: evoswarm::stats::Selection,
+        a: evoswarm::compare::Selection,
         /// The second selection, e.g. sweeps/paper/aggregate.csv:fixed
-        b: evoswarm::stats::Selection,
-        /// The column to compare.
-        #[arg(long, default_value = "gate_passings_per_100_cycles")]
-        metric: String,
+        b: evoswarm::compare::Selection,
+        /// The column of aggregate.csv to compare.
+        #[arg(long, value_enum, default_value_t = evoswarm::compare::Metric::GatePassingsPer100Cycles)]
+        metric: evoswarm::compare::Metric,
     },
     /// Show an earlier run's summary and draw its pictures again.
     Inspect {
@@ -241,7 +241,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             return Ok(code);
         }
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
-        Command::Compare { a, b, metric } => evoswarm::stats::compare_cmd(&a, &b, &metric),
+        Command::Compare { a, b, metric } => evoswarm::compare::compare_cmd(&a, &b, metric),
         Command::Sweep { cfg, sweep } => sweep_cmd(cfg, sweep),
         Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
         Command::Decode {

@@ -4,6 +4,7 @@
 //! its own, so tests may run in parallel without hearing each other.
 
 use crate::util::{evoswarm_bin, run_part};
+use nix::sys::signal::Signal;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -132,6 +133,12 @@ fn cmdline(pid: u32) -> String {
 }
 
 /// Waits until `cond` or `limit`; whether it held.
+/// Sends `sig` to process `pid` of this test's own swarm.
+fn signal(pid: u32, sig: Signal) {
+    let pid = nix::unistd::Pid::from_raw(pid as i32);
+    nix::sys::signal::kill(pid, sig).expect("kill(2)");
+}
+
 fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
     while start.elapsed() < limit {
@@ -189,8 +196,7 @@ fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
     });
     assert!(started, "the swarm did not get going");
     let victim = victim.unwrap();
-    // SAFETY: kill(2) on a process of this test's own swarm.
-    assert_eq!(unsafe { libc::kill(victim as i32, libc::SIGKILL) }, 0);
+    signal(victim, Signal::SIGKILL);
     let status = sh.wait().unwrap();
     let mut err = String::new();
     std::io::Read::read_to_string(sh.stderr.as_mut().unwrap(), &mut err).unwrap();
@@ -239,8 +245,7 @@ fn stops_every_process_on_sigterm(mut launcher: Child, out: &Path, nodes: usize)
                 .is_ok_and(|l| l.contains("ready"))
     });
     assert!(up, "the swarm did not start: {kids:?}");
-    // SAFETY: kill(2) on the launcher this test started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
+    signal(pid, Signal::SIGTERM);
     let status = launcher.wait().unwrap();
     assert_eq!(status.code(), Some(143));
     let gone = wait_for(Duration::from_secs(10), || {

@@ -69,9 +69,10 @@ impl Action {
         Action { command, amount }
     }
 
-    /// A random action like an evolving swarm's, for tests and benchmarks: forward with
-    /// probability 0.6 (so that robots meet walls and each other), else any command; a random
-    /// parameter.
+    /// A random action like an evolving swarm's, for tests and benchmarks (feature `workload`):
+    /// forward with probability 0.6 (so that robots meet walls and each other), else any
+    /// command; a random parameter.
+    #[cfg(feature = "workload")]
     pub fn random(rng: &mut impl Rng) -> Action {
         const ALL: [Command; 5] = [
             Command::Move,

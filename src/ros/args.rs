@@ -330,8 +330,8 @@ arena_node:
 
     #[test]
     fn parameters_become_config_layers() {
-        let dir = std::env::temp_dir().join(format!("evoswarm-params-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let f = dir.join("p.yaml");
         std::fs::write(
             &f,

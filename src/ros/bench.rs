@@ -138,7 +138,11 @@ pub fn distributed(
     }
     // Datagram counts are the swarm's own only inside its private namespace.
     let count_datagrams = netns == crate::ros::launch::NetNs::Private;
-    let base = std::env::temp_dir().join(format!("evoswarm-bench-{}", std::process::id()));
+    let scratch = tempfile::Builder::new()
+        .prefix("evoswarm-bench-")
+        .tempdir()
+        .context("creating the bench's scratch folder")?;
+    let base = scratch.path();
     println!(
         "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -213,6 +217,5 @@ pub fn distributed(
         "(each distributed run checked equal to the embedded run of the same seed; datagrams:\n \
          every UDP datagram received in the swarm's namespace during the run, discovery included)"
     );
-    let _ = std::fs::remove_dir_all(&base);
     Ok(())
 }
