@@ -50,7 +50,16 @@ fn genes(len: usize, rng: &mut ChaCha8Rng) -> [(&'static str, Vec<u8>); 2] {
     [("near-0", evolved), ("uniform", uniform)]
 }
 
+/// `evoswarm bench brain`: decoding, translator mutation, one brain cycle, sensing analysis.
 pub fn brain(budget: Duration) {
+    decoding(budget);
+    translator_mutation(budget);
+    brain_cycle(budget);
+    sensing_analysis(budget);
+}
+
+/// Decoding with `u`, and whether its cost per byte is linear in the gene's length.
+fn decoding(budget: Duration) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     println!("decode with the universal translator u (dec(g, u)):");
     let mut per_byte = Vec::new();
@@ -83,6 +92,10 @@ pub fn brain(budget: Duration) {
             at(3000) / at(300)
         );
     }
+}
+
+/// Translator mutation with its fixpoint iteration, from the start `(g₀, u)`.
+fn translator_mutation(budget: Duration) {
     println!(
         "translator mutation with fixpoint iteration, from (g0, u), |g0| = {}:",
         initial_translator_gene().len()
@@ -112,7 +125,10 @@ pub fn brain(budget: Duration) {
             100.0 * changed as f64 / calls as f64
         );
     }
-    // One brain cycle (act + develop) of a robot that has evolved for a while.
+}
+
+/// One brain cycle (act + develop) of a robot that has evolved for a while.
+fn brain_cycle(budget: Duration) {
     let mut b = Brain::new(
         0,
         7,
@@ -151,8 +167,11 @@ pub fn brain(budget: Duration) {
         b.behaviour_gene().len(),
         fmt(t)
     );
-    // The exact sensing analysis (robot_node::analysis) of automata decoded from genes that
-    // mutation M grew (as gpm-stats makes them).
+}
+
+/// The exact sensing analysis (`robot_node::analysis`) of automata decoded from genes that
+/// mutation M grew (as gpm-stats makes them).
+fn sensing_analysis(budget: Duration) {
     for events in [300, 3000] {
         let genes = crate::automata_cmd::grown_genes(200, events, 1);
         let automata: Vec<robot_node::Marb> = genes.iter().map(|g| dec(g, universal())).collect();

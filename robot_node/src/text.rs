@@ -227,108 +227,145 @@ fn parse_operand<S: Space>(tok: Option<&Tok>, line: usize) -> Result<Operand, Pa
     }
 }
 
+/// An open parenthesis of a condition being parsed: its connective once seen, and how many
+/// complete operands it has.
+struct Frame {
+    conn: Option<Connective>,
+    parts: u8,
+}
+
+/// The state of [`parse_condition`]: the open parentheses, the postfix output so far, and how
+/// many complete conditions stand at the top level.
+struct ConditionParser {
+    line: usize,
+    frames: Vec<Frame>,
+    out: Vec<Token>,
+    top_level: usize,
+}
+
+impl ConditionParser {
+    /// A complete operand ended (an atom, or a closed parenthesis).
+    fn operand_done(&mut self) {
+        match self.frames.last_mut() {
+            Some(f) => f.parts += 1,
+            None => self.top_level += 1,
+        }
+    }
+
+    /// Where a condition is expected, at `toks[i]`; returns how many tokens it took and whether
+    /// a condition is still expected after them.
+    fn expression<S: Space>(
+        &mut self,
+        toks: &[Tok],
+        i: usize,
+    ) -> Result<(usize, bool), ParseError> {
+        let line = self.line;
+        match &toks[i] {
+            Tok::Open => {
+                self.frames.push(Frame {
+                    conn: None,
+                    parts: 0,
+                });
+                Ok((1, true))
+            }
+            Tok::Word(w) if w == "true" || w == "false" => {
+                let atom = if w == "true" { Atom::True } else { Atom::False };
+                self.out.push(Token::Atom(atom));
+                self.operand_done();
+                Ok((1, false))
+            }
+            t @ Tok::Word(_) => {
+                let a = parse_operand::<S>(Some(t), line)?;
+                let Some(Tok::Cmp(op)) = toks.get(i + 1) else {
+                    return err(
+                        line,
+                        "expected a comparison (< > <= >= = != ~ !~) after an operand",
+                    );
+                };
+                let b = parse_operand::<S>(toks.get(i + 2), line)?;
+                self.out.push(Token::Atom(Atom::Cmp(a, *op, b)));
+                self.operand_done();
+                Ok((3, false))
+            }
+            _ => err(
+                line,
+                "expected a condition (true, false, a comparison or `(`)",
+            ),
+        }
+    }
+
+    /// After a complete condition, at `t`; returns whether a condition is expected next.
+    fn after_expression(&mut self, t: &Tok) -> Result<bool, ParseError> {
+        let line = self.line;
+        match t {
+            Tok::Word(w) if w.eq_ignore_ascii_case("and") || w.eq_ignore_ascii_case("or") => {
+                let conn = if w.eq_ignore_ascii_case("and") {
+                    Connective::And
+                } else {
+                    Connective::Or
+                };
+                match self.frames.last_mut() {
+                    Some(f) if f.conn.is_none() && f.parts == 1 => f.conn = Some(conn),
+                    Some(_) => {
+                        return err(
+                            line,
+                            format!("`{w}` needs its own parentheses: write ((a AND b) OR c)"),
+                        );
+                    }
+                    None => {
+                        return err(
+                            line,
+                            format!("`{w}` must be inside parentheses: write (a {w} b)"),
+                        );
+                    }
+                }
+                Ok(true)
+            }
+            Tok::Close => {
+                let Some(f) = self.frames.pop() else {
+                    return err(line, "unbalanced `)`");
+                };
+                match (f.conn, f.parts) {
+                    (Some(c), 2) => self.out.push(Token::Join(c)),
+                    (None, 1) => {}
+                    _ => return err(line, "incomplete condition before `)`"),
+                }
+                self.operand_done();
+                Ok(false)
+            }
+            _ => err(line, "expected AND, OR or `)` after a condition"),
+        }
+    }
+}
+
 /// Parses a condition (iteratively: nesting depth is only limited by memory).
 pub fn parse_condition<S: Space>(s: &str, line: usize) -> Result<Condition, ParseError> {
     let toks = tokenize(s, line)?;
-    struct Frame {
-        conn: Option<Connective>,
-        parts: u8,
-    }
-    let mut frames: Vec<Frame> = Vec::new();
-    let mut out: Vec<Token> = Vec::new();
-    let mut top_level = 0usize;
+    let mut p = ConditionParser {
+        line,
+        frames: Vec::new(),
+        out: Vec::new(),
+        top_level: 0,
+    };
     let mut expect_expr = true;
     let mut i = 0;
-    let mut finish_expr = |frames: &mut Vec<Frame>| match frames.last_mut() {
-        Some(f) => f.parts += 1,
-        None => top_level += 1,
-    };
     while i < toks.len() {
-        let t = &toks[i];
         if expect_expr {
-            match t {
-                Tok::Open => frames.push(Frame {
-                    conn: None,
-                    parts: 0,
-                }),
-                Tok::Word(w) if w == "true" || w == "false" => {
-                    out.push(Token::Atom(if w == "true" {
-                        Atom::True
-                    } else {
-                        Atom::False
-                    }));
-                    finish_expr(&mut frames);
-                    expect_expr = false;
-                }
-                Tok::Word(_) => {
-                    let a = parse_operand::<S>(Some(t), line)?;
-                    let Some(Tok::Cmp(op)) = toks.get(i + 1) else {
-                        return err(
-                            line,
-                            "expected a comparison (< > <= >= = != ~ !~) after an operand",
-                        );
-                    };
-                    let b = parse_operand::<S>(toks.get(i + 2), line)?;
-                    out.push(Token::Atom(Atom::Cmp(a, *op, b)));
-                    finish_expr(&mut frames);
-                    expect_expr = false;
-                    i += 2;
-                }
-                _ => {
-                    return err(
-                        line,
-                        "expected a condition (true, false, a comparison or `(`)",
-                    );
-                }
-            }
+            let (took, expect) = p.expression::<S>(&toks, i)?;
+            i += took;
+            expect_expr = expect;
         } else {
-            match t {
-                Tok::Word(w) if w.eq_ignore_ascii_case("and") || w.eq_ignore_ascii_case("or") => {
-                    let conn = if w.eq_ignore_ascii_case("and") {
-                        Connective::And
-                    } else {
-                        Connective::Or
-                    };
-                    match frames.last_mut() {
-                        Some(f) if f.conn.is_none() && f.parts == 1 => f.conn = Some(conn),
-                        Some(_) => {
-                            return err(
-                                line,
-                                format!("`{w}` needs its own parentheses: write ((a AND b) OR c)"),
-                            );
-                        }
-                        None => {
-                            return err(
-                                line,
-                                format!("`{w}` must be inside parentheses: write (a {w} b)"),
-                            );
-                        }
-                    }
-                    expect_expr = true;
-                }
-                Tok::Close => {
-                    let Some(f) = frames.pop() else {
-                        return err(line, "unbalanced `)`");
-                    };
-                    match (f.conn, f.parts) {
-                        (Some(c), 2) => out.push(Token::Join(c)),
-                        (None, 1) => {}
-                        _ => return err(line, "incomplete condition before `)`"),
-                    }
-                    finish_expr(&mut frames);
-                }
-                _ => return err(line, "expected AND, OR or `)` after a condition"),
-            }
+            expect_expr = p.after_expression(&toks[i])?;
+            i += 1;
         }
-        i += 1;
     }
-    if !frames.is_empty() {
+    if !p.frames.is_empty() {
         return err(line, "missing `)`");
     }
-    if expect_expr || top_level != 1 {
+    if expect_expr || p.top_level != 1 {
         return err(line, "expected one complete condition");
     }
-    Condition::try_from(out).map_err(|e| ParseError {
+    Condition::try_from(p.out).map_err(|e| ParseError {
         line,
         message: e.to_string(),
     })

@@ -32,7 +32,7 @@ use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
-use crate::ros::{self, convert, topic};
+use crate::ros::{self, convert, markers, topic};
 use crate::swarm::{Execution, Observer, SwarmView, Totals};
 use anyhow::{Result, anyhow};
 use arena_sim::{Action, World};
@@ -172,10 +172,13 @@ impl Topics {
     fn publish_tools(&self, view: &View, stamp: msg::Time, viz_interval: u64) {
         let _ = self.clock.publish(std_msg::Clock { clock: stamp });
         if viz_interval > 0 && view.cycle.is_multiple_of(viz_interval) {
-            if let Err(e) = self.poses.publish(pose_array(view, stamp)) {
+            if let Err(e) = self.poses.publish(markers::pose_array(&view.world, stamp)) {
                 log::warn!("publishing poses: {e:?}");
             }
-            if let Err(e) = self.markers.publish(marker_array(view, stamp)) {
+            if let Err(e) =
+                self.markers
+                    .publish(markers::marker_array(&view.world, &fitness(view), stamp))
+            {
                 log::warn!("publishing markers: {e:?}");
             }
         }
@@ -454,134 +457,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     Ok(summary)
 }
 
-/// The robots' poses in m, frame `arena` (origin at the field's corner, x along the long side).
-fn pose_array(v: &View, stamp: msg::Time) -> std_msg::PoseArray {
-    std_msg::PoseArray {
-        header: std_msg::Header {
-            stamp,
-            frame_id: "arena".into(),
-        },
-        poses: v.world.bodies().iter().map(|b| pose_of(&b.pose)).collect(),
-    }
-}
-
-fn pose_of(p: &arena_sim::Pose) -> std_msg::Pose {
-    std_msg::Pose {
-        position: std_msg::Point {
-            x: p.x / 1000.0,
-            y: p.y / 1000.0,
-            z: 0.0,
-        },
-        orientation: std_msg::Quaternion::yaw(p.heading),
-    }
-}
-
-/// Robots as cylinders (26 mm, coloured by fitness: red is low, green high) with an arrow for
-/// the heading, and the wall with its gate.
-fn marker_array(v: &View, stamp: msg::Time) -> std_msg::MarkerArray {
-    let header = std_msg::Header {
-        stamp,
-        frame_id: "arena".into(),
-    };
-    let fit: Vec<f64> = (0..v.cfg.robots).map(|i| v.status(i).fitness).collect();
-    let (lo, hi) = fit
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
-            (a.min(f), b.max(f))
-        });
-    let mut markers = Vec::with_capacity(2 * fit.len() + 2);
-    let d = v.world.config().robot_size / 1000.0;
-    for (i, b) in v.world.bodies().iter().enumerate() {
-        let x = if hi > lo {
-            ((fit[i] - lo) / (hi - lo)) as f32
-        } else {
-            0.5
-        };
-        let mut pose = pose_of(&b.pose);
-        pose.position.z = 0.01;
-        markers.push(std_msg::Marker {
-            header: header.clone(),
-            ns: "robots".into(),
-            id: i as i32,
-            r#type: std_msg::Marker::CYLINDER,
-            action: std_msg::Marker::ADD,
-            pose,
-            scale: std_msg::Vector3 {
-                x: d,
-                y: d,
-                z: 0.02,
-            },
-            color: std_msg::ColorRGBA {
-                r: 1.0 - x,
-                g: x,
-                b: 0.2,
-                a: 1.0,
-            },
-            ..Default::default()
-        });
-        markers.push(std_msg::Marker {
-            header: header.clone(),
-            ns: "headings".into(),
-            id: i as i32,
-            r#type: std_msg::Marker::ARROW,
-            action: std_msg::Marker::ADD,
-            pose,
-            scale: std_msg::Vector3 {
-                x: d,
-                y: 0.004,
-                z: 0.004,
-            },
-            color: std_msg::ColorRGBA {
-                r: 0.1,
-                g: 0.1,
-                b: 0.1,
-                a: 1.0,
-            },
-            ..Default::default()
-        });
-    }
-    let f = &v.world.config().field;
-    if f.middle_wall {
-        // The wall (drawn 4 mm thick; it has no thickness in the model) in two parts around
-        // the gate.
-        let (x, gy, gw) = (
-            f.wall_x() / 1000.0,
-            f.gate_y() / 1000.0,
-            f.gate_width / 1000.0,
-        );
-        let h = f.height / 1000.0;
-        let parts = [(0.0, gy - gw / 2.0), (gy + gw / 2.0, h)];
-        for (k, (y0, y1)) in parts.into_iter().enumerate() {
-            markers.push(std_msg::Marker {
-                header: header.clone(),
-                ns: "wall".into(),
-                id: k as i32,
-                r#type: std_msg::Marker::CUBE,
-                action: std_msg::Marker::ADD,
-                pose: std_msg::Pose {
-                    position: std_msg::Point {
-                        x,
-                        y: (y0 + y1) / 2.0,
-                        z: 0.025,
-                    },
-                    orientation: std_msg::Quaternion::yaw(0.0),
-                },
-                scale: std_msg::Vector3 {
-                    x: 0.004,
-                    y: (y1 - y0).max(0.0),
-                    z: 0.05,
-                },
-                color: std_msg::ColorRGBA {
-                    r: 0.5,
-                    g: 0.5,
-                    b: 0.5,
-                    a: 1.0,
-                },
-                ..Default::default()
-            });
-        }
-    }
-    std_msg::MarkerArray { markers }
+/// Every robot's fitness now, by id.
+fn fitness(v: &View) -> Vec<f64> {
+    (0..v.cfg.robots).map(|i| v.status(i).fitness).collect()
 }
 
 /// Checks a [`RunConfig`] for the arena before anything starts.

@@ -29,6 +29,7 @@ pub mod bench;
 pub mod cli;
 pub mod convert;
 pub mod launch;
+pub mod markers;
 pub mod robot;
 pub mod roster;
 
