@@ -125,28 +125,8 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
     })
 }
 
-/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each.
-pub fn distributed(
-    sizes: &[usize],
-    cycles: u64,
-    bin_dir: Option<&Path>,
-    netns: crate::ros::launch::NetNs,
-) -> Result<()> {
-    let bins = crate::ros::launch::bin_dir(bin_dir)?;
-    if netns == crate::ros::launch::NetNs::Private {
-        crate::ros::launch::enter_private_netns_if_needed()?;
-    }
-    // Datagram counts are the swarm's own only inside its private namespace.
-    let count_datagrams = netns == crate::ros::launch::NetNs::Private;
-    let scratch = tempfile::Builder::new()
-        .prefix("evoswarm-bench-")
-        .tempdir()
-        .context("creating the bench's scratch folder")?;
-    let base = scratch.path();
-    println!(
-        "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    );
+/// The table's two header lines.
+fn print_header() {
     println!(
         "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "robots",
@@ -173,6 +153,53 @@ pub fn distributed(
         "/robot·cyc",
         "/cycle"
     );
+}
+
+/// One swarm size's line of the table.
+fn print_row(n: usize, cycles: u64, m: &Measure, embedded: f64, count_datagrams: bool) {
+    let e = &m.summary.execution;
+    let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
+    let robot_cycles = (n as u64 * cycles) as f64;
+    println!(
+        "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
+        e.startup_s.unwrap_or(f64::NAN),
+        e.cycles_per_s,
+        e.cycles_per_s * 0.011,
+        embedded,
+        per_cycle(&m.arena),
+        (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
+        100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
+        m.robots.voluntary as f64 / robot_cycles,
+        match m.datagrams.filter(|_| count_datagrams) {
+            Some(d) => format!("{:.0}", d as f64 / cycles as f64),
+            None => "-".into(),
+        },
+    );
+}
+
+/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each.
+pub fn distributed(
+    sizes: &[usize],
+    cycles: u64,
+    bin_dir: Option<&Path>,
+    netns: crate::ros::launch::NetNs,
+) -> Result<()> {
+    let bins = crate::ros::launch::bin_dir(bin_dir)?;
+    if netns == crate::ros::launch::NetNs::Private {
+        crate::ros::launch::enter_private_netns_if_needed()?;
+    }
+    // Datagram counts are the swarm's own only inside its private namespace.
+    let count_datagrams = netns == crate::ros::launch::NetNs::Private;
+    let scratch = tempfile::Builder::new()
+        .prefix("evoswarm-bench-")
+        .tempdir()
+        .context("creating the bench's scratch folder")?;
+    let base = scratch.path();
+    println!(
+        "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    print_header();
     for (k, &n) in sizes.iter().enumerate() {
         let cfg = RunConfig {
             robots: n,
@@ -182,29 +209,12 @@ pub fn distributed(
         cfg.validate()?;
         crate::ros::arena::check(&cfg)?;
         let m = measure(&cfg, &bins, &base.join(format!("n{n}")), 40 + k as u16)?;
-        let e = &m.summary.execution;
         // The same run embedded, for scale.
         let mut swarm = crate::runner::Swarm::new(&cfg)?;
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
-        let robot_cycles = (n as u64 * cycles) as f64;
-        println!(
-            "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
-            e.startup_s.unwrap_or(f64::NAN),
-            e.cycles_per_s,
-            e.cycles_per_s * 0.011,
-            embedded,
-            per_cycle(&m.arena),
-            (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
-            100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
-            m.robots.voluntary as f64 / robot_cycles,
-            match m.datagrams.filter(|_| count_datagrams) {
-                Some(d) => format!("{:.0}", d as f64 / cycles as f64),
-                None => "-".into(),
-            },
-        );
+        print_row(n, cycles, &m, embedded, count_datagrams);
         if m.summary.checksum != swarm.checksum() {
             return Err(anyhow!(
                 "N = {n}: the distributed run differs from the embedded one ({} vs {})",

@@ -22,6 +22,7 @@ use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
+use tokio::process::Child;
 
 /// Where the swarm's processes talk.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -167,7 +168,7 @@ fn spawn(
     log: &Path,
     domain: u16,
     tee: bool,
-) -> Result<(tokio::process::Child, Vec<tokio::task::JoinHandle<()>>)> {
+) -> Result<(Child, Vec<tokio::task::JoinHandle<()>>)> {
     let file = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
     let mut cmd = tokio::process::Command::from(node_command(bin, args, domain));
     cmd.kill_on_drop(true);
@@ -219,7 +220,7 @@ async fn tee_lines(
 }
 
 /// Sends SIGTERM to every child still running, then SIGKILL after a grace period.
-async fn stop_all(children: &mut [tokio::process::Child]) {
+async fn stop_all(children: &mut [Child]) {
     for c in children.iter() {
         if let Some(pid) = c.id() {
             let _ = nix::sys::signal::kill(
@@ -236,6 +237,48 @@ async fn stop_all(children: &mut [tokio::process::Child]) {
     }
 }
 
+/// Starts robot processes `0..cfg.robots`, each in its namespace, logging to `logs/robot_<i>.log`.
+fn start_robots(
+    cfg: &RunConfig,
+    bins: &Path,
+    cfg_arg: &str,
+    logs: &Path,
+    domain: u16,
+) -> Result<Vec<Child>> {
+    (0..cfg.robots)
+        .map(|i| {
+            let args = vec![
+                "--robot".into(),
+                i.to_string(),
+                "--config".into(),
+                cfg_arg.to_string(),
+                "--ros-args".into(),
+                "-r".into(),
+                format!("__ns:={}", crate::ros::robot_namespace(i as u32)),
+            ];
+            let log = logs.join(format!("robot_{i}.log"));
+            Ok(spawn(&bins.join("robot_node"), &args, &log, domain, false)?.0)
+        })
+        .collect()
+}
+
+/// Waits up to `grace` for the robots to exit on their own (they do on the arena's
+/// end-of-run perception); returns those that failed, with their exit status.
+async fn reap(robots: &mut [Child], grace: Duration) -> Vec<String> {
+    let grace = tokio::time::Instant::now() + grace;
+    let mut failed = Vec::new();
+    for (i, r) in robots.iter_mut().enumerate() {
+        match tokio::time::timeout_at(grace, r.wait()).await {
+            Ok(Ok(s)) if s.success() => {}
+            Ok(Ok(s)) => failed.push(format!("robot {i}: {s}")),
+            Ok(Err(e)) => failed.push(format!("robot {i}: {e}")),
+            Err(_) => {}
+        }
+    }
+    failed
+}
+
+/// Runs the swarm's processes until the arena exits or a signal comes; stops them all.
 async fn supervise(
     cfg: &RunConfig,
     bins: &Path,
@@ -249,26 +292,7 @@ async fn supervise(
     let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let logs = out.join("logs");
     let cfg_arg = cfg_file.display().to_string();
-    let mut robots = Vec::with_capacity(cfg.robots);
-    for i in 0..cfg.robots {
-        let args = vec![
-            "--robot".into(),
-            i.to_string(),
-            "--config".into(),
-            cfg_arg.clone(),
-            "--ros-args".into(),
-            "-r".into(),
-            format!("__ns:={}", crate::ros::robot_namespace(i as u32)),
-        ];
-        let (robot, _) = spawn(
-            &bins.join("robot_node"),
-            &args,
-            &logs.join(format!("robot_{i}.log")),
-            domain,
-            false,
-        )?;
-        robots.push(robot);
-    }
+    let mut robots = start_robots(cfg, bins, &cfg_arg, &logs, domain)?;
     let mut arena_args = vec![
         "--config".into(),
         cfg_arg,
@@ -278,10 +302,11 @@ async fn supervise(
     if quiet {
         arena_args.push("--quiet".into());
     }
+    let arena_log = logs.join("arena.log");
     let (mut arena, copies) = spawn(
         &bins.join("arena_node"),
         &arena_args,
-        &logs.join("arena.log"),
+        &arena_log,
         domain,
         !quiet,
     )?;
@@ -304,18 +329,7 @@ async fn supervise(
     for c in copies {
         let _ = c.await;
     }
-    // The robots exit on the arena's end-of-run perception; give them a moment, then stop
-    // whatever is left.
-    let grace = tokio::time::Instant::now() + Duration::from_secs(5);
-    let mut failed = Vec::new();
-    for (i, r) in robots.iter_mut().enumerate() {
-        match tokio::time::timeout_at(grace, r.wait()).await {
-            Ok(Ok(s)) if s.success() => {}
-            Ok(Ok(s)) => failed.push(format!("robot {i}: {s}")),
-            Ok(Err(e)) => failed.push(format!("robot {i}: {e}")),
-            Err(_) => {}
-        }
-    }
+    let failed = reap(&mut robots, Duration::from_secs(5)).await;
     stop_all(&mut robots).await;
     if !quiet && !failed.is_empty() {
         eprintln!(
@@ -325,11 +339,11 @@ async fn supervise(
         );
     }
     if !status.success() {
-        let tail = std::fs::read_to_string(logs.join("arena.log")).unwrap_or_default();
+        let tail = std::fs::read_to_string(&arena_log).unwrap_or_default();
         let last: Vec<&str> = tail.lines().rev().take(5).collect();
         eprintln!(
             "launch: the arena failed ({status}); last lines of {}:\n{}",
-            logs.join("arena.log").display(),
+            arena_log.display(),
             last.into_iter().rev().collect::<Vec<_>>().join("\n")
         );
         return Ok(ExitCode::FAILURE);
