@@ -289,6 +289,73 @@ async fn first_perception(
     }
 }
 
+/// The robot's own topics besides its body: its status and the shared genome offers.
+struct Topics {
+    status: ros2_client::Publisher<msg::RobotStatus>,
+    offers: ros2_client::Publisher<msg::GenomeOffer>,
+    inbox: Inbox,
+}
+
+impl Topics {
+    fn open(node: &mut ros2_client::Node, names: &ros::args::RosArgs) -> Result<Topics> {
+        let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
+        Ok(Topics {
+            status: ros::publisher(node, st, names.remap(st.name))?,
+            offers: ros::publisher(node, go, names.remap(go.name))?,
+            inbox: Inbox {
+                sub: ros::subscription(node, go, names.remap(go.name))?,
+                offers: BTreeMap::new(),
+                dropped: 0,
+            },
+        })
+    }
+}
+
+/// One new cycle `t` of the brain (DESIGN.md "One cycle", step 2): `Brain::begin`, on
+/// reproduction cycles the trade of offers with the neighbours the arena named, `Brain::finish`,
+/// and the status when one is due. Returns the operation and the status sent.
+async fn live_cycle(
+    brain: &mut Brain,
+    sensed: &Sensed,
+    topics: &mut Topics,
+    opts: &RobotOptions,
+    report: &mut RobotReport,
+    dropped_by_body: u64,
+) -> Result<(BehaviourOp, Option<msg::RobotStatus>)> {
+    let t = sensed.cycle;
+    let (op, own) = brain.begin(t, &sensed.perception);
+    let heard = match own {
+        Some(own) => {
+            let near: Vec<u32> = sensed
+                .neighbours
+                .iter()
+                .copied()
+                .filter(|&j| j != opts.robot)
+                .collect();
+            let timeout = offer_timeout(&opts.config.distributed);
+            let heard =
+                exchange_offers(&own, &near, &topics.offers, &mut topics.inbox, timeout).await?;
+            report.offers_missed += (near.len() - heard.len()) as u64;
+            heard
+        }
+        None => Vec::new(),
+    };
+    brain.finish(t, &heard);
+    let dropped = dropped_by_body + topics.inbox.dropped;
+    let st = opts
+        .config
+        .status_due(t)
+        .then(|| status_msg(opts.robot, brain, t, dropped));
+    if let Some(st) = &st {
+        topics
+            .status
+            .publish(st.clone())
+            .map_err(|e| anyhow!("publishing status {t}: {e:?}"))?;
+    }
+    report.cycles += 1;
+    Ok((op, st))
+}
+
 /// Runs robot `opts.robot` until the arena ends the run.
 pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let cfg = &opts.config;
@@ -303,34 +370,22 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
     let mut body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
-    let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
-    let status_pub: ros2_client::Publisher<msg::RobotStatus> =
-        ros::publisher(&mut node, st, opts.names.remap(st.name))?;
-    let offers_pub: ros2_client::Publisher<msg::GenomeOffer> =
-        ros::publisher(&mut node, go, opts.names.remap(go.name))?;
-    let mut inbox = Inbox {
-        sub: ros::subscription(&mut node, go, opts.names.remap(go.name))?,
-        offers: BTreeMap::new(),
-        dropped: 0,
-    };
+    let mut topics = Topics::open(&mut node, &opts.names)?;
     ros::spawn_spinner(&mut node)?;
 
     let mut brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
-    let d = &cfg.distributed;
-    let offer_timeout = offer_timeout(d);
     // Ready: the genome topic matched with every other robot (both ways), then report
     // status 0 until the first perception comes.
-    wait_matched(&node, &offers_pub, &inbox, &opts).await;
+    wait_matched(&node, &topics.offers, &topics.inbox, &opts).await;
     // The spinner was only needed for the match counts; stopping it also drops its /clock
     // subscription, so the arena's /clock does not wake every robot every cycle.
     node.stop_spinner();
     // Without an arena a robot gives up after `start_timeout_s`, at the start as in the run.
-    let silence = Duration::from_secs_f64(d.start_timeout_s);
-    let first = first_perception(&mut body, &status_pub, &brain, &opts).await?;
+    let silence = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
+    let mut next = first_perception(&mut body, &topics.status, &brain, &opts).await?;
 
     let mut report = RobotReport::default();
     let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>)> = None;
-    let mut next = first;
     while let Some(sensed) = next {
         let t = sensed.cycle;
         match &last {
@@ -338,47 +393,29 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                 // The arena asks again (a lost sample): answer again, the same.
                 if t == *done {
                     if let Some(st) = st {
-                        let _ = status_pub.publish(st.clone());
+                        let _ = topics.status.publish(st.clone());
                     }
                     body.act(t, op)?;
                 }
             }
             _ => {
-                let (op, own) = brain.begin(t, &sensed.perception);
-                let heard = match own {
-                    Some(own) => {
-                        let near: Vec<u32> = sensed
-                            .neighbours
-                            .iter()
-                            .copied()
-                            .filter(|&j| j != opts.robot)
-                            .collect();
-                        let heard =
-                            exchange_offers(&own, &near, &offers_pub, &mut inbox, offer_timeout)
-                                .await?;
-                        report.offers_missed += (near.len() - heard.len()) as u64;
-                        heard
-                    }
-                    None => Vec::new(),
-                };
-                brain.finish(t, &heard);
-                let st = cfg
-                    .status_due(t)
-                    .then(|| status_msg(opts.robot, &brain, t, body.dropped + inbox.dropped));
-                if let Some(st) = &st {
-                    status_pub
-                        .publish(st.clone())
-                        .map_err(|e| anyhow!("publishing status {t}: {e:?}"))?;
-                }
+                let (op, st) = live_cycle(
+                    &mut brain,
+                    &sensed,
+                    &mut topics,
+                    &opts,
+                    &mut report,
+                    body.dropped,
+                )
+                .await?;
                 body.act(t, &op)?;
                 last = Some((t, op, st));
-                report.cycles += 1;
             }
         }
         next = tokio::time::timeout(silence, body.sense())
             .await
             .map_err(|_| no_arena(&opts))??;
     }
-    report.dropped = body.dropped + inbox.dropped;
+    report.dropped = body.dropped + topics.inbox.dropped;
     Ok(report)
 }
