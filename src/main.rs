@@ -213,6 +213,28 @@ enum BenchWhat {
     },
 }
 
+fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,
+        "--seconds = {seconds} is out of range (allowed: > 0 and <= 600)"
+    );
+    let budget = Duration::from_secs_f64(seconds);
+    match what {
+        BenchWhat::Brain => {
+            bench::brain(budget);
+            Ok(())
+        }
+        BenchWhat::World => bench::world(budget),
+        BenchWhat::Run { cfg } => bench::run(&cfg.layers()?.build()?),
+        BenchWhat::Distributed {
+            robots,
+            cycles,
+            netns,
+            bin_dir,
+        } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns),
+    }
+}
+
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let done: anyhow::Result<()> = match cli.command {
         Command::Run { cfg, output } => {
@@ -273,27 +295,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             events,
             seed,
         } => evoswarm::automata_cmd::gpm_stats_cmd(genes, &events, seed),
-        Command::Bench { what, seconds } => {
-            anyhow::ensure!(
-                seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,
-                "--seconds = {seconds} is out of range (allowed: > 0 and <= 600)"
-            );
-            let budget = Duration::from_secs_f64(seconds);
-            match what {
-                BenchWhat::Brain => {
-                    bench::brain(budget);
-                    Ok(())
-                }
-                BenchWhat::World => bench::world(budget),
-                BenchWhat::Run { cfg } => bench::run(&cfg.layers()?.build()?),
-                BenchWhat::Distributed {
-                    robots,
-                    cycles,
-                    netns,
-                    bin_dir,
-                } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns),
-            }
-        }
+        Command::Bench { what, seconds } => bench_cmd(what, seconds),
     };
     done.map(|()| ExitCode::SUCCESS)
 }

@@ -31,8 +31,20 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let (top, bottom) = root.split_vertically(320);
     let xmax = rows.last().map_or(1.0, |r| r.cycle as f64).max(1.0);
+    fitness_panel(&top, rows, xmax)?;
+    passings_panel(&bottom, rows, interval, xmax)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The mean and the maximum fitness over robots.
+fn fitness_panel<DB: DrawingBackend>(
+    top: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[Row],
+    xmax: f64,
+) -> Result<()> {
     let (lo, hi) = bounds(rows.iter().flat_map(|r| [r.mean_fitness, r.max_fitness]));
-    let mut c = ChartBuilder::on(&top)
+    let mut c = ChartBuilder::on(top)
         .caption("fitness", ("sans-serif", 18))
         .margin(10)
         .x_label_area_size(30)
@@ -63,9 +75,20 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
+    Ok(())
+}
+
+/// Gate passings per 100 cycles (per row, and as a moving average), with the 0.8 line of the
+/// gate-passing groups.
+fn passings_panel<DB: DrawingBackend>(
+    bottom: &DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[Row],
+    interval: u64,
+    xmax: f64,
+) -> Result<()> {
     let per100 = |r: &Row| r.gate_passings as f64 * 100.0 / interval as f64;
     let (_, ghi) = bounds(rows.iter().map(per100));
-    let mut g = ChartBuilder::on(&bottom)
+    let mut g = ChartBuilder::on(bottom)
         .caption(
             format!("gate passings per 100 cycles, whole swarm (grey: per {interval} cycles)"),
             ("sans-serif", 18),
@@ -113,7 +136,6 @@ pub fn timeseries(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
-    root.present().map_err(err)?;
     Ok(())
 }
 

@@ -18,16 +18,23 @@ use crate::behaviour::{Diagnostics, Tracker};
 use crate::config::RunConfig;
 use crate::swarm::{Execution, Observer, SwarmView};
 use crate::timeseries::{Marks, Row};
-use crate::trajectory::{trajectory_header, trajectory_row};
+use crate::trajectory::{TrajectoryRow, write_trajectory};
 use anyhow::{Context, Result};
 use arena_sim::Pose;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+
 use std::path::{Path, PathBuf};
 
 /// The robots whose poses the recorder keeps for the trajectory picture: ids below this.
 pub const TRACKED_ROBOTS: usize = 100;
+
+/// One row of `trace.csv`: the state checksum ([`crate::swarm::checksum`]) after a cycle.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TraceRow {
+    pub cycle: u64,
+    pub checksum: String,
+}
 
 /// The state of the swarm at the end of the run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -151,7 +158,7 @@ pub struct Recorder {
     tracked: usize,
     window_start: u64,
     tracks: Vec<Vec<(u64, Pose)>>,
-    trace: Option<BufWriter<File>>,
+    trace: Option<csv::Writer<File>>,
     error: Option<anyhow::Error>,
     /// What [`Observer::end`] wrote: the summary, or why it could not.
     outcome: Option<Result<Summary>>,
@@ -167,11 +174,10 @@ impl Recorder {
             .with_context(|| format!("creating {}", path.display()))?;
         let trace = if cfg.record.trace {
             let path = dir.join("trace.csv");
-            let mut f = BufWriter::new(
-                File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-            );
-            writeln!(f, "cycle,checksum")?;
-            Some(f)
+            Some(
+                csv::Writer::from_path(&path)
+                    .with_context(|| format!("creating {}", path.display()))?,
+            )
         } else {
             None
         };
@@ -228,13 +234,13 @@ impl Recorder {
         ids.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
         ids.truncate(s.config().record.trajectory_robots);
         ids.sort();
-        let mut csv = trajectory_header(&s.config().arena);
-        for &i in &ids {
-            for (c, p) in &self.tracks[i] {
-                trajectory_row(&mut csv, i, *c, p);
-            }
-        }
-        std::fs::write(self.dir.join("trajectory.csv"), &csv)?;
+        let rows = ids.iter().flat_map(|&i| {
+            self.tracks[i]
+                .iter()
+                .map(move |(c, p)| TrajectoryRow::new(i, *c, p))
+        });
+        let csv = write_trajectory(&s.config().arena, rows)?;
+        std::fs::write(self.dir.join("trajectory.csv"), csv)?;
         crate::pictures::draw_pictures(&self.dir)?;
         write_atomic(
             &self.dir.join("summary.json"),
@@ -264,7 +270,10 @@ impl Observer for Recorder {
             }
         }
         if let Some(f) = &mut self.trace
-            && let Err(e) = writeln!(f, "{t},{}", crate::swarm::checksum(s))
+            && let Err(e) = f.serialize(TraceRow {
+                cycle: t,
+                checksum: crate::swarm::checksum(s),
+            })
             && self.error.is_none()
         {
             self.error = Some(anyhow::Error::new(e).context("writing trace.csv"));

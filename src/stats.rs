@@ -66,27 +66,28 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     }
 }
 
-/// Compares two samples (each needs at least two values).
-pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
-    assert!(
-        a.len() >= 2 && b.len() >= 2,
-        "each sample needs at least two values"
-    );
+/// Welch's t-test: (t, two-sided p, half-width of the 95% confidence interval of the
+/// difference of means).
+fn welch(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
     let (na, nb) = (a.len() as f64, b.len() as f64);
     let (ma, va) = mean_var(a);
     let (mb, vb) = mean_var(b);
-    // Welch.
     let se2 = va / na + vb / nb;
     let se = se2.sqrt();
     let df = se2 * se2 / ((va / na).powi(2) / (na - 1.0) + (vb / nb).powi(2) / (nb - 1.0));
-    let (welch_t, welch_p, half) = if se > 0.0 && df.is_finite() {
+    if se > 0.0 && df.is_finite() {
         let t = StudentsT::new(0.0, 1.0, df).expect("df > 0");
         let tt = (ma - mb) / se;
         (tt, 2.0 * (1.0 - t.cdf(tt.abs())), t.inverse_cdf(0.975) * se)
     } else {
         (f64::NAN, f64::NAN, 0.0)
-    };
-    // Mann–Whitney: ranks of the pooled sample, average ranks for ties.
+    }
+}
+
+/// The Mann–Whitney test: (U of `a`, z, two-sided p), from the ranks of the pooled sample
+/// (average ranks for ties).
+fn mann_whitney(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
+    let (na, nb) = (a.len() as f64, b.len() as f64);
     let mut pooled: Vec<(f64, bool)> = a
         .iter()
         .map(|&x| (x, true))
@@ -116,16 +117,29 @@ pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
     let mu = na * nb / 2.0;
     let nn = na + nb;
     let sigma = (na * nb / 12.0 * ((nn + 1.0) - tie_term / (nn * (nn - 1.0)))).sqrt();
-    let (z, p) = if sigma > 0.0 {
+    if sigma > 0.0 {
         // Continuity correction towards the mean, as SciPy does: z = (|U − μ| − ½)/σ.
         let d = u - mu;
         let za = (d.abs() - 0.5) / sigma;
         let normal = Normal::new(0.0, 1.0).expect("standard normal");
         let z = if d < 0.0 { -za.max(0.0) } else { za.max(0.0) };
-        (z, (2.0 * (1.0 - normal.cdf(za))).min(1.0))
+        (u, z, (2.0 * (1.0 - normal.cdf(za))).min(1.0))
     } else {
-        (0.0, 1.0)
-    };
+        (u, 0.0, 1.0)
+    }
+}
+
+/// Compares two samples (each needs at least two values).
+pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
+    assert!(
+        a.len() >= 2 && b.len() >= 2,
+        "each sample needs at least two values"
+    );
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    let (ma, _) = mean_var(a);
+    let (mb, _) = mean_var(b);
+    let (welch_t, welch_p, half) = welch(a, b);
+    let (u, z, p) = mann_whitney(a, b);
     let mut diffs: Vec<f64> = a
         .iter()
         .flat_map(|&x| b.iter().map(move |&y| x - y))

@@ -14,14 +14,45 @@
 use crate::draw::Track;
 use anyhow::{Context, Result, bail};
 use arena_sim::{ArenaConfig, Pose};
+use serde::{Deserialize, Serialize, Serializer};
 use std::collections::BTreeMap;
-use std::fmt::Write;
 
-/// Writes the header of a trajectory file.
-pub fn trajectory_header(cfg: &ArenaConfig) -> String {
+/// One row of a trajectory file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryRow {
+    pub robot: u32,
+    pub cycle: u64,
+    /// mm, written with three decimals.
+    #[serde(serialize_with = "three_decimals")]
+    pub x: f64,
+    #[serde(serialize_with = "three_decimals")]
+    pub y: f64,
+    /// Degrees counter-clockwise from +x, written with three decimals.
+    #[serde(serialize_with = "three_decimals")]
+    pub heading: f64,
+}
+
+fn three_decimals<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(&format_args!("{v:.3}"))
+}
+
+impl TrajectoryRow {
+    pub fn new(robot: usize, cycle: u64, p: &Pose) -> TrajectoryRow {
+        TrajectoryRow {
+            robot: robot as u32,
+            cycle,
+            x: p.x,
+            y: p.y,
+            heading: p.heading,
+        }
+    }
+}
+
+/// The two comment lines that open a trajectory file.
+fn comment_lines(cfg: &ArenaConfig) -> String {
     let f = &cfg.field;
     format!(
-        "# evoswarm trajectory v1\n# field width={} height={} middle_wall={} wall_x={} gate_width={} gate_y={} robot_size={}\nrobot,cycle,x,y,heading\n",
+        "# evoswarm trajectory v1\n# field width={} height={} middle_wall={} wall_x={} gate_width={} gate_y={} robot_size={}\n",
         f.width,
         f.height,
         f.middle_wall,
@@ -32,70 +63,75 @@ pub fn trajectory_header(cfg: &ArenaConfig) -> String {
     )
 }
 
-/// One row of a trajectory file.
-pub fn trajectory_row(out: &mut String, robot: usize, cycle: u64, p: &Pose) {
-    let _ = writeln!(
-        out,
-        "{robot},{cycle},{:.3},{:.3},{:.3}",
-        p.x, p.y, p.heading
-    );
+/// A whole trajectory file: the comment lines, the column names and `rows`.
+pub fn write_trajectory(
+    cfg: &ArenaConfig,
+    rows: impl IntoIterator<Item = TrajectoryRow>,
+) -> Result<Vec<u8>> {
+    let mut out = comment_lines(cfg).into_bytes();
+    let mut w = csv::Writer::from_writer(&mut out);
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    drop(w);
+    Ok(out)
+}
+
+/// The arena of a `# field key=value …` comment line; `at` names the place of an error.
+fn read_field(rest: &str, at: &dyn Fn(String) -> anyhow::Error) -> Result<ArenaConfig> {
+    let mut cfg = ArenaConfig::default();
+    for kv in rest.split_whitespace() {
+        let Some((key, v)) = kv.split_once('=') else {
+            return Err(at(format!("expected key=value, found `{kv}`")));
+        };
+        let num = || {
+            v.parse::<f64>()
+                .map_err(|_| at(format!("{key} = `{v}` is not a number")))
+        };
+        match key {
+            "width" => cfg.field.width = num()?,
+            "height" => cfg.field.height = num()?,
+            "wall_x" => cfg.field.wall_x = Some(num()?),
+            "gate_width" => cfg.field.gate_width = num()?,
+            "gate_y" => cfg.field.gate_y = Some(num()?),
+            "robot_size" => cfg.robot_size = num()?,
+            "middle_wall" => cfg.field.middle_wall = v == "true",
+            _ => return Err(at(format!("unknown field key `{key}`"))),
+        }
+    }
+    Ok(cfg)
 }
 
 /// Reads a trajectory file: the arena (field and robot size) and the tracks by robot id.
 pub fn read_trajectory(text: &str, origin: &str) -> Result<(ArenaConfig, Vec<Track>)> {
     let mut cfg = ArenaConfig::default();
-    let mut tracks: BTreeMap<u32, Vec<Pose>> = BTreeMap::new();
     for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        let at = |m: String| anyhow::anyhow!("{origin}:{}: {m}", k + 1);
-        if let Some(rest) = line.strip_prefix("# field ") {
-            for kv in rest.split_whitespace() {
-                let Some((key, v)) = kv.split_once('=') else {
-                    return Err(at(format!("expected key=value, found `{kv}`")));
-                };
-                let num = || {
-                    v.parse::<f64>()
-                        .map_err(|_| at(format!("{key} = `{v}` is not a number")))
-                };
-                match key {
-                    "width" => cfg.field.width = num()?,
-                    "height" => cfg.field.height = num()?,
-                    "wall_x" => cfg.field.wall_x = Some(num()?),
-                    "gate_width" => cfg.field.gate_width = num()?,
-                    "gate_y" => cfg.field.gate_y = Some(num()?),
-                    "robot_size" => cfg.robot_size = num()?,
-                    "middle_wall" => cfg.field.middle_wall = v == "true",
-                    _ => return Err(at(format!("unknown field key `{key}`"))),
-                }
-            }
-            continue;
+        if let Some(rest) = line.trim().strip_prefix("# field ") {
+            cfg = read_field(rest, &|m| anyhow::anyhow!("{origin}:{}: {m}", k + 1))?;
         }
-        if line.is_empty() || line.starts_with('#') || line.starts_with("robot,") {
-            continue;
+    }
+    let mut tracks: BTreeMap<u32, Vec<Pose>> = BTreeMap::new();
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    for row in r.deserialize::<TrajectoryRow>() {
+        let row = row.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            anyhow::anyhow!("{origin}:{line}: {e} (columns: robot,cycle,x,y,heading)")
+        })?;
+        if ![row.x, row.y, row.heading].iter().all(|v| v.is_finite()) {
+            bail!(
+                "{origin}: robot {} at cycle {}: a pose that is not finite",
+                row.robot,
+                row.cycle
+            );
         }
-        let cols: Vec<&str> = line.split(',').collect();
-        if cols.len() != 5 {
-            return Err(at(format!(
-                "expected 5 columns robot,cycle,x,y,heading, found {}",
-                cols.len()
-            )));
-        }
-        let robot = cols[0]
-            .trim()
-            .parse::<u32>()
-            .map_err(|_| at(format!("robot `{}` is not an id", cols[0])))?;
-        let f = |i: usize, name: &str| {
-            cols[i]
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| at(format!("{name} `{}` is not a finite number", cols[i])))
-        };
-        tracks.entry(robot).or_default().push(Pose {
-            x: f(2, "x")?,
-            y: f(3, "y")?,
-            heading: f(4, "heading")?,
+        tracks.entry(row.robot).or_default().push(Pose {
+            x: row.x,
+            y: row.y,
+            heading: row.heading,
         });
     }
     if tracks.is_empty() {
@@ -120,38 +156,23 @@ mod tests {
     #[test]
     fn trajectory_files_round_trip() {
         let cfg = ArenaConfig::default();
-        let mut s = trajectory_header(&cfg);
-        trajectory_row(
-            &mut s,
-            3,
-            1,
-            &Pose {
-                x: 1.0,
-                y: 2.0,
-                heading: 3.0,
-            },
+        let pose = |x: f64| Pose {
+            x,
+            y: x + 1.0,
+            heading: x + 2.0,
+        };
+        let rows = [
+            TrajectoryRow::new(3, 1, &pose(1.0)),
+            TrajectoryRow::new(0, 1, &pose(4.0)),
+            TrajectoryRow::new(3, 2, &pose(7.0)),
+        ];
+        let bytes = write_trajectory(&cfg, rows).unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        assert!(
+            text.contains("robot,cycle,x,y,heading\n3,1,1.000,2.000,3.000\n"),
+            "{text}"
         );
-        trajectory_row(
-            &mut s,
-            0,
-            1,
-            &Pose {
-                x: 4.0,
-                y: 5.0,
-                heading: 6.0,
-            },
-        );
-        trajectory_row(
-            &mut s,
-            3,
-            2,
-            &Pose {
-                x: 7.0,
-                y: 8.0,
-                heading: 9.0,
-            },
-        );
-        let (back, tracks) = read_trajectory(&s, "t").unwrap();
+        let (back, tracks) = read_trajectory(&text, "t").unwrap();
         assert_eq!(
             back,
             ArenaConfig {
@@ -165,10 +186,14 @@ mod tests {
         );
         assert_eq!(tracks.len(), 2);
         assert_eq!(tracks[1].robot, 3);
-        assert_eq!(tracks[1].poses.len(), 2);
-        let e = read_trajectory("0,1,2,x,4\n", "t.csv")
+        assert_eq!(tracks[1].poses, vec![pose(1.0), pose(7.0)]);
+        let e = read_trajectory("robot,cycle,x,y,heading\n0,1,2,x,4\n", "t.csv")
             .unwrap_err()
             .to_string();
-        assert_eq!(e, "t.csv:1: y `x` is not a finite number");
+        assert!(e.starts_with("t.csv:2: ") && e.contains("field 3"), "{e}");
+        let e = read_trajectory("robot,cycle,x,y,heading\n0,1,2,NaN,4\n", "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not finite"), "{e}");
     }
 }

@@ -296,7 +296,8 @@ fn change_condition(t: &mut Transition, d: f64, rng: &mut impl Rng) {
             }
             1 => Atom::Cmp(x, CmpOp::ALL[rng.random_range(0..8)], y),
             _ => {
-                let s = Operand::Sensor(rng.random_range(0..7));
+                let s =
+                    Operand::Sensor(rng.random_range(0..crate::automaton::Behaviour::SENSOR_COUNT));
                 if matches!(x, Operand::Sensor(_)) {
                     Atom::Cmp(s, op, y)
                 } else {
