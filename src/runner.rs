@@ -19,22 +19,18 @@
 
 use crate::config::RunConfig;
 use crate::swarm::{
-    Execution, Observer, SwarmView, Totals, action_of, checksum, new_brains, perception_of,
+    Arena, Execution, Observer, SwarmView, action_of, checksum, new_brains, perception_of,
 };
-use arena_sim::{Action, World};
+use arena_sim::Action;
 use robot_node::{Brain, GenomeOffer, Status};
 
 /// A whole swarm in one process.
 pub struct Swarm {
-    cfg: RunConfig,
-    world: World,
+    arena: Arena,
     brains: Vec<Brain>,
     actions: Vec<Action>,
     /// This cycle's offers, by robot (reproduction cycles only).
     offers: Vec<Option<GenomeOffer>>,
-    /// The cycle last completed (0 before the first).
-    cycle: u64,
-    totals: Totals,
     /// Compute all seven sensors of every robot, not only those its next transition reads.
     full_sensing: bool,
 }
@@ -43,16 +39,11 @@ impl Swarm {
     /// Robots at random places (arena stream of `cfg.seed`), each with a fresh brain.
     /// `cfg` must be valid ([`RunConfig::validate`]).
     pub fn new(cfg: &RunConfig) -> anyhow::Result<Swarm> {
-        let world = World::random(&cfg.arena, cfg.robots, cfg.seed)?;
-        let brains = new_brains(cfg, 0..cfg.robots as u32)?;
         Ok(Swarm {
-            cfg: cfg.clone(),
-            world,
-            brains,
+            arena: Arena::new(cfg)?,
+            brains: new_brains(cfg, 0..cfg.robots as u32)?,
             actions: vec![Action::STOP; cfg.robots],
             offers: vec![None; cfg.robots],
-            cycle: 0,
-            totals: Totals::default(),
             full_sensing: false,
         })
     }
@@ -69,17 +60,18 @@ impl Swarm {
     }
     /// Runs one cycle (see the module docs).
     pub fn step(&mut self) {
-        let t = self.cycle + 1;
+        let t = self.arena.cycle + 1;
+        let world = &self.arena.world;
         for (i, b) in self.brains.iter_mut().enumerate() {
-            let (op, offer) = b.begin(t, &perception_of(&self.world.reports()[i]));
+            let (op, offer) = b.begin(t, &perception_of(&world.reports()[i]));
             self.actions[i] = action_of(&op);
             self.offers[i] = offer;
         }
         let epoch = self.offers.iter().any(Option::is_some);
-        let k = self.cfg.arena.neighbours;
+        let k = self.arena.cfg.arena.neighbours;
         for (i, b) in self.brains.iter_mut().enumerate() {
             let near = if epoch {
-                self.world.neighbours(i, k)
+                world.neighbours(i, k)
             } else {
                 Vec::new()
             };
@@ -91,14 +83,9 @@ impl Swarm {
         }
         self.offers.fill(None);
         let brains = &self.brains;
-        let reports = if self.full_sensing {
-            self.world.step(&self.actions)
-        } else {
-            self.world
-                .step_masked(&self.actions, |i| brains[i].sensors_needed())
-        };
-        self.totals.add(reports, epoch);
-        self.cycle = t;
+        let needed = |i: usize| brains[i].sensors_needed();
+        let needed: Option<&dyn Fn(usize) -> u8> = (!self.full_sensing).then_some(&needed);
+        self.arena.step(&self.actions, epoch, needed);
     }
 
     /// Runs the remaining cycles: the observer's `begin`, its `cycle` after each, and its `end`
@@ -106,11 +93,11 @@ impl Swarm {
     pub fn run(&mut self, observer: &mut impl Observer) {
         let start = std::time::Instant::now();
         observer.begin(self);
-        while self.cycle < self.cfg.cycles {
+        while self.arena.cycle < self.arena.cfg.cycles {
             self.step();
             observer.cycle(self);
         }
-        let execution = Execution::new("embedded", start.elapsed().as_secs_f64(), self.cycle);
+        let execution = Execution::new("embedded", start.elapsed().as_secs_f64(), self.arena.cycle);
         observer.end(self, &execution);
     }
 
@@ -121,17 +108,8 @@ impl Swarm {
 }
 
 impl SwarmView for Swarm {
-    fn config(&self) -> &RunConfig {
-        &self.cfg
-    }
-    fn cycle(&self) -> u64 {
-        self.cycle
-    }
-    fn totals(&self) -> &Totals {
-        &self.totals
-    }
-    fn world(&self) -> &World {
-        &self.world
+    fn arena(&self) -> &Arena {
+        &self.arena
     }
     fn status(&self, i: usize) -> Status {
         self.brains[i].status()

@@ -16,11 +16,21 @@ use std::sync::Arc;
 /// reports of its robot processes. Recording both through this one view is what makes their
 /// results folders comparable byte for byte.
 pub trait SwarmView {
-    fn config(&self) -> &RunConfig;
+    /// The arena's side, which both runners keep alike.
+    fn arena(&self) -> &Arena;
+    fn config(&self) -> &RunConfig {
+        &self.arena().cfg
+    }
     /// The cycle last completed (0 before the first).
-    fn cycle(&self) -> u64;
-    fn totals(&self) -> &Totals;
-    fn world(&self) -> &World;
+    fn cycle(&self) -> u64 {
+        self.arena().cycle
+    }
+    fn totals(&self) -> &Totals {
+        &self.arena().totals
+    }
+    fn world(&self) -> &World {
+        &self.arena().world
+    }
     /// Robot `i`'s status at the end of the last cycle (the last one it reported, for a robot
     /// process that went silent).
     fn status(&self, i: usize) -> Status;
@@ -29,6 +39,43 @@ pub trait SwarmView {
     /// Robot `i`'s genome: both genes and both automata (typed; a robot process's automata are
     /// parsed once, when its status arrives).
     fn genome(&self, i: usize) -> &Genome;
+}
+
+/// The arena's side of a swarm, as both runners keep it: the run's configuration, the world,
+/// the totals and the cycle count. The embedded runner steps it with its brains' operations,
+/// the arena node with the operations its robots sent.
+#[derive(Clone, Debug)]
+pub struct Arena {
+    pub cfg: RunConfig,
+    pub world: World,
+    pub totals: Totals,
+    /// The cycle last completed (0 before the first).
+    pub cycle: u64,
+}
+
+impl Arena {
+    /// Robots at random places (arena stream of `cfg.seed`), before the first cycle.
+    pub fn new(cfg: &RunConfig) -> anyhow::Result<Arena> {
+        Ok(Arena {
+            world: World::random(&cfg.arena, cfg.robots, cfg.seed)?,
+            cfg: cfg.clone(),
+            totals: Totals::default(),
+            cycle: 0,
+        })
+    }
+
+    /// Completes the next cycle: the world applies `actions` (DESIGN.md "One cycle", step 3),
+    /// computing every robot's sensors, or with `needed` only the sensors `needed(i)` of robot
+    /// `i` (bit `k` for sensor `k + 1`); the cycle's events are counted (`epoch`: it was a
+    /// reproduction cycle).
+    pub fn step(&mut self, actions: &[Action], epoch: bool, needed: Option<&dyn Fn(usize) -> u8>) {
+        let reports = match needed {
+            None => self.world.step(actions),
+            Some(f) => self.world.step_masked(actions, f),
+        };
+        self.totals.add(reports, epoch);
+        self.cycle += 1;
+    }
 }
 
 /// Side effects of a run hang off this trait; `()` observes nothing. A runner calls

@@ -33,9 +33,9 @@ use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
 use crate::ros::{self, convert, markers, topic};
-use crate::swarm::{Execution, Observer, SwarmView, Totals};
+use crate::swarm::{Arena, Execution, Observer, SwarmView};
 use anyhow::{Result, anyhow};
-use arena_sim::{Action, World};
+use arena_sim::Action;
 use evoswarm_msgs::{self as msg, standard as std_msg};
 use futures::stream::{LocalBoxStream, SelectAll};
 use futures::{FutureExt, StreamExt};
@@ -59,10 +59,7 @@ pub struct ArenaOptions {
 
 /// The swarm as the arena knows it: its own world, the robots' last status reports.
 struct View {
-    cfg: RunConfig,
-    world: World,
-    totals: Totals,
-    cycle: u64,
+    arena: Arena,
     /// Every robot's newest operation and status, and whether it is waited for.
     roster: Roster,
     /// Per robot, its genome and status at the start (from `swarm::new_brains`, so `start.*`
@@ -71,17 +68,8 @@ struct View {
 }
 
 impl SwarmView for View {
-    fn config(&self) -> &RunConfig {
-        &self.cfg
-    }
-    fn cycle(&self) -> u64 {
-        self.cycle
-    }
-    fn totals(&self) -> &Totals {
-        &self.totals
-    }
-    fn world(&self) -> &World {
-        &self.world
+    fn arena(&self) -> &Arena {
+        &self.arena
     }
     fn status(&self, i: usize) -> Status {
         self.roster.slots[i]
@@ -171,14 +159,18 @@ impl Topics {
     /// /clock every cycle; poses and markers every `viz_interval` cycles.
     fn publish_tools(&self, view: &View, stamp: msg::Time, viz_interval: u64) {
         let _ = self.clock.publish(std_msg::Clock { clock: stamp });
-        if viz_interval > 0 && view.cycle.is_multiple_of(viz_interval) {
-            if let Err(e) = self.poses.publish(markers::pose_array(&view.world, stamp)) {
+        if viz_interval > 0 && view.arena.cycle.is_multiple_of(viz_interval) {
+            if let Err(e) = self
+                .poses
+                .publish(markers::pose_array(&view.arena.world, stamp))
+            {
                 log::warn!("publishing poses: {e:?}");
             }
-            if let Err(e) =
-                self.markers
-                    .publish(markers::marker_array(&view.world, &fitness(view), stamp))
-            {
+            if let Err(e) = self.markers.publish(markers::marker_array(
+                &view.arena.world,
+                &fitness(view),
+                stamp,
+            )) {
                 log::warn!("publishing markers: {e:?}");
             }
         }
@@ -208,10 +200,10 @@ async fn wait_ready(inbox: &mut Inbox<'_>, view: &mut View, timeout: Duration, q
 /// Every robot's perception of cycle `t`: the report of the last step, and on reproduction
 /// cycles the k nearest robots that are not missing.
 fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::Perception> {
-    let k = view.cfg.arena.neighbours;
-    (0..view.cfg.robots)
+    let k = view.arena.cfg.arena.neighbours;
+    (0..view.arena.cfg.robots)
         .map(|i| {
-            let r = &view.world.reports()[i];
+            let r = &view.arena.world.reports()[i];
             msg::Perception {
                 stamp,
                 cycle: t,
@@ -219,7 +211,8 @@ fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::P
                 collisions: r.collided as u32,
                 gate_passings: r.passed as u32,
                 neighbours: if epoch {
-                    view.world
+                    view.arena
+                        .world
                         .neighbours(i, k)
                         .into_iter()
                         .filter(|&j| !view.roster.slots[j as usize].missing)
@@ -281,11 +274,11 @@ impl Clock {
         sent: &[msg::Perception],
         actions: &mut [Action],
     ) {
-        let timeout_s = view.cfg.distributed.timeout_s;
+        let timeout_s = view.arena.cfg.distributed.timeout_s;
         let quiet = self.quiet;
         match &mut self.mode {
             ClockMode::Lockstep { timeout } => {
-                let status_due = view.cfg.status_due(t);
+                let status_due = view.arena.cfg.status_due(t);
                 let deadline = tokio::time::Instant::now() + *timeout;
                 let mut retry = tokio::time::Instant::now() + RETRY;
                 while !view.roster.complete(t, status_due) {
@@ -356,9 +349,9 @@ impl Clock {
         let ClockMode::Realtime { .. } = self.mode else {
             return;
         };
-        let deadline =
-            tokio::time::Instant::now() + Duration::from_secs_f64(view.cfg.distributed.timeout_s);
-        let last = view.cfg.cycles;
+        let deadline = tokio::time::Instant::now()
+            + Duration::from_secs_f64(view.arena.cfg.distributed.timeout_s);
+        let last = view.arena.cfg.cycles;
         while view
             .roster
             .slots
@@ -390,10 +383,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         .map(|b| (b.genome().clone(), b.status()))
         .collect();
     let mut view = View {
-        world: World::random(&cfg.arena, n, cfg.seed)?,
-        cfg: cfg.clone(),
-        totals: Totals::default(),
-        cycle: 0,
+        arena: Arena::new(&cfg)?,
         roster: Roster::new(n),
         start,
     };
@@ -428,9 +418,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         clock
             .gather(t, &mut view, &mut inbox, &topics.links, &sent, &mut actions)
             .await;
-        let reports = view.world.step(&actions);
-        view.totals.add(reports, epoch);
-        view.cycle = t;
+        view.arena.step(&actions, epoch, None);
         topics.publish_tools(&view, stamp, d.viz_interval);
         (&mut recorder, &mut progress).cycle(&view);
     }
@@ -443,7 +431,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    let mut exec = Execution::new("distributed", wall, view.cycle);
+    let mut exec = Execution::new("distributed", wall, view.arena.cycle);
     exec.missing_robots = view.roster.missing();
     exec.dropped_messages = view.roster.dropped;
     exec.resent_perceptions = view.roster.resent;
@@ -459,7 +447,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
 
 /// Every robot's fitness now, by id.
 fn fitness(v: &View) -> Vec<f64> {
-    (0..v.cfg.robots).map(|i| v.status(i).fitness).collect()
+    (0..v.arena.cfg.robots)
+        .map(|i| v.status(i).fitness)
+        .collect()
 }
 
 /// Checks a [`RunConfig`] for the arena before anything starts.
