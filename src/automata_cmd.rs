@@ -82,36 +82,6 @@ pub fn trace_cmd(file: &Path, sensors: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Renders DOT to SVG with Graphviz's `dot` when it is installed; returns whether it did.
-pub fn render_svg(dot_text: &str, svg: &Path) -> Result<bool> {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
-    let child = Command::new("dot")
-        .arg("-Tsvg")
-        .arg("-o")
-        .arg(svg)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn();
-    let Ok(mut child) = child else {
-        return Ok(false);
-    };
-    child
-        .stdin
-        .take()
-        .expect("piped")
-        .write_all(dot_text.as_bytes())
-        .context("writing to Graphviz")?;
-    let out = child.wait_with_output().context("running Graphviz")?;
-    anyhow::ensure!(
-        out.status.success(),
-        "Graphviz failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(true)
-}
-
 /// DOT of an automaton file, optionally only its reachable part.
 fn dot_of<S: Space>(file: &Path, reachable: bool) -> Result<String> {
     let a = load::<S>(file)?;
@@ -131,7 +101,7 @@ pub fn draw_cmd(
     print!("{dot}");
     let target = svg.cloned().unwrap_or_else(|| file.with_extension("svg"));
     if file.as_os_str() != "-" || svg.is_some() {
-        if render_svg(&dot, &target)? {
+        if crate::draw::render_svg(&dot, &target)? {
             eprintln!("wrote {}", target.display());
         } else {
             eprintln!("Graphviz (`dot`) is not installed: no SVG written");

@@ -1,4 +1,5 @@
-//! Pictures: a small list of shapes in field millimetres, written as SVG (always) and PNG.
+//! Pictures: a small list of shapes in field millimetres, written as SVG (always) and PNG; and
+//! automata drawn from DOT by Graphviz when it is installed ([`render_svg`]).
 //!
 //! Trajectory pictures are drawn like the paper's Fig. 7–9: the field and its walls, the gate,
 //! the chosen robots' paths, each robot drawn to scale at its last pose, and an X at its start.
@@ -249,6 +250,36 @@ pub fn trajectory_picture(field: &FieldConfig, robot_size: f64, tracks: &[Track]
         height: h,
         shapes,
     }
+}
+
+/// Renders DOT to SVG with Graphviz's `dot` when it is installed; returns whether it did.
+pub fn render_svg(dot_text: &str, svg: &Path) -> Result<bool> {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let child = Command::new("dot")
+        .arg("-Tsvg")
+        .arg("-o")
+        .arg(svg)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn();
+    let Ok(mut child) = child else {
+        return Ok(false);
+    };
+    child
+        .stdin
+        .take()
+        .expect("piped")
+        .write_all(dot_text.as_bytes())
+        .context("writing to Graphviz")?;
+    let out = child.wait_with_output().context("running Graphviz")?;
+    anyhow::ensure!(
+        out.status.success(),
+        "Graphviz failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(true)
 }
 
 #[cfg(test)]

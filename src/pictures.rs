@@ -42,7 +42,7 @@ pub fn draw_pictures(dir: &Path) -> Result<Vec<String>> {
     if dot.exists() {
         // Optional: a missing or broken Graphviz costs the SVG, never the run.
         let svg = dir.join("best.svg");
-        match crate::automata_cmd::render_svg(&std::fs::read_to_string(&dot)?, &svg) {
+        match crate::draw::render_svg(&std::fs::read_to_string(&dot)?, &svg) {
             Ok(true) => written.push(svg.display().to_string()),
             Ok(false) => {}
             Err(e) => eprintln!("warning: no {}: {e:#}", svg.display()),
