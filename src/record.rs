@@ -29,6 +29,18 @@ use std::path::{Path, PathBuf};
 /// The robots whose poses the recorder keeps for the trajectory picture: ids below this.
 pub const TRACKED_ROBOTS: usize = 100;
 
+/// A fresh folder under `runs/`: `runs/<mode>-seed<seed>`, numbered when it exists already.
+pub fn default_out(cfg: &RunConfig) -> PathBuf {
+    let base = format!("runs/{}-seed{}", cfg.brain.mode, cfg.seed);
+    let mut p = PathBuf::from(&base);
+    let mut k = 2;
+    while p.exists() {
+        p = PathBuf::from(format!("{base}-{k}"));
+        k += 1;
+    }
+    p
+}
+
 /// One row of `trace.csv`: the state checksum ([`crate::swarm::checksum`]) after a cycle.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TraceRow {

@@ -5,19 +5,7 @@ use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::runner::Swarm;
 use anyhow::Result;
-use std::path::{Path, PathBuf};
-
-/// A fresh folder under `runs/`: `runs/<mode>-seed<seed>`, numbered when it exists already.
-pub fn default_out(cfg: &RunConfig) -> PathBuf {
-    let base = format!("runs/{}-seed{}", cfg.brain.mode, cfg.seed);
-    let mut p = PathBuf::from(&base);
-    let mut k = 2;
-    while p.exists() {
-        p = PathBuf::from(format!("{base}-{k}"));
-        k += 1;
-    }
-    p
-}
+use std::path::Path;
 
 /// Runs `cfg` to the end, writing its folder; progress as asked.
 pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool) -> Result<Summary> {
@@ -32,7 +20,7 @@ pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {
     let cfg = layers.build()?;
     let out = out
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| default_out(&cfg));
+        .unwrap_or_else(|| crate::record::default_out(&cfg));
     if !quiet {
         eprintln!(
             "running {} robots for {} cycles, {} GPM, seed {} → {}",

@@ -188,7 +188,7 @@ fn arena() -> Result<()> {
     let out = cli
         .output
         .out
-        .unwrap_or_else(|| crate::run_cmd::default_out(&config));
+        .unwrap_or_else(|| crate::record::default_out(&config));
     let opts = ros::arena::ArenaOptions {
         config,
         out: out.clone(),

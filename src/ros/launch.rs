@@ -109,7 +109,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     let out = opts
         .out
         .clone()
-        .unwrap_or_else(|| crate::run_cmd::default_out(&cfg));
+        .unwrap_or_else(|| crate::record::default_out(&cfg));
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let cfg_file = logs.join("launch.toml");
