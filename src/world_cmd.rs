@@ -1,14 +1,5 @@
-//! `evoswarm sense | draw-trajectory`: tools on the Jasmine world, and the trajectory file format.
-//!
-//! A trajectory file is CSV with one row per robot and recorded cycle, and a comment header that
-//! carries the field, so that a picture can be redrawn from the file alone:
-//!
-//! ```text
-//! # evoswarm trajectory v1
-//! # field width=1440 height=980 middle_wall=true wall_x=720 gate_width=190 gate_y=490 robot_size=26
-//! robot,cycle,x,y,heading
-//! 0,1,100.000,200.000,90.000
-//! ```
+//! `evoswarm sense | draw-trajectory`: tools on the Jasmine world (the trajectory format is in
+//! [`crate::trajectory`]).
 
 use crate::draw::trajectory_picture;
 use crate::io::read_input;
