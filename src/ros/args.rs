@@ -355,6 +355,5 @@ arena_node:
         .unwrap();
         assert_eq!(cfg.seed, 9, "-p comes after the file");
         assert_eq!(cfg.brain.mode, robot_node::Mode::Fixed);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
