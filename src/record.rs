@@ -63,6 +63,12 @@ pub struct Final {
     pub translator_changes: u64,
     pub translator_undone: u64,
     pub adoptions: u64,
+    /// Children made by recombination (only with `brain.recombination > 0`).
+    #[serde(default, skip_serializing_if = "crate::swarm::is_zero")]
+    pub recombinations: u64,
+    /// Reproductions at which a memory genome came back (only with `brain.memory`).
+    #[serde(default, skip_serializing_if = "crate::swarm::is_zero")]
+    pub memory_restores: u64,
 }
 
 /// `summary.json`.
@@ -134,6 +140,12 @@ impl Summary {
                     .map(|i| s.status(i).stats.translator_undone)
                     .sum(),
                 adoptions: now.adoptions,
+                recombinations: (0..c.robots)
+                    .map(|i| s.status(i).stats.recombinations)
+                    .sum(),
+                memory_restores: (0..c.robots)
+                    .map(|i| s.status(i).stats.memory_restores)
+                    .sum(),
             },
             checksum: crate::swarm::checksum(s),
             execution,

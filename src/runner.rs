@@ -22,7 +22,7 @@ use crate::swarm::{
     Arena, Execution, Observer, SwarmView, action_of, checksum, new_brains, perception_of,
 };
 use arena_sim::Action;
-use robot_node::{Brain, GenomeOffer, Status};
+use robot_node::{Brain, GenomeOffer, Selection, Status};
 
 /// A whole swarm in one process.
 pub struct Swarm {
@@ -31,6 +31,10 @@ pub struct Swarm {
     actions: Vec<Action>,
     /// This cycle's offers, by robot (reproduction cycles only).
     offers: Vec<Option<GenomeOffer>>,
+    /// Encounter selection: the offers of the previous cycle, and by robot the robots in range
+    /// that made them (what it hears in this cycle).
+    said: Vec<Option<GenomeOffer>>,
+    heard: Vec<Vec<u32>>,
     /// Compute all seven sensors of every robot, not only those its next transition reads.
     full_sensing: bool,
 }
@@ -44,6 +48,8 @@ impl Swarm {
             brains: new_brains(cfg, 0..cfg.robots as u32)?,
             actions: vec![Action::STOP; cfg.robots],
             offers: vec![None; cfg.robots],
+            said: vec![None; cfg.robots],
+            heard: vec![Vec::new(); cfg.robots],
             full_sensing: false,
         })
     }
@@ -69,19 +75,49 @@ impl Swarm {
         }
         let epoch = self.offers.iter().any(Option::is_some);
         let k = self.arena.cfg.arena.neighbours;
-        for (i, b) in self.brains.iter_mut().enumerate() {
-            let near = if epoch {
-                world.neighbours(i, k)
-            } else {
-                Vec::new()
-            };
-            b.finish(
-                t,
-                near.iter()
-                    .filter_map(|&j| self.offers[j as usize].as_ref()),
-            );
+        match self.arena.cfg.brain.selection {
+            Selection::Epochs => {
+                for (i, b) in self.brains.iter_mut().enumerate() {
+                    let near = if epoch {
+                        world.neighbours(i, k)
+                    } else {
+                        Vec::new()
+                    };
+                    b.finish(
+                        t,
+                        near.iter()
+                            .filter_map(|&j| self.offers[j as usize].as_ref()),
+                    );
+                }
+                self.offers.fill(None);
+            }
+            Selection::Encounters => {
+                for (i, b) in self.brains.iter_mut().enumerate() {
+                    let said = &self.said;
+                    b.finish(
+                        t,
+                        self.heard[i]
+                            .iter()
+                            .filter_map(|&j| said[j as usize].as_ref()),
+                    );
+                }
+                // What each robot hears in the next cycle: the offers of this cycle made by
+                // robots among its k nearest now (before the world moves).
+                for (i, heard) in self.heard.iter_mut().enumerate() {
+                    heard.clear();
+                    if epoch {
+                        heard.extend(
+                            world
+                                .neighbours(i, k)
+                                .into_iter()
+                                .filter(|&j| self.offers[j as usize].is_some()),
+                        );
+                    }
+                }
+                std::mem::swap(&mut self.said, &mut self.offers);
+                self.offers.fill(None);
+            }
         }
-        self.offers.fill(None);
         let brains = &self.brains;
         let needed = |i: usize| brains[i].sensors_needed();
         let needed: Option<&dyn Fn(usize) -> u8> = (!self.full_sensing).then_some(&needed);

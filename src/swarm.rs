@@ -144,7 +144,8 @@ pub struct Execution {
     pub startup_s: Option<f64>,
 }
 
-fn is_zero(v: &u64) -> bool {
+/// For `skip_serializing_if`: counters that are 0 stay out of the JSON.
+pub fn is_zero(v: &u64) -> bool {
     *v == 0
 }
 

@@ -2,8 +2,9 @@
 # Mirrored by evoswarm_msgs::GenomeOffer.
 
 uint32 robot
-# The reproduction epoch: cycle / reproduction period.
-uint64 epoch
+# The sender's own cycle in which it made the offer (its reproduction cycle). With epoch
+# selection every robot offers at the same cycles, so the cycle names the epoch.
+uint64 cycle
 # The onboard fitness estimate that selection compares.
 float64 fitness
 # The behavioural gene and the translator gene (byte sequences).

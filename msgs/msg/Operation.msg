@@ -16,3 +16,6 @@ uint8 command
 uint8 parameter
 # Y: the additional parameter, ignored by behavioural commands.
 uint8 additional
+# Encounter selection: the robot broadcast a genome offer in this cycle (its own reproduction
+# cycle), so the arena tells the robots in range, in their next perception, to listen for it.
+bool offered

@@ -11,5 +11,9 @@ uint8[7] ir
 uint32 collisions
 # Gate passings since the last cycle.
 uint32 gate_passings
-# On reproduction cycles, the ids of the robots within reach (the k = 7 nearest); empty otherwise.
+# Epoch selection, on reproduction cycles: the ids of the robots within reach (the k = 7
+# nearest); empty otherwise.
 uint32[] neighbours
+# Encounter selection: the robots within reach (among the k nearest at the start of the previous
+# cycle) that broadcast a genome offer in the previous cycle: this robot hears those offers now.
+uint32[] heard

@@ -28,6 +28,8 @@ uint64 translator_undone
 uint64 translator_unstable
 uint64 translator_decodings
 uint64 adoptions
+uint64 recombinations
+uint64 memory_restores
 # Messages this robot received malformed (undecodable, or naming an unparsable automaton) and dropped.
 uint64 dropped_messages
 # The genome now: both genes, and both automata in the text form of docs/MODEL.md.

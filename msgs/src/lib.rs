@@ -48,6 +48,7 @@ pub struct Perception {
     pub collisions: u32,
     pub gate_passings: u32,
     pub neighbours: Vec<u32>,
+    pub heard: Vec<u32>,
 }
 
 /// Mirror of `msg/Operation.msg`.
@@ -58,6 +59,7 @@ pub struct Operation {
     pub command: u8,
     pub parameter: u8,
     pub additional: u8,
+    pub offered: bool,
 }
 
 impl Operation {
@@ -80,7 +82,7 @@ impl Operation {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct GenomeOffer {
     pub robot: u32,
-    pub epoch: u64,
+    pub cycle: u64,
     pub fitness: f64,
     pub behaviour_gene: Vec<u8>,
     pub translator_gene: Vec<u8>,
@@ -108,6 +110,8 @@ pub struct RobotStatus {
     pub translator_unstable: u64,
     pub translator_decodings: u64,
     pub adoptions: u64,
+    pub recombinations: u64,
+    pub memory_restores: u64,
     pub dropped_messages: u64,
     pub behaviour_gene: Vec<u8>,
     pub translator_gene: Vec<u8>,

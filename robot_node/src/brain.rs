@@ -15,14 +15,23 @@
 //!                                     of the state entered (Stop for the empty automaton)
 //!                                  3. t % t_fit  == 0: fitness snapshot (using that operation)
 //!                                  4. t % t_evap == 0: fitness halved
-//!                                  5. t % t_repr == 0: this robot's genome offer
-//! brain.finish(t, neighbour offers)
-//!                                  6. t % t_repr == 0: the best of its own genome and the
-//!                                     offers of its neighbours (made in step 5 of this cycle)
+//!                                  5. reproduction cycle: this robot's genome offer
+//! brain.finish(t, offers)
+//!                                  6. encounters: keep the offers heard (newest per sender);
+//!                                     reproduction cycle: (a) memory genome update, (b) the
+//!                                     best of its own genome and the offers (epochs: its
+//!                                     neighbours' of step 5 of this cycle; encounters: those
+//!                                     heard since its last reproduction), (c) recombination
+//!                                     of the two best, (d) the memory genome back if fitter
 //!                                  7. t % t_trans == 0 (flexible GPM): translator mutation
 //!                                  8. t % t_mut   == 0: behaviour mutation and retranslation
 //!                                  9. Σ fitness += the fitness at the end of the cycle
 //! ```
+//!
+//! A reproduction cycle is `t % t_repr == 0` for every robot with epoch selection (the paper),
+//! and `(t + phase) % t_repr == 0` with encounter selection, each robot on its own phase.
+//! Memory genome and recombination are off by default (the paper's setting), and then step 6 is
+//! the paper's selection exactly.
 //!
 //! Selection comes before mutation so that the genomes compared at a reproduction epoch are the
 //! ones that were evaluated since the last mutation (with the default periods mutation and
@@ -30,13 +39,14 @@
 //! new translator is applied to the behaviour gene at once (see `docs/MODEL.md`).
 
 use crate::automaton::{BehaviourCmd, BehaviourOp, Mapt, Marb};
-use crate::config::{BrainConfig, Mode};
+use crate::config::{BrainConfig, Mode, Selection};
 use crate::fitness::Fitness;
 use crate::genome::Genome;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
+use crate::recombination::recombine;
 use crate::translate::dec;
 use crate::universal::{encode_behaviour, encode_translator, universal};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::cell::OnceCell;
@@ -69,8 +79,9 @@ pub struct Perception {
 #[serde(deny_unknown_fields)]
 pub struct GenomeOffer {
     pub robot: u32,
-    /// `t / t_repr` of the epoch the offer was made in.
-    pub epoch: u64,
+    /// The sender's own cycle in which it made the offer (its reproduction cycle). With
+    /// epoch selection every robot offers at the same cycles, so the cycle names the epoch.
+    pub cycle: u64,
     pub fitness: f64,
     pub genome: Genome,
 }
@@ -94,6 +105,10 @@ pub struct BrainStats {
     pub translator_decodings: u64,
     /// Reproduction epochs in which a neighbour's genome was adopted.
     pub adoptions: u64,
+    /// Children made by recombining two parents (`recombination > 0`).
+    pub recombinations: u64,
+    /// Reproductions at which the memory genome came back (`memory = true`).
+    pub memory_restores: u64,
 }
 
 /// What a robot reports of itself for monitoring and recording: plain numbers, cheap to copy
@@ -149,6 +164,14 @@ pub struct Brain {
     /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
     /// whenever the behaviour is replaced.
     senses: OnceCell<bool>,
+    /// Encounter selection: the phase of this robot's reproduction timer (`0..t_repr`, drawn
+    /// from its own stream); 0 with epoch selection.
+    phase: u64,
+    /// Encounter selection: the offers heard since the last reproduction, the newest per
+    /// sender, in the order first heard.
+    heard: Vec<GenomeOffer>,
+    /// The memory genome and its fitness (evaporating with the robot's own), when `memory`.
+    memory: Option<(Genome, f64)>,
 }
 
 impl Brain {
@@ -156,6 +179,12 @@ impl Brain {
     /// automaton (it outputs Stop), and the universal translator `u` with its self-reproducing
     /// gene `g₀`. `config` must be valid ([`BrainConfig::validate`]).
     pub fn new(id: u32, seed: u64, config: Arc<BrainConfig>) -> Self {
+        let mut rng = robot_rng(seed, id);
+        // Drawn only for encounter selection, so that the paper's runs keep their streams.
+        let phase = match config.selection {
+            Selection::Epochs => 0,
+            Selection::Encounters => rng.random_range(0..config.t_repr),
+        };
         Brain {
             id,
             genome: Genome::paper_start(config.mode),
@@ -164,10 +193,13 @@ impl Brain {
             state: None,
             last_op: BehaviourOp::STOP,
             fitness: Fitness::default(),
-            rng: robot_rng(seed, id),
+            rng,
             stats: BrainStats::default(),
             fitness_sum: 0.0,
             senses: OnceCell::new(),
+            phase,
+            heard: Vec::new(),
+            memory: None,
         }
     }
 
@@ -309,19 +341,29 @@ impl Brain {
         }
         if cycle.is_multiple_of(c.t_evap) {
             self.fitness.evaporate();
+            if let Some((_, f)) = &mut self.memory {
+                *f /= 2.0;
+            }
         }
         op
     }
 
+    /// Whether this robot reproduces at `cycle`: epochs, `t % t_repr == 0` for everybody;
+    /// encounters, `(t + phase) % t_repr == 0` on its own timer.
     pub fn is_reproduction_cycle(&self, cycle: u64) -> bool {
-        cycle.is_multiple_of(self.config.t_repr)
+        (cycle + self.phase).is_multiple_of(self.config.t_repr)
+    }
+
+    /// The phase of this robot's reproduction timer (0 with epoch selection).
+    pub fn phase(&self) -> u64 {
+        self.phase
     }
 
     /// Step 5: this robot's genome offer (part of [`Brain::begin`]; any cycle, for tools).
     pub fn offer(&self, cycle: u64) -> GenomeOffer {
         GenomeOffer {
             robot: self.id,
-            epoch: cycle / self.config.t_repr,
+            cycle,
             fitness: self.fitness.value,
             genome: self.genome.clone(),
         }
@@ -429,18 +471,122 @@ impl Brain {
         (op, offer)
     }
 
-    /// Steps 6–9 of the cycle: on reproduction cycles the selection among `offers` (the
-    /// neighbours' offers of this cycle; see [`Brain::select`]), then mutation and the fitness
-    /// sum. Returns the adopted parent, if any.
+    /// Encounter selection: keeps `offer` (heard from a robot in range) until the next
+    /// reproduction; a newer offer of the same sender replaces an older one.
+    fn hear(&mut self, offer: &GenomeOffer) {
+        if offer.robot == self.id {
+            return;
+        }
+        match self.heard.iter_mut().find(|o| o.robot == offer.robot) {
+            Some(o) if offer.cycle >= o.cycle => *o = offer.clone(),
+            Some(_) => {}
+            None => self.heard.push(offer.clone()),
+        }
+    }
+
+    /// Step 6 at a reproduction: (a) the memory genome takes the own genome if it is fitter
+    /// (`memory`); (b) selection among the own genome and `offers` ([`Brain::select`]); (c) with
+    /// probability `recombination`, the child is the recombination of the two best candidates
+    /// instead ([`crate::recombination`]); (d) the memory genome comes back if it is fitter
+    /// than the result. Returns the adopted neighbour, if any.
+    fn reproduce(&mut self, offers: &[&GenomeOffer]) -> Option<u32> {
+        let c = Arc::clone(&self.config);
+        if c.memory
+            && self
+                .memory
+                .as_ref()
+                .is_none_or(|(_, f)| self.fitness.value > *f)
+        {
+            self.memory = Some((self.genome.clone(), self.fitness.value));
+        }
+        let own = (c.recombination > 0.0).then(|| (self.genome.clone(), self.fitness.value));
+        let parent = self.select(offers.iter().copied());
+        if let Some((own_genome, own_fitness)) = own
+            && self.rng.random_bool(c.recombination)
+        {
+            // The best candidate other than the one chosen: ties go to the own genome, then
+            // to the lower robot id, as in selection.
+            let mut second: Option<(&Genome, f64, Option<u32>)> = parent
+                .is_some()
+                .then_some((&own_genome, own_fitness, None))
+                .filter(|(_, f, _)| !f.is_nan());
+            for o in offers {
+                if Some(o.robot) == parent || o.robot == self.id || o.fitness.is_nan() {
+                    continue;
+                }
+                let better = second.is_none_or(|(_, f, id)| {
+                    o.fitness > f || (o.fitness == f && id.is_some_and(|id| o.robot < id))
+                });
+                if better {
+                    second = Some((&o.genome, o.fitness, Some(o.robot)));
+                }
+            }
+            if let Some((other, _, _)) = second {
+                let (child, r) = recombine(
+                    &self.genome,
+                    other,
+                    c.mode,
+                    c.max_retranslations,
+                    &mut self.rng,
+                );
+                self.stats.recombinations += 1;
+                self.stats.translator_decodings += r.decodings as u64;
+                self.genome.behaviour_gene = child.behaviour_gene;
+                self.genome.translator_gene = child.translator_gene;
+                self.genome.translator = child.translator;
+                self.set_behaviour(child.behaviour);
+                self.stale_behaviour = false;
+            }
+        }
+        if let Some((g, f)) = &self.memory
+            && *f > self.fitness.value
+        {
+            let (g, f) = (g.clone(), *f);
+            self.genome.behaviour_gene = g.behaviour_gene;
+            self.genome.translator_gene = g.translator_gene;
+            self.genome.translator = g.translator;
+            self.set_behaviour(g.behaviour);
+            self.stale_behaviour = false;
+            self.fitness.value = f;
+            self.stats.memory_restores += 1;
+        }
+        parent
+    }
+
+    /// Steps 6–9 of the cycle: on reproduction cycles the reproduction among `offers`, then
+    /// mutation and the fitness sum. Returns the adopted parent, if any.
+    ///
+    /// `offers` are the offers that reached this robot for this cycle. Epoch selection: the
+    /// offers of its k nearest robots made in step 5 of this cycle. Encounter selection: the
+    /// offers broadcast in the previous cycle by robots in range (a robot hears in the cycle
+    /// after its neighbour spoke); they are kept until this robot's next reproduction, where
+    /// it selects among those heard since its last one.
     pub fn finish<'a>(
         &mut self,
         cycle: u64,
         offers: impl IntoIterator<Item = &'a GenomeOffer>,
     ) -> Option<u32> {
-        let parent = if self.is_reproduction_cycle(cycle) {
-            self.select(offers)
-        } else {
-            None
+        let parent = match self.config.selection {
+            Selection::Epochs => {
+                if self.is_reproduction_cycle(cycle) {
+                    let offers: Vec<&GenomeOffer> = offers.into_iter().collect();
+                    self.reproduce(&offers)
+                } else {
+                    None
+                }
+            }
+            Selection::Encounters => {
+                for o in offers {
+                    self.hear(o);
+                }
+                if self.is_reproduction_cycle(cycle) {
+                    let heard = std::mem::take(&mut self.heard);
+                    let offers: Vec<&GenomeOffer> = heard.iter().collect();
+                    self.reproduce(&offers)
+                } else {
+                    None
+                }
+            }
         };
         self.develop(cycle);
         self.fitness_sum += self.fitness.value;
@@ -637,7 +783,7 @@ mod tests {
         // Outside a reproduction cycle an offer is ignored.
         assert_eq!(me.finish(99, [&offer]), None);
         let (_, own) = me.begin(100, &Perception::default());
-        assert_eq!(own.map(|o| o.epoch), Some(1));
+        assert_eq!(own.map(|o| o.cycle), Some(100));
         assert_eq!(me.finish(100, [&offer]), Some(1));
         assert_eq!(me.fitness(), 50.0);
         // Σ fitness over the two finished cycles: 0 after cycle 99, the adopted 50 after 100.
@@ -680,5 +826,163 @@ mod tests {
                 prop_assert_eq!(serde_json::from_str::<GenomeOffer>(&again).unwrap(), o);
             }
         }
+    }
+
+    fn with(f: impl FnOnce(&mut BrainConfig)) -> Arc<BrainConfig> {
+        let mut c = BrainConfig {
+            mode: Mode::Fixed,
+            ..BrainConfig::default()
+        };
+        f(&mut c);
+        Arc::new(c)
+    }
+
+    /// An offer of robot `robot` made at `cycle` with `fitness`, carrying the genome of `b`.
+    fn offer_of(b: &Brain, robot: u32, cycle: u64, fitness: f64) -> GenomeOffer {
+        GenomeOffer {
+            robot,
+            cycle,
+            fitness,
+            genome: b.genome().clone(),
+        }
+    }
+
+    #[test]
+    fn encounter_timers_have_their_own_phases() {
+        let cfg = with(|c| c.selection = Selection::Encounters);
+        let phases: Vec<u64> = (0..30)
+            .map(|i| Brain::new(i, 5, Arc::clone(&cfg)).phase())
+            .collect();
+        assert!(phases.iter().all(|&p| p < cfg.t_repr));
+        let distinct: std::collections::BTreeSet<_> = phases.iter().collect();
+        assert!(distinct.len() > 15, "{phases:?}");
+        let b = Brain::new(3, 5, Arc::clone(&cfg));
+        let repro: Vec<u64> = (1..=400).filter(|&t| b.is_reproduction_cycle(t)).collect();
+        assert_eq!(repro.len(), 4);
+        assert!(repro.windows(2).all(|w| w[1] - w[0] == cfg.t_repr));
+        assert_eq!((repro[0] + b.phase()) % cfg.t_repr, 0);
+        // Epoch selection draws no phase: the paper's streams stay as they were.
+        assert_eq!(Brain::new(3, 5, config(Mode::Fixed)).phase(), 0);
+    }
+
+    #[test]
+    fn encounters_select_at_the_own_time_among_the_newest_heard_per_sender() {
+        let cfg = with(|c| c.selection = Selection::Encounters);
+        let mut me = Brain::new(0, 1, Arc::clone(&cfg));
+        let s = (1..=200).find(|&t| me.is_reproduction_cycle(t)).unwrap();
+        let mut donor = Brain::new(1, 1, Arc::clone(&cfg));
+        donor.set_behaviour_gene(vec![0, 3, 3]);
+        let plain = Brain::new(2, 1, Arc::clone(&cfg));
+        // Robot 1 first says it is rich, then (newer) that it is poor; robot 2 is middling.
+        let rich_old = offer_of(&donor, 1, 1, 90.0);
+        let poor_new = offer_of(&donor, 1, 2, -5.0);
+        let middling = offer_of(&plain, 2, 2, 10.0);
+        for t in 1..s {
+            let heard: Vec<&GenomeOffer> = match t {
+                2 => vec![&rich_old],
+                3 => vec![&poor_new, &middling],
+                _ => vec![],
+            };
+            me.begin(t, &Perception::default());
+            assert_eq!(
+                me.finish(t, heard),
+                None,
+                "no selection before the own time"
+            );
+        }
+        me.begin(s, &Perception::default());
+        // The newest of robot 1 (poor) replaced its older offer; robot 2 wins.
+        assert_eq!(me.finish(s, []), Some(2));
+        assert_eq!(me.fitness(), 10.0);
+        // What was heard is forgotten at the reproduction: the next one has only itself.
+        let next = s + cfg.t_repr;
+        for t in s + 1..next {
+            me.begin(t, &Perception::default());
+            me.finish(t, []);
+        }
+        me.begin(next, &Perception::default());
+        assert_eq!(me.finish(next, []), None);
+    }
+
+    #[test]
+    fn the_memory_genome_comes_back_when_the_own_one_got_worse() {
+        let cfg = with(|c| {
+            c.memory = true;
+            c.t_mut = 1_000_000;
+            c.t_fit = 1_000_000;
+        });
+        let mut me = Brain::new(0, 1, Arc::clone(&cfg));
+        me.set_behaviour_gene(vec![0, 3, 3]);
+        let good = me.genome().clone();
+        me.fitness.value = 40.0;
+        me.begin(100, &Perception::default());
+        me.finish(100, []);
+        assert_eq!(
+            me.memory.as_ref().map(|m| m.1),
+            Some(40.0),
+            "stored at the reproduction"
+        );
+        // The robot changes its behaviour and does badly.
+        me.set_behaviour_gene(vec![0, 1, 1]);
+        me.fitness.value = -10.0;
+        // Evaporation halves the stored fitness with the own (cycle 300: 40 → 20).
+        for t in 101..=300 {
+            me.begin(t, &Perception::default());
+            if t < 300 {
+                me.finish(t, []);
+            }
+        }
+        assert_eq!(me.memory.as_ref().map(|m| m.1), Some(20.0));
+        me.finish(300, []);
+        assert_eq!(me.genome(), &good, "the memory genome is back");
+        assert_eq!(me.stats().memory_restores, 1);
+        // A genome better than the memory replaces it instead.
+        me.fitness.value = 25.0;
+        me.begin(400, &Perception::default());
+        me.finish(400, []);
+        assert_eq!(me.memory.as_ref().map(|m| m.1), Some(25.0));
+        assert_eq!(me.stats().memory_restores, 1);
+    }
+
+    #[test]
+    fn recombination_needs_two_parents_and_is_deterministic() {
+        let cfg = with(|c| {
+            c.recombination = 1.0;
+            c.t_mut = 1_000_000;
+            c.t_fit = 1_000_000;
+        });
+        let run = |with_offer: bool| {
+            let mut me = Brain::new(0, 4, Arc::clone(&cfg));
+            me.set_behaviour_gene(vec![0, 3, 3, 0, 1, 1]);
+            let mut other = Brain::new(1, 4, Arc::clone(&cfg));
+            other.set_behaviour_gene(vec![9, 9, 9, 9]);
+            let o = offer_of(&other, 1, 100, 5.0);
+            me.begin(100, &Perception::default());
+            let offers: Vec<&GenomeOffer> = if with_offer { vec![&o] } else { vec![] };
+            me.finish(100, offers);
+            me
+        };
+        let alone = run(false);
+        assert_eq!(
+            alone.stats().recombinations,
+            0,
+            "one parent: nothing to recombine"
+        );
+        assert_eq!(alone.behaviour_gene(), &[0, 3, 3, 0, 1, 1]);
+        let (a, b) = (run(true), run(true));
+        assert_eq!(a.stats().recombinations, 1);
+        assert_eq!(a.genome(), b.genome(), "same seed, same child");
+        assert_eq!(
+            a.fitness(),
+            5.0,
+            "the child carries the better parent's fitness"
+        );
+        // The child is a prefix of the better parent (robot 1) and a suffix of the other.
+        let g = a.behaviour_gene();
+        let ok = (0..=4).any(|i| {
+            g.len() >= i && g[..i] == [9, 9, 9, 9][..i] && [0, 3, 3, 0, 1, 1].ends_with(&g[i..])
+        });
+        assert!(ok, "{g:?}");
+        assert_eq!(*a.behaviour(), dec(a.behaviour_gene(), a.translator()));
     }
 }

@@ -162,6 +162,31 @@ impl Default for MoldParams {
     }
 }
 
+/// How a robot finds the genomes it selects among (paper Sec. 4 "Selection"; issue 16).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Selection {
+    /// The paper's semi-decentralized scheme: every robot reproduces at the same cycles
+    /// (`t % t_repr == 0`) and selects among its own genome and the offers of its k nearest
+    /// robots made at that cycle.
+    #[default]
+    Epochs,
+    /// Clock-free (after roborobo's mEDEA): each robot reproduces on its own timer (every
+    /// `t_repr` of its cycles, at a phase drawn from its own random stream), broadcasting its
+    /// genome then to the robots in range, and selects among its own genome and the offers it
+    /// heard since its last reproduction (the newest per sender).
+    Encounters,
+}
+
+impl std::fmt::Display for Selection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Selection::Epochs => "epochs",
+            Selection::Encounters => "encounters",
+        })
+    }
+}
+
 /// Everything one robot's brain needs to know (Table 1 defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -183,6 +208,15 @@ pub struct BrainConfig {
     pub translator_mutation: MutationParams,
     pub fitness: FitnessParams,
     pub mold: MoldParams,
+    /// How genomes are found for selection (default: the paper's epochs).
+    pub selection: Selection,
+    /// The memory genome of the paper's reference [12] ("a decentralized elitism"): the best
+    /// genome this robot has had, with its (evaporating) fitness, competes at every
+    /// reproduction (docs/MODEL.md). Off in the paper's experiments.
+    pub memory: bool,
+    /// Probability that a reproduction makes its child by recombining the two best parents'
+    /// genes instead of copying the best one (docs/MODEL.md). 0 in the paper's experiments.
+    pub recombination: f64,
 }
 
 impl Default for BrainConfig {
@@ -199,6 +233,9 @@ impl Default for BrainConfig {
             translator_mutation: MutationParams::TRANSLATOR,
             fitness: FitnessParams::default(),
             mold: MoldParams::default(),
+            selection: Selection::Epochs,
+            memory: false,
+            recombination: 0.0,
         }
     }
 }
@@ -311,6 +348,18 @@ impl BrainConfig {
             "mold.d".into(),
             m.d,
             "finite, >= 0",
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.recombination),
+            "recombination".into(),
+            self.recombination,
+            "0..=1 (a probability)",
+        )?;
+        check(
+            self.recombination == 0.0 || self.mode != Mode::Mold,
+            "recombination".into(),
+            self.recombination,
+            "0 in mold mode (recombination acts on genes; M_old mutates automata)",
         )
     }
 }

@@ -15,6 +15,7 @@
 //! - [`translate`]: a MAPT traversing a gene emits a script: `dec(g, t)`, `dec_trans(g, t)`;
 //! - [`universal`]: the universal translator `u`, the encoders, and `g₀` with `dec_trans(g₀, u) = u`;
 //! - [`mutation`]: mutation M on genes, the translator fixpoint, the M_old stand-in;
+//! - [`recombination`]: one-point crossover of two parents' genes, the child's translator;
 //! - [`fitness`]: the onboard fitness snapshot and evaporation;
 //! - [`genome`]: both genes and both automata as one value, with its canonical encoding;
 //! - [`brain`]: one robot: genome, translator, behaviour, fitness, RNG, and its cycle;
@@ -29,6 +30,7 @@ pub mod config;
 pub mod fitness;
 pub mod genome;
 pub mod mutation;
+pub mod recombination;
 pub mod script;
 pub mod text;
 pub mod translate;
@@ -39,7 +41,7 @@ pub use automaton::{
     TranslatorCmd,
 };
 pub use brain::{Brain, BrainStats, GenomeOffer, Perception, StartError, Status, robot_rng};
-pub use config::{BrainConfig, ConfigError, Mode, MutationParams};
+pub use config::{BrainConfig, ConfigError, Mode, MutationParams, Selection};
 pub use genome::Genome;
 pub use translate::{dec, dec_trans};
 pub use universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};

@@ -65,6 +65,39 @@ struct View {
     /// Per robot, its genome and status at the start (from `swarm::new_brains`, so `start.*`
     /// counts): what the records show of a robot that never reported.
     start: Vec<(Genome, Status)>,
+    /// Encounter selection: by robot, the robots in range whose offers of the last cycle it
+    /// hears (sent in its next perception), and by robot the cycle of its last offer so listed.
+    heard: Vec<Vec<u32>>,
+    listed: Vec<u64>,
+}
+
+impl View {
+    /// Encounter selection, after cycle `t`'s operations are in and before the world moves:
+    /// the robots whose operation says they broadcast an offer (each offer once), and for
+    /// every robot those among its k nearest now, which it hears in the next cycle (as the
+    /// embedded runner does). Returns whether anybody offered.
+    fn listen(&mut self) -> bool {
+        let mut offered = vec![false; self.arena.cfg.robots];
+        for (j, slot) in self.roster.slots.iter().enumerate() {
+            if let Some(op) = &slot.op
+                && op.offered
+                && op.cycle > self.listed[j]
+            {
+                self.listed[j] = op.cycle;
+                offered[j] = true;
+            }
+        }
+        let k = self.arena.cfg.arena.neighbours;
+        let any = offered.contains(&true);
+        for (i, heard) in self.heard.iter_mut().enumerate() {
+            heard.clear();
+            if any {
+                let near = self.arena.world.neighbours(i, k);
+                heard.extend(near.into_iter().filter(|&j| offered[j as usize]));
+            }
+        }
+        any
+    }
 }
 
 impl SwarmView for View {
@@ -197,8 +230,9 @@ async fn wait_ready(inbox: &mut Inbox<'_>, view: &mut View, timeout: Duration, q
     t0.elapsed().as_secs_f64()
 }
 
-/// Every robot's perception of cycle `t`: the report of the last step, and on reproduction
-/// cycles the k nearest robots that are not missing.
+/// Every robot's perception of cycle `t`: the report of the last step, on reproduction
+/// cycles (epoch selection) the k nearest robots that are not missing, and (encounter
+/// selection) the robots whose offers of the last cycle it hears.
 fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::Perception> {
     let k = view.arena.cfg.arena.neighbours;
     (0..view.arena.cfg.robots)
@@ -220,6 +254,7 @@ fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::P
                 } else {
                     Vec::new()
                 },
+                heard: view.heard[i].clone(),
             }
         })
         .collect()
@@ -386,6 +421,8 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         arena: Arena::new(&cfg)?,
         roster: Roster::new(n),
         start,
+        heard: vec![Vec::new(); n],
+        listed: vec![0; n],
     };
     let mut recorder = Recorder::create(&opts.out, &cfg)?;
     let mut progress = Progress::new(cfg.cycles, opts.quiet);
@@ -408,8 +445,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     (&mut recorder, &mut progress).begin(&view);
     let mut clock = Clock::new(&d, opts.quiet);
     let mut actions = vec![Action::STOP; n];
+    let encounters = cfg.brain.selection == robot_node::Selection::Encounters;
     for t in 1..=cfg.cycles {
-        let epoch = t.is_multiple_of(cfg.brain.t_repr);
+        let epoch = !encounters && t.is_multiple_of(cfg.brain.t_repr);
         let stamp = msg::Time::of_cycle(t, period_ns);
         let sent = perceptions(&view, t, stamp, epoch);
         for (l, p) in topics.links.iter().zip(&sent) {
@@ -418,7 +456,8 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         clock
             .gather(t, &mut view, &mut inbox, &topics.links, &sent, &mut actions)
             .await;
-        view.arena.step(&actions, epoch, None);
+        let offered = encounters && view.listen();
+        view.arena.step(&actions, epoch || offered, None);
         topics.publish_tools(&view, stamp, d.viz_interval);
         (&mut recorder, &mut progress).cycle(&view);
     }

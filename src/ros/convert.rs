@@ -18,13 +18,16 @@ fn code(c: BehaviourCmd) -> u8 {
     }
 }
 
-pub fn operation(robot: u32, cycle: u64, op: &BehaviourOp) -> msg::Operation {
+/// The operation message of robot `robot` for `cycle`; `offered`: it broadcast a genome offer
+/// in that cycle.
+pub fn operation(robot: u32, cycle: u64, op: &BehaviourOp, offered: bool) -> msg::Operation {
     msg::Operation {
         robot,
         cycle,
         command: code(op.cmd),
         parameter: op.x,
         additional: op.y,
+        offered,
     }
 }
 
@@ -50,7 +53,7 @@ pub fn perception(p: &msg::Perception) -> robot_node::Perception {
 pub fn offer_msg(o: &robot_node::GenomeOffer) -> msg::GenomeOffer {
     msg::GenomeOffer {
         robot: o.robot,
-        epoch: o.epoch,
+        cycle: o.cycle,
         fitness: o.fitness,
         behaviour_gene: o.genome.behaviour_gene.clone(),
         translator_gene: o.genome.translator_gene.clone(),
@@ -90,7 +93,7 @@ pub fn offer(m: &msg::GenomeOffer) -> Result<robot_node::GenomeOffer> {
     .map_err(|e| anyhow!("offer of robot {}: {e}", m.robot))?;
     Ok(robot_node::GenomeOffer {
         robot: m.robot,
-        epoch: m.epoch,
+        cycle: m.cycle,
         fitness: m.fitness,
         genome,
     })
@@ -121,6 +124,8 @@ pub fn status_msg(
         translator_unstable: s.stats.translator_unstable,
         translator_decodings: s.stats.translator_decodings,
         adoptions: s.stats.adoptions,
+        recombinations: s.stats.recombinations,
+        memory_restores: s.stats.memory_restores,
         dropped_messages: 0,
         behaviour_gene: g.behaviour_gene.clone(),
         translator_gene: g.translator_gene.clone(),
@@ -167,6 +172,8 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
             translator_unstable: m.translator_unstable,
             translator_decodings: m.translator_decodings,
             adoptions: m.adoptions,
+            recombinations: m.recombinations,
+            memory_restores: m.memory_restores,
         },
     };
     let genome = genome(

@@ -24,7 +24,7 @@ use crate::config::{ClockMode, RunConfig};
 use crate::ros::{self, convert, topic};
 use anyhow::{Result, anyhow, bail};
 use evoswarm_msgs as msg;
-use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception};
+use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception, Selection};
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::time::Duration;
@@ -35,8 +35,11 @@ pub struct Sensed {
     /// The cycle this perception opens (from 1).
     pub cycle: u64,
     pub perception: Perception,
-    /// On reproduction cycles, the robots within communication range, nearest first.
+    /// Epoch selection, on reproduction cycles: the robots within communication range,
+    /// nearest first.
     pub neighbours: Vec<u32>,
+    /// Encounter selection: the robots in range that broadcast an offer in the previous cycle.
+    pub heard: Vec<u32>,
 }
 
 /// A robot's body as its brain sees it: perceptions in, operations out. The first
@@ -45,8 +48,10 @@ pub struct Sensed {
 pub trait Body {
     /// The next perception; `None` when the run is over.
     fn sense(&mut self) -> impl Future<Output = Result<Option<Sensed>>>;
-    /// Carries out the operation of `cycle`.
-    fn act(&mut self, cycle: u64, op: &BehaviourOp) -> Result<()>;
+    /// Carries out the operation of `cycle`. `offered`: the robot broadcast a genome offer in
+    /// this cycle (a simulated body tells the arena, which models who is in range; a real
+    /// robot's radio range is physical and its body may ignore it).
+    fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()>;
 }
 
 /// The body of a simulated robot: the arena's `perception` and `operation` topics in the
@@ -85,6 +90,7 @@ impl Body for TopicBody {
                         cycle: p.cycle,
                         perception: convert::perception(&p),
                         neighbours: p.neighbours,
+                        heard: p.heard,
                     }));
                 }
                 Err(e) => {
@@ -98,15 +104,15 @@ impl Body for TopicBody {
         }
     }
 
-    fn act(&mut self, cycle: u64, op: &BehaviourOp) -> Result<()> {
+    fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()> {
         self.operation
-            .publish(convert::operation(self.robot, cycle, op))
+            .publish(convert::operation(self.robot, cycle, op, offered))
             .map_err(|e| anyhow!("publishing operation {cycle}: {e:?}"))
     }
 }
 
-/// Offers heard on `/genome_offers`, by (epoch, robot), kept as they came: only those of the
-/// robot's neighbours are decoded (automata parsed), when it selects.
+/// Offers heard on `/genome_offers`, by (sender's cycle, robot), kept as they came: only those
+/// of the robot's neighbours are decoded (automata parsed), when it selects.
 struct Inbox {
     sub: ros2_client::Subscription<msg::GenomeOffer>,
     offers: BTreeMap<(u64, u32), msg::GenomeOffer>,
@@ -115,7 +121,7 @@ struct Inbox {
 
 impl Inbox {
     fn keep(&mut self, m: msg::GenomeOffer) {
-        self.offers.insert((m.epoch, m.robot), m);
+        self.offers.insert((m.cycle, m.robot), m);
     }
 
     fn undecodable(&mut self, e: impl std::fmt::Debug) {
@@ -134,12 +140,12 @@ impl Inbox {
         }
     }
 
-    /// Waits until every robot in `from` has an offer of `epoch` here, or until `timeout`.
-    async fn gather(&mut self, epoch: u64, from: &[u32], timeout: Duration) {
+    /// Waits until every robot in `from` has an offer of its `cycle` here, or until `timeout`.
+    async fn gather(&mut self, cycle: u64, from: &[u32], timeout: Duration) {
         let deadline = tokio::time::Instant::now() + timeout;
         loop {
             self.drain();
-            if from.iter().all(|r| self.offers.contains_key(&(epoch, *r))) {
+            if from.iter().all(|r| self.offers.contains_key(&(cycle, *r))) {
                 return;
             }
             match tokio::time::timeout_at(deadline, self.sub.async_take()).await {
@@ -150,23 +156,46 @@ impl Inbox {
         }
     }
 
-    /// The decoded offers of `epoch` from `from`, in that order; a malformed one is counted and
-    /// left out. Forgets every offer of this epoch and older.
-    fn take(&mut self, epoch: u64, from: &[u32]) -> Vec<GenomeOffer> {
-        let mut out = Vec::with_capacity(from.len());
-        for j in from {
-            if let Some(m) = self.offers.get(&(epoch, *j)) {
-                match convert::offer(m) {
-                    Ok(o) => out.push(o),
-                    Err(e) => {
-                        self.dropped += 1;
-                        log::warn!("dropped a malformed genome offer: {e:#}");
-                    }
-                }
+    /// The decoded offer of `m`; a malformed one is counted and left out.
+    fn decode(&mut self, m: &msg::GenomeOffer) -> Option<GenomeOffer> {
+        match convert::offer(m) {
+            Ok(o) => Some(o),
+            Err(e) => {
+                self.dropped += 1;
+                log::warn!("dropped a malformed genome offer: {e:#}");
+                None
             }
         }
-        self.offers.retain(|(e, _), _| *e > epoch);
-        out
+    }
+
+    /// Epoch selection: the decoded offers of `cycle` from `from`, in that order. Forgets every
+    /// offer of this cycle and older.
+    fn take(&mut self, cycle: u64, from: &[u32]) -> Vec<GenomeOffer> {
+        let found: Vec<msg::GenomeOffer> = from
+            .iter()
+            .filter_map(|j| self.offers.get(&(cycle, *j)).cloned())
+            .collect();
+        self.offers.retain(|(c, _), _| *c > cycle);
+        found.iter().filter_map(|m| self.decode(m)).collect()
+    }
+
+    /// Encounter selection: the newest offer of each robot in `from` made at `upto` or before,
+    /// in the order of `from`; forgets those robots' offers up to `upto`, and everybody's older
+    /// than `oldest` (offers never listed: robots out of range).
+    fn take_newest(&mut self, from: &[u32], upto: u64, oldest: u64) -> Vec<GenomeOffer> {
+        let mut found = Vec::with_capacity(from.len());
+        for &j in from {
+            let newest = self
+                .offers
+                .range((0, j)..=(upto, j))
+                .filter(|((_, r), _)| *r == j)
+                .next_back()
+                .map(|(_, m)| m.clone());
+            found.extend(newest);
+            self.offers.retain(|(c, r), _| *r != j || *c > upto);
+        }
+        self.offers.retain(|(c, _), _| *c >= oldest);
+        found.iter().filter_map(|m| self.decode(m)).collect()
     }
 }
 
@@ -228,20 +257,12 @@ async fn wait_matched(
     }
 }
 
-/// An epoch's trade: publishes this robot's offer, waits (up to `timeout`) for the offers of
-/// the neighbours `near`, and returns those that came, decoded, in the order of `near`.
-async fn exchange_offers(
-    own: &GenomeOffer,
-    near: &[u32],
-    offers_pub: &ros2_client::Publisher<msg::GenomeOffer>,
-    inbox: &mut Inbox,
-    timeout: Duration,
-) -> Result<Vec<GenomeOffer>> {
-    offers_pub
+/// Publishes this robot's offer.
+fn publish_offer(own: &GenomeOffer, topics: &Topics) -> Result<()> {
+    topics
+        .offers
         .publish(convert::offer_msg(own))
-        .map_err(|e| anyhow!("publishing the genome offer of epoch {}: {e:?}", own.epoch))?;
-    inbox.gather(own.epoch, near, timeout).await;
-    Ok(inbox.take(own.epoch, near))
+        .map_err(|e| anyhow!("publishing the genome offer of cycle {}: {e:?}", own.cycle))
 }
 
 /// Robot `robot`'s status message at the end of `cycle`.
@@ -321,24 +342,45 @@ async fn live_cycle(
     opts: &RobotOptions,
     report: &mut RobotReport,
     dropped_by_body: u64,
-) -> Result<(BehaviourOp, Option<msg::RobotStatus>)> {
+) -> Result<(BehaviourOp, Option<msg::RobotStatus>, bool)> {
     let t = sensed.cycle;
     let (op, own) = brain.begin(t, &sensed.perception);
-    let heard = match own {
-        Some(own) => {
-            let near: Vec<u32> = sensed
-                .neighbours
-                .iter()
-                .copied()
-                .filter(|&j| j != opts.robot)
-                .collect();
-            let timeout = offer_timeout(&opts.config.distributed);
-            let heard =
-                exchange_offers(&own, &near, &topics.offers, &mut topics.inbox, timeout).await?;
-            report.offers_missed += (near.len() - heard.len()) as u64;
+    let cfg = &opts.config;
+    let timeout = offer_timeout(&cfg.distributed);
+    if let Some(own) = &own {
+        publish_offer(own, topics)?;
+    }
+    let heard = match cfg.brain.selection {
+        // An epoch's trade: the listed neighbours' offers of this cycle, waited for.
+        Selection::Epochs => match &own {
+            Some(_) => {
+                let near: Vec<u32> = sensed
+                    .neighbours
+                    .iter()
+                    .copied()
+                    .filter(|&j| j != opts.robot)
+                    .collect();
+                topics.inbox.gather(t, &near, timeout).await;
+                let heard = topics.inbox.take(t, &near);
+                report.offers_missed += (near.len() - heard.len()) as u64;
+                heard
+            }
+            None => Vec::new(),
+        },
+        // What the robots in range said in the previous cycle: waited for in lockstep (the
+        // arena listed only robots that answered), never in realtime.
+        Selection::Encounters => {
+            let said = t - 1;
+            if cfg.distributed.clock == ClockMode::Lockstep {
+                topics.inbox.gather(said, &sensed.heard, timeout).await;
+            } else {
+                topics.inbox.drain();
+            }
+            let oldest = t.saturating_sub(2 * cfg.brain.t_repr);
+            let heard = topics.inbox.take_newest(&sensed.heard, said, oldest);
+            report.offers_missed += (sensed.heard.len() - heard.len()) as u64;
             heard
         }
-        None => Vec::new(),
     };
     brain.finish(t, &heard);
     let dropped = dropped_by_body + topics.inbox.dropped;
@@ -353,7 +395,7 @@ async fn live_cycle(
             .map_err(|e| anyhow!("publishing status {t}: {e:?}"))?;
     }
     report.cycles += 1;
-    Ok((op, st))
+    Ok((op, st, own.is_some()))
 }
 
 /// Runs robot `opts.robot` until the arena ends the run.
@@ -385,21 +427,21 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let mut next = first_perception(&mut body, &topics.status, &brain, &opts).await?;
 
     let mut report = RobotReport::default();
-    let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>)> = None;
+    let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>, bool)> = None;
     while let Some(sensed) = next {
         let t = sensed.cycle;
         match &last {
-            Some((done, op, st)) if t <= *done => {
+            Some((done, op, st, offered)) if t <= *done => {
                 // The arena asks again (a lost sample): answer again, the same.
                 if t == *done {
                     if let Some(st) = st {
                         let _ = topics.status.publish(st.clone());
                     }
-                    body.act(t, op)?;
+                    body.act(t, op, *offered)?;
                 }
             }
             _ => {
-                let (op, st) = live_cycle(
+                let (op, st, offered) = live_cycle(
                     &mut brain,
                     &sensed,
                     &mut topics,
@@ -408,8 +450,8 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                     body.dropped,
                 )
                 .await?;
-                body.act(t, &op)?;
-                last = Some((t, op, st));
+                body.act(t, &op, offered)?;
+                last = Some((t, op, st, offered));
             }
         }
         next = tokio::time::timeout(silence, body.sense())

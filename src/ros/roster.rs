@@ -139,6 +139,7 @@ mod tests {
                 command,
                 parameter: 4,
                 additional: 0,
+                offered: false,
             },
         )
     }
@@ -188,6 +189,7 @@ mod tests {
                     command: 0,
                     parameter: 0,
                     additional: 0,
+                    offered: false,
                 },
             ),
             3,

@@ -168,7 +168,8 @@ def main():
             robot=1, cycle=cycle, fitness=0.0, fitness_sum=0.0, states=0, transitions=0,
             translator_states=0, state=-1, senses=False, behaviour_mutations=0, behaviour_changes=0,
             translator_mutations=0, translator_changes=0, translator_undone=0,
-            translator_unstable=0, translator_decodings=0, adoptions=0, dropped_messages=0,
+            translator_unstable=0, translator_decodings=0, adoptions=0, recombinations=0,
+            memory_restores=0, dropped_messages=0,
             behaviour_gene=[], translator_gene=[], behaviour="", translator="")
 
     answered, started, deadline = 0, False, time.time() + 60
@@ -179,17 +180,19 @@ def main():
             if p.cycle == 0:
                 continue
             if p.cycle == 1 and not started:
-                my_operation.write(Operation(robot=1, cycle=1, command=77, parameter=0, additional=0))
+                my_operation.write(Operation(robot=1, cycle=1, command=77, parameter=0, additional=0,
+                                               offered=False))
                 garbage.write(Garbage(x=1))
             started = True
             if p.cycle == 100:
                 # An offer robot 0 must count and drop: its translator does not parse.
-                offers_out.write(GenomeOffer(robot=1, epoch=1, fitness=1e9, behaviour_gene=[],
+                offers_out.write(GenomeOffer(robot=1, cycle=100, fitness=1e9, behaviour_gene=[],
                                              translator_gene=[], translator="state ?? garbage",
                                              behaviour=""))
             if p.cycle % interval == 0 or p.cycle == cycles:
                 my_status.write(status(p.cycle))
-            my_operation.write(Operation(robot=1, cycle=p.cycle, command=0, parameter=4, additional=0))
+            my_operation.write(Operation(robot=1, cycle=p.cycle, command=0, parameter=4, additional=0,
+                                           offered=False))
             answered = max(answered, p.cycle)
         for k, r in readers.items():
             seen[k].extend(valid(r.take(N=256)))
@@ -215,7 +218,7 @@ def main():
     check(len({o.cycle for o in ops}) == cycles and all(o.robot == 0 and o.command <= 4 for o in ops),
           f"operations of robot 0: {len(ops)}")
     offers = [o for o in seen["offers"] if o.robot == 0]
-    check([o.epoch for o in offers] == [1, 2, 3], f"genome offers: {[o.epoch for o in offers]}")
+    check([o.cycle for o in offers] == [100, 200, 300], f"genome offers: {[o.cycle for o in offers]}")
     check(all(o.translator.strip() and len(o.translator_gene) > 100 for o in offers),
           "offers carry the translator and its gene")
     st = sorted({s.cycle for s in seen["status"]} - {0})
