@@ -66,9 +66,11 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-#[test]
-fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
-    let base = tmp("equivalence");
+/// Runs the same configuration embedded and as a lockstep distributed swarm (8 robots, 2000
+/// cycles, DDS domain `domain`) and checks that they are the same run, line by line of the trace;
+/// returns the distributed summary.
+fn same_run(domain: u16, name: &str, extra: &[&str]) -> serde_json::Value {
+    let base = tmp(name);
     let mut args = vec![
         "--seed",
         "4",
@@ -82,8 +84,9 @@ fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
         "record.trace=true",
     ];
     args.extend_from_slice(EVOLVING);
+    args.extend_from_slice(extra);
     embedded(&base.join("embedded"), &args);
-    launch(21, &base.join("distributed"), &args);
+    launch(domain, &base.join("distributed"), &args);
     let (e, d) = (base.join("embedded"), base.join("distributed"));
     // Poses, fitness, genes and automata of every robot after every cycle.
     let trace = |dir: &Path| std::fs::read_to_string(dir.join("trace.csv")).unwrap();
@@ -106,15 +109,44 @@ fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
         );
     }
     assert_eq!(run_part(&e), run_part(&d));
-    // The run did evolve: mutations, translator changes and adoptions all happened.
     let s = summary(&d);
+    assert_eq!(s["execution"]["runner"], "distributed");
+    assert!(s["execution"].get("missing_robots").is_none());
+    s
+}
+
+#[test]
+fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
+    let s = same_run(21, "equivalence", &[]);
+    // The run did evolve: mutations, translator changes and adoptions all happened.
     let fin = &s["final"];
     assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
     assert!(fin["translator_changes"].as_u64().unwrap() > 0, "{fin}");
     assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
     assert_eq!(s["epochs"], 40);
-    assert_eq!(s["execution"]["runner"], "distributed");
-    assert!(s["execution"].get("missing_robots").is_none());
+}
+
+/// Issue 16: the clock-free variants are the same run distributed as embedded.
+#[test]
+fn encounters_memory_and_recombination_give_the_embedded_run_in_lockstep() {
+    let s = same_run(
+        27,
+        "encounters",
+        &[
+            "--set",
+            "brain.selection=encounters",
+            "--set",
+            "brain.memory=true",
+            "--set",
+            "brain.recombination=0.5",
+        ],
+    );
+    let fin = &s["final"];
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+    assert!(fin["recombinations"].as_u64().unwrap() > 8, "{fin}");
+    assert!(fin["memory_restores"].as_u64().unwrap() > 0, "{fin}");
+    // Robots reproduce on their own timers: far more reproduction cycles than 2000 / 50.
+    assert!(s["epochs"].as_u64().unwrap() > 200, "{}", s["epochs"]);
 }
 
 /// The child processes of `pid` (from /proc).
@@ -160,15 +192,18 @@ fn swarm_sh(domain: u16, out: &Path, n: usize, node_args: &[&str]) -> Child {
     .arg("--")
     .args(node_args)
     .env("EVOSWARM_BIN", bin_dir())
+    // The nodes' own reports (cycles, offers missed) in their logs; rustdds stays at warn.
+    .env("RUST_LOG", "warn,evoswarm=info")
     .stdout(Stdio::null())
     .stderr(Stdio::piped())
     .spawn()
     .expect("swarm.sh starts")
 }
 
-#[test]
-fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
-    let out = tmp("fault");
+/// Kills robot 2 of a 6-robot swarm (DDS domain `domain`) once it is under way; checks that the
+/// run goes on to the end without it. Returns the results folder.
+fn kill_robot_2(domain: u16, name: &str, extra: &[&str]) -> PathBuf {
+    let out = tmp(name);
     let mut args = vec![
         "--seed",
         "2",
@@ -182,7 +217,8 @@ fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
         "distributed.offer_timeout_s=0.2",
     ];
     args.extend_from_slice(EVOLVING);
-    let mut sh = swarm_sh(22, &out, 6, &args);
+    args.extend_from_slice(extra);
+    let mut sh = swarm_sh(domain, &out, 6, &args);
     let pid = sh.id();
     // Robot 2's process, once the run is under way (a few rows of the time series).
     let mut victim = None;
@@ -210,6 +246,30 @@ fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
     let rows = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let last = rows.lines().last().unwrap();
     assert!(last.starts_with("4000,"), "{last}");
+    out
+}
+
+#[test]
+fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
+    kill_robot_2(22, "fault", &[]);
+}
+
+/// Issue 16: with encounter selection nobody waits for the offer of a robot that is gone (the
+/// arena lists only robots whose operation said they offered), so no survivor misses one.
+#[test]
+fn in_encounters_nobody_waits_for_a_killed_robot() {
+    let out = kill_robot_2(
+        28,
+        "fault-encounters",
+        &["--set", "brain.selection=encounters"],
+    );
+    for i in [0, 1, 3, 4, 5] {
+        let log = std::fs::read_to_string(out.join(format!("logs/robot_{i}.log"))).unwrap();
+        assert!(
+            log.contains("4000 cycles, 0 neighbour offers missed"),
+            "robot {i}: {log}"
+        );
+    }
 }
 
 #[test]

@@ -170,7 +170,8 @@ pub struct Brain {
     /// Encounter selection: the offers heard since the last reproduction, the newest per
     /// sender, in the order first heard.
     heard: Vec<GenomeOffer>,
-    /// The memory genome and its fitness (evaporating with the robot's own), when `memory`.
+    /// The memory genome and its fitness (evaporating with the robot's own), when `memory`:
+    /// the best genome with a positive fitness since the memory was last used.
     memory: Option<(Genome, f64)>,
 }
 
@@ -341,8 +342,14 @@ impl Brain {
         }
         if cycle.is_multiple_of(c.t_evap) {
             self.fitness.evaporate();
+            // What the robot remembers ages with its own fitness: the memory genome's, and
+            // (encounters) the fitness of the offers heard since its last reproduction, so a
+            // stale offer cannot carry a fitness past an evaporation that its sender had.
             if let Some((_, f)) = &mut self.memory {
                 *f /= 2.0;
+            }
+            for o in &mut self.heard {
+                o.fitness /= 2.0;
             }
         }
         op
@@ -484,18 +491,18 @@ impl Brain {
         }
     }
 
-    /// Step 6 at a reproduction: (a) the memory genome takes the own genome if it is fitter
-    /// (`memory`); (b) selection among the own genome and `offers` ([`Brain::select`]); (c) with
-    /// probability `recombination`, the child is the recombination of the two best candidates
-    /// instead ([`crate::recombination`]); (d) the memory genome comes back if it is fitter
-    /// than the result. Returns the adopted neighbour, if any.
+    /// Step 6 at a reproduction: (a) the memory genome takes the own genome if its fitness is
+    /// positive and higher than the memory's (`memory`); (b) selection among the own genome and
+    /// `offers` ([`Brain::select`]); (c) with probability `recombination`, the child is the
+    /// recombination of the two best candidates instead ([`crate::recombination`]); (d) the
+    /// memory genome comes back, once (the memory is emptied), if it is fitter than the result.
+    /// Returns the adopted neighbour, if any.
     fn reproduce(&mut self, offers: &[&GenomeOffer]) -> Option<u32> {
         let c = Arc::clone(&self.config);
+        let own_fitness = self.fitness.value;
         if c.memory
-            && self
-                .memory
-                .as_ref()
-                .is_none_or(|(_, f)| self.fitness.value > *f)
+            && own_fitness > 0.0
+            && self.memory.as_ref().is_none_or(|(_, f)| own_fitness > *f)
         {
             self.memory = Some((self.genome.clone(), self.fitness.value));
         }
@@ -538,10 +545,12 @@ impl Brain {
                 self.stale_behaviour = false;
             }
         }
-        if let Some((g, f)) = &self.memory
-            && *f > self.fitness.value
+        if self
+            .memory
+            .as_ref()
+            .is_some_and(|(_, f)| *f > self.fitness.value)
+            && let Some((g, f)) = self.memory.take()
         {
-            let (g, f) = (g.clone(), *f);
             self.genome.behaviour_gene = g.behaviour_gene;
             self.genome.translator_gene = g.translator_gene;
             self.genome.translator = g.translator;
@@ -910,13 +919,17 @@ mod tests {
             c.memory = true;
             c.t_mut = 1_000_000;
             c.t_fit = 1_000_000;
+            c.t_evap = 200;
         });
         let mut me = Brain::new(0, 1, Arc::clone(&cfg));
+        let cycle = |me: &mut Brain, t: u64| {
+            me.begin(t, &Perception::default());
+            me.finish(t, [])
+        };
         me.set_behaviour_gene(vec![0, 3, 3]);
         let good = me.genome().clone();
         me.fitness.value = 40.0;
-        me.begin(100, &Perception::default());
-        me.finish(100, []);
+        cycle(&mut me, 100);
         assert_eq!(
             me.memory.as_ref().map(|m| m.1),
             Some(40.0),
@@ -925,21 +938,21 @@ mod tests {
         // The robot changes its behaviour and does badly.
         me.set_behaviour_gene(vec![0, 1, 1]);
         me.fitness.value = -10.0;
-        // Evaporation halves the stored fitness with the own (cycle 300: 40 → 20).
-        for t in 101..=300 {
-            me.begin(t, &Perception::default());
-            if t < 300 {
-                me.finish(t, []);
-            }
+        for t in 101..200 {
+            cycle(&mut me, t);
         }
-        assert_eq!(me.memory.as_ref().map(|m| m.1), Some(20.0));
-        me.finish(300, []);
+        // Cycle 200 evaporates both (40 → 20, −10 → −5), then the memory comes back.
+        cycle(&mut me, 200);
         assert_eq!(me.genome(), &good, "the memory genome is back");
+        assert_eq!(me.fitness(), 20.0, "with the memory's evaporated fitness");
         assert_eq!(me.stats().memory_restores, 1);
-        // A genome better than the memory replaces it instead.
+        assert!(me.memory.is_none(), "a memory comes back once");
+        // A genome that earned nothing is not remembered; a positive one is.
+        me.fitness.value = -1.0;
+        cycle(&mut me, 300);
+        assert!(me.memory.is_none());
         me.fitness.value = 25.0;
-        me.begin(400, &Perception::default());
-        me.finish(400, []);
+        cycle(&mut me, 500);
         assert_eq!(me.memory.as_ref().map(|m| m.1), Some(25.0));
         assert_eq!(me.stats().memory_restores, 1);
     }
@@ -977,12 +990,13 @@ mod tests {
             5.0,
             "the child carries the better parent's fitness"
         );
-        // The child is a prefix of the better parent (robot 1) and a suffix of the other.
+        // The child is the better parent's gene (robot 1) with a segment of the other's.
         let g = a.behaviour_gene();
-        let ok = (0..=4).any(|i| {
-            g.len() >= i && g[..i] == [9, 9, 9, 9][..i] && [0, 3, 3, 0, 1, 1].ends_with(&g[i..])
-        });
-        assert!(ok, "{g:?}");
+        assert_eq!(g.len(), 4);
+        assert!(
+            g.iter().zip([0, 3, 3, 0]).all(|(&x, y)| x == 9 || x == y),
+            "{g:?}"
+        );
         assert_eq!(*a.behaviour(), dec(a.behaviour_gene(), a.translator()));
     }
 }

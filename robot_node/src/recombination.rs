@@ -1,10 +1,14 @@
 //! Recombination: a child genome from two parents (the paper's future work, Sec. 4 and 6).
 //!
 //! Genes are recombined with their own kind only: behaviour gene with behaviour gene, translator
-//! gene with translator gene. The operator is a one-point crossover with a cut point drawn
-//! independently in each parent (uniform over `0..=len`), so parents of different lengths
-//! recombine without padding and the child's length varies around their mean (its expected
-//! length is `(|a| + |b|) / 2`). In the flexible GPM the child's translator is formed as after a
+//! gene with translator gene. The operator is an aligned two-point crossover: the child is the
+//! first (better) parent's gene with the segment `lo..hi` taken from the second parent at the
+//! same positions, `lo` and `hi` drawn uniformly in `0..=min(|a|, |b|)`. Genes of different
+//! lengths recombine over their common length, and the child keeps the first parent's length,
+//! so a gene's length stays the business of mutation (f⁺ and f⁻). (A one-point crossover with a
+//! cut drawn independently in each parent was tried first: its lengths are unbiased on average
+//! but spread, and under selection the translator genes grew to 10⁵ bytes within 200,000 cycles,
+//! so that decoding stalled the run.) In the flexible GPM the child's translator is formed as after a
 //! translator mutation: the fixpoint iteration of `dec_trans` on the child's translator gene,
 //! starting from the first parent's translator (≤ `max_retranslations` decodings); an empty
 //! result is undone (the child keeps the first parent's translator gene and translator). The
@@ -18,13 +22,14 @@ use crate::translate::dec;
 use rand::Rng;
 use std::sync::Arc;
 
-/// `a[..i] ++ b[j..]` with `i` uniform in `0..=|a|` and `j` uniform in `0..=|b|`.
+/// `a` with `a[lo..hi]` replaced by `b[lo..hi]`, `lo <= hi` drawn uniformly in
+/// `0..=min(|a|, |b|)`.
 pub fn crossover(a: &[u8], b: &[u8], rng: &mut impl Rng) -> Vec<u8> {
-    let i = rng.random_range(0..=a.len());
-    let j = rng.random_range(0..=b.len());
-    let mut child = Vec::with_capacity(i + b.len() - j);
-    child.extend_from_slice(&a[..i]);
-    child.extend_from_slice(&b[j..]);
+    let m = a.len().min(b.len());
+    let (x, y) = (rng.random_range(0..=m), rng.random_range(0..=m));
+    let (lo, hi) = (x.min(y), x.max(y));
+    let mut child = a.to_vec();
+    child[lo..hi].copy_from_slice(&b[lo..hi]);
     child
 }
 
@@ -82,35 +87,39 @@ mod tests {
 
     proptest! {
         #[test]
-        fn a_child_is_a_prefix_of_one_parent_and_a_suffix_of_the_other(
+        fn a_child_is_the_first_parent_with_one_aligned_segment_of_the_second(
             a in proptest::collection::vec(any::<u8>(), 0..200),
             b in proptest::collection::vec(any::<u8>(), 0..200),
             seed in any::<u64>(),
         ) {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let c = crossover(&a, &b, &mut rng);
-            let ok = (0..=a.len()).any(|i| {
-                c.len() >= i && c[..i] == a[..i] && b.ends_with(&c[i..])
-                    && c.len() - i <= b.len()
-            });
-            prop_assert!(ok, "{c:?} from {a:?} and {b:?}");
+            prop_assert_eq!(c.len(), a.len());
+            let m = a.len().min(b.len());
+            let ok = (0..=m).any(|lo| (lo..=m).any(|hi| {
+                c[..lo] == a[..lo] && c[lo..hi] == b[lo..hi] && c[hi..] == a[hi..]
+            }));
+            prop_assert!(ok, "{:?} from {:?} and {:?}", c, a, b);
         }
     }
 
     #[test]
-    fn child_lengths_average_the_parents() {
+    fn a_third_of_the_common_length_comes_from_the_second_parent() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let (a, b) = (vec![1u8; 100], vec![2u8; 300]);
+        let (a, b) = (vec![1u8; 300], vec![2u8; 100]);
         let n = 20_000;
-        let mean = (0..n)
-            .map(|_| crossover(&a, &b, &mut rng).len() as f64)
+        let share = (0..n)
+            .map(|_| {
+                crossover(&a, &b, &mut rng)
+                    .iter()
+                    .filter(|&&x| x == 2)
+                    .count() as f64
+            })
             .sum::<f64>()
-            / n as f64;
-        // E|child| = |a|/2 + |b|/2 = 200; the standard error of the mean is about 0.9.
-        assert!((mean - 200.0).abs() < 4.0, "{mean}");
-        // Both ends are reachable: the whole of a + b, and nothing.
-        let lens: Vec<usize> = (0..n).map(|_| crossover(&a, &b, &mut rng).len()).collect();
-        assert!(lens.iter().any(|&l| l > 390) && lens.iter().any(|&l| l < 10));
+            / n as f64
+            / 100.0;
+        // E|hi − lo| = m / 3 for two uniform cuts; the standard error is about 0.002.
+        assert!((share - 1.0 / 3.0).abs() < 0.01, "{share}");
     }
 
     #[test]
