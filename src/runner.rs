@@ -250,4 +250,41 @@ mod tests {
             assert_ne!(a.0, run(&other).0, "{mode}");
         }
     }
+
+    /// Issue 16: the clock-free variants are deterministic, lazy sensing included, and each
+    /// changes the run.
+    #[test]
+    fn encounters_memory_and_recombination_are_deterministic_and_matter() {
+        let base = short(robot_node::Mode::Flexible);
+        let run = |cfg: &RunConfig, full: bool| {
+            let mut s = Swarm::new(cfg).unwrap();
+            s.set_full_sensing(full);
+            s.run(&mut ());
+            let stats: Vec<_> = s.brains().iter().map(|b| *b.stats()).collect();
+            (s.checksum(), s.totals().clone(), stats)
+        };
+        let paper = run(&base, false).0;
+        let mut all = base.clone();
+        all.brain.selection = robot_node::Selection::Encounters;
+        all.brain.memory = true;
+        all.brain.recombination = 0.5;
+        let a = run(&all, false);
+        assert_eq!(a, run(&all, false));
+        assert_eq!(a, run(&all, true), "lazy sensing");
+        let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| a.2.iter().map(f).sum::<u64>();
+        assert!(sum(&|s| s.adoptions) > 30);
+        assert!(sum(&|s| s.recombinations) > 30);
+        assert!(sum(&|s| s.memory_restores) > 0);
+        // Own timers: reproductions fall on many cycles, not on every 50th only.
+        assert!(a.1.epochs > 1000, "{}", a.1.epochs);
+        for variant in [
+            |c: &mut RunConfig| c.brain.selection = robot_node::Selection::Encounters,
+            |c: &mut RunConfig| c.brain.memory = true,
+            |c: &mut RunConfig| c.brain.recombination = 0.5,
+        ] {
+            let mut c = base.clone();
+            variant(&mut c);
+            assert_ne!(run(&c, false).0, paper);
+        }
+    }
 }
