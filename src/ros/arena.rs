@@ -180,7 +180,7 @@ impl Topics {
                 l.status
                     .async_stream()
                     .map(move |r| match r {
-                        Ok((m, _)) => Incoming::Status(i, m),
+                        Ok((m, _)) => Incoming::Status(i, Box::new(m)),
                         Err(e) => Incoming::Malformed(i, format!("status: {e:?}")),
                     })
                     .boxed_local(),

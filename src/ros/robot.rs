@@ -188,8 +188,7 @@ impl Inbox {
             let newest = self
                 .offers
                 .range((0, j)..=(upto, j))
-                .filter(|((_, r), _)| *r == j)
-                .next_back()
+                .rfind(|((_, r), _)| *r == j)
                 .map(|(_, m)| m.clone());
             found.extend(newest);
             self.offers.retain(|(c, r), _| *r != j || *c > upto);

@@ -8,7 +8,8 @@ use crate::ros::msg;
 /// What came in from the robots.
 pub enum Incoming {
     Op(usize, msg::Operation),
-    Status(usize, msg::RobotStatus),
+    /// Boxed: a status is large beside an operation.
+    Status(usize, Box<msg::RobotStatus>),
     Malformed(usize, String),
 }
 
@@ -147,12 +148,12 @@ mod tests {
     fn status(robot: u32, cycle: u64) -> Incoming {
         Incoming::Status(
             robot as usize,
-            msg::RobotStatus {
+            Box::new(msg::RobotStatus {
                 robot,
                 cycle,
                 state: -1,
                 ..Default::default()
-            },
+            }),
         )
     }
 
@@ -200,13 +201,13 @@ mod tests {
             state: 300,
             ..Default::default()
         };
-        r.take(Incoming::Status(1, bad.clone()), 3); // state out of range
+        r.take(Incoming::Status(1, Box::new(bad.clone())), 3); // state out of range
         bad.state = 2;
         bad.robot = 0;
-        r.take(Incoming::Status(1, bad.clone()), 3); // wrong topic
+        r.take(Incoming::Status(1, Box::new(bad.clone())), 3); // wrong topic
         bad.robot = 1;
         bad.behaviour = "state 1 Fly(3)".into();
-        r.take(Incoming::Status(1, bad.clone()), 3); // an automaton that does not parse
+        r.take(Incoming::Status(1, Box::new(bad.clone())), 3); // an automaton that does not parse
         r.take(Incoming::Malformed(0, "bytes".into()), 3);
         assert_eq!(r.dropped, 7);
         assert!(r.slots.iter().all(|s| s.op.is_none() && s.report.is_none()));
