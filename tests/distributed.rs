@@ -67,13 +67,13 @@ fn summary(dir: &Path) -> serde_json::Value {
 }
 
 /// Runs the same configuration embedded and as a lockstep distributed swarm (8 robots, 2000
-/// cycles, DDS domain `domain`) and checks that they are the same run, line by line of the trace;
+/// cycles, seed `seed`, DDS domain `domain`) and checks that they are the same run, line by line of the trace;
 /// returns the distributed summary.
-fn same_run(domain: u16, name: &str, extra: &[&str]) -> serde_json::Value {
+fn same_run(domain: u16, name: &str, seed: &str, extra: &[&str]) -> serde_json::Value {
     let base = tmp(name);
     let mut args = vec![
         "--seed",
-        "4",
+        seed,
         "--set",
         "robots=8",
         "--set",
@@ -117,7 +117,7 @@ fn same_run(domain: u16, name: &str, extra: &[&str]) -> serde_json::Value {
 
 #[test]
 fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
-    let s = same_run(21, "equivalence", &[]);
+    let s = same_run(21, "equivalence", "4", &[]);
     // The run did evolve: mutations, translator changes and adoptions all happened.
     let fin = &s["final"];
     assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
@@ -129,9 +129,12 @@ fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
 /// Issue 16: the clock-free variants are the same run distributed as embedded.
 #[test]
 fn encounters_memory_and_recombination_give_the_embedded_run_in_lockstep() {
+    // Seed 17: a run in which memory genomes come back (2 times; most short runs earn no
+    // positive fitness to remember).
     let s = same_run(
         27,
         "encounters",
+        "17",
         &[
             "--set",
             "brain.selection=encounters",
