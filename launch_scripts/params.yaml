@@ -13,6 +13,9 @@
       mode: flexible          # flexible | fixed | mold
       t_mut: 100
       t_repr: 100
+      selection: epochs       # epochs | encounters (own timers, hear who is in range)
+      memory: false           # the memory genome of the paper's [12]
+      recombination: 0.0      # probability of recombining the two best parents
       translator_mutation:
         epsilon: 0.001        # eps_trans = 1 permille
     record:
