@@ -54,6 +54,14 @@ pub fn decode_cmd(gene: &Path, kind: Kind, translator: Option<&PathBuf>) -> Resu
         Kind::Marb => text::print(&decode::<Behaviour>(&g, &t)),
         Kind::Mapt => text::print(&decode::<Translation>(&g, &t)),
     };
+    if out.is_empty() {
+        // Said, not left blank: the empty automaton is a result (a comment, so the output
+        // still parses as the text form).
+        println!(
+            "# the empty automaton: no states ({} gene bytes); a robot with it outputs Stop",
+            g.len()
+        );
+    }
     print!("{out}");
     Ok(())
 }

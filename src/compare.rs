@@ -128,11 +128,21 @@ pub fn read_aggregate(file: &std::path::Path) -> Result<Vec<AggregateRow>> {
 
 /// The runs that a selection picks: (metric value, in the gate-passing group).
 pub fn select(sel: &Selection, metric: Metric) -> Result<Vec<(f64, bool)>> {
-    let out: Vec<(f64, bool)> = read_aggregate(&sel.file)?
-        .iter()
-        .filter(|r| sel.picks(r))
-        .map(|r| (metric.of(r), r.gate_passing_group))
-        .collect();
+    let mut out: Vec<(f64, bool)> = Vec::new();
+    for r in read_aggregate(&sel.file)?.iter().filter(|r| sel.picks(r)) {
+        let v = metric.of(r);
+        if !v.is_finite() {
+            return Err(anyhow!(
+                "{}: the run of block {}, point {}, seed {} has {} = {v}; statistics need finite values",
+                sel.file.display(),
+                r.block,
+                r.point,
+                r.seed,
+                metric.name()
+            ));
+        }
+        out.push((v, r.gate_passing_group));
+    }
     if out.len() < 2 {
         return Err(anyhow!(
             "{} selects {} runs; at least two are needed",
@@ -240,6 +250,15 @@ mod tests {
         let one: Selection = format!("{}:fixed", f.display()).parse().unwrap();
         let e = select(&one, Metric::Speed).unwrap_err().to_string();
         assert!(e.contains("selects 1 runs"), "{e}");
+        // Issue 12: a NaN went into the statistics.
+        let mut w = csv::Writer::from_path(&f).unwrap();
+        w.serialize(row("fixed", 0.0, 0.5)).unwrap();
+        w.serialize(row("fixed", 0.0, f64::NAN)).unwrap();
+        w.flush().unwrap();
+        let e = select(&one, Metric::GatePassingsPer100Cycles)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gate_passings_per_100_cycles = NaN"), "{e}");
     }
 
     #[test]

@@ -229,6 +229,14 @@ impl RunConfig {
             self.cycles.to_string(),
             "1..=10^10",
         )?;
+        // TOML integers are 64-bit signed: a larger seed would write a config.toml that
+        // cannot be read back.
+        range(
+            self.seed <= i64::MAX as u64,
+            "seed",
+            self.seed.to_string(),
+            "0..=9223372036854775807 (2^63 − 1, what a TOML file can hold)",
+        )?;
         self.brain.validate().map_err(|e| anyhow!("brain.{e}"))?;
         self.arena.validate().map_err(|e| anyhow!("arena.{e}"))?;
         if let Some(n) = self.start.robots {
@@ -516,5 +524,26 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown variant `sideways`"), "{e}");
+    }
+
+    /// Issue 12: `--seed` ≥ 2⁶³ wrote a config.toml that could not be read back.
+    #[test]
+    fn a_seed_that_toml_cannot_hold_is_refused_by_name() {
+        let big = Layers {
+            seed: Some(1 << 63),
+            ..Layers::default()
+        };
+        let e = big.build().unwrap_err().to_string();
+        assert!(
+            e.starts_with("seed = 9223372036854775808 is out of range"),
+            "{e}"
+        );
+        let max = Layers {
+            seed: Some(i64::MAX as u64),
+            ..Layers::default()
+        };
+        let cfg = max.build().unwrap();
+        let back: RunConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+        assert_eq!(back.seed, i64::MAX as u64);
     }
 }

@@ -331,6 +331,15 @@ fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
     if !vary.is_empty() || blocks.is_empty() {
         blocks.push(sweep::grid(&vary, runs)?);
     }
+    let total: u64 = blocks
+        .iter()
+        .map(|b| b.runs.saturating_mul(b.points.len() as u64))
+        .fold(0, u64::saturating_add);
+    anyhow::ensure!(
+        total <= sweep::MAX_RUNS,
+        "the sweep holds {total} runs (allowed: 1..={}); use fewer --runs or points",
+        sweep::MAX_RUNS
+    );
     let name = preset.clone().unwrap_or_else(|| "grid".into());
     let out = out.unwrap_or_else(|| PathBuf::from(format!("sweeps/{name}")));
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));

@@ -265,11 +265,18 @@ impl Recorder {
         });
         let csv = write_trajectory(&s.config().arena, rows)?;
         std::fs::write(self.dir.join("trajectory.csv"), csv)?;
-        crate::pictures::draw_pictures(&self.dir)?;
+        // The summary before the pictures: a picture that fails must not lose it, and the
+        // pictures can be drawn again from the files (`evoswarm inspect`).
         write_atomic(
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
+        if let Err(e) = crate::pictures::draw_pictures(&self.dir) {
+            eprintln!(
+                "warning: the pictures of {} were not drawn: {e:#} (`evoswarm inspect` draws them again)",
+                self.dir.display()
+            );
+        }
         Ok(summary)
     }
 }
@@ -287,7 +294,11 @@ impl Observer for Recorder {
             let row = Row::between(s, &self.prev, &now);
             self.behaviour.row(row.sample(&self.prev, &now));
             self.prev = now;
-            if let Err(e) = self.series.serialize(&row)
+            // Flushed row by row: what a killed run leaves on disk is its time series so far.
+            if let Err(e) = self
+                .series
+                .serialize(&row)
+                .and_then(|()| Ok(self.series.flush()?))
                 && self.error.is_none()
             {
                 self.error = Some(anyhow::Error::new(e).context("writing timeseries.csv"));

@@ -132,12 +132,18 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
     })
 }
 
+/// The most runs one sweep may hold (points × seeds): its job list and aggregate stay within
+/// memory (about 1 KiB a run) and its folders within reason.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 /// A custom block: the cartesian product of `--vary key=v1,v2,…` lists.
 pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
     let mut points = vec![Point {
         label: String::new(),
         set: vec![],
     }];
+    let mut keys: Vec<&str> = Vec::new();
+    let mut total = runs;
     for v in varies {
         let (k, vals) = v
             .split_once('=')
@@ -149,6 +155,21 @@ pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
             .collect();
         if vals.is_empty() {
             bail!("--vary `{v}`: no values");
+        }
+        if keys.contains(&k.trim()) {
+            bail!(
+                "--vary {}: the key is varied twice (give all its values in one --vary {}=a,b,…)",
+                k.trim(),
+                k.trim()
+            );
+        }
+        keys.push(k.trim());
+        total = total.saturating_mul(vals.len() as u64);
+        if total > MAX_RUNS {
+            bail!(
+                "the grid of --vary × --runs holds more than {MAX_RUNS} runs (allowed: 1..={MAX_RUNS}); \
+                 vary fewer values or split the sweep"
+            );
         }
         let mut next = Vec::new();
         for p in &points {
@@ -580,6 +601,20 @@ mod tests {
         assert_eq!(g.points[5].label, "robots=20+brain.t_mut=200");
         assert!(preset("nope", 1).is_err());
         assert!(grid(&["robots".into()], 1).is_err());
+        // Issue 12: an axis given twice labelled one value and ran another.
+        let e = grid(&["robots=3,4".into(), "robots=5".into()], 1)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--vary robots: the key is varied twice"),
+            "{e}"
+        );
+        // Ten axes of ten values: refused before any job is made.
+        let axes: Vec<String> = (0..10)
+            .map(|k| format!("k{k}=0,1,2,3,4,5,6,7,8,9"))
+            .collect();
+        let e = grid(&axes, 1).unwrap_err().to_string();
+        assert!(e.contains("more than 1000000 runs"), "{e}");
     }
 
     #[test]

@@ -88,6 +88,14 @@ fn bad_files_name_the_line_and_exit_non_zero() {
         "{}",
         stderr(&o)
     );
+    // Issue 12: an empty gene printed nothing at all; the empty automaton is said.
+    let o = evoswarm(&["decode", "-"], Some(""));
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("# the empty automaton: no states (0 gene bytes)"),
+        "{out}"
+    );
     // A valid automaton with a bad sensor file: the CSV's line is named (the case used to trace
     // the invalid automaton above, so it passed whatever the CSV check did).
     let good = scratch("good.marb", FIG5A);

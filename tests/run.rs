@@ -394,3 +394,36 @@ fn hand_written_swarms_are_classified_by_what_they_do() {
     let out = ok(&["inspect", dir.to_str().unwrap()]);
     assert!(out.contains("sensor-guided gate passing"), "{out}");
 }
+
+/// Issue 12: the time series was buffered 8 KB at a time, so a killed run left nothing, or a
+/// file cut in the middle of a row. Rows are now flushed as they are written: whenever the run
+/// is killed, the file holds whole rows only.
+#[test]
+fn a_killed_run_leaves_its_time_series_so_far() {
+    let out = tmp("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(["run", "--quiet", "--set", "cycles=100000000", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let series = out.join("timeseries.csv");
+    let start = Instant::now();
+    let rows = || std::fs::read_to_string(&series).map_or(0, |t| t.lines().count());
+    while rows() < 30 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let text = std::fs::read_to_string(&series).unwrap();
+    assert!(text.lines().count() >= 30, "{} rows", text.lines().count());
+    assert!(
+        text.ends_with('\n'),
+        "cut in a row: …{}",
+        &text[text.len() - 40..]
+    );
+    let columns = text.lines().next().unwrap().split(',').count();
+    assert!(text.lines().all(|l| l.split(',').count() == columns));
+    std::fs::remove_dir_all(&out).unwrap();
+}
