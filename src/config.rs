@@ -154,6 +154,10 @@ pub struct DistributedConfig {
     pub offer_timeout_s: f64,
     /// How long the arena waits at the start for every robot to report ready, s.
     pub start_timeout_s: f64,
+    /// The share of the robots that must be ready within `start_timeout_s` (0 < share ≤ 1;
+    /// default 1: all); with fewer the arena exits with an error naming the others, and writes
+    /// no summary.
+    pub ready_share: f64,
     /// Cycles between publications of the robots' poses and markers (0: never).
     pub viz_interval: u64,
     pub discovery: Discovery,
@@ -167,6 +171,7 @@ impl Default for DistributedConfig {
             timeout_s: 5.0,
             offer_timeout_s: 2.0,
             start_timeout_s: 60.0,
+            ready_share: 1.0,
             viz_interval: 10,
             discovery: Discovery::Localhost,
         }
@@ -279,6 +284,12 @@ impl RunConfig {
         secs(d.timeout_s, "distributed.timeout_s", 0.001)?;
         secs(d.offer_timeout_s, "distributed.offer_timeout_s", 0.0)?;
         secs(d.start_timeout_s, "distributed.start_timeout_s", 0.1)?;
+        range(
+            d.ready_share > 0.0 && d.ready_share <= 1.0,
+            "distributed.ready_share",
+            d.ready_share.to_string(),
+            "0 < share <= 1 (1: every robot)",
+        )?;
         Ok(())
     }
 

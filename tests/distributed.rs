@@ -421,3 +421,36 @@ fn swarm_sh_stops_every_process_on_sigterm() {
     let sh = swarm_sh(27, &out, 3, &["--set", "cycles=100000000"]);
     stops_every_process_on_sigterm(sh, &out, 4);
 }
+
+/// Issue 12: an arena whose robots never came ran cycles of nobody, wrote a summary and exited
+/// 0. Now it names the robots that were not ready, exits non-zero and writes no summary.
+#[test]
+fn a_start_without_robots_fails_and_names_them() {
+    let out = tmp("no-robots");
+    let arena = bin_dir().join("arena_node");
+    let o = Command::new("unshare")
+        .args(["-rn", "sh", "-c"])
+        .arg(format!(
+            "{} && exec \"$@\"",
+            evoswarm::ros::launch::NETNS_SETUP
+        ))
+        .arg("sh")
+        .arg(&arena)
+        .args(["--quiet", "--set", "robots=3", "--set"])
+        .args([
+            "distributed.start_timeout_s=0.5",
+            "--domain-id",
+            "29",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("unshare and arena_node run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("only 0 of 3 robots were ready") && err.contains("not ready: [0, 1, 2]"),
+        "{err}"
+    );
+    assert!(!out.join("summary.json").exists());
+}

@@ -34,7 +34,7 @@ use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
 use crate::ros::{self, convert, markers, topic};
 use crate::swarm::{Arena, Execution, Observer, SwarmView};
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 use arena_sim::Action;
 use evoswarm_msgs::{self as msg, standard as std_msg};
 use futures::stream::{LocalBoxStream, SelectAll};
@@ -424,9 +424,6 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         heard: vec![Vec::new(); n],
         listed: vec![0; n],
     };
-    let mut recorder = Recorder::create(&opts.out, &cfg)?;
-    let mut progress = Progress::new(cfg.cycles, opts.quiet);
-
     let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
     let startup_s = wait_ready(&mut inbox, &mut view, start_timeout, opts.quiet).await;
     if !opts.quiet {
@@ -440,6 +437,24 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         );
     }
 
+    let ready = view.roster.slots.iter().filter(|s| s.ready).count();
+    let required = ((d.ready_share * n as f64).ceil() as usize).clamp(1, n);
+    if ready < required {
+        end_of_run(&topics).await;
+        let late: Vec<u32> = (0..n as u32)
+            .filter(|&i| !view.roster.slots[i as usize].ready)
+            .collect();
+        bail!(
+            "only {ready} of {n} robots were ready within {} s (distributed.start_timeout_s), \
+             {required} required (distributed.ready_share = {}); not ready: {late:?}. No run, \
+             no summary.",
+            d.start_timeout_s,
+            d.ready_share
+        );
+    }
+
+    let mut recorder = Recorder::create(&opts.out, &cfg)?;
+    let mut progress = Progress::new(cfg.cycles, opts.quiet);
     let period_ns = (d.period_ms * 1e6) as u64;
     let run_start = Instant::now();
     (&mut recorder, &mut progress).begin(&view);
@@ -463,13 +478,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     }
     clock.settle(&mut view, &mut inbox).await;
     let wall = run_start.elapsed().as_secs_f64();
-    // The end: perception 0, a few times (a robot that misses it exits on its own later).
-    for _ in 0..3 {
-        for l in &topics.links {
-            let _ = l.perception.publish(msg::Perception::default());
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    end_of_run(&topics).await;
     let mut exec = Execution::new("distributed", wall, view.arena.cycle);
     exec.missing_robots = view.roster.missing();
     exec.dropped_messages = view.roster.dropped;
@@ -478,10 +487,29 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
     let missing = &summary.execution.missing_robots;
+    if missing.len() == n {
+        bail!(
+            "every robot went missing by the end (timeouts: distributed.timeout_s = {} s): the \
+             results in {} record a run of nobody",
+            d.timeout_s,
+            opts.out.display()
+        );
+    }
     if !missing.is_empty() && !opts.quiet {
         eprintln!("arena: robots missing at the end: {missing:?}");
     }
     Ok(summary)
+}
+
+/// The end of a run for the robots: perception 0, a few times (a robot that misses it exits
+/// on its own later).
+async fn end_of_run(topics: &Topics) {
+    for _ in 0..3 {
+        for l in &topics.links {
+            let _ = l.perception.publish(msg::Perception::default());
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 }
 
 /// Every robot's fitness now, by id.
