@@ -6,6 +6,14 @@ standard library only). The sweep that wrote it:
       --vary brain.memory=false,true --vary brain.recombination=0,0.5 --runs 30 --jobs 2 \
       --out sweeps/issue16
 
+  and, for the erosion table (erosion-trajectory.csv, from trajectory_of_runs.py):
+
+    evoswarm sweep --vary brain.mode=fixed --vary brain.selection=epochs,encounters \
+      --vary brain.memory=false,true --vary brain.recombination=0,0.5 \
+      --set start.behaviour_file='"docs/results/baselines/wall-follower.marb"' --runs 10 \
+      --jobs 2 --out sweeps/erosion16
+    python3 docs/results/issue10/trajectory_of_runs.py sweeps/erosion16 > erosion-trajectory.csv
+
     python3 docs/results/issue16/tables.py
 """
 import csv
@@ -127,8 +135,33 @@ def effects_table(rs):
     print()
 
 
+def erosion_table():
+    """All 30 robots start as wall followers (fixed GPM, the paper's mutation): how long the
+    behaviour lasts under each mechanism (medians over the runs of each setting)."""
+    with open(HERE / "erosion-trajectory.csv") as f:
+        tr = list(csv.DictReader(f))
+    stretches = ["0_1000", "1000_5000", "5000_10000", "10000_50000", "50000_150000", "150000_300000"]
+    print("| selection, memory, recombination | runs | ≥ 50 % sensing at cycle 10,000 / 50,000 / 300,000 | "
+          "median gate passings / 100 cycles in 0–1k, 1k–5k, 5k–10k, 10k–50k, 50k–150k, 150k–300k | "
+          "median collisions / robot / 1,000 cycles, same stretches |")
+    print("|---|---|---|---|---|")
+    points = []
+    for r in tr:
+        if r["point"] not in points:
+            points.append(r["point"])
+    for p in points:
+        sel = [r for r in tr if r["point"] == p]
+        v = dict(kv.split("=", 1) for kv in p.split("+"))
+        at = [sum(float(r[f"sensing_at_{c}"]) >= 0.5 for r in sel) for c in (10000, 50000, 300000)]
+        gates = ", ".join(f"{st.median(float(r['gate_' + s]) for r in sel):.2f}" for s in stretches)
+        colls = ", ".join(f"{st.median(float(r['collisions_' + s]) for r in sel):.1f}" for s in stretches)
+        print(f"| {label(v)} | {len(sel)} | {at[0]} / {at[1]} / {at[2]} | {gates} | {colls} |")
+    print()
+
+
 if __name__ == "__main__":
     rs = rows()
     settings_table(rs)
     question_table(rs)
     effects_table(rs)
+    erosion_table()
