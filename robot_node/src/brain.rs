@@ -478,6 +478,22 @@ impl Brain {
         (op, offer)
     }
 
+    /// Takes `g` as this robot's genome (genes and automata); the automaton restarts in its
+    /// initial state.
+    fn take_genome(&mut self, g: Genome) {
+        let Genome {
+            behaviour_gene,
+            translator_gene,
+            translator,
+            behaviour,
+        } = g;
+        self.genome.behaviour_gene = behaviour_gene;
+        self.genome.translator_gene = translator_gene;
+        self.genome.translator = translator;
+        self.set_behaviour(behaviour);
+        self.stale_behaviour = false;
+    }
+
     /// Encounter selection: keeps `offer` (heard from a robot in range) until the next
     /// reproduction; a newer offer of the same sender replaces an older one.
     fn hear(&mut self, offer: &GenomeOffer) {
@@ -538,11 +554,7 @@ impl Brain {
                 );
                 self.stats.recombinations += 1;
                 self.stats.translator_decodings += r.decodings as u64;
-                self.genome.behaviour_gene = child.behaviour_gene;
-                self.genome.translator_gene = child.translator_gene;
-                self.genome.translator = child.translator;
-                self.set_behaviour(child.behaviour);
-                self.stale_behaviour = false;
+                self.take_genome(child);
             }
         }
         if self
@@ -551,11 +563,7 @@ impl Brain {
             .is_some_and(|(_, f)| *f > self.fitness.value)
             && let Some((g, f)) = self.memory.take()
         {
-            self.genome.behaviour_gene = g.behaviour_gene;
-            self.genome.translator_gene = g.translator_gene;
-            self.genome.translator = g.translator;
-            self.set_behaviour(g.behaviour);
-            self.stale_behaviour = false;
+            self.take_genome(g);
             self.fitness.value = f;
             self.stats.memory_restores += 1;
         }
