@@ -426,31 +426,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     };
     let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
     let startup_s = wait_ready(&mut inbox, &mut view, start_timeout, opts.quiet).await;
-    if !opts.quiet {
-        eprintln!(
-            "arena: {} of {n} robots ready after {startup_s:.2} s; {} clock",
-            view.roster.slots.iter().filter(|s| s.ready).count(),
-            match d.clock {
-                config::ClockMode::Lockstep => "lockstep",
-                config::ClockMode::Realtime => "realtime",
-            }
-        );
-    }
-
-    let ready = view.roster.slots.iter().filter(|s| s.ready).count();
-    let required = ((d.ready_share * n as f64).ceil() as usize).clamp(1, n);
-    if ready < required {
+    if let Err(e) = check_start(&view, &d, startup_s, opts.quiet) {
         end_of_run(&topics).await;
-        let late: Vec<u32> = (0..n as u32)
-            .filter(|&i| !view.roster.slots[i as usize].ready)
-            .collect();
-        bail!(
-            "only {ready} of {n} robots were ready within {} s (distributed.start_timeout_s), \
-             {required} required (distributed.ready_share = {}); not ready: {late:?}. No run, \
-             no summary.",
-            d.start_timeout_s,
-            d.ready_share
-        );
+        return Err(e);
     }
 
     let mut recorder = Recorder::create(&opts.out, &cfg)?;
@@ -499,6 +477,41 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         eprintln!("arena: robots missing at the end: {missing:?}");
     }
     Ok(summary)
+}
+
+/// Says how the start went and refuses a start with fewer ready robots than
+/// `distributed.ready_share` of them, naming the others.
+fn check_start(
+    view: &View,
+    d: &config::DistributedConfig,
+    startup_s: f64,
+    quiet: bool,
+) -> Result<()> {
+    let n = view.roster.slots.len();
+    let ready = view.roster.slots.iter().filter(|s| s.ready).count();
+    if !quiet {
+        eprintln!(
+            "arena: {ready} of {n} robots ready after {startup_s:.2} s; {} clock",
+            match d.clock {
+                config::ClockMode::Lockstep => "lockstep",
+                config::ClockMode::Realtime => "realtime",
+            }
+        );
+    }
+    let required = ((d.ready_share * n as f64).ceil() as usize).clamp(1, n);
+    if ready < required {
+        let late: Vec<u32> = (0..n as u32)
+            .filter(|&i| !view.roster.slots[i as usize].ready)
+            .collect();
+        bail!(
+            "only {ready} of {n} robots were ready within {} s (distributed.start_timeout_s), \
+             {required} required (distributed.ready_share = {}); not ready: {late:?}. No run, \
+             no summary.",
+            d.start_timeout_s,
+            d.ready_share
+        );
+    }
+    Ok(())
 }
 
 /// The end of a run for the robots: perception 0, a few times (a robot that misses it exits
