@@ -41,6 +41,18 @@ pub fn default_out(cfg: &RunConfig) -> PathBuf {
     p
 }
 
+/// Refuses a results folder that already holds a finished run (its `summary.json`), so that a
+/// run is never overwritten by accident.
+pub fn refuse_finished(out: &Path) -> Result<()> {
+    if out.join("summary.json").exists() {
+        anyhow::bail!(
+            "--out {} holds a finished run (summary.json); choose another folder or remove it",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// One row of `trace.csv`: the state checksum ([`crate::swarm::checksum`]) after a cycle.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TraceRow {

@@ -21,6 +21,7 @@ pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| crate::record::default_out(&cfg));
+    crate::record::refuse_finished(&out)?;
     if !quiet {
         eprintln!(
             "running {} robots for {} cycles, {} GPM, seed {} → {}",

@@ -427,3 +427,39 @@ fn a_killed_run_leaves_its_time_series_so_far() {
     assert!(text.lines().all(|l| l.split(',').count() == columns));
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Issue 12: `run --out` into a finished run's folder overwrote it silently.
+#[test]
+fn a_finished_run_is_not_overwritten() {
+    let out = tmp("twice");
+    let dir = out.display().to_string();
+    let args = [
+        "run",
+        "--quiet",
+        "--set",
+        "robots=3",
+        "--set",
+        "cycles=200",
+        "--out",
+        &dir,
+    ];
+    ok(&args);
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let o = evoswarm(
+        &[
+            "run",
+            "--quiet",
+            "--seed",
+            "9",
+            "--set",
+            "cycles=200",
+            "--out",
+            &dir,
+        ],
+        None,
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("holds a finished run (summary.json)"), "{e}");
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+}

@@ -110,6 +110,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| crate::record::default_out(&cfg));
+    crate::record::refuse_finished(&out)?;
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let cfg_file = logs.join("launch.toml");
