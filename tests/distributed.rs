@@ -168,6 +168,19 @@ fn cmdline(pid: u32) -> String {
 }
 
 /// Waits until `cond` or `limit`; whether it held.
+/// `program` (with the arguments the caller adds) in a private network namespace with a
+/// multicast loopback, as the launchers make one.
+fn in_private_netns(program: &str) -> Command {
+    let mut c = Command::new("unshare");
+    c.args(["-rn", "sh", "-c"])
+        .arg(format!(
+            "{} && exec \"$@\"",
+            evoswarm::ros::launch::NETNS_SETUP
+        ))
+        .args(["sh", program]);
+    c
+}
+
 /// Sends `sig` to process `pid` of this test's own swarm.
 fn signal(pid: u32, sig: Signal) {
     let pid = nix::unistd::Pid::from_raw(pid as i32);
@@ -369,13 +382,7 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/cyclone_interop.py"
     );
-    let o = Command::new("unshare")
-        .args(["-rn", "sh", "-c"])
-        .arg(format!(
-            "{} && exec python3 \"$@\"",
-            evoswarm::ros::launch::NETNS_SETUP
-        ))
-        .arg("sh")
+    let o = in_private_netns("python3")
         .arg(script)
         .arg("--bin-dir")
         .arg(bin_dir())
@@ -428,14 +435,7 @@ fn swarm_sh_stops_every_process_on_sigterm() {
 fn a_start_without_robots_fails_and_names_them() {
     let out = tmp("no-robots");
     let arena = bin_dir().join("arena_node");
-    let o = Command::new("unshare")
-        .args(["-rn", "sh", "-c"])
-        .arg(format!(
-            "{} && exec \"$@\"",
-            evoswarm::ros::launch::NETNS_SETUP
-        ))
-        .arg("sh")
-        .arg(&arena)
+    let o = in_private_netns(&arena.display().to_string())
         .args(["--quiet", "--set", "robots=3", "--set"])
         .args([
             "distributed.start_timeout_s=0.5",
