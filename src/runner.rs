@@ -19,7 +19,7 @@
 
 use crate::config::RunConfig;
 use crate::swarm::{
-    Arena, Execution, Observer, SwarmView, action_of, checksum, new_brains, perception_of,
+    Arena, Execution, Observer, SwarmView, action_of, checksum, listen, new_brains, perception_of,
 };
 use arena_sim::Action;
 use robot_node::{Brain, GenomeOffer, Selection, Status};
@@ -101,19 +101,8 @@ impl Swarm {
                             .filter_map(|&j| said[j as usize].as_ref()),
                     );
                 }
-                // What each robot hears in the next cycle: the offers of this cycle made by
-                // robots among its k nearest now (before the world moves).
-                for (i, heard) in self.heard.iter_mut().enumerate() {
-                    heard.clear();
-                    if epoch {
-                        heard.extend(
-                            world
-                                .neighbours(i, k)
-                                .into_iter()
-                                .filter(|&j| self.offers[j as usize].is_some()),
-                        );
-                    }
-                }
+                let offered: Vec<bool> = self.offers.iter().map(Option::is_some).collect();
+                listen(world, k, &offered, &mut self.heard);
                 std::mem::swap(&mut self.said, &mut self.offers);
                 self.offers.fill(None);
             }

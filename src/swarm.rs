@@ -215,6 +215,24 @@ pub fn checksum(s: &dyn SwarmView) -> String {
     format!("{:016x}", h.0)
 }
 
+/// Encounter selection, for both runners: who hears whom. `heard[i]` becomes the robots among
+/// robot `i`'s k nearest now (before the world moves) that `offered` in this cycle; robot `i`
+/// hears their offers in the next cycle (docs/MODEL.md, "in range over time").
+pub fn listen(world: &World, k: usize, offered: &[bool], heard: &mut [Vec<u32>]) {
+    let any = offered.contains(&true);
+    for (i, h) in heard.iter_mut().enumerate() {
+        h.clear();
+        if any {
+            h.extend(
+                world
+                    .neighbours(i, k)
+                    .into_iter()
+                    .filter(|&j| offered[j as usize]),
+            );
+        }
+    }
+}
+
 /// The fittest robot (ties: lower id).
 pub fn best(s: &dyn SwarmView) -> usize {
     let mut best = 0;

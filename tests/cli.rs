@@ -117,41 +117,43 @@ fn bad_files_name_the_line_and_exit_non_zero() {
     );
 }
 
+/// `evoswarm sense` on a scene file `name` with `scene`: its standard output (it must succeed).
+fn sense(name: &str, scene: &str) -> String {
+    let file = scratch(name, scene);
+    let o = evoswarm(&["sense", "--scene", file.to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    stdout(&o)
+}
+
 #[test]
 fn sense_prints_seven_values_per_robot() {
-    let scene = scratch(
+    let two = sense(
         "scene.toml",
         "# Facing the right wall 50 mm away, and a robot in front of the gate.\n[[robot]]\nx = 1390\ny = 700\nheading = 0\n\n[[robot]]\nx = 620\ny = 490\nheading = 0\n",
     );
-    let o = evoswarm(&["sense", "--scene", scene.to_str().unwrap()], None);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(stdout(&o), "134 96 78 0 0 0 78\n0 0 9 0 0 0 9\n");
+    assert_eq!(two, "134 96 78 0 0 0 78\n0 0 9 0 0 0 9\n");
     // A smaller field given in the scene.
-    let small = scratch(
+    let small = sense(
         "small.toml",
         "[field]\nwidth = 500\nheight = 500\nmiddle_wall = false\n[[robot]]\nx = 450\ny = 250\nheading = 0\n",
     );
-    let o = evoswarm(&["sense", "--scene", small.to_str().unwrap()], None);
-    assert_eq!(stdout(&o), "134 96 78 0 0 0 78\n");
+    assert_eq!(small, "134 96 78 0 0 0 78\n");
 }
 
 /// Regression (issue 10): a robot too far away to be read hid nothing, so the wall behind it was
 /// sensed. The closest obstacle in the cone decides: here the robot, which reads 0 on sensor 2.
 #[test]
 fn sense_reads_the_closest_obstacle_not_the_wall_behind_a_robot() {
-    let alone = scratch(
+    let alone = sense(
         "alone.toml",
         "# Facing the right wall 200 mm away.\n[[robot]]\nx = 1240\ny = 700\nheading = 0\n",
     );
-    let o = evoswarm(&["sense", "--scene", alone.to_str().unwrap()], None);
-    assert_eq!(stdout(&o), "7 1 0 0 0 0 0\n");
-    let between = scratch(
+    assert_eq!(alone, "7 1 0 0 0 0 0\n");
+    let between = sense(
         "between.toml",
         "# The same, with a robot 140 mm ahead, between the sensors and the wall.\n[[robot]]\nx = 1240\ny = 700\nheading = 0\n[[robot]]\nx = 1380\ny = 700\nheading = 0\n",
     );
-    let o = evoswarm(&["sense", "--scene", between.to_str().unwrap()], None);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(stdout(&o).lines().next(), Some("2 0 0 0 0 0 0"));
+    assert_eq!(between.lines().next(), Some("2 0 0 0 0 0 0"));
 }
 
 #[test]

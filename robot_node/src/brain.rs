@@ -146,6 +146,13 @@ pub enum StartError {
     TranslatorInMold,
 }
 
+/// Selection's order between two candidates (fitness, robot id; `None` for the own genome):
+/// whether `a` ranks above `b`. The higher fitness first; at equal fitness the own genome, then
+/// the lower robot id. (NaN fitness is left out by the callers.)
+fn ranks_above(a: (f64, Option<u32>), b: (f64, Option<u32>)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && matches!((a.1, b.1), (Some(x), Some(y)) if x < y))
+}
+
 /// One robot's onboard state (see the module docs for its cycle).
 #[derive(Clone, Debug)]
 pub struct Brain {
@@ -392,9 +399,10 @@ impl Brain {
             if o.robot == self.id || o.fitness.is_nan() {
                 continue;
             }
-            let better = o.fitness > best_fit
-                || (o.fitness == best_fit && best.is_some_and(|b| o.robot < b.robot));
-            if better {
+            if ranks_above(
+                (o.fitness, Some(o.robot)),
+                (best_fit, best.map(|b| b.robot)),
+            ) {
                 best_fit = o.fitness;
                 best = Some(o);
             }
@@ -537,10 +545,8 @@ impl Brain {
                 if Some(o.robot) == parent || o.robot == self.id || o.fitness.is_nan() {
                     continue;
                 }
-                let better = second.is_none_or(|(_, f, id)| {
-                    o.fitness > f || (o.fitness == f && id.is_some_and(|id| o.robot < id))
-                });
-                if better {
+                if second.is_none_or(|(_, f, id)| ranks_above((o.fitness, Some(o.robot)), (f, id)))
+                {
                     second = Some((&o.genome, o.fitness, Some(o.robot)));
                 }
             }

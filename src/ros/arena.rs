@@ -18,8 +18,13 @@
 //! Realtime: the same, except that the step comes every `period_ms` whatever has arrived (a
 //! robot without a new operation keeps still), so a slow robot acts late, as on a real field.
 //!
+//! Encounter selection: after the operations are in, the robots whose operation says they
+//! offered are passed on to the robots that have them among their k nearest, in the next
+//! perception (`heard`; [`crate::swarm::listen`], as the embedded runner does).
+//!
 //! Start: the arena waits (start_timeout_s) until every robot has reported status 0 (its genome
-//! topic matched with all others). End: after the last cycle's statuses, perception 0 tells the
+//! topic matched with all others); with fewer than `ready_share` of them ready it ends the robots
+//! and fails, naming the others. End: after the last cycle's statuses, perception 0 tells the
 //! robots to exit.
 //!
 //! The parts, each readable alone: `Topics` (every endpoint, the inbox of what robots send, the
@@ -66,37 +71,19 @@ struct View {
     /// counts): what the records show of a robot that never reported.
     start: Vec<(Genome, Status)>,
     /// Encounter selection: by robot, the robots in range whose offers of the last cycle it
-    /// hears (sent in its next perception), and by robot the cycle of its last offer so listed.
+    /// hears (sent in its next perception; [`crate::swarm::listen`]).
     heard: Vec<Vec<u32>>,
-    listed: Vec<u64>,
 }
 
 impl View {
     /// Encounter selection, after cycle `t`'s operations are in and before the world moves:
-    /// the robots whose operation says they broadcast an offer (each offer once), and for
-    /// every robot those among its k nearest now, which it hears in the next cycle (as the
-    /// embedded runner does). Returns whether anybody offered.
+    /// who hears whom in the next cycle, as the embedded runner computes it. Returns whether
+    /// anybody offered.
     fn listen(&mut self) -> bool {
-        let mut offered = vec![false; self.arena.cfg.robots];
-        for (j, slot) in self.roster.slots.iter().enumerate() {
-            if let Some(op) = &slot.op
-                && op.offered
-                && op.cycle > self.listed[j]
-            {
-                self.listed[j] = op.cycle;
-                offered[j] = true;
-            }
-        }
+        let offered = self.roster.take_offered();
         let k = self.arena.cfg.arena.neighbours;
-        let any = offered.contains(&true);
-        for (i, heard) in self.heard.iter_mut().enumerate() {
-            heard.clear();
-            if any {
-                let near = self.arena.world.neighbours(i, k);
-                heard.extend(near.into_iter().filter(|&j| offered[j as usize]));
-            }
-        }
-        any
+        crate::swarm::listen(&self.arena.world, k, &offered, &mut self.heard);
+        offered.contains(&true)
     }
 }
 
@@ -422,7 +409,6 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         roster: Roster::new(n),
         start,
         heard: vec![Vec::new(); n],
-        listed: vec![0; n],
     };
     let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
     let startup_s = wait_ready(&mut inbox, &mut view, start_timeout, opts.quiet).await;

@@ -111,17 +111,17 @@ impl Body for TopicBody {
     }
 }
 
-/// Offers heard on `/genome_offers`, by (sender's cycle, robot), kept as they came: only those
+/// Offers heard on `/genome_offers`, by (robot, sender's cycle), kept as they came: only those
 /// of the robot's neighbours are decoded (automata parsed), when it selects.
 struct Inbox {
     sub: ros2_client::Subscription<msg::GenomeOffer>,
-    offers: BTreeMap<(u64, u32), msg::GenomeOffer>,
+    offers: BTreeMap<(u32, u64), msg::GenomeOffer>,
     dropped: u64,
 }
 
 impl Inbox {
     fn keep(&mut self, m: msg::GenomeOffer) {
-        self.offers.insert((m.cycle, m.robot), m);
+        self.offers.insert((m.robot, m.cycle), m);
     }
 
     fn undecodable(&mut self, e: impl std::fmt::Debug) {
@@ -145,7 +145,7 @@ impl Inbox {
         let deadline = tokio::time::Instant::now() + timeout;
         loop {
             self.drain();
-            if from.iter().all(|r| self.offers.contains_key(&(cycle, *r))) {
+            if from.iter().all(|r| self.offers.contains_key(&(*r, cycle))) {
                 return;
             }
             match tokio::time::timeout_at(deadline, self.sub.async_take()).await {
@@ -173,9 +173,9 @@ impl Inbox {
     fn take(&mut self, cycle: u64, from: &[u32]) -> Vec<GenomeOffer> {
         let found: Vec<msg::GenomeOffer> = from
             .iter()
-            .filter_map(|j| self.offers.get(&(cycle, *j)).cloned())
+            .filter_map(|j| self.offers.get(&(*j, cycle)).cloned())
             .collect();
-        self.offers.retain(|(c, _), _| *c > cycle);
+        self.offers.retain(|&(_, c), _| c > cycle);
         found.iter().filter_map(|m| self.decode(m)).collect()
     }
 
@@ -185,15 +185,11 @@ impl Inbox {
     fn take_newest(&mut self, from: &[u32], upto: u64, oldest: u64) -> Vec<GenomeOffer> {
         let mut found = Vec::with_capacity(from.len());
         for &j in from {
-            let newest = self
-                .offers
-                .range((0, j)..=(upto, j))
-                .rfind(|((_, r), _)| *r == j)
-                .map(|(_, m)| m.clone());
-            found.extend(newest);
-            self.offers.retain(|(c, r), _| *r != j || *c > upto);
+            let newest = self.offers.range((j, 0)..=(j, upto)).next_back();
+            found.extend(newest.map(|(_, m)| m.clone()));
+            self.offers.retain(|&(r, c), _| r != j || c > upto);
         }
-        self.offers.retain(|(c, _), _| *c >= oldest);
+        self.offers.retain(|&(_, c), _| c >= oldest);
         found.iter().filter_map(|m| self.decode(m)).collect()
     }
 }

@@ -26,6 +26,8 @@ pub struct Slot {
     pub ready: bool,
     /// The cycle during which its newest operation arrived.
     pub heard: u64,
+    /// Encounter selection: the cycle of its newest offer already passed on to its neighbours.
+    pub offer_listed: u64,
 }
 
 /// Every robot's slot, and the counters of the arena's side of the protocol.
@@ -101,6 +103,22 @@ impl Roster {
                 log::warn!("dropped an undecodable message from robot {i}: {e}");
             }
         }
+    }
+
+    /// Encounter selection: by robot, whether its newest operation says it broadcast an offer
+    /// that has not been passed on yet (each offer once, also when a realtime operation is
+    /// applied for more than one cycle).
+    pub fn take_offered(&mut self) -> Vec<bool> {
+        self.slots
+            .iter_mut()
+            .map(|slot| match &slot.op {
+                Some(op) if op.offered && op.cycle > slot.offer_listed => {
+                    slot.offer_listed = op.cycle;
+                    true
+                }
+                _ => false,
+            })
+            .collect()
     }
 
     /// Robot `i` answered cycle `t`: its operation, and its status when one is due.
@@ -223,5 +241,27 @@ mod tests {
         assert!(r.slots[0].ready, "status 0 means ready");
         assert!(r.all_ready());
         assert_eq!(r.slots[0].report.as_ref().unwrap().cycle, 200);
+    }
+
+    #[test]
+    fn an_offer_is_passed_on_once_even_when_its_operation_stays() {
+        let mut r = Roster::new(2);
+        let offered = |robot: u32, cycle: u64| {
+            Incoming::Op(
+                robot as usize,
+                msg::Operation {
+                    robot,
+                    cycle,
+                    offered: true,
+                    ..Default::default()
+                },
+            )
+        };
+        r.take(offered(1, 7), 7);
+        assert_eq!(r.take_offered(), vec![false, true]);
+        // The same operation still in its slot (realtime applies it again): not again.
+        assert_eq!(r.take_offered(), vec![false, false]);
+        r.take(offered(1, 9), 9);
+        assert_eq!(r.take_offered(), vec![false, true]);
     }
 }
