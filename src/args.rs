@@ -37,6 +37,22 @@ impl ConfigArgs {
             mode: self.mode,
         })
     }
+
+    /// Refuses every configuration flag: `what` (e.g. `--resume`) takes its configuration
+    /// from elsewhere.
+    pub fn refuse_with(&self, what: &str) -> anyhow::Result<()> {
+        if self.config.is_some()
+            || !self.set.is_empty()
+            || self.seed.is_some()
+            || self.mode.is_some()
+        {
+            anyhow::bail!(
+                "{what} continues a run with the configuration it started with (its config.toml); \
+                 --config, --set, --seed and --mode cannot change it"
+            );
+        }
+        Ok(())
+    }
 }
 
 /// Where a run's results go, and whether the terminal hears of it.

@@ -157,7 +157,7 @@ pub struct Diagnostics {
 }
 
 /// One time-series row's worth of counts: the interval `(cycle − cycles, cycle]`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     pub cycle: u64,
     pub cycles: u64,
@@ -170,7 +170,7 @@ pub struct Sample {
     pub travelled: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct Sum {
     rows: u64,
     cycles: u64,
@@ -213,7 +213,7 @@ impl Sum {
 }
 
 /// Follows the time-series rows of a run and keeps its best window (see the module docs).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Tracker {
     robots: usize,
     /// Rows per window.

@@ -161,6 +161,13 @@ pub struct DistributedConfig {
     /// Cycles between publications of the robots' poses and markers (0: never).
     pub viz_interval: u64,
     pub discovery: Discovery,
+    /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
+    /// runner's too (`evoswarm run --resume`). The newest two are kept in `<out>/checkpoints/`;
+    /// robot processes keep their state of the same cycles (docs/PROTOCOL.md, "Resume").
+    pub checkpoint_interval: u64,
+    /// How many times `evoswarm launch` (and `swarm.sh`) starts a robot process again that died,
+    /// per robot, resuming from its state file (0: never).
+    pub respawn: u32,
 }
 
 impl Default for DistributedConfig {
@@ -174,6 +181,8 @@ impl Default for DistributedConfig {
             ready_share: 1.0,
             viz_interval: 10,
             discovery: Discovery::Localhost,
+            checkpoint_interval: 10_000,
+            respawn: 3,
         }
     }
 }
@@ -290,7 +299,21 @@ impl RunConfig {
             d.ready_share.to_string(),
             "0 < share <= 1 (1: every robot)",
         )?;
+        range(
+            d.respawn <= 1000,
+            "distributed.respawn",
+            d.respawn.to_string(),
+            "0..=1000 restarts per robot",
+        )?;
         Ok(())
+    }
+
+    /// Whether the run writes a checkpoint after cycle `t` (every
+    /// `distributed.checkpoint_interval`, never after the last cycle), and robot processes keep
+    /// their state of that cycle.
+    pub fn checkpoint_due(&self, t: u64) -> bool {
+        let every = self.distributed.checkpoint_interval;
+        every > 0 && t.is_multiple_of(every) && t < self.cycles
     }
 
     /// Whether a robot reports its status at the end of cycle `t`: every record interval, at
@@ -303,6 +326,17 @@ impl RunConfig {
     /// The effective configuration as TOML (what a results folder stores as `config.toml`).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a RunConfig always serializes")
+    }
+
+    /// The configuration in the TOML file `path` (a results folder's `config.toml`), validated.
+    pub fn read(path: &std::path::Path) -> Result<RunConfig> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Layers {
+            file: Some((path.display().to_string(), text)),
+            ..Layers::default()
+        }
+        .build()
     }
 }
 

@@ -30,6 +30,10 @@ enum Command {
         cfg: ConfigArgs,
         #[command(flatten)]
         output: OutputArgs,
+        /// Continue the run in DIR from its newest checkpoint (its config.toml; no other
+        /// configuration flags), to the results it would have had without stopping.
+        #[arg(long, value_name = "DIR", conflicts_with = "out")]
+        resume: Option<PathBuf>,
     },
     /// Run a distributed swarm: an arena process and one ROS 2 robot process per robot, in a
     /// private network namespace, each logging to the results folder's logs/ (defaults: the
@@ -237,9 +241,17 @@ fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let done: anyhow::Result<()> = match cli.command {
-        Command::Run { cfg, output } => {
-            evoswarm::run_cmd::run_cmd(&cfg.layers()?, output.out.as_deref(), output.quiet)
-        }
+        Command::Run {
+            cfg,
+            output,
+            resume,
+        } => match resume {
+            Some(dir) => {
+                cfg.refuse_with("--resume")?;
+                evoswarm::run_cmd::resume_cmd(&dir, output.quiet)
+            }
+            None => evoswarm::run_cmd::run_cmd(&cfg.layers()?, output.out.as_deref(), output.quiet),
+        },
         Command::Launch {
             robots,
             cfg,

@@ -183,6 +183,42 @@ pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
+/// What a [`Recorder`] carries from cycle to cycle besides its files, and how much of each
+/// file the run has written so far: a checkpoint holds it, [`Recorder::resume`] takes it back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecorderState {
+    prev: Marks,
+    behaviour: Tracker,
+    tracks: Vec<Vec<(u64, Pose)>>,
+    /// Bytes of `timeseries.csv` and (with `record.trace`) of `trace.csv`.
+    series_len: u64,
+    trace_len: Option<u64>,
+    /// The cycles after which the run was resumed so far.
+    resumed_after: Vec<u64>,
+}
+
+/// A csv writer that continues `path` after its first `len` bytes (what follows is cut off);
+/// the header is written again only when the file had none yet.
+fn continue_csv(path: &Path, len: u64) -> Result<csv::Writer<File>> {
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .with_context(|| format!("opening {} to resume", path.display()))?;
+    let have = f.metadata()?.len();
+    if have < len {
+        anyhow::bail!(
+            "{} has {have} bytes, fewer than the {len} of the checkpoint: it was changed since",
+            path.display()
+        );
+    }
+    f.set_len(len)?;
+    let mut f = f;
+    std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0))?;
+    Ok(csv::WriterBuilder::new()
+        .has_headers(len == 0)
+        .from_writer(f))
+}
+
 /// The observer that writes a results folder while the run goes on.
 pub struct Recorder {
     dir: PathBuf,
@@ -195,6 +231,8 @@ pub struct Recorder {
     window_start: u64,
     tracks: Vec<Vec<(u64, Pose)>>,
     trace: Option<csv::Writer<File>>,
+    /// The cycles after which this run was resumed from checkpoints.
+    resumed_after: Vec<u64>,
     error: Option<anyhow::Error>,
     /// What [`Observer::end`] wrote: the summary, or why it could not.
     outcome: Option<Result<Summary>>,
@@ -229,9 +267,81 @@ impl Recorder {
             window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
             tracks: vec![Vec::new(); tracked],
             trace,
+            resumed_after: Vec::new(),
             error: None,
             outcome: None,
         })
+    }
+
+    /// The recorder of a run in `dir` that continues from the checkpoint of `cycle`, whose
+    /// recorder state is `state`.
+    pub fn resume(
+        dir: &Path,
+        cfg: &RunConfig,
+        cycle: u64,
+        mut state: RecorderState,
+    ) -> Result<Recorder> {
+        state.resumed_after.push(cycle);
+        let series = continue_csv(&dir.join("timeseries.csv"), state.series_len)?;
+        let trace = match (cfg.record.trace, state.trace_len) {
+            (true, Some(len)) => Some(continue_csv(&dir.join("trace.csv"), len)?),
+            (false, None) => None,
+            _ => anyhow::bail!("the checkpoint and record.trace disagree"),
+        };
+        let tracked = cfg.robots.min(TRACKED_ROBOTS);
+        if state.tracks.len() != tracked {
+            anyhow::bail!(
+                "the checkpoint tracks {} robots, not {tracked}",
+                state.tracks.len()
+            );
+        }
+        Ok(Recorder {
+            dir: dir.to_path_buf(),
+            interval: cfg.record.interval,
+            series,
+            prev: state.prev,
+            behaviour: state.behaviour,
+            tracked,
+            window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
+            tracks: state.tracks,
+            trace,
+            resumed_after: state.resumed_after,
+            error: None,
+            outcome: None,
+        })
+    }
+
+    /// The recorder's state now, its files flushed ([`RecorderState`]).
+    fn state(&mut self) -> Result<RecorderState> {
+        self.series.flush().context("writing timeseries.csv")?;
+        let series_len = self.series.get_ref().metadata()?.len();
+        let trace_len = match &mut self.trace {
+            Some(t) => {
+                t.flush().context("writing trace.csv")?;
+                Some(t.get_ref().metadata()?.len())
+            }
+            None => None,
+        };
+        Ok(RecorderState {
+            prev: self.prev,
+            behaviour: self.behaviour.clone(),
+            tracks: self.tracks.clone(),
+            series_len,
+            trace_len,
+            resumed_after: self.resumed_after.clone(),
+        })
+    }
+
+    /// Writes the checkpoint of the cycle just recorded.
+    fn checkpoint(&mut self, s: &dyn SwarmView) -> Result<()> {
+        crate::checkpoint::Checkpoint {
+            cycle: s.cycle(),
+            config: s.config().to_toml(),
+            arena: s.arena().snapshot(),
+            recorder: self.state()?,
+            side: s.side(),
+        }
+        .write(&self.dir)
     }
 
     /// The run's summary once [`Observer::end`] has written the folder, or the first error of
@@ -242,7 +352,8 @@ impl Recorder {
     }
 
     /// Writes everything that is written at the end; returns the summary.
-    fn write_end(&mut self, s: &dyn SwarmView, execution: Execution) -> Result<Summary> {
+    fn write_end(&mut self, s: &dyn SwarmView, mut execution: Execution) -> Result<Summary> {
+        execution.resumed_after.clone_from(&self.resumed_after);
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -283,6 +394,11 @@ impl Recorder {
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
+        // A finished run is not resumed: its checkpoints go.
+        let checkpoints = crate::checkpoint::dir(&self.dir);
+        if checkpoints.exists() {
+            let _ = std::fs::remove_dir_all(checkpoints);
+        }
         if let Err(e) = crate::pictures::draw_pictures(&self.dir) {
             eprintln!(
                 "warning: the pictures of {} were not drawn: {e:#} (`evoswarm inspect` draws them again)",
@@ -329,6 +445,12 @@ impl Observer for Recorder {
             for (i, track) in self.tracks.iter_mut().enumerate() {
                 track.push((t, s.world().pose(i)));
             }
+        }
+        if s.config().checkpoint_due(t)
+            && self.error.is_none()
+            && let Err(e) = self.checkpoint(s)
+        {
+            self.error = Some(e.context(format!("writing the checkpoint of cycle {t}")));
         }
     }
 }

@@ -17,6 +17,7 @@
 //!
 //! The loop itself does no I/O; what is recorded is up to the [`Observer`].
 
+use crate::checkpoint::{Checkpoint, Side};
 use crate::config::RunConfig;
 use crate::swarm::{
     Arena, Execution, Observer, SwarmView, action_of, checksum, listen, new_brains, perception_of,
@@ -50,6 +51,40 @@ impl Swarm {
             offers: vec![None; cfg.robots],
             said: vec![None; cfg.robots],
             heard: vec![Vec::new(); cfg.robots],
+            full_sensing: false,
+        })
+    }
+
+    /// The swarm of `cfg` as a checkpoint left it: the next cycle is the checkpoint's cycle + 1.
+    pub fn restore(cfg: &RunConfig, ckpt: Checkpoint) -> anyhow::Result<Swarm> {
+        let Side::Embedded {
+            brains,
+            said,
+            heard,
+        } = ckpt.side
+        else {
+            anyhow::bail!(
+                "the checkpoint of cycle {} is an arena node's, not an embedded run's",
+                ckpt.cycle
+            );
+        };
+        let n = cfg.robots;
+        if brains.len() != n || said.len() != n || heard.len() != n {
+            anyhow::bail!("the checkpoint holds {} robots, not {n}", brains.len());
+        }
+        let config = std::sync::Arc::new(cfg.brain.clone());
+        let brains = brains
+            .into_iter()
+            .enumerate()
+            .map(|(i, b)| Brain::restore(i as u32, std::sync::Arc::clone(&config), b))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Swarm {
+            arena: Arena::restore(cfg, ckpt.arena)?,
+            brains,
+            actions: vec![Action::STOP; n],
+            offers: vec![None; n],
+            said,
+            heard,
             full_sensing: false,
         })
     }
@@ -113,16 +148,19 @@ impl Swarm {
         self.arena.step(&self.actions, epoch, needed);
     }
 
-    /// Runs the remaining cycles: the observer's `begin`, its `cycle` after each, and its `end`
-    /// with the execution's wall time.
+    /// Runs the remaining cycles (all, or those after the checkpoint it was restored from):
+    /// the observer's `begin`, its `cycle` after each, and its `end` with the execution's wall
+    /// time and speed over the cycles run here.
     pub fn run(&mut self, observer: &mut impl Observer) {
         let start = std::time::Instant::now();
+        let first = self.arena.cycle;
         observer.begin(self);
         while self.arena.cycle < self.arena.cfg.cycles {
             self.step();
             observer.cycle(self);
         }
-        let execution = Execution::new("embedded", start.elapsed().as_secs_f64(), self.arena.cycle);
+        let wall = start.elapsed().as_secs_f64();
+        let execution = Execution::new("embedded", wall, self.arena.cycle - first);
         observer.end(self, &execution);
     }
 
@@ -144,6 +182,17 @@ impl SwarmView for Swarm {
     }
     fn genome(&self, i: usize) -> &robot_node::Genome {
         self.brains[i].genome()
+    }
+    fn side(&self) -> Side {
+        Side::Embedded {
+            brains: self
+                .brains
+                .iter()
+                .map(|b| b.snapshot(self.arena.cycle))
+                .collect(),
+            said: self.said.clone(),
+            heard: self.heard.clone(),
+        }
     }
 }
 

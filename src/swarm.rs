@@ -39,6 +39,12 @@ pub trait SwarmView {
     /// Robot `i`'s genome: both genes and both automata (typed; a robot process's automata are
     /// parsed once, when its status arrives).
     fn genome(&self, i: usize) -> &Genome;
+    /// What belongs to this runner in a checkpoint.
+    fn side(&self) -> crate::checkpoint::Side;
+    /// Robots missing now (robot processes that stopped answering; 0 in one process).
+    fn missing(&self) -> usize {
+        0
+    }
 }
 
 /// The arena's side of a swarm, as both runners keep it: the run's configuration, the world,
@@ -142,6 +148,35 @@ pub struct Execution {
     /// Distributed runs: seconds until every robot was ready (discovery).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub startup_s: Option<f64>,
+    /// Distributed runs: every interval in which a robot was missing (it kept still, nobody
+    /// waited for it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub absences: Vec<Absence>,
+    /// Distributed runs: how many times a robot process came back from its state file (a
+    /// restart after it died, counted by the robots themselves).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejoined: u64,
+    /// Distributed runs: cycles that robots stood still with their brain off (down, then
+    /// resumed from a state older than the arena's cycle), summed over robots.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cycles_stood_still: u64,
+    /// The cycles after which this run was resumed from a checkpoint (`--resume`), in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_after: Vec<u64>,
+    /// Why this run is not the run the embedded runner gives for its configuration (robots
+    /// missing or standing still); absent when nothing disturbed it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deviation: Option<String>,
+}
+
+/// An interval of cycles in which robot `robot` was missing: from `from` (the first cycle it
+/// did not answer) to `to` (the last; `None`: still missing at the end).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Absence {
+    pub robot: u32,
+    pub from: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<u64>,
 }
 
 /// For `skip_serializing_if`: counters that are 0 stay out of the JSON.
@@ -163,12 +198,32 @@ impl Execution {
             dropped_messages: 0,
             resent_perceptions: 0,
             startup_s: None,
+            absences: Vec::new(),
+            rejoined: 0,
+            cycles_stood_still: 0,
+            resumed_after: Vec::new(),
+            deviation: None,
         }
     }
 }
 
+/// A robot's status report as the arena node keeps it (typed, its automata parsed once on
+/// arrival, `crate::ros::convert::report`) and a checkpoint holds it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// The cycle at whose end it was taken.
+    pub cycle: u64,
+    pub status: Status,
+    /// Σ over cycles 1..=cycle of the robot's fitness at the end of each.
+    pub fitness_sum: f64,
+    pub genome: Genome,
+    /// Neighbour offers the robot missed so far (a lockstep run with any is not the embedded
+    /// run).
+    pub offers_missed: u64,
+}
+
 /// Running totals over the run, as the arena counts them.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Totals {
     /// Gate passings over the whole swarm, since the start.
     pub passings: u64,

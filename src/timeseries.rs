@@ -31,10 +31,17 @@ pub struct Row {
     pub sensing_share: f64,
     /// Forward distance driven per robot and cycle in the interval, mm.
     pub speed: f64,
+    /// Distributed runs: robots missing at the row's cycle (not answering; they keep still).
+    #[serde(default)]
+    pub missing_robots: u64,
+    /// Cycles that robots stood still with their brain off (down, then back from their state
+    /// file), since the start, over all robots.
+    #[serde(default)]
+    pub cycles_stood_still: u64,
 }
 
 /// The swarm's running totals at a row, to count the next row's interval from.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Marks {
     pub cycle: u64,
     pub passings: u64,
@@ -88,6 +95,8 @@ impl Row {
             adoptions: sum(&|x| x.adoptions),
             sensing_share: st.iter().filter(|x| x.senses).count() as f64 / n,
             speed: (now.travelled - prev.travelled) / cycles / n,
+            missing_robots: s.missing() as u64,
+            cycles_stood_still: sum(&|x| x.cycles_stood_still),
         }
     }
 

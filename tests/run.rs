@@ -463,3 +463,106 @@ fn a_finished_run_is_not_overwritten() {
     assert!(e.contains("holds a finished run (summary.json)"), "{e}");
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
 }
+
+/// Issue 12: a killed embedded run is resumed from its newest checkpoint (`run --resume`) and
+/// gives the same results as the run that never stopped: summary outside `execution`, time
+/// series, trajectory, trace, best automata. Killed twice, each time at a random cycle (the
+/// test prints where), with encounter selection, memory and recombination on so that every
+/// part of a brain's state matters.
+#[test]
+fn a_killed_and_resumed_run_equals_the_uninterrupted_run() {
+    let set = [
+        "robots=12",
+        "cycles=120000",
+        "brain.selection=encounters",
+        "brain.memory=true",
+        "brain.recombination=0.3",
+        "record.trace=true",
+        "record.trajectory_cycles=50000",
+        "distributed.checkpoint_interval=4000",
+    ];
+    let args = |out: &Path| {
+        let mut a: Vec<String> = vec!["run".into(), "--quiet".into(), "--seed".into(), "8".into()];
+        for s in set {
+            a.extend(["--set".into(), s.into()]);
+        }
+        a.extend(["--out".into(), out.display().to_string()]);
+        a
+    };
+    let (whole, broken) = (tmp("whole"), tmp("resumed"));
+    let a: Vec<String> = args(&whole);
+    ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as usize;
+    let rows = |d: &Path| {
+        std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
+    };
+    // The second kill falls in the trajectory window (from cycle 70,001): its poses are in the
+    // checkpoint too.
+    for (k, kill_at_row) in [100 + nanos % 300, 720 + nanos / 7 % 300]
+        .into_iter()
+        .enumerate()
+    {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_evoswarm"));
+        if k == 0 {
+            cmd.args(args(&broken));
+        } else {
+            cmd.args(["run", "--quiet", "--resume"]).arg(&broken);
+        }
+        let mut child = cmd
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while rows(&broken) < kill_at_row && start.elapsed() < Duration::from_secs(120) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        eprintln!(
+            "killed at about cycle {} (checkpoints: {:?})",
+            rows(&broken) * 100,
+            std::fs::read_dir(broken.join("checkpoints")).map(|d| d.count())
+        );
+        assert!(
+            !broken.join("summary.json").exists(),
+            "killed before the end"
+        );
+    }
+    ok(&["run", "--quiet", "--resume", broken.to_str().unwrap()]);
+    assert_eq!(run_part(&whole), run_part(&broken));
+    for f in [
+        "timeseries.csv",
+        "trace.csv",
+        "trajectory.csv",
+        "best.marb",
+        "best.mapt",
+    ] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(broken.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(broken.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["execution"]["resumed_after"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    // Resuming a finished run is refused.
+    let o = evoswarm(
+        &["run", "--quiet", "--resume", broken.to_str().unwrap()],
+        None,
+    );
+    assert!(!o.status.success());
+    for d in [whole, broken] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}

@@ -14,4 +14,6 @@ pub mod sensors;
 pub mod world;
 
 pub use config::{ArenaConfig, CrashHeading, FieldConfig};
-pub use world::{ALL_SENSORS, Action, Body, Command, Pose, Report, SceneError, World, arena_rng};
+pub use world::{
+    ALL_SENSORS, Action, Body, Command, Pose, Report, SceneError, World, WorldState, arena_rng,
+};

@@ -99,7 +99,7 @@ pub struct Pose {
     pub heading: f64,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 enum Motion {
     None,
     Forward(f64),
@@ -107,7 +107,7 @@ enum Motion {
 }
 
 /// A robot's body and its counters.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Body {
     pub pose: Pose,
     /// cos and sin of the heading, kept with the pose.
@@ -125,7 +125,7 @@ pub struct Body {
 }
 
 /// A side of the middle wall.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 enum Side {
     Left,
     Right,
@@ -186,10 +186,12 @@ pub enum SceneError {
     },
     #[error("invalid arena configuration: {0}")]
     Config(#[from] crate::config::ConfigError),
+    #[error("a world state that does not fit the configuration: {0}")]
+    State(String),
 }
 
 /// Uniform grid of robot ids over the field.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Grid {
     cell: f64,
     cols: usize,
@@ -296,6 +298,18 @@ impl Grid {
     }
 }
 
+/// What changes in a [`World`] from step to step, as plain data: the bodies, the neighbour
+/// grid (kept as it is, so that the order in which a query meets robots stays the same), the
+/// arena's generator at its position and the last reports. With the configuration it gives
+/// the world back exactly ([`World::restore`]); a checkpoint holds it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldState {
+    bodies: Vec<Body>,
+    grid: Grid,
+    rng: ChaCha8Rng,
+    reports: Vec<Report>,
+}
+
 /// The simulated world (see the module docs).
 #[derive(Clone, Debug)]
 pub struct World {
@@ -397,6 +411,46 @@ impl World {
             self.reports[i].ir = self.sense(i);
         }
         self
+    }
+
+    /// This world's state now ([`WorldState`]).
+    pub fn snapshot(&self) -> WorldState {
+        WorldState {
+            bodies: self.bodies.clone(),
+            grid: self.grid.clone(),
+            rng: self.rng.clone(),
+            reports: self.reports.clone(),
+        }
+    }
+
+    /// The world of `cfg` in `state`, exactly as [`World::snapshot`] saw it. A state that
+    /// does not fit the configuration (another field, robot count or grid) is refused.
+    pub fn restore(cfg: &ArenaConfig, state: WorldState) -> Result<World, SceneError> {
+        let mut w = World::empty(cfg, 0)?;
+        let n = state.bodies.len();
+        let fits = state.reports.len() == n
+            && state.grid.of.len() == n
+            && (state.grid.cols, state.grid.rows) == (w.grid.cols, w.grid.rows)
+            && state.grid.cell == w.grid.cell
+            && state.grid.cells.len() == w.grid.cells.len()
+            && state.grid.of.iter().all(|&c| c < w.grid.cells.len())
+            && state
+                .grid
+                .cells
+                .iter()
+                .flatten()
+                .all(|&id| (id as usize) < n);
+        if !fits {
+            return Err(SceneError::State(format!(
+                "{n} bodies in a {}x{} grid do not fit this arena's {}x{} grid",
+                state.grid.cols, state.grid.rows, w.grid.cols, w.grid.rows
+            )));
+        }
+        w.bodies = state.bodies;
+        w.grid = state.grid;
+        w.rng = state.rng;
+        w.reports = state.reports;
+        Ok(w)
     }
 
     /// `n` robots at uniformly random free positions with uniformly random headings, drawn from

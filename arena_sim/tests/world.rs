@@ -557,3 +557,34 @@ fn a_robot_between_a_sensor_and_a_wall_hides_the_wall() {
     );
     assert_eq!(w.reports()[0].ir[..2], [0, 0]);
 }
+
+#[test]
+fn a_restored_world_steps_on_exactly_as_the_original() {
+    let cfg = ArenaConfig::default();
+    let mut a = World::random(&cfg, 30, 5).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let actions = |rng: &mut ChaCha8Rng| (0..30).map(|_| Action::random(rng)).collect::<Vec<_>>();
+    for _ in 0..500 {
+        a.step(&actions(&mut rng));
+    }
+    // Through a checkpoint's format (postcard bytes keep every float exactly).
+    let bytes = postcard::to_stdvec(&a.snapshot()).unwrap();
+    let mut b = World::restore(&cfg, postcard::from_bytes(&bytes).unwrap()).unwrap();
+    for _ in 0..2_000 {
+        let acts = actions(&mut rng);
+        assert_eq!(a.step(&acts), b.step(&acts));
+    }
+    assert_eq!(a.snapshot(), b.snapshot());
+    assert!(a.bodies().iter().map(|b| b.collisions).sum::<u64>() > 0);
+}
+
+#[test]
+fn a_world_state_that_does_not_fit_the_arena_is_refused() {
+    let state = World::random(&ArenaConfig::default(), 3, 5)
+        .unwrap()
+        .snapshot();
+    let mut small = ArenaConfig::default();
+    small.field.width = 400.0;
+    let e = World::restore(&small, state).unwrap_err().to_string();
+    assert!(e.contains("does not fit"), "{e}");
+}

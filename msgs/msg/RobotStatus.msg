@@ -30,8 +30,18 @@ uint64 translator_decodings
 uint64 adoptions
 uint64 recombinations
 uint64 memory_restores
+uint64 cycles_stood_still
 # Messages this robot received malformed (undecodable, or naming an unparsable automaton) and dropped.
 uint64 dropped_messages
+# Neighbour offers that this robot was told of but that did not arrive in time, so far.
+uint64 offers_missed
+# How many times this robot's process came back from its state file (restarts after it died).
+uint32 restarts
+# True while the robot waits for its first perception after it started or resumed (the start
+# handshake): `cycle` is then the cycle it continues after (0 at the start of a run).
+bool handshake
+# The other robots whose genome-offer endpoints this robot has matched both ways (discovery).
+uint32 peers
 # The genome now: both genes, and both automata in the text form of docs/MODEL.md.
 uint8[] behaviour_gene
 uint8[] translator_gene

@@ -109,6 +109,10 @@ pub struct BrainStats {
     pub recombinations: u64,
     /// Reproductions at which the memory genome came back (`memory = true`).
     pub memory_restores: u64,
+    /// Cycles this robot's body stood still while its brain was off (a robot process that was
+    /// down and resumed from its state, [`Brain::stand_still`]); 0 in an undisturbed run.
+    #[serde(default)]
+    pub cycles_stood_still: u64,
 }
 
 /// What a robot reports of itself for monitoring and recording: plain numbers, cheap to copy
@@ -151,6 +155,44 @@ pub enum StartError {
 /// the lower robot id. (NaN fitness is left out by the callers.)
 fn ranks_above(a: (f64, Option<u32>), b: (f64, Option<u32>)) -> bool {
     a.0 > b.0 || (a.0 == b.0 && matches!((a.1, b.1), (Some(x), Some(y)) if x < y))
+}
+
+/// Everything a [`Brain`] carries from one cycle to the next, as plain data: what a robot
+/// writes to its state file and a checkpoint holds, so that [`Brain::restore`] continues the
+/// very same run. The configuration is not part of it (it comes with the run); the caches are
+/// rebuilt.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrainState {
+    pub robot: u32,
+    /// The last cycle finished (0 before the first).
+    pub cycle: u64,
+    pub genome: Genome,
+    pub stale_behaviour: bool,
+    /// The behaviour automaton's current state.
+    pub state: Option<u8>,
+    pub last_op: BehaviourOp,
+    pub fitness: Fitness,
+    /// The robot's generator at its position in the stream.
+    pub rng: ChaCha8Rng,
+    pub stats: BrainStats,
+    pub fitness_sum: f64,
+    pub phase: u64,
+    pub heard: Vec<GenomeOffer>,
+    pub memory: Option<(Genome, f64)>,
+}
+
+/// Why a [`BrainState`] cannot be restored.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RestoreError {
+    #[error("the state is robot {found}'s, not robot {expected}'s")]
+    Robot { expected: u32, found: u32 },
+    #[error(
+        "the state's reproduction phase {phase} is out of range for t_repr = {t_repr} (allowed: \
+         0..t_repr with encounter selection, 0 with epochs): was it written with another \
+         configuration?"
+    )]
+    Phase { phase: u64, t_repr: u64 },
 }
 
 /// One robot's onboard state (see the module docs for its cycle).
@@ -261,6 +303,98 @@ impl Brain {
         self.senses = OnceCell::new();
     }
 
+    /// This brain's whole state after `cycle` (the last cycle finished), for a state file or a
+    /// checkpoint.
+    pub fn snapshot(&self, cycle: u64) -> BrainState {
+        BrainState {
+            robot: self.id,
+            cycle,
+            genome: self.genome.clone(),
+            stale_behaviour: self.stale_behaviour,
+            state: self.state,
+            last_op: self.last_op,
+            fitness: self.fitness,
+            rng: self.rng.clone(),
+            stats: self.stats,
+            fitness_sum: self.fitness_sum,
+            phase: self.phase,
+            heard: self.heard.clone(),
+            memory: self.memory.clone(),
+        }
+    }
+
+    /// Robot `id`'s brain as [`Brain::snapshot`] left it: the next cycle it runs is
+    /// `state.cycle + 1`, exactly as the brain that wrote the state would have run it.
+    pub fn restore(
+        id: u32,
+        config: Arc<BrainConfig>,
+        state: BrainState,
+    ) -> Result<Brain, RestoreError> {
+        if state.robot != id {
+            return Err(RestoreError::Robot {
+                expected: id,
+                found: state.robot,
+            });
+        }
+        let phase_ok = match config.selection {
+            Selection::Epochs => state.phase == 0,
+            Selection::Encounters => state.phase < config.t_repr,
+        };
+        if !phase_ok {
+            return Err(RestoreError::Phase {
+                phase: state.phase,
+                t_repr: config.t_repr,
+            });
+        }
+        Ok(Brain {
+            id,
+            config,
+            genome: state.genome,
+            stale_behaviour: state.stale_behaviour,
+            state: state.state,
+            last_op: state.last_op,
+            fitness: state.fitness,
+            rng: state.rng,
+            stats: state.stats,
+            fitness_sum: state.fitness_sum,
+            senses: OnceCell::new(),
+            phase: state.phase,
+            heard: state.heard,
+            memory: state.memory,
+        })
+    }
+
+    /// Cycle `cycle` for a robot whose brain was off (its process down) while its body stood
+    /// still: the fitness rules run as for a robot that does not move (the snapshot's
+    /// non-moving punishment every `t_fit`, evaporation every `t_evap`) and the cycle counts in
+    /// the fitness sum; no transition, no offer, no selection, no mutation (nothing was running).
+    /// Counted in `cycles_stood_still`.
+    pub fn stand_still(&mut self, cycle: u64) {
+        if cycle.is_multiple_of(self.config.t_fit) {
+            self.fitness.snapshot(false, &self.config.fitness);
+        }
+        if cycle.is_multiple_of(self.config.t_evap) {
+            self.evaporate();
+        }
+        self.last_op = BehaviourOp::STOP;
+        self.fitness_sum += self.fitness.value;
+        self.stats.cycles_stood_still += 1;
+    }
+
+    /// Evaporation (step 4): the fitness halves, and with it what the robot remembers.
+    fn evaporate(&mut self) {
+        self.fitness.evaporate();
+        // What the robot remembers ages with its own fitness: the memory genome's, and
+        // (encounters) the fitness of the offers heard since its last reproduction, so a
+        // stale offer cannot carry a fitness past an evaporation that its sender had.
+        if let Some((_, f)) = &mut self.memory {
+            *f /= 2.0;
+        }
+        for o in &mut self.heard {
+            o.fitness /= 2.0;
+        }
+    }
+
     /// Whether the behaviour automaton senses ([`crate::analysis::senses`]).
     pub fn senses(&self) -> bool {
         *self
@@ -342,22 +476,12 @@ impl Brain {
             .and_then(|q| self.genome.behaviour.op(q))
             .unwrap_or(BehaviourOp::STOP);
         self.last_op = op;
-        let c = &self.config;
-        if cycle.is_multiple_of(c.t_fit) {
+        if cycle.is_multiple_of(self.config.t_fit) {
             self.fitness
-                .snapshot(op.cmd == BehaviourCmd::Move, &c.fitness);
+                .snapshot(op.cmd == BehaviourCmd::Move, &self.config.fitness);
         }
-        if cycle.is_multiple_of(c.t_evap) {
-            self.fitness.evaporate();
-            // What the robot remembers ages with its own fitness: the memory genome's, and
-            // (encounters) the fitness of the offers heard since its last reproduction, so a
-            // stale offer cannot carry a fitness past an evaporation that its sender had.
-            if let Some((_, f)) = &mut self.memory {
-                *f /= 2.0;
-            }
-            for o in &mut self.heard {
-                o.fitness /= 2.0;
-            }
+        if cycle.is_multiple_of(self.config.t_evap) {
+            self.evaporate();
         }
         op
     }
@@ -666,6 +790,105 @@ mod tests {
             b.translator_gene().to_vec(),
             *b.stats(),
         )
+    }
+
+    /// Two brains in encounter selection that hear each other, with memory and recombination
+    /// on: every part of the state is exercised.
+    fn busy_config() -> Arc<BrainConfig> {
+        Arc::new(BrainConfig {
+            selection: Selection::Encounters,
+            memory: true,
+            recombination: 0.5,
+            t_repr: 20,
+            ..BrainConfig::default()
+        })
+    }
+
+    fn busy_cycle(brains: &mut [Brain], t: u64, said: &mut Vec<GenomeOffer>) {
+        let offers: Vec<GenomeOffer> = brains
+            .iter_mut()
+            .filter_map(|b| b.begin(t, &perception(t + b.id() as u64)).1)
+            .collect();
+        for b in brains.iter_mut() {
+            b.finish(t, said.iter());
+        }
+        *said = offers;
+    }
+
+    #[test]
+    fn a_restored_brain_continues_the_same_run() {
+        let cfg = busy_config();
+        let mut a = vec![
+            Brain::new(0, 9, Arc::clone(&cfg)),
+            Brain::new(1, 9, Arc::clone(&cfg)),
+        ];
+        let mut said = Vec::new();
+        for t in 1..=3_000 {
+            busy_cycle(&mut a, t, &mut said);
+        }
+        // Through the state file's format: every float and the generator's position survive.
+        let mut b: Vec<Brain> = a
+            .iter()
+            .map(|x| {
+                let text = serde_json::to_string(&x.snapshot(3_000)).unwrap();
+                let state: BrainState = serde_json::from_str(&text).unwrap();
+                assert_eq!(state, x.snapshot(3_000));
+                Brain::restore(x.id(), Arc::clone(&cfg), state).unwrap()
+            })
+            .collect();
+        let mut said_b = said.clone();
+        for t in 3_001..=6_000 {
+            busy_cycle(&mut a, t, &mut said);
+            busy_cycle(&mut b, t, &mut said_b);
+        }
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.snapshot(6_000), y.snapshot(6_000));
+        }
+        assert!(
+            a.iter()
+                .any(|x| x.stats().adoptions + x.stats().recombinations > 0)
+        );
+    }
+
+    #[test]
+    fn a_state_of_another_robot_or_configuration_is_refused() {
+        let cfg = busy_config();
+        let b = Brain::new(1, 9, Arc::clone(&cfg));
+        let e = Brain::restore(2, Arc::clone(&cfg), b.snapshot(0)).unwrap_err();
+        assert_eq!(
+            e,
+            RestoreError::Robot {
+                expected: 2,
+                found: 1
+            }
+        );
+        let mut st = b.snapshot(0);
+        st.phase = 20;
+        assert!(matches!(
+            Brain::restore(1, cfg, st),
+            Err(RestoreError::Phase {
+                phase: 20,
+                t_repr: 20
+            })
+        ));
+    }
+
+    #[test]
+    fn standing_still_costs_the_non_moving_punishment_and_counts() {
+        let mut b = Brain::new(0, 1, config(Mode::Flexible));
+        let mut c = b.clone();
+        for t in 1..=200 {
+            b.act(t, &Perception::default());
+            b.finish(t, []);
+            c.stand_still(t);
+        }
+        // The empty automaton stands still too: the same fitness, but nothing mutated.
+        assert_eq!(b.fitness(), c.fitness());
+        assert_eq!(b.fitness_sum(), c.fitness_sum());
+        assert!(c.fitness() < 0.0);
+        assert_eq!(c.stats().cycles_stood_still, 200);
+        assert_eq!(c.stats().behaviour_mutations, 0);
+        assert!(b.stats().behaviour_mutations > 0);
     }
 
     #[test]

@@ -40,7 +40,10 @@ pub use automaton::{
     Automaton, Behaviour, BehaviourCmd, BehaviourOp, Mapt, Marb, Operation, Space, Translation,
     TranslatorCmd,
 };
-pub use brain::{Brain, BrainStats, GenomeOffer, Perception, StartError, Status, robot_rng};
+pub use brain::{
+    Brain, BrainState, BrainStats, GenomeOffer, Perception, RestoreError, StartError, Status,
+    robot_rng,
+};
 pub use config::{BrainConfig, ConfigError, Mode, MutationParams, Selection};
 pub use genome::Genome;
 pub use translate::{dec, dec_trans};

@@ -33,6 +33,7 @@
 //! roster of per-robot slots ([`crate::ros::roster`]) that the view owns and the recorder
 //! reads. `run` puts them together in the order above.
 
+use crate::checkpoint::{Checkpoint, Side};
 use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
@@ -60,6 +61,8 @@ pub struct ArenaOptions {
     pub domain: u16,
     pub namespace: String,
     pub names: ros::args::RosArgs,
+    /// Continue the run in `out` from its newest checkpoint.
+    pub resume: bool,
 }
 
 /// The swarm as the arena knows it: its own world, the robots' last status reports.
@@ -108,6 +111,15 @@ impl SwarmView for View {
             .report
             .as_ref()
             .map_or(&self.start[i].0, |r| &r.genome)
+    }
+    fn side(&self) -> Side {
+        Side::Distributed {
+            roster: self.roster.snapshot(),
+            heard: self.heard.clone(),
+        }
+    }
+    fn missing(&self) -> usize {
+        self.roster.slots.iter().filter(|s| s.missing).count()
     }
 }
 
@@ -197,21 +209,32 @@ impl Topics {
     }
 }
 
-/// The start handshake: waits up to `timeout` until every robot has reported status 0 (its
-/// genome topic matched with all others); the others are missing. Returns the seconds it took.
-async fn wait_ready(inbox: &mut Inbox<'_>, view: &mut View, timeout: Duration, quiet: bool) -> f64 {
+/// The start handshake: waits up to `timeout` until every robot has reported its handshake
+/// for continuing after cycle `after` (0 at the start, the checkpoint's cycle on a resume) and
+/// has matched every other robot's genome topic; robots not ready by then are missing.
+/// Returns the seconds it took.
+async fn wait_ready(
+    inbox: &mut Inbox<'_>,
+    view: &mut View,
+    after: u64,
+    timeout: Duration,
+    quiet: bool,
+) -> f64 {
     let t0 = Instant::now();
     let deadline = tokio::time::Instant::now() + timeout;
-    while !view.roster.all_ready() {
+    while !view.roster.all_ready(after) {
         match tokio::time::timeout_at(deadline, inbox.next()).await {
-            Ok(Some(m)) => view.roster.take(m, 0),
+            Ok(Some(m)) => view.roster.take(m, after),
             Ok(None) | Err(_) => break,
         }
     }
     for i in 0..view.roster.slots.len() {
-        if !view.roster.slots[i].ready {
-            let why = format!("not ready within {} s", timeout.as_secs_f64());
-            view.roster.mark_missing(i, &why, quiet);
+        if !view.roster.ready(i, after) && !view.roster.slots[i].missing {
+            let why = match view.roster.slots[i].handshake {
+                Some(c) => format!("it continues after cycle {c}, the arena after {after}"),
+                None => format!("not ready within {} s", timeout.as_secs_f64()),
+            };
+            view.roster.mark_missing(i, after + 1, &why, quiet);
         }
     }
     t0.elapsed().as_secs_f64()
@@ -317,7 +340,7 @@ impl Clock {
                                 if late {
                                     let why =
                                         format!("no answer for cycle {t} within {timeout_s} s");
-                                    r.mark_missing(i, &why, quiet);
+                                    r.mark_missing(i, t, &why, quiet);
                                 } else {
                                     let _ = links[i].perception.publish(sent[i].clone());
                                     r.resent += 1;
@@ -352,7 +375,8 @@ impl Clock {
                     let slot = &view.roster.slots[i];
                     if !slot.missing && t.saturating_sub(slot.heard) > *patience {
                         let why = format!("no operation for {timeout_s} s");
-                        view.roster.mark_missing(i, &why, quiet);
+                        let from = slot.heard + 1;
+                        view.roster.mark_missing(i, from, &why, quiet);
                     }
                 }
                 for (a, slot) in actions.iter_mut().zip(&mut view.roster.slots) {
@@ -388,13 +412,18 @@ impl Clock {
     }
 }
 
-/// Runs the arena for the whole run, writes the results folder and returns its summary (the
+/// Runs the arena for the whole run (or, with `resume`, from the newest checkpoint in its
+/// results folder to the end), writes the results folder and returns its summary (the
 /// execution's figures, missing robots and dropped messages under `execution`). The order of a
 /// cycle is in the module docs.
 pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let cfg = opts.config.clone();
     let d = cfg.distributed.clone();
     let n = cfg.robots;
+    let ckpt = match opts.resume {
+        true => Some(Checkpoint::newest(&opts.out, &cfg)?),
+        false => None,
+    };
     let ctx = ros::context(opts.domain, d.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
     let topics = Topics::open(&mut node, n, &opts.names)?;
@@ -404,20 +433,37 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         .iter()
         .map(|b| (b.genome().clone(), b.status()))
         .collect();
-    let mut view = View {
-        arena: Arena::new(&cfg)?,
-        roster: Roster::new(n),
-        start,
-        heard: vec![Vec::new(); n],
+    let mut view = match &ckpt {
+        None => View {
+            arena: Arena::new(&cfg)?,
+            roster: Roster::new(n),
+            start,
+            heard: vec![Vec::new(); n],
+        },
+        Some(c) => {
+            let Side::Distributed { roster, heard } = c.side.clone() else {
+                bail!("the checkpoint of cycle {} is an embedded run's", c.cycle);
+            };
+            View {
+                arena: Arena::restore(&cfg, c.arena.clone())?,
+                roster: Roster::restore(roster),
+                start,
+                heard,
+            }
+        }
     };
+    let after = view.arena.cycle;
     let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
-    let startup_s = wait_ready(&mut inbox, &mut view, start_timeout, opts.quiet).await;
-    if let Err(e) = check_start(&view, &d, startup_s, opts.quiet) {
+    let startup_s = wait_ready(&mut inbox, &mut view, after, start_timeout, opts.quiet).await;
+    if let Err(e) = check_start(&view, &d, after, startup_s, opts.quiet) {
         end_of_run(&topics).await;
         return Err(e);
     }
 
-    let mut recorder = Recorder::create(&opts.out, &cfg)?;
+    let mut recorder = match ckpt {
+        None => Recorder::create(&opts.out, &cfg)?,
+        Some(c) => Recorder::resume(&opts.out, &cfg, c.cycle, c.recorder)?,
+    };
     let mut progress = Progress::new(cfg.cycles, opts.quiet);
     let period_ns = (d.period_ms * 1e6) as u64;
     let run_start = Instant::now();
@@ -425,7 +471,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let mut clock = Clock::new(&d, opts.quiet);
     let mut actions = vec![Action::STOP; n];
     let encounters = cfg.brain.selection == robot_node::Selection::Encounters;
-    for t in 1..=cfg.cycles {
+    for t in after + 1..=cfg.cycles {
         let epoch = !encounters && t.is_multiple_of(cfg.brain.t_repr);
         let stamp = msg::Time::of_cycle(t, period_ns);
         let sent = perceptions(&view, t, stamp, epoch);
@@ -443,11 +489,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     clock.settle(&mut view, &mut inbox).await;
     let wall = run_start.elapsed().as_secs_f64();
     end_of_run(&topics).await;
-    let mut exec = Execution::new("distributed", wall, view.arena.cycle);
-    exec.missing_robots = view.roster.missing();
-    exec.dropped_messages = view.roster.dropped;
-    exec.resent_perceptions = view.roster.resent;
-    exec.startup_s = Some(startup_s);
+    let exec = execution(&view, wall, after, startup_s);
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
     let missing = &summary.execution.missing_robots;
@@ -459,10 +501,60 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
             opts.out.display()
         );
     }
-    if !missing.is_empty() && !opts.quiet {
-        eprintln!("arena: robots missing at the end: {missing:?}");
+    if !opts.quiet {
+        if !missing.is_empty() {
+            eprintln!("arena: robots missing at the end: {missing:?}");
+        }
+        if let Some(why) = &summary.execution.deviation {
+            eprintln!("arena: this run is not the embedded run: {why}");
+        }
     }
     Ok(summary)
+}
+
+/// What describes the execution of the cycles after `after` (the arena's side of the protocol,
+/// and what the robots reported of their restarts and misses).
+fn execution(view: &View, wall: f64, after: u64, startup_s: f64) -> Execution {
+    let mut exec = Execution::new("distributed", wall, view.arena.cycle - after);
+    let r = &view.roster;
+    exec.missing_robots = r.missing();
+    exec.dropped_messages = r.dropped;
+    exec.resent_perceptions = r.resent;
+    exec.startup_s = Some(startup_s);
+    exec.absences = r.absences.clone();
+    exec.rejoined = r.rejoined();
+    let n = view.arena.cfg.robots;
+    exec.cycles_stood_still = (0..n)
+        .map(|i| view.status(i).stats.cycles_stood_still)
+        .sum();
+    let missed: u64 = r
+        .slots
+        .iter()
+        .filter_map(|s| s.report.as_ref().map(|x| x.offers_missed))
+        .sum();
+    let mut why = Vec::new();
+    if !exec.absences.is_empty() {
+        let robots: std::collections::BTreeSet<u32> =
+            exec.absences.iter().map(|a| a.robot).collect();
+        why.push(format!(
+            "{} absences of robots {robots:?} (they kept still)",
+            exec.absences.len()
+        ));
+    }
+    if exec.cycles_stood_still > 0 {
+        why.push(format!(
+            "{} robot cycles stood still with the brain off",
+            exec.cycles_stood_still
+        ));
+    }
+    if missed > 0 {
+        why.push(format!("{missed} neighbour offers missed"));
+    }
+    if view.arena.cfg.distributed.clock == config::ClockMode::Realtime {
+        why.push("the realtime clock steps whatever has arrived".into());
+    }
+    exec.deviation = (!why.is_empty()).then(|| why.join("; "));
+    exec
 }
 
 /// Says how the start went and refuses a start with fewer ready robots than
@@ -470,11 +562,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
 fn check_start(
     view: &View,
     d: &config::DistributedConfig,
+    after: u64,
     startup_s: f64,
     quiet: bool,
 ) -> Result<()> {
     let n = view.roster.slots.len();
-    let ready = view.roster.slots.iter().filter(|s| s.ready).count();
+    let ready = (0..n).filter(|&i| view.roster.ready(i, after)).count();
     if !quiet {
         eprintln!(
             "arena: {ready} of {n} robots ready after {startup_s:.2} s; {} clock",
@@ -487,7 +580,7 @@ fn check_start(
     let required = ((d.ready_share * n as f64).ceil() as usize).clamp(1, n);
     if ready < required {
         let late: Vec<u32> = (0..n as u32)
-            .filter(|&i| !view.roster.slots[i as usize].ready)
+            .filter(|&i| !view.roster.ready(i as usize, after))
             .collect();
         bail!(
             "only {ready} of {n} robots were ready within {} s (distributed.start_timeout_s), \

@@ -36,6 +36,14 @@ struct RobotCli {
     /// the namespace, as in /robot_3).
     #[arg(long)]
     robot: Option<u32>,
+    /// Keep this robot's state here (state file and journal, docs/PROTOCOL.md "Robot state");
+    /// started again with the same folder, the robot continues where it was.
+    #[arg(long, value_name = "DIR")]
+    state_dir: Option<std::path::PathBuf>,
+    /// Continue from the state of this checkpoint cycle (a run resumed from the arena's
+    /// checkpoint; needs --state-dir).
+    #[arg(long, value_name = "CYCLE", requires = "state_dir")]
+    resume_cycle: Option<u64>,
     #[command(flatten)]
     common: Common,
 }
@@ -51,6 +59,10 @@ struct RobotCli {
 struct ArenaCli {
     #[command(flatten)]
     output: OutputArgs,
+    /// Continue the run in --out from its newest checkpoint (the robots resume from their
+    /// states of the same cycle: `robot_node --resume-cycle`).
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -144,6 +156,8 @@ fn robot() -> Result<()> {
         config,
         domain: domain(&cli.common)?,
         names: ros_args,
+        state_dir: cli.state_dir,
+        resume_cycle: cli.resume_cycle,
     };
     let report = block_on(ros::robot::run(opts))?;
     log::info!(
@@ -196,6 +210,7 @@ fn arena() -> Result<()> {
         domain: domain(&cli.common)?,
         namespace,
         names: ros_args,
+        resume: cli.resume,
     };
     let summary = block_on(ros::arena::run(opts))?;
     if !cli.output.quiet {

@@ -126,7 +126,12 @@ pub fn status_msg(
         adoptions: s.stats.adoptions,
         recombinations: s.stats.recombinations,
         memory_restores: s.stats.memory_restores,
+        cycles_stood_still: s.stats.cycles_stood_still,
         dropped_messages: 0,
+        offers_missed: 0,
+        restarts: 0,
+        handshake: false,
+        peers: 0,
         behaviour_gene: g.behaviour_gene.clone(),
         translator_gene: g.translator_gene.clone(),
         behaviour: robot_node::text::print(&*g.behaviour),
@@ -134,16 +139,7 @@ pub fn status_msg(
     }
 }
 
-/// A robot's status report as the arena keeps it: typed, its automata parsed once on arrival.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Report {
-    /// The cycle at whose end it was taken.
-    pub cycle: u64,
-    pub status: Status,
-    /// Σ over cycles 1..=cycle of the robot's fitness at the end of each.
-    pub fitness_sum: f64,
-    pub genome: Genome,
-}
+pub use crate::swarm::Report;
 
 /// The report of a status message; an error names the field that is out of range or the
 /// automaton that did not parse.
@@ -174,6 +170,7 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
             adoptions: m.adoptions,
             recombinations: m.recombinations,
             memory_restores: m.memory_restores,
+            cycles_stood_still: m.cycles_stood_still,
         },
     };
     let genome = genome(
@@ -187,5 +184,6 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
         status,
         fitness_sum: m.fitness_sum,
         genome,
+        offers_missed: m.offers_missed,
     })
 }

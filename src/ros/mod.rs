@@ -56,12 +56,28 @@ pub struct Topic {
     reliable: bool,
     /// Keep-last depth.
     depth: usize,
+    /// Transient-local durability: a writer keeps its newest `late_joiners` samples for readers
+    /// that match later (a robot process that restarted); 0: volatile.
+    late_joiners: usize,
 }
 
 impl Topic {
+    /// The QoS of a subscription.
     pub fn qos(&self) -> QosProfile {
-        let keep = ros2_client::qos::History::KeepLast { depth: self.depth };
-        if self.reliable {
+        self.qos_with_depth(self.depth)
+    }
+
+    /// The QoS of a publisher: a transient-local writer keeps only what a late joiner needs.
+    pub fn writer_qos(&self) -> QosProfile {
+        match self.late_joiners {
+            0 => self.qos(),
+            n => self.qos_with_depth(n),
+        }
+    }
+
+    fn qos_with_depth(&self, depth: usize) -> QosProfile {
+        let keep = ros2_client::qos::History::KeepLast { depth };
+        let q = if self.reliable {
             QosProfile::publisher_default()
                 .reliability_reliable(ros2_client::qos::WhenFull::Wait(Duration::from_millis(500)))
                 .history(keep)
@@ -69,6 +85,11 @@ impl Topic {
             QosProfile::subscription_default()
                 .reliability_best_effort()
                 .history(keep)
+        };
+        if self.late_joiners > 0 {
+            q.durability(ros2_client::qos::Durability::TransientLocal)
+        } else {
+            q
         }
     }
 
@@ -95,12 +116,18 @@ pub mod topic {
             message,
             reliable,
             depth,
+            late_joiners: 0,
         }
     }
     pub const PERCEPTION: Topic = t("perception", PACKAGE, "Perception", false, 64);
     pub const OPERATION: Topic = t("operation", PACKAGE, "Operation", false, 64);
     pub const STATUS: Topic = t("status", PACKAGE, "RobotStatus", true, 16);
-    pub const GENOME_OFFERS: Topic = t("/genome_offers", PACKAGE, "GenomeOffer", true, 256);
+    /// Transient local (each writer's newest 2 offers): a robot that restarted hears the offers
+    /// of the epoch it rejoins in, made before it matched.
+    pub const GENOME_OFFERS: Topic = Topic {
+        late_joiners: 2,
+        ..t("/genome_offers", PACKAGE, "GenomeOffer", true, 256)
+    };
     pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", true, 1);
     pub const POSES: Topic = t("poses", "geometry_msgs", "PoseArray", true, 1);
     pub const MARKERS: Topic = t("markers", "visualization_msgs", "MarkerArray", true, 1);
@@ -180,7 +207,7 @@ pub fn publisher<M: serde::Serialize>(
     name: &str,
 ) -> Result<ros2_client::Publisher<M>> {
     let t = dds_topic(node, topic, name)?;
-    node.create_publisher(&t, Some(topic.qos()))
+    node.create_publisher(&t, Some(topic.writer_qos()))
         .map_err(|e| anyhow!("publisher on {name}: {e:?}"))
 }
 

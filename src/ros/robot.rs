@@ -22,7 +22,7 @@
 
 use crate::config::{ClockMode, RunConfig};
 use crate::ros::{self, convert, topic};
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use evoswarm_msgs as msg;
 use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception, Selection};
 use std::collections::BTreeMap;
@@ -203,6 +203,12 @@ pub struct RobotOptions {
     pub config: RunConfig,
     pub domain: u16,
     pub names: ros::args::RosArgs,
+    /// The robot's state folder (`crate::persist`): where it keeps its state and journal, and
+    /// from where a restarted process continues. `None`: nothing is kept.
+    pub state_dir: Option<std::path::PathBuf>,
+    /// Resume from the state of this checkpoint cycle (a run resumed from the arena's
+    /// checkpoint) instead of the newest state.
+    pub resume_cycle: Option<u64>,
 }
 
 /// What a robot did, for its log.
@@ -211,6 +217,7 @@ pub struct RobotReport {
     pub cycles: u64,
     pub offers_missed: u64,
     pub dropped: u64,
+    pub cycles_stood_still: u64,
 }
 
 /// How long a robot waits for its neighbours' offers in an epoch: `offer_timeout_s`, and in
@@ -224,34 +231,6 @@ fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
     }
 }
 
-/// Waits (up to `start_timeout_s`) until the genome topic has matched every other robot both
-/// ways; warns and goes on if it has not.
-async fn wait_matched(
-    node: &ros2_client::Node,
-    offers_pub: &ros2_client::Publisher<msg::GenomeOffer>,
-    inbox: &Inbox,
-    opts: &RobotOptions,
-) {
-    let cfg = &opts.config;
-    let others = cfg.robots - 1;
-    let matched = ros::wait_until(
-        Duration::from_secs_f64(cfg.distributed.start_timeout_s),
-        || {
-            offers_pub.get_subscription_count(node) >= others
-                && inbox.sub.get_publisher_count(node) >= others
-        },
-    )
-    .await;
-    if !matched {
-        log::warn!(
-            "robot {}: the genome topic matched {} readers and {} writers of {others} robots; going on",
-            opts.robot,
-            offers_pub.get_subscription_count(node),
-            inbox.sub.get_publisher_count(node)
-        );
-    }
-}
-
 /// Publishes this robot's offer.
 fn publish_offer(own: &GenomeOffer, topics: &Topics) -> Result<()> {
     topics
@@ -261,7 +240,13 @@ fn publish_offer(own: &GenomeOffer, topics: &Topics) -> Result<()> {
 }
 
 /// Robot `robot`'s status message at the end of `cycle`.
-fn status_msg(robot: u32, brain: &Brain, cycle: u64, dropped: u64) -> msg::RobotStatus {
+fn status_msg(
+    robot: u32,
+    brain: &Brain,
+    cycle: u64,
+    dropped: u64,
+    restarts: u32,
+) -> msg::RobotStatus {
     let mut m = convert::status_msg(
         robot,
         cycle,
@@ -270,6 +255,7 @@ fn status_msg(robot: u32, brain: &Brain, cycle: u64, dropped: u64) -> msg::Robot
         brain.genome(),
     );
     m.dropped_messages = dropped;
+    m.restarts = restarts;
     m
 }
 
@@ -285,22 +271,61 @@ fn no_arena(opts: &RobotOptions) -> anyhow::Error {
     )
 }
 
-/// Reports status 0 (ready) every 250 ms until the first perception comes, for at most
-/// `start_timeout_s`.
-async fn first_perception(
+/// The start handshake (also after a restart or a resume): reports the handshake status
+/// (the cycle it continues after, how many peers its genome topic has matched) every 250 ms
+/// until a perception has come and the genome topic has matched every other robot both ways
+/// (or `start_timeout_s` went by: it goes on with fewer, and says so). Returns the newest
+/// perception; with none within `start_timeout_s`, an error.
+async fn handshake(
+    node: &ros2_client::Node,
     body: &mut TopicBody,
-    status_pub: &ros2_client::Publisher<msg::RobotStatus>,
+    topics: &Topics,
     brain: &Brain,
+    after: u64,
+    restarts: u32,
     opts: &RobotOptions,
 ) -> Result<Option<Sensed>> {
-    let silence = Duration::from_secs_f64(opts.config.distributed.start_timeout_s);
+    let cfg = &opts.config;
+    let others = cfg.robots - 1;
+    let patience = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
     let waiting = tokio::time::Instant::now();
+    let mut newest: Option<Option<Sensed>> = None;
     loop {
-        let _ = status_pub.publish(status_msg(opts.robot, brain, 0, 0));
-        match tokio::time::timeout(Duration::from_millis(250), body.sense()).await {
-            Ok(s) => return s,
-            Err(_) if waiting.elapsed() >= silence => return Err(no_arena(opts)),
-            Err(_) => continue,
+        let peers = topics
+            .offers
+            .get_subscription_count(node)
+            .min(topics.inbox.sub.get_publisher_count(node));
+        let matched = peers >= others;
+        let patient = waiting.elapsed() < patience;
+        if let Some(s) = newest.take_if(|_| matched || !patient) {
+            if !matched {
+                log::warn!(
+                    "robot {}: the genome topic matched {peers} of {others} robots within {} s; going on",
+                    opts.robot,
+                    patience.as_secs_f64()
+                );
+            }
+            return Ok(s);
+        }
+        let mut st = status_msg(opts.robot, brain, after, 0, restarts);
+        st.handshake = true;
+        st.peers = peers as u32;
+        let _ = topics.status.publish(st);
+        let tick = tokio::time::Instant::now() + Duration::from_millis(250);
+        // Everything that arrives until the next tick; the newest perception counts.
+        while let Ok(s) = tokio::time::timeout_at(tick, body.sense()).await {
+            let s = s?;
+            let end = s.is_none();
+            newest = Some(s);
+            if end {
+                return Ok(None);
+            }
+            if matched {
+                break;
+            }
+        }
+        if newest.is_none() && !patient {
+            return Err(no_arena(opts));
         }
     }
 }
@@ -327,25 +352,33 @@ impl Topics {
     }
 }
 
+/// What a robot said in the last cycle it answered: said again when the arena asks again.
+struct Said {
+    cycle: u64,
+    op: BehaviourOp,
+    status: Option<msg::RobotStatus>,
+    offer: Option<GenomeOffer>,
+}
+
 /// One new cycle `t` of the brain (DESIGN.md "One cycle", step 2): `Brain::begin`, on
 /// reproduction cycles the trade of offers with the neighbours the arena named, `Brain::finish`,
-/// and the status when one is due. Returns the operation and the status sent.
+/// the robot's files (`crate::persist`), and the status when one is due.
 async fn live_cycle(
-    brain: &mut Brain,
+    robot: &mut Robot,
     sensed: &Sensed,
     topics: &mut Topics,
     opts: &RobotOptions,
-    report: &mut RobotReport,
     dropped_by_body: u64,
-) -> Result<(BehaviourOp, Option<msg::RobotStatus>, bool)> {
+) -> Result<Said> {
     let t = sensed.cycle;
+    let brain = &mut robot.brain;
     let (op, own) = brain.begin(t, &sensed.perception);
     let cfg = &opts.config;
     let timeout = offer_timeout(&cfg.distributed);
     if let Some(own) = &own {
         publish_offer(own, topics)?;
     }
-    let heard = match cfg.brain.selection {
+    let (heard, wanted) = match cfg.brain.selection {
         // An epoch's trade: the listed neighbours' offers of this cycle, waited for.
         Selection::Epochs => match &own {
             Some(_) => {
@@ -356,11 +389,9 @@ async fn live_cycle(
                     .filter(|&j| j != opts.robot)
                     .collect();
                 topics.inbox.gather(t, &near, timeout).await;
-                let heard = topics.inbox.take(t, &near);
-                report.offers_missed += (near.len() - heard.len()) as u64;
-                heard
+                (topics.inbox.take(t, &near), near.len())
             }
-            None => Vec::new(),
+            None => (Vec::new(), 0),
         },
         // What the robots in range said in the previous cycle: waited for in lockstep (the
         // arena listed only robots that answered), never in realtime.
@@ -373,27 +404,125 @@ async fn live_cycle(
             }
             let oldest = t.saturating_sub(2 * cfg.brain.t_repr);
             let heard = topics.inbox.take_newest(&sensed.heard, said, oldest);
-            report.offers_missed += (sensed.heard.len() - heard.len()) as u64;
-            heard
+            (heard, sensed.heard.len())
         }
     };
+    let missed = (wanted - heard.len()) as u64;
+    robot.report.offers_missed += missed;
     brain.finish(t, &heard);
+    if let Some(dir) = &mut robot.files {
+        let entry = crate::persist::Entry {
+            cycle: t,
+            perception: Some(sensed.perception),
+            offers: heard,
+            offers_missed: missed,
+        };
+        let missed_so_far = robot.report.offers_missed;
+        dir.record(brain, &entry, op, own.as_ref(), missed_so_far, cfg)?;
+    }
     let dropped = dropped_by_body + topics.inbox.dropped;
-    let st = opts
-        .config
-        .status_due(t)
-        .then(|| status_msg(opts.robot, brain, t, dropped));
+    let st = cfg.status_due(t).then(|| {
+        let mut m = status_msg(opts.robot, brain, t, dropped, robot.restarts);
+        m.offers_missed = robot.report.offers_missed;
+        m
+    });
     if let Some(st) = &st {
         topics
             .status
             .publish(st.clone())
             .map_err(|e| anyhow!("publishing status {t}: {e:?}"))?;
     }
-    report.cycles += 1;
-    Ok((op, st, own.is_some()))
+    robot.report.cycles += 1;
+    Ok(Said {
+        cycle: t,
+        op,
+        status: st,
+        offer: own,
+    })
 }
 
-/// Runs robot `opts.robot` until the arena ends the run.
+/// Cycle `t`, which this robot missed (its process was down, or the perception was lost in
+/// realtime): its body stood still, and so does its brain ([`Brain::stand_still`]).
+fn missed_cycle(robot: &mut Robot, t: u64, cfg: &RunConfig) -> Result<()> {
+    robot.brain.stand_still(t);
+    if let Some(dir) = &mut robot.files {
+        let entry = crate::persist::Entry {
+            cycle: t,
+            perception: None,
+            offers: Vec::new(),
+            offers_missed: 0,
+        };
+        let missed = robot.report.offers_missed;
+        dir.record(&robot.brain, &entry, BehaviourOp::STOP, None, missed, cfg)?;
+    }
+    Ok(())
+}
+
+/// The robot process's own state: its brain, its files and what it counted.
+struct Robot {
+    brain: Brain,
+    files: Option<crate::persist::StateDir>,
+    restarts: u32,
+    report: RobotReport,
+}
+
+/// The robot as it starts: from its files if it has any (a restart, or `resume_cycle`), else
+/// a fresh brain; with what it said in the last cycle it answered.
+fn start(opts: &RobotOptions) -> Result<(Robot, Option<Said>)> {
+    let cfg = &opts.config;
+    let mut files = match &opts.state_dir {
+        Some(d) => Some(crate::persist::StateDir::open(d, opts.robot, cfg)?),
+        None => None,
+    };
+    let restored = match (&mut files, opts.resume_cycle) {
+        (Some(f), Some(c)) => Some(f.load_checkpoint(cfg, c)?),
+        (Some(f), None) => f.load(cfg)?,
+        (None, Some(_)) => bail!("--resume-cycle needs --state-dir"),
+        (None, None) => None,
+    };
+    let Some(r) = restored else {
+        let brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
+        let robot = Robot {
+            brain,
+            files,
+            restarts: 0,
+            report: RobotReport::default(),
+        };
+        return Ok((robot, None));
+    };
+    log::warn!(
+        "robot {}: continuing after cycle {} from {} (restart {})",
+        opts.robot,
+        r.cycle,
+        opts.state_dir
+            .as_deref()
+            .unwrap_or(std::path::Path::new("?"))
+            .display(),
+        r.restarts
+    );
+    let status = cfg
+        .status_due(r.cycle)
+        .then(|| status_msg(opts.robot, &r.brain, r.cycle, 0, r.restarts));
+    let said = (r.cycle > 0).then(|| Said {
+        cycle: r.cycle,
+        op: r.op,
+        status,
+        offer: r.offer.clone(),
+    });
+    let robot = Robot {
+        brain: r.brain,
+        files,
+        restarts: r.restarts,
+        report: RobotReport {
+            offers_missed: r.offers_missed,
+            ..RobotReport::default()
+        },
+    };
+    Ok((robot, said))
+}
+
+/// Runs robot `opts.robot` until the arena ends the run (or SIGTERM, after which it writes
+/// its state).
 pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let cfg = &opts.config;
     if opts.robot as usize >= cfg.robots {
@@ -404,55 +533,71 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             cfg.robots
         );
     }
+    let (mut robot, mut last) = start(&opts)?;
+    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .context("installing the SIGTERM handler")?;
     let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
     let mut body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
     let mut topics = Topics::open(&mut node, &opts.names)?;
     ros::spawn_spinner(&mut node)?;
-
-    let mut brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
-    // Ready: the genome topic matched with every other robot (both ways), then report
-    // status 0 until the first perception comes.
-    wait_matched(&node, &topics.offers, &topics.inbox, &opts).await;
+    let after = last.as_ref().map_or(0, |s| s.cycle);
+    let mut next = handshake(
+        &node,
+        &mut body,
+        &topics,
+        &robot.brain,
+        after,
+        robot.restarts,
+        &opts,
+    )
+    .await?;
     // The spinner was only needed for the match counts; stopping it also drops its /clock
     // subscription, so the arena's /clock does not wake every robot every cycle.
     node.stop_spinner();
+    // After a restart: the own offer of the last cycle answered goes out again (its neighbours
+    // may not have heard it before this robot died).
+    if let Some(offer) = last.as_ref().and_then(|s| s.offer.as_ref()) {
+        publish_offer(offer, &topics)?;
+    }
     // Without an arena a robot gives up after `start_timeout_s`, at the start as in the run.
     let silence = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
-    let mut next = first_perception(&mut body, &topics.status, &brain, &opts).await?;
-
-    let mut report = RobotReport::default();
-    let mut last: Option<(u64, BehaviourOp, Option<msg::RobotStatus>, bool)> = None;
     while let Some(sensed) = next {
         let t = sensed.cycle;
         match &last {
-            Some((done, op, st, offered)) if t <= *done => {
+            Some(said) if t <= said.cycle => {
                 // The arena asks again (a lost sample): answer again, the same.
-                if t == *done {
-                    if let Some(st) = st {
+                if t == said.cycle {
+                    if let Some(st) = &said.status {
                         let _ = topics.status.publish(st.clone());
                     }
-                    body.act(t, op, *offered)?;
+                    body.act(t, &said.op, said.offer.is_some())?;
                 }
             }
             _ => {
-                let (op, st, offered) = live_cycle(
-                    &mut brain,
-                    &sensed,
-                    &mut topics,
-                    &opts,
-                    &mut report,
-                    body.dropped,
-                )
-                .await?;
-                body.act(t, &op, offered)?;
-                last = Some((t, op, st, offered));
+                let first = last.as_ref().map_or(1, |s| s.cycle + 1);
+                for missed in first..t {
+                    missed_cycle(&mut robot, missed, cfg)?;
+                }
+                let said =
+                    live_cycle(&mut robot, &sensed, &mut topics, &opts, body.dropped).await?;
+                body.act(t, &said.op, said.offer.is_some())?;
+                last = Some(said);
             }
         }
-        next = tokio::time::timeout(silence, body.sense())
-            .await
-            .map_err(|_| no_arena(&opts))??;
+        next = tokio::select! {
+            s = tokio::time::timeout(silence, body.sense()) => s.map_err(|_| no_arena(&opts))??,
+            _ = sigterm.recv() => {
+                if let (Some(files), Some(said)) = (&mut robot.files, &last) {
+                    let missed = robot.report.offers_missed;
+                    files.save(&robot.brain, said.cycle, said.op, said.offer.as_ref(), missed)?;
+                }
+                log::warn!("robot {}: terminated after cycle {}; state saved", opts.robot, last.as_ref().map_or(0, |s| s.cycle));
+                None
+            }
+        };
     }
-    report.dropped = body.dropped + topics.inbox.dropped;
-    Ok(report)
+    robot.report.dropped = body.dropped + topics.inbox.dropped;
+    robot.report.cycles_stood_still = robot.brain.stats().cycles_stood_still;
+    Ok(robot.report)
 }

@@ -2,8 +2,10 @@
 //! status report, typed and parsed once on arrival) and whether the arena still waits for it.
 //! Only the arena node writes it; the recorder reads the reports through the arena's view.
 
+use crate::checkpoint::RosterState;
 use crate::ros::convert::{self, Report};
 use crate::ros::msg;
+use crate::swarm::Absence;
 
 /// What came in from the robots.
 pub enum Incoming {
@@ -22,8 +24,12 @@ pub struct Slot {
     pub report: Option<Report>,
     /// Not waited for (silent too long); it keeps still until it answers again.
     pub missing: bool,
-    /// Reported status 0 (its genome topic matched every other robot's).
-    pub ready: bool,
+    /// The cycle its newest handshake status names (the cycle it continues after: 0 at the
+    /// start), and how many peers its genome topic had matched then.
+    pub handshake: Option<u64>,
+    pub peers: u32,
+    /// How many times its process came back from its state file (as it reports).
+    pub restarts: u32,
     /// The cycle during which its newest operation arrived.
     pub heard: u64,
     /// Encounter selection: the cycle of its newest offer already passed on to its neighbours.
@@ -38,6 +44,8 @@ pub struct Roster {
     pub dropped: u64,
     /// Perceptions sent again because no answer had come in time.
     pub resent: u64,
+    /// Every interval in which a robot was missing.
+    pub absences: Vec<Absence>,
 }
 
 impl Roster {
@@ -46,12 +54,53 @@ impl Roster {
             slots: vec![Slot::default(); n],
             dropped: 0,
             resent: 0,
+            absences: Vec::new(),
         }
     }
 
-    /// Robot `i` stops being waited for; said on the log and (unless quiet) the terminal.
-    pub fn mark_missing(&mut self, i: usize, why: &str, quiet: bool) {
+    /// The roster of a checkpoint.
+    pub fn restore(s: RosterState) -> Roster {
+        let slots = s
+            .reports
+            .into_iter()
+            .zip(s.missing)
+            .zip(s.offer_listed)
+            .map(|((report, missing), offer_listed)| Slot {
+                report,
+                missing,
+                offer_listed,
+                ..Slot::default()
+            })
+            .collect();
+        Roster {
+            slots,
+            dropped: s.dropped,
+            resent: s.resent,
+            absences: s.absences,
+        }
+    }
+
+    /// This roster as a checkpoint keeps it.
+    pub fn snapshot(&self) -> RosterState {
+        RosterState {
+            reports: self.slots.iter().map(|s| s.report.clone()).collect(),
+            missing: self.slots.iter().map(|s| s.missing).collect(),
+            offer_listed: self.slots.iter().map(|s| s.offer_listed).collect(),
+            dropped: self.dropped,
+            resent: self.resent,
+            absences: self.absences.clone(),
+        }
+    }
+
+    /// Robot `i` stops being waited for from cycle `from` on; said on the log and (unless
+    /// quiet) the terminal.
+    pub fn mark_missing(&mut self, i: usize, from: u64, why: &str, quiet: bool) {
         self.slots[i].missing = true;
+        self.absences.push(Absence {
+            robot: i as u32,
+            from,
+            to: None,
+        });
         log::warn!("robot {i} missing: {why}");
         if !quiet {
             eprintln!("arena: robot {i} missing: {why}; it keeps still");
@@ -71,6 +120,14 @@ impl Roster {
                 // Lockstep: an answer to this cycle; realtime: one at most a cycle late.
                 if slot.missing && op.cycle + 1 >= t {
                     slot.missing = false;
+                    if let Some(a) = self
+                        .absences
+                        .iter_mut()
+                        .rev()
+                        .find(|a| a.robot == i as u32 && a.to.is_none())
+                    {
+                        a.to = Some(t.saturating_sub(1).max(a.from));
+                    }
                     log::warn!("robot {i} is back at cycle {t}");
                 }
                 slot.heard = t;
@@ -91,8 +148,12 @@ impl Roster {
                     }
                 };
                 let slot = &mut self.slots[i];
-                if report.cycle == 0 {
-                    slot.ready = true;
+                slot.restarts = slot.restarts.max(s.restarts);
+                if s.handshake {
+                    // Ready: it can be reached. Its report stays what the run recorded.
+                    slot.handshake = Some(report.cycle);
+                    slot.peers = s.peers;
+                    return;
                 }
                 if slot.report.as_ref().is_none_or(|l| l.cycle <= report.cycle) {
                     slot.report = Some(report);
@@ -133,8 +194,21 @@ impl Roster {
         (0..self.slots.len()).all(|i| self.slots[i].missing || self.answered(i, t, status_due))
     }
 
-    pub fn all_ready(&self) -> bool {
-        self.slots.iter().all(|s| s.ready)
+    /// Robot `i` has reported its handshake for continuing after cycle `after` (0: the start).
+    pub fn ready(&self, i: usize, after: u64) -> bool {
+        self.slots[i].handshake == Some(after)
+    }
+
+    /// Every robot is ready to continue after `after` and has matched every other robot's
+    /// genome topic.
+    pub fn all_ready(&self, after: u64) -> bool {
+        let others = self.slots.len() as u32 - 1;
+        (0..self.slots.len()).all(|i| self.ready(i, after) && self.slots[i].peers >= others)
+    }
+
+    /// Restarts of robot processes from their state files, over all robots.
+    pub fn rejoined(&self) -> u64 {
+        self.slots.iter().map(|s| s.restarts as u64).sum()
     }
 
     /// The ids of the robots missing now.
@@ -181,7 +255,7 @@ mod tests {
         r.take(op(0, 5, msg::Operation::MOVE), 5);
         r.take(op(1, 5, msg::Operation::STOP), 5);
         assert!(!r.complete(5, false));
-        r.slots[2].missing = true;
+        r.mark_missing(2, 3, "silent", true);
         assert!(r.complete(5, false));
         // With a status due, the operation alone is not enough.
         assert!(!r.complete(5, true));
@@ -192,6 +266,15 @@ mod tests {
         r.take(op(2, 5, msg::Operation::MOVE), 5);
         assert!(!r.slots[2].missing);
         assert!(r.missing().is_empty());
+        // Its absence is recorded: from cycle 3 to 4, the last it did not answer.
+        assert_eq!(
+            r.absences,
+            vec![Absence {
+                robot: 2,
+                from: 3,
+                to: Some(4)
+            }]
+        );
     }
 
     #[test]
@@ -237,10 +320,22 @@ mod tests {
         r.take(status(0, 200), 200);
         r.take(status(0, 100), 200);
         assert_eq!(r.slots[0].report.as_ref().unwrap().cycle, 200);
-        r.take(status(0, 0), 200);
-        assert!(r.slots[0].ready, "status 0 means ready");
-        assert!(r.all_ready());
-        assert_eq!(r.slots[0].report.as_ref().unwrap().cycle, 200);
+        let mut hello = status(0, 0);
+        if let Incoming::Status(_, s) = &mut hello {
+            s.handshake = true;
+        }
+        r.take(hello, 200);
+        assert!(r.ready(0, 0), "a handshake status means ready");
+        assert!(r.all_ready(0));
+        assert!(
+            !r.all_ready(100),
+            "ready to continue after cycle 0, not 100"
+        );
+        assert_eq!(
+            r.slots[0].report.as_ref().unwrap().cycle,
+            200,
+            "a handshake is no report"
+        );
     }
 
     #[test]
