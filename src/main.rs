@@ -56,6 +56,10 @@ enum Command {
         /// Folder of the arena_node and robot_node binaries (default: next to evoswarm).
         #[arg(long)]
         bin_dir: Option<PathBuf>,
+        /// Continue the interrupted run in DIR from its newest checkpoint, the robots from
+        /// their states of that cycle (its logs/launch.toml; no other configuration flags).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "robots"])]
+        resume: Option<PathBuf>,
     },
     /// Run a grid of configurations × seeds in parallel (resumable), e.g. the paper's three blocks.
     Sweep {
@@ -259,7 +263,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             netns,
             domain_id,
             bin_dir,
+            resume,
         } => {
+            if resume.is_some() {
+                cfg.refuse_with("--resume")?;
+            }
             let mut layers = cfg.layers()?;
             if let Some(n) = robots {
                 layers.set.insert(0, format!("robots={n}"));
@@ -271,6 +279,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 netns,
                 domain: domain_id,
                 bin_dir,
+                resume,
             })?;
             return Ok(code);
         }

@@ -49,6 +49,8 @@ pub struct LaunchOptions {
     pub domain: Option<u16>,
     /// Folder of the `arena_node` and `robot_node` binaries (default: next to this one).
     pub bin_dir: Option<PathBuf>,
+    /// Continue the interrupted run in this folder from its newest checkpoint.
+    pub resume: Option<PathBuf>,
 }
 
 /// The folder with the node binaries.
@@ -100,25 +102,49 @@ pub fn enter_private_netns_if_needed() -> Result<()> {
 
 /// Runs the whole launch; the exit code is the arena's.
 pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
-    let cfg = opts.layers.build()?;
+    let (cfg, out, resume_cycle) = match &opts.resume {
+        None => {
+            let cfg = opts.layers.build()?;
+            let out = opts
+                .out
+                .clone()
+                .unwrap_or_else(|| crate::record::default_out(&cfg));
+            crate::record::refuse_finished(&out)?;
+            if out.join("state").exists() || crate::checkpoint::dir(&out).exists() {
+                bail!(
+                    "--out {} holds an interrupted run (robot states or checkpoints): continue \
+                     it with `evoswarm launch --resume {}`, or remove it",
+                    out.display(),
+                    out.display()
+                );
+            }
+            (cfg, out, None)
+        }
+        Some(dir) => {
+            crate::record::refuse_finished(dir)?;
+            let cfg = RunConfig::read(&dir.join("logs/launch.toml"))?;
+            let c = crate::checkpoint::Checkpoint::newest(dir, &cfg)?.cycle;
+            (cfg, dir.clone(), Some(c))
+        }
+    };
     crate::ros::arena::check(&cfg)?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.netns == NetNs::Private {
         enter_private_netns_if_needed()?;
     }
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::record::default_out(&cfg));
-    crate::record::refuse_finished(&out)?;
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let cfg_file = logs.join("launch.toml");
-    crate::record::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
+    if resume_cycle.is_none() {
+        crate::record::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
+    }
     let domain = match opts.domain {
         Some(d) => d,
         None => crate::ros::domain_id_from_env()?,
     };
+    if let (Some(c), false) = (resume_cycle, opts.quiet) {
+        eprintln!("resuming {} after cycle {c}", out.display());
+    }
     if !opts.quiet {
         eprintln!(
             "launching an arena and {} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
@@ -137,7 +163,15 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         .enable_all()
         .build()
         .context("starting the tokio runtime")?;
-    rt.block_on(supervise(&cfg, &bins, &cfg_file, &out, domain, opts.quiet))
+    rt.block_on(supervise(
+        &cfg,
+        &bins,
+        &cfg_file,
+        &out,
+        domain,
+        opts.quiet,
+        resume_cycle,
+    ))
 }
 
 /// The command that starts a node process `bin` with `args` in DDS domain `domain`, with no
@@ -170,7 +204,11 @@ fn spawn(
     domain: u16,
     tee: bool,
 ) -> Result<(Child, Vec<tokio::task::JoinHandle<()>>)> {
-    let file = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
+    let file = std::fs::File::options()
+        .create(true)
+        .append(true)
+        .open(log)
+        .with_context(|| format!("opening {}", log.display()))?;
     let mut cmd = tokio::process::Command::from(node_command(bin, args, domain));
     cmd.kill_on_drop(true);
     if tee {
@@ -238,29 +276,109 @@ async fn stop_all(children: &mut [Child]) {
     }
 }
 
-/// Starts robot processes `0..cfg.robots`, each in its namespace, logging to `logs/robot_<i>.log`.
-fn start_robots(
-    cfg: &RunConfig,
-    bins: &Path,
-    cfg_arg: &str,
-    logs: &Path,
+/// The robot processes of a launch and their supervision: each is started again (with its
+/// state folder, so it continues where it was) when it dies before the run is over, up to
+/// `distributed.respawn` times, like ROS 2 launch's `respawn`.
+struct Robots {
+    children: Vec<Child>,
+    /// Restarts so far, by robot.
+    restarts: Vec<u32>,
+    /// Robots that died once too often: not started again.
+    given_up: Vec<bool>,
+    bin: PathBuf,
+    cfg_arg: String,
+    logs: PathBuf,
+    state: PathBuf,
     domain: u16,
-) -> Result<Vec<Child>> {
-    (0..cfg.robots)
-        .map(|i| {
-            let args = vec![
-                "--robot".into(),
-                i.to_string(),
-                "--config".into(),
-                cfg_arg.to_string(),
-                "--ros-args".into(),
-                "-r".into(),
-                format!("__ns:={}", crate::ros::robot_namespace(i as u32)),
-            ];
-            let log = logs.join(format!("robot_{i}.log"));
-            Ok(spawn(&bins.join("robot_node"), &args, &log, domain, false)?.0)
-        })
-        .collect()
+    limit: u32,
+}
+
+impl Robots {
+    /// Starts robots `0..n`; with `resume_cycle`, each from its state of that checkpoint cycle
+    /// when it has one (a robot that was missing then has none: it continues from its newest
+    /// state).
+    fn start(
+        cfg: &RunConfig,
+        bins: &Path,
+        cfg_arg: &str,
+        out: &Path,
+        domain: u16,
+        resume_cycle: Option<u64>,
+    ) -> Result<Robots> {
+        let mut r = Robots {
+            children: Vec::with_capacity(cfg.robots),
+            restarts: vec![0; cfg.robots],
+            given_up: vec![false; cfg.robots],
+            bin: bins.join("robot_node"),
+            cfg_arg: cfg_arg.to_string(),
+            logs: out.join("logs"),
+            state: out.join("state"),
+            domain,
+            limit: cfg.distributed.respawn,
+        };
+        for i in 0..cfg.robots as u32 {
+            let at = resume_cycle
+                .filter(|&c| crate::persist::StateDir::checkpoint_file(&r.state, i, c).exists());
+            let child = r.spawn(i, at)?;
+            r.children.push(child);
+        }
+        Ok(r)
+    }
+
+    /// Robot `i`'s process, logging to `logs/robot_<i>.log` (appended: a restart continues it).
+    fn spawn(&self, i: u32, resume_cycle: Option<u64>) -> Result<Child> {
+        let mut args = vec![
+            "--robot".into(),
+            i.to_string(),
+            "--config".into(),
+            self.cfg_arg.clone(),
+            "--state-dir".into(),
+            self.state.display().to_string(),
+        ];
+        if let Some(c) = resume_cycle {
+            args.extend(["--resume-cycle".into(), c.to_string()]);
+        }
+        args.extend([
+            "--ros-args".into(),
+            "-r".into(),
+            format!("__ns:={}", crate::ros::robot_namespace(i)),
+        ]);
+        let log = self.logs.join(format!("robot_{i}.log"));
+        Ok(spawn(&self.bin, &args, &log, self.domain, false)?.0)
+    }
+
+    /// Starts again every robot that has died, within its limit; says so on the terminal.
+    fn respawn_dead(&mut self, quiet: bool) -> Result<()> {
+        for i in 0..self.children.len() {
+            if self.given_up[i] {
+                continue;
+            }
+            let Some(status) = self.children[i].try_wait()? else {
+                continue;
+            };
+            if self.restarts[i] >= self.limit {
+                self.given_up[i] = true;
+                if !quiet {
+                    eprintln!(
+                        "launch: robot {i} exited ({status}); not started again \
+                         (distributed.respawn = {})",
+                        self.limit
+                    );
+                }
+                continue;
+            }
+            self.restarts[i] += 1;
+            if !quiet {
+                eprintln!(
+                    "launch: robot {i} exited ({status}); starting it again from its state \
+                     ({} of {})",
+                    self.restarts[i], self.limit
+                );
+            }
+            self.children[i] = self.spawn(i as u32, None)?;
+        }
+        Ok(())
+    }
 }
 
 /// Waits up to `grace` for the robots to exit on their own (they do on the arena's
@@ -279,7 +397,11 @@ async fn reap(robots: &mut [Child], grace: Duration) -> Vec<String> {
     failed
 }
 
-/// Runs the swarm's processes until the arena exits or a signal comes; stops them all.
+/// How a launch ended, for its exit code.
+const EXIT_DEVIATED: u8 = 3;
+
+/// Runs the swarm's processes until the arena exits or a signal comes, starting robots that
+/// die again; stops them all. `resume_cycle`: the checkpoint a resumed run continues from.
 async fn supervise(
     cfg: &RunConfig,
     bins: &Path,
@@ -287,13 +409,14 @@ async fn supervise(
     out: &Path,
     domain: u16,
     quiet: bool,
+    resume_cycle: Option<u64>,
 ) -> Result<ExitCode> {
     use tokio::signal::unix::{SignalKind, signal};
     let mut sigint = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
     let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let logs = out.join("logs");
     let cfg_arg = cfg_file.display().to_string();
-    let mut robots = start_robots(cfg, bins, &cfg_arg, &logs, domain)?;
+    let mut robots = Robots::start(cfg, bins, &cfg_arg, out, domain, resume_cycle)?;
     let mut arena_args = vec![
         "--config".into(),
         cfg_arg,
@@ -302,6 +425,9 @@ async fn supervise(
     ];
     if quiet {
         arena_args.push("--quiet".into());
+    }
+    if resume_cycle.is_some() {
+        arena_args.push("--resume".into());
     }
     let arena_log = logs.join("arena.log");
     let (mut arena, copies) = spawn(
@@ -312,11 +438,16 @@ async fn supervise(
         !quiet,
     )?;
     // The arena's exit status, or the signal that came first (its name, our exit code).
-    let end = tokio::select! {
-        s = arena.wait() => Ok(s.context("waiting for the arena")?),
-        _ = sigint.recv() => Err(("interrupted", 130)),
-        _ = sigterm.recv() => Err(("terminated", 143)),
+    let mut watch = tokio::time::interval(Duration::from_millis(100));
+    let end = loop {
+        tokio::select! {
+            s = arena.wait() => break Ok(s.context("waiting for the arena")?),
+            _ = sigint.recv() => break Err(("interrupted", 130)),
+            _ = sigterm.recv() => break Err(("terminated", 143)),
+            _ = watch.tick() => robots.respawn_dead(quiet)?,
+        }
     };
+    let mut robots = robots.children;
     let status = match end {
         Ok(status) => status,
         Err((what, code)) => {
@@ -347,7 +478,21 @@ async fn supervise(
             arena_log.display(),
             last.into_iter().rev().collect::<Vec<_>>().join("\n")
         );
+        if resume_cycle.is_none() && crate::checkpoint::cycles(out).is_ok_and(|c| !c.is_empty()) {
+            eprintln!(
+                "launch: the run can go on from its newest checkpoint: evoswarm launch --resume {}",
+                out.display()
+            );
+        }
         return Ok(ExitCode::FAILURE);
+    }
+    // A lockstep run is meant to be the embedded run: say so when it is not.
+    if cfg.distributed.clock == crate::config::ClockMode::Lockstep {
+        let summary = crate::record::Summary::read(&out.join("summary.json"))?;
+        if let Some(why) = summary.execution.deviation {
+            eprintln!("launch: the lockstep run is not the embedded run: {why}");
+            return Ok(ExitCode::from(EXIT_DEVIATED));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -145,12 +145,18 @@ def main():
     def writer(name, ty, q=qos):
         return DataWriter(dp, Topic(dp, f"rt/{name}", ty, qos=q), qos=q)
 
+    # The genome offers are transient local (a restarted robot hears the offers of the epoch
+    # it rejoins in): a volatile writer would not match the robots' readers. One topic for the
+    # reader and the writer (Cyclone refuses a second with other QoS).
+    durable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(64),
+                  Policy.Durability.TransientLocal, xcdr1)
+    offers_topic = Topic(dp, "rt/genome_offers", GenomeOffer, qos=durable)
     seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses", "markers"]}
     readers = {
         "perception": reader("robot_0/perception", Perception, lossy),
         "operation": reader("robot_0/operation", Operation, lossy),
         "status": reader("robot_0/status", RobotStatus),
-        "offers": reader("genome_offers", GenomeOffer),
+        "offers": DataReader(dp, offers_topic, qos=durable),
         "poses": reader("poses", PoseArray),
         "markers": reader("markers", markers()),
     }
@@ -161,7 +167,7 @@ def main():
     # decode as an Operation at all (same topic and type name, another layout).
     Garbage = struct("evoswarm_msgs", "Operation", {"x": t.uint8})
     garbage = writer("robot_1/operation", Garbage, lossy)
-    offers_out = writer("genome_offers", GenomeOffer)
+    offers_out = DataWriter(dp, offers_topic, qos=durable)
 
     def status(cycle):
         return RobotStatus(
@@ -169,7 +175,8 @@ def main():
             translator_states=0, state=-1, senses=False, behaviour_mutations=0, behaviour_changes=0,
             translator_mutations=0, translator_changes=0, translator_undone=0,
             translator_unstable=0, translator_decodings=0, adoptions=0, recombinations=0,
-            memory_restores=0, dropped_messages=0,
+            memory_restores=0, cycles_stood_still=0, dropped_messages=0, offers_missed=0,
+            restarts=0, handshake=(cycle == 0), peers=1,
             behaviour_gene=[], translator_gene=[], behaviour="", translator="")
 
     answered, started, deadline = 0, False, time.time() + 60
