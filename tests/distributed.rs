@@ -454,3 +454,182 @@ fn a_start_without_robots_fails_and_names_them() {
     );
     assert!(!out.join("summary.json").exists());
 }
+
+/// A lockstep run of 6 robots long enough to kill things in (12,000 cycles, checkpoints every
+/// 1,500), with timeouts that outlast a restart: what issue 12's fault tests share.
+fn faulty_run_args() -> Vec<&'static str> {
+    let mut args = vec![
+        "--seed",
+        "6",
+        "--set",
+        "robots=6",
+        "--set",
+        "cycles=12000",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "record.trace=true",
+        "--set",
+        "distributed.timeout_s=30",
+        "--set",
+        "distributed.offer_timeout_s=30",
+        "--set",
+        "distributed.checkpoint_interval=1500",
+    ];
+    args.extend_from_slice(EVOLVING);
+    args
+}
+
+/// `evoswarm launch` of `args` into `out`, not waited for.
+fn spawn_launch(domain: u16, out: &Path, args: &[&str]) -> Child {
+    Command::new(evoswarm_bin())
+        .arg("launch")
+        .args(["--quiet", "--domain-id", &domain.to_string(), "--out"])
+        .arg(out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("evoswarm launch starts")
+}
+
+/// The rows of a results folder's time series so far.
+fn rows(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("timeseries.csv")).map_or(0, |t| t.lines().count())
+}
+
+/// A number in `lo..hi` that differs from run to run (the test prints what it drew).
+fn random_in(lo: usize, hi: usize) -> usize {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as usize;
+    lo + nanos % (hi - lo)
+}
+
+/// Checks that the trace, time series and trajectory of `a` and `b` are the same.
+fn same_files(a: &Path, b: &Path) {
+    for f in [
+        "trace.csv",
+        "timeseries.csv",
+        "trajectory.csv",
+        "best.marb",
+        "best.mapt",
+    ] {
+        let (x, y) = (
+            std::fs::read_to_string(a.join(f)).unwrap(),
+            std::fs::read_to_string(b.join(f)).unwrap(),
+        );
+        if let Some((k, (l, r))) = x
+            .lines()
+            .zip(y.lines())
+            .enumerate()
+            .find(|(_, (l, r))| l != r)
+        {
+            panic!("{f}: first difference at line {k}: {l} | {r}");
+        }
+        assert_eq!(x, y, "{f}");
+    }
+    assert_eq!(run_part(a), run_part(b));
+}
+
+/// Issue 12: a robot killed with SIGKILL stayed dead, and started again by hand it began from
+/// the start genome. Now `launch` starts it again, it continues from its state file and
+/// journal, and the lockstep run is still the embedded run, line by line of the trace.
+#[test]
+fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run() {
+    let base = tmp("rejoin");
+    let args = faulty_run_args();
+    let (d, e) = (base.join("distributed"), base.join("embedded"));
+    let mut launcher = spawn_launch(30, &d, &args);
+    let pid = launcher.id();
+    for (robot, at) in [(3, random_in(20, 100)), (5, random_in(120, 200))] {
+        let mut victim = None;
+        let found = wait_for(Duration::from_secs(60), || {
+            victim = children(pid)
+                .into_iter()
+                .find(|c| cmdline(*c).contains(&format!("robot_node --robot {robot} ")));
+            victim.is_some() && rows(&d) > at
+        });
+        assert!(found, "robot {robot} or row {at} never came");
+        eprintln!("killing robot {robot} at about cycle {}", rows(&d) * 50);
+        signal(victim.unwrap(), Signal::SIGKILL);
+    }
+    let out = launcher.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    embedded(&e, &args);
+    same_files(&d, &e);
+    let s = summary(&d);
+    assert_eq!(s["execution"]["rejoined"], 2, "{}", s["execution"]);
+    assert!(
+        s["execution"].get("deviation").is_none(),
+        "{}",
+        s["execution"]
+    );
+    for robot in [3, 5] {
+        let log = std::fs::read_to_string(d.join(format!("logs/robot_{robot}.log"))).unwrap();
+        assert!(
+            log.contains("continuing after cycle"),
+            "robot {robot}: {log}"
+        );
+    }
+}
+
+/// Issue 12: a killed arena lost the run. Now the arena writes checkpoints and the robots keep
+/// their states of the same cycles: every process of the swarm is killed (SIGKILL) at a random
+/// cycle, `launch --resume` continues from the newest checkpoint, and the results are those of
+/// the run that was never interrupted.
+#[test]
+fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
+    let base = tmp("resume");
+    let args = faulty_run_args();
+    let (d, e) = (base.join("distributed"), base.join("embedded"));
+    let launcher = spawn_launch(31, &d, &args);
+    let pid = launcher.id();
+    let at = random_in(40, 200);
+    assert!(
+        wait_for(Duration::from_secs(60), || rows(&d) > at),
+        "row {at} never came"
+    );
+    let mut all = children(pid);
+    all.push(pid);
+    eprintln!(
+        "killing {} processes at about cycle {}",
+        all.len(),
+        rows(&d) * 50
+    );
+    for p in &all {
+        signal(*p, Signal::SIGKILL);
+    }
+    let _ = launcher.wait_with_output();
+    assert!(!d.join("summary.json").exists());
+    // A fresh launch into the interrupted run's folder is refused, naming --resume.
+    let o = Command::new(evoswarm_bin())
+        .args(["launch", "--quiet", "--out"])
+        .arg(&d)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    let o = Command::new(evoswarm_bin())
+        .args(["launch", "--quiet", "--domain-id", "31", "--resume"])
+        .arg(&d)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    embedded(&e, &args);
+    same_files(&d, &e);
+    let s = summary(&d);
+    assert_eq!(s["execution"]["resumed_after"].as_array().unwrap().len(), 1);
+}

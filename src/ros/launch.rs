@@ -277,8 +277,9 @@ async fn stop_all(children: &mut [Child]) {
 }
 
 /// The robot processes of a launch and their supervision: each is started again (with its
-/// state folder, so it continues where it was) when it dies before the run is over, up to
-/// `distributed.respawn` times, like ROS 2 launch's `respawn`.
+/// state folder, so it continues where it was) when it dies (exits with a failure or a
+/// signal) before the run is over, up to `distributed.respawn` times, like ROS 2 launch's
+/// `respawn`. A robot that exits successfully was told the run is over, or stopped on purpose.
 struct Robots {
     children: Vec<Child>,
     /// Restarts so far, by robot.
@@ -356,6 +357,11 @@ impl Robots {
             let Some(status) = self.children[i].try_wait()? else {
                 continue;
             };
+            if status.success() {
+                // Told that the run is over (or stopped on purpose): not a fault.
+                self.given_up[i] = true;
+                continue;
+            }
             if self.restarts[i] >= self.limit {
                 self.given_up[i] = true;
                 if !quiet {
