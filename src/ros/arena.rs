@@ -9,7 +9,8 @@
 //! for every robot i: publish perception t (report of step t−1; on epochs the k nearest
 //!                    robots that are not missing)
 //! wait until every robot that is not missing has sent operation t (and status t when one
-//!   is due); re-send perception t to the silent ones every `RETRY`; after timeout_s a
+//!   is due); re-send perception t to the silent ones after the adaptive `Rto` (doubled at
+//!   each re-send of the cycle); after timeout_s a
 //!   silent robot is missing: it keeps still from now on and nobody waits for it, until
 //!   it answers again
 //! world.step(operations in robot-id order)      then /clock, poses and markers, the recorder
@@ -49,8 +50,54 @@ use robot_node::{Genome, Status};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// How often the arena re-sends a perception that has not been answered.
-const RETRY: Duration = Duration::from_millis(200);
+/// The lockstep re-send timer: the time a cycle takes to be answered, measured, and a
+/// re-send timeout adapted to it, as TCP's retransmission timer does (RFC 6298: smoothed round
+/// trip `srtt`, its variation `rttvar`; only cycles answered without a re-send are measured
+/// (Karn); every re-send of a cycle doubles its timeout), kept within [`Rto::MIN`] and
+/// [`Rto::MAX`].
+#[derive(Clone, Debug, Default)]
+pub struct Rto {
+    srtt: Option<Duration>,
+    rttvar: Duration,
+}
+
+impl Rto {
+    /// Below this a re-send only adds traffic.
+    pub const MIN: Duration = Duration::from_micros(500);
+    /// The fixed re-send interval before issue 12, now the ceiling.
+    pub const MAX: Duration = Duration::from_millis(200);
+    /// The timeout is `srtt + K · rttvar` (RFC 6298: 4; see `timeout`).
+    pub const K: u32 = 4;
+
+    /// A cycle answered in `rtt` without a re-send.
+    pub fn sample(&mut self, rtt: Duration) {
+        match self.srtt {
+            None => {
+                self.srtt = Some(rtt);
+                self.rttvar = rtt / 2;
+            }
+            Some(s) => {
+                self.rttvar = (self.rttvar * 3 + s.abs_diff(rtt)) / 4;
+                self.srtt = Some((s * 7 + rtt) / 8);
+            }
+        }
+    }
+
+    /// The timeout after the `resends`-th re-send of a cycle (0: before the first).
+    pub fn timeout(&self, resends: u32) -> Duration {
+        let base = match self.srtt {
+            // Before any measurement: the ceiling (RFC 6298's 1 s is far above any cycle here).
+            None => Self::MAX,
+            Some(s) => s + self.rttvar * tune("K", Self::K),
+        };
+        let min = Duration::from_micros(tune("MINUS", Self::MIN.as_micros() as u32) as u64);
+        (base.clamp(min, Self::MAX) * 2u32.saturating_pow(resends.min(8))).min(Self::MAX)
+    }
+}
+
+fn tune(key: &str, default: u32) -> u32 {
+    std::env::var(key).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
 
 /// The arena's run.
 #[derive(Clone, Debug)]
@@ -280,9 +327,10 @@ struct Clock {
 
 /// The state of a [`Clock`]'s strategy.
 enum ClockMode {
-    /// Wait for every robot's operation of cycle t (up to `timeout`, re-sending every
-    /// [`RETRY`]); then step. The run is the embedded runner's, cycle by cycle.
-    Lockstep { timeout: Duration },
+    /// Wait for every robot's operation of cycle t (up to `timeout`, re-sending to the silent
+    /// ones after the adaptive [`Rto`]); then step. The run is the embedded runner's, cycle by
+    /// cycle.
+    Lockstep { timeout: Duration, rto: Rto },
     /// Step every `period` whatever has arrived; a robot silent for `patience` cycles is
     /// reported missing.
     Realtime {
@@ -298,6 +346,7 @@ impl Clock {
         let mode = match d.clock {
             config::ClockMode::Lockstep => ClockMode::Lockstep {
                 timeout: Duration::from_secs_f64(d.timeout_s),
+                rto: Rto::default(),
             },
             config::ClockMode::Realtime => ClockMode::Realtime {
                 period,
@@ -322,10 +371,12 @@ impl Clock {
         let timeout_s = view.arena.cfg.distributed.timeout_s;
         let quiet = self.quiet;
         match &mut self.mode {
-            ClockMode::Lockstep { timeout } => {
+            ClockMode::Lockstep { timeout, rto } => {
                 let status_due = view.arena.cfg.status_due(t);
-                let deadline = tokio::time::Instant::now() + *timeout;
-                let mut retry = tokio::time::Instant::now() + RETRY;
+                let sent_at = tokio::time::Instant::now();
+                let deadline = sent_at + *timeout;
+                let mut resends = 0;
+                let mut retry = sent_at + rto.timeout(0);
                 while !view.roster.complete(t, status_due) {
                     match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
                         Ok(Some(m)) => view.roster.take(m, t),
@@ -346,9 +397,13 @@ impl Clock {
                                     r.resent += 1;
                                 }
                             }
-                            retry = tokio::time::Instant::now() + RETRY;
+                            resends += 1;
+                            retry = tokio::time::Instant::now() + rto.timeout(resends);
                         }
                     }
+                }
+                if resends == 0 {
+                    rto.sample(sent_at.elapsed());
                 }
                 // Take what else has arrived (a missing robot may be back).
                 while let Some(Some(m)) = inbox.next().now_or_never() {

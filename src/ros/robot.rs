@@ -231,6 +231,32 @@ fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
     }
 }
 
+/// The next perception, within `silence` (else `Err(Elapsed)`); meanwhile `offer` is sent
+/// again after 5 ms, 10 ms, 20 ms … (at most every 200 ms), for a neighbour that lost it.
+async fn wait_offering(
+    body: &mut TopicBody,
+    topics: &Topics,
+    offer: Option<&GenomeOffer>,
+    silence: Duration,
+) -> Result<Result<Option<Sensed>>, tokio::time::error::Elapsed> {
+    let Some(offer) = offer else {
+        return tokio::time::timeout(silence, body.sense()).await;
+    };
+    let deadline = tokio::time::Instant::now() + silence;
+    let mut pause = Duration::from_millis(5);
+    loop {
+        let wake = (tokio::time::Instant::now() + pause).min(deadline);
+        match tokio::time::timeout_at(wake, body.sense()).await {
+            Ok(s) => return Ok(s),
+            Err(e) if wake >= deadline => return Err(e),
+            Err(_) => {
+                let _ = publish_offer(offer, topics);
+                pause = (pause * 2).min(Duration::from_millis(200));
+            }
+        }
+    }
+}
+
 /// Publishes this robot's offer.
 fn publish_offer(own: &GenomeOffer, topics: &Topics) -> Result<()> {
     topics
@@ -562,6 +588,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     }
     // Without an arena a robot gives up after `start_timeout_s`, at the start as in the run.
     let silence = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
+    let mut recent_offer: Option<GenomeOffer> = None;
     while let Some(sensed) = next {
         let t = sensed.cycle;
         match &last {
@@ -582,11 +609,21 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                 let said =
                     live_cycle(&mut robot, &sensed, &mut topics, &opts, body.dropped).await?;
                 body.act(t, &said.op, said.offer.is_some())?;
+                if let Some(previous) = last.take().and_then(|s| s.offer) {
+                    recent_offer = Some(previous);
+                }
                 last = Some(said);
             }
         }
+        // The own offer of the last cycle (epochs: its neighbours wait for it now) or of the one
+        // before (encounters: heard in the next cycle), sent again while the next perception
+        // does not come: under datagram loss a neighbour may be waiting for it.
+        let recent = last
+            .as_ref()
+            .and_then(|s| s.offer.as_ref())
+            .or(recent_offer.as_ref().filter(|o| o.cycle + 1 >= t));
         next = tokio::select! {
-            s = tokio::time::timeout(silence, body.sense()) => s.map_err(|_| no_arena(&opts))??,
+            s = wait_offering(&mut body, &topics, recent, silence) => s.map_err(|_| no_arena(&opts))??,
             _ = sigterm.recv() => {
                 if let (Some(files), Some(said)) = (&mut robot.files, &last) {
                     let missed = robot.report.offers_missed;
