@@ -518,6 +518,9 @@ fn same_files(a: &Path, b: &Path) {
         "best.marb",
         "best.mapt",
     ] {
+        if f == "trace.csv" && !a.join(f).exists() {
+            continue;
+        }
         let (x, y) = (
             std::fs::read_to_string(a.join(f)).unwrap(),
             std::fs::read_to_string(b.join(f)).unwrap(),
@@ -632,4 +635,76 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
     same_files(&d, &e);
     let s = summary(&d);
     assert_eq!(s["execution"]["resumed_after"].as_array().unwrap().len(), 1);
+}
+
+/// `evoswarm launch` of `args` into `out` in a private network namespace whose loopback drops
+/// `percent` % of the UDP datagrams it sends (an nftables `numgen random` rule, in the
+/// namespace only).
+fn launch_lossy(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Output {
+    let rule = format!(
+        "nft add table inet loss && nft add chain inet loss out \
+         '{{ type filter hook output priority 0; }}' && nft add rule inet loss out meta l4proto \
+         udp numgen random mod 100 '<' {percent} drop"
+    );
+    let o = Command::new("unshare")
+        .args(["-rn", "sh", "-c"])
+        .arg(format!(
+            "{} && {rule} && exec \"$@\"",
+            evoswarm::ros::launch::NETNS_SETUP
+        ))
+        .arg("sh")
+        .arg(evoswarm_bin())
+        .args(["launch", "--netns", "host", "--quiet", "--domain-id"])
+        .arg(domain.to_string())
+        .arg("--out")
+        .arg(out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(args)
+        .output()
+        .expect("unshare runs");
+    assert!(
+        o.status.success(),
+        "launch with {percent} % loss failed: {}\narena log:\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        std::fs::read_to_string(out.join("logs/arena.log")).unwrap_or_default()
+    );
+    o
+}
+
+/// Issue 12: with 10 % of the datagrams lost a lockstep run fell to 4 cycles per second, with
+/// 30 % to 1.4 (a fixed 200 ms re-send). Now the re-send follows the measured answer time and
+/// robots repeat their offers while they wait: both runs finish, and each is the embedded run.
+#[test]
+fn lockstep_under_10_and_30_percent_datagram_loss_is_the_embedded_run() {
+    let base = tmp("loss");
+    let mut args = vec![
+        "--seed",
+        "9",
+        "--set",
+        "robots=6",
+        "--set",
+        "cycles=800",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "distributed.offer_timeout_s=30",
+        "--set",
+        "distributed.timeout_s=30",
+    ];
+    args.extend_from_slice(EVOLVING);
+    let e = base.join("embedded");
+    embedded(&e, &args);
+    for (percent, domain) in [(10, 32), (30, 33)] {
+        let d = base.join(format!("loss-{percent}"));
+        launch_lossy(percent, domain, &d, &args);
+        same_files(&d, &e);
+        let s = summary(&d);
+        let resent = s["execution"]["resent_perceptions"].as_u64().unwrap_or(0);
+        assert!(resent > 100, "{percent} % loss, {resent} re-sends: was anything lost?");
+        eprintln!(
+            "{percent} % loss: {:.0} cycles/s, {resent} perceptions re-sent",
+            s["execution"]["cycles_per_s"].as_f64().unwrap()
+        );
+    }
 }

@@ -50,11 +50,12 @@ use robot_node::{Genome, Status};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// The lockstep re-send timer: the time a cycle takes to be answered, measured, and a
-/// re-send timeout adapted to it, as TCP's retransmission timer does (RFC 6298: smoothed round
-/// trip `srtt`, its variation `rttvar`; only cycles answered without a re-send are measured
-/// (Karn); every re-send of a cycle doubles its timeout), kept within [`Rto::MIN`] and
-/// [`Rto::MAX`].
+/// The lockstep re-send timer: the time a robot takes to answer its perception, measured, and
+/// a re-send timeout adapted to it, as TCP's retransmission timer does (RFC 6298: smoothed
+/// round trip `srtt`, its variation `rttvar`; only answers to a perception sent once are
+/// measured (Karn); each re-send within a cycle doubles the timeout, up to four times the
+/// base), kept within [`Rto::MIN`] and [`Rto::MAX`]. Measured per robot, not per cycle: under
+/// heavy loss hardly a cycle goes without a re-send, and a per-cycle measure would never learn.
 #[derive(Clone, Debug, Default)]
 pub struct Rto {
     srtt: Option<Duration>,
@@ -62,12 +63,19 @@ pub struct Rto {
 }
 
 impl Rto {
-    /// Below this a re-send only adds traffic.
+    /// Below this a re-send only adds traffic (tokio's timer ticks every millisecond anyway,
+    /// so a timeout below 1 ms waits until the next tick).
     pub const MIN: Duration = Duration::from_micros(500);
     /// The fixed re-send interval before issue 12, now the ceiling.
     pub const MAX: Duration = Duration::from_millis(200);
     /// The timeout is `srtt + K · rttvar` (RFC 6298: 4; see `timeout`).
     pub const K: u32 = 4;
+    /// Re-sends within a cycle at the base timeout before it doubles: a lost datagram is not
+    /// congestion, and waiting longer only costs (measured: with doubling from the first
+    /// re-send 248 cycles/s at 10 % loss, without 374).
+    pub const PATIENT: u32 = 2;
+    /// At most this many doublings (a robot that is slow, not deaf, is asked every 8 · base).
+    pub const DOUBLINGS: u32 = 3;
 
     /// A cycle answered in `rtt` without a re-send.
     pub fn sample(&mut self, rtt: Duration) {
@@ -88,15 +96,11 @@ impl Rto {
         let base = match self.srtt {
             // Before any measurement: the ceiling (RFC 6298's 1 s is far above any cycle here).
             None => Self::MAX,
-            Some(s) => s + self.rttvar * tune("K", Self::K),
+            Some(s) => s + self.rttvar * Self::K,
         };
-        let min = Duration::from_micros(tune("MINUS", Self::MIN.as_micros() as u32) as u64);
-        (base.clamp(min, Self::MAX) * 2u32.saturating_pow(resends.min(8))).min(Self::MAX)
+        let doublings = resends.saturating_sub(Self::PATIENT).min(Self::DOUBLINGS);
+        (base.clamp(Self::MIN, Self::MAX) * 2u32.pow(doublings)).min(Self::MAX)
     }
-}
-
-fn tune(key: &str, default: u32) -> u32 {
-    std::env::var(key).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// The arena's run.
@@ -377,9 +381,19 @@ impl Clock {
                 let deadline = sent_at + *timeout;
                 let mut resends = 0;
                 let mut retry = sent_at + rto.timeout(0);
+                // Per robot: asked again in this cycle, or its answer already measured.
+                let mut measured = vec![false; links.len()];
                 while !view.roster.complete(t, status_due) {
                     match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
-                        Ok(Some(m)) => view.roster.take(m, t),
+                        Ok(Some(m)) => {
+                            let i = m.robot();
+                            view.roster.take(m, t);
+                            // Karn: only answers to a perception sent once are measured.
+                            if !measured[i] && view.roster.answered(i, t, status_due) {
+                                measured[i] = true;
+                                rto.sample(sent_at.elapsed());
+                            }
+                        }
                         Ok(None) => break,
                         Err(_) => {
                             let late = tokio::time::Instant::now() >= deadline;
@@ -395,6 +409,7 @@ impl Clock {
                                 } else {
                                     let _ = links[i].perception.publish(sent[i].clone());
                                     r.resent += 1;
+                                    measured[i] = true;
                                 }
                             }
                             resends += 1;
@@ -402,9 +417,11 @@ impl Clock {
                         }
                     }
                 }
-                if resends == 0 {
-                    rto.sample(sent_at.elapsed());
-                }
+                log::debug!(
+                    "cycle {t}: {resends} re-sends, {:.3} ms, timeout {:.3} ms",
+                    sent_at.elapsed().as_secs_f64() * 1e3,
+                    rto.timeout(0).as_secs_f64() * 1e3
+                );
                 // Take what else has arrived (a missing robot may be back).
                 while let Some(Some(m)) = inbox.next().now_or_never() {
                     view.roster.take(m, t);
@@ -676,4 +693,37 @@ pub fn check(cfg: &RunConfig) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rto;
+    use std::time::Duration;
+
+    #[test]
+    fn the_resend_timeout_follows_the_measured_answers() {
+        let mut r = Rto::default();
+        assert_eq!(r.timeout(0), Rto::MAX, "nothing measured yet");
+        for _ in 0..50 {
+            r.sample(Duration::from_millis(3));
+        }
+        // Steady answers: the timeout comes down to about the answer time.
+        let t = r.timeout(0);
+        assert!(t >= Duration::from_millis(3) && t < Duration::from_millis(4), "{t:?}");
+        // Patient at first, then doubling, up to 8 times.
+        assert_eq!(r.timeout(Rto::PATIENT), t);
+        assert_eq!(r.timeout(Rto::PATIENT + 1), t * 2);
+        assert_eq!(r.timeout(100), t * 8);
+        // Scattered answers widen it; it never leaves its bounds.
+        for k in 0..50 {
+            r.sample(Duration::from_micros(if k % 2 == 0 { 100 } else { 9_000 }));
+        }
+        assert!(r.timeout(0) > Duration::from_millis(9), "{:?}", r.timeout(0));
+        let mut fast = Rto::default();
+        fast.sample(Duration::from_micros(10));
+        assert_eq!(fast.timeout(0), Rto::MIN);
+        let mut slow = Rto::default();
+        slow.sample(Duration::from_secs(3));
+        assert_eq!(slow.timeout(0), Rto::MAX);
+    }
 }

@@ -80,28 +80,41 @@ impl TopicBody {
     }
 }
 
+impl TopicBody {
+    fn malformed(&mut self, e: impl std::fmt::Debug) {
+        self.dropped += 1;
+        log::warn!("robot {}: dropped a malformed perception: {e:?}", self.robot);
+    }
+}
+
 impl Body for TopicBody {
+    /// The newest perception: the next one that arrives, and of those that arrived with it
+    /// (re-sends that queued up while the robot was busy) the last, so that a robot answers
+    /// a burst of re-sends once.
     async fn sense(&mut self) -> Result<Option<Sensed>> {
-        loop {
+        let mut newest = loop {
             match self.perception.async_take().await {
-                Ok((p, _)) if p.cycle == 0 => return Ok(None),
-                Ok((p, _)) => {
-                    return Ok(Some(Sensed {
-                        cycle: p.cycle,
-                        perception: convert::perception(&p),
-                        neighbours: p.neighbours,
-                        heard: p.heard,
-                    }));
-                }
-                Err(e) => {
-                    self.dropped += 1;
-                    log::warn!(
-                        "robot {}: dropped a malformed perception: {e:?}",
-                        self.robot
-                    );
-                }
+                Ok((p, _)) => break p,
+                Err(e) => self.malformed(e),
+            }
+        };
+        loop {
+            match self.perception.take() {
+                Ok(Some((p, _))) if newest.cycle != 0 => newest = p,
+                Ok(Some(_)) => {}
+                Ok(None) => break,
+                Err(e) => self.malformed(e),
             }
         }
+        if newest.cycle == 0 {
+            return Ok(None);
+        }
+        Ok(Some(Sensed {
+            cycle: newest.cycle,
+            perception: convert::perception(&newest),
+            neighbours: newest.neighbours,
+            heard: newest.heard,
+        }))
     }
 
     fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()> {

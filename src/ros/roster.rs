@@ -36,6 +36,15 @@ pub struct Slot {
     pub offer_listed: u64,
 }
 
+impl Incoming {
+    /// The robot whose topic it came on.
+    pub fn robot(&self) -> usize {
+        match self {
+            Incoming::Op(i, _) | Incoming::Status(i, _) | Incoming::Malformed(i, _) => *i,
+        }
+    }
+}
+
 /// Every robot's slot, and the counters of the arena's side of the protocol.
 #[derive(Clone, Debug)]
 pub struct Roster {
