@@ -8,7 +8,8 @@
 //! of the robots' last reports (the robots keep their own state, `crate::ros::robot`).
 //!
 //! File: `<out>/checkpoints/cycle-<cycle>.ckpt` = [`MAGIC`], the format version (4 bytes, little
-//! endian) and the state in postcard (serde, compact, floats bit for bit). Written atomically
+//! endian) and the state in postcard (serde, compact, floats bit for bit; not self-describing,
+//! so no type in a checkpoint may skip a field when serializing). Written atomically
 //! (temporary file, rename) after the recorder's cycle; the newest [`KEEP`] are kept.
 
 use crate::config::RunConfig;

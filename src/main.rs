@@ -218,6 +218,10 @@ enum BenchWhat {
         /// Folder of the arena_node and robot_node binaries (default: next to evoswarm).
         #[arg(long)]
         bin_dir: Option<PathBuf>,
+        /// Drop this percentage of the UDP datagrams in the swarm's network namespace (an
+        /// nftables rule; needs `nft`).
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=90))]
+        loss: u32,
     },
 }
 
@@ -239,7 +243,8 @@ fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
             cycles,
             netns,
             bin_dir,
-        } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns),
+            loss,
+        } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns, loss),
     }
 }
 

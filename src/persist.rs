@@ -8,7 +8,7 @@
 //! | file | what | written |
 //! |---|---|---|
 //! | `robot_<i>.json` | [`RobotState`] after a cycle `c`: the brain ([`BrainState`]), its own offer of `c`, counters | atomically at every own reproduction cycle and on SIGTERM |
-//! | `robot_<i>.journal` | one [`Entry`] (JSON) per cycle answered since: the perception and the offers its brain took, or that it stood still | appended (and flushed) before the cycle's operation goes out |
+//! | `robot_<i>.journal` | one [`Entry`] per cycle answered since (its length as 4 bytes little endian, then postcard): the perception and the offers its brain took, or that it stood still | appended (and flushed) before the cycle's operation goes out |
 //! | `robot_<i>.cycle-<c>.json` | the [`RobotState`] after checkpoint cycle `c` (the newest [`KEEP`]) | at every `distributed.checkpoint_interval` |
 //!
 //! Restart ([`StateDir::load`]): the state file, then the journal's entries after its cycle
@@ -26,7 +26,7 @@ use crate::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use robot_node::{BehaviourOp, Brain, BrainState, GenomeOffer, Perception};
 use serde::{Deserialize, Serialize};
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -63,14 +63,8 @@ pub struct Entry {
     /// The perception of a cycle it ran; `None`: it stood still ([`Brain::stand_still`]).
     pub perception: Option<Perception>,
     /// The offers its brain's `finish` took, in order.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub offers: Vec<GenomeOffer>,
-    #[serde(default, skip_serializing_if = "is_zero")]
     pub offers_missed: u64,
-}
-
-fn is_zero(v: &u64) -> bool {
-    *v == 0
 }
 
 /// A robot back from its files: its brain at `state.brain.cycle` and what it said then.
@@ -171,17 +165,19 @@ impl StateDir {
         let mut r = self.restored(self.read_state(&path)?, cfg)?;
         let journal = self.journal_file();
         if journal.exists() {
-            let f = std::fs::File::open(&journal)
+            let bytes = std::fs::read(&journal)
                 .with_context(|| format!("reading {}", journal.display()))?;
-            for (n, line) in std::io::BufReader::new(f).lines().enumerate() {
-                let line = line?;
-                // A line cut short by the kill is the last one: the cycle it would record was
-                // never answered, so it is not lost.
-                let Ok(e) = serde_json::from_str::<Entry>(&line) else {
+            let mut rest = &bytes[..];
+            for n in 1.. {
+                if rest.is_empty() {
+                    break;
+                }
+                // An entry cut short by the kill is the last one: the cycle it would record
+                // was never answered, so it is not lost.
+                let Some(e) = next_entry(&mut rest) else {
                     log::warn!(
-                        "{}: line {} is cut short; replayed up to it",
-                        journal.display(),
-                        n + 1
+                        "{}: entry {n} is cut short; replayed up to it",
+                        journal.display()
                     );
                     break;
                 };
@@ -277,8 +273,9 @@ impl StateDir {
             return Ok(());
         }
         let j = self.journal.as_mut().expect("opened above");
-        serde_json::to_writer(&mut *j, entry)?;
-        j.write_all(b"\n")?;
+        let bytes = postcard::to_stdvec(entry)?;
+        j.write_all(&(bytes.len() as u32).to_le_bytes())?;
+        j.write_all(&bytes)?;
         j.flush()
             .with_context(|| format!("writing {}", self.journal_file().display()))
     }
@@ -349,6 +346,15 @@ fn state_of(r: &Restored, config: &str, robot: u32) -> RobotState {
         op: r.op,
         offers_missed: r.offers_missed,
     }
+}
+
+/// The next journal entry of `rest` (length, postcard), or `None` when it is cut short.
+fn next_entry(rest: &mut &[u8]) -> Option<Entry> {
+    let (len, body) = rest.split_first_chunk::<4>()?;
+    let len = u32::from_le_bytes(*len) as usize;
+    let e = postcard::from_bytes(body.get(..len)?).ok()?;
+    *rest = &body[len..];
+    Some(e)
 }
 
 /// One journal entry through the brain, as the robot ran it.
@@ -435,7 +441,7 @@ mod tests {
             .append(true)
             .open(&journal)
             .unwrap();
-        f.write_all(b"{\"cycle\":2438,\"percep").unwrap();
+        f.write_all(&[40, 0, 0, 0, 1, 2, 3]).unwrap();
         let mut d = StateDir::open(tmp.path(), 1, &c).unwrap();
         let r = d.load(&c).unwrap().unwrap();
         assert_eq!(r.cycle, 2_437);

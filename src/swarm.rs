@@ -175,7 +175,6 @@ pub struct Execution {
 pub struct Absence {
     pub robot: u32,
     pub from: u64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to: Option<u64>,
 }
 

@@ -701,7 +701,10 @@ fn lockstep_under_10_and_30_percent_datagram_loss_is_the_embedded_run() {
         same_files(&d, &e);
         let s = summary(&d);
         let resent = s["execution"]["resent_perceptions"].as_u64().unwrap_or(0);
-        assert!(resent > 100, "{percent} % loss, {resent} re-sends: was anything lost?");
+        assert!(
+            resent > 100,
+            "{percent} % loss, {resent} re-sends: was anything lost?"
+        );
         eprintln!(
             "{percent} % loss: {:.0} cycles/s, {resent} perceptions re-sent",
             s["execution"]["cycles_per_s"].as_f64().unwrap()

@@ -709,7 +709,10 @@ mod tests {
         }
         // Steady answers: the timeout comes down to about the answer time.
         let t = r.timeout(0);
-        assert!(t >= Duration::from_millis(3) && t < Duration::from_millis(4), "{t:?}");
+        assert!(
+            t >= Duration::from_millis(3) && t < Duration::from_millis(4),
+            "{t:?}"
+        );
         // Patient at first, then doubling, up to 8 times.
         assert_eq!(r.timeout(Rto::PATIENT), t);
         assert_eq!(r.timeout(Rto::PATIENT + 1), t * 2);
@@ -718,7 +721,11 @@ mod tests {
         for k in 0..50 {
             r.sample(Duration::from_micros(if k % 2 == 0 { 100 } else { 9_000 }));
         }
-        assert!(r.timeout(0) > Duration::from_millis(9), "{:?}", r.timeout(0));
+        assert!(
+            r.timeout(0) > Duration::from_millis(9),
+            "{:?}",
+            r.timeout(0)
+        );
         let mut fast = Rto::default();
         fast.sample(Duration::from_micros(10));
         assert_eq!(fast.timeout(0), Rto::MIN);

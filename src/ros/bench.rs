@@ -90,6 +90,9 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
                 i.to_string(),
                 "--config".into(),
                 c.clone(),
+                // As `evoswarm launch` runs them: state file and journal included.
+                "--state-dir".into(),
+                dir.join("state").display().to_string(),
             ],
             &format!("robot_{i}.log"),
         )?);
@@ -177,16 +180,47 @@ fn print_row(n: usize, cycles: u64, m: &Measure, embedded: f64, count_datagrams:
     );
 }
 
-/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each.
+/// Makes the loopback of this (private) network namespace drop `percent` % of the UDP
+/// datagrams it sends: an nftables `numgen random` rule.
+fn drop_datagrams(percent: u32) -> Result<()> {
+    let rule = format!("udp numgen random mod 100 < {percent} drop");
+    for args in [
+        "add table inet evoswarm_loss".to_string(),
+        "add chain inet evoswarm_loss out { type filter hook output priority 0; }".into(),
+        format!("add rule inet evoswarm_loss out meta l4proto {rule}"),
+    ] {
+        let st = std::process::Command::new("nft")
+            .args(args.split(' '))
+            .status()
+            .context("running nft (nftables) for --loss")?;
+        if !st.success() {
+            bail!("nft {args}: {st}");
+        }
+    }
+    Ok(())
+}
+
+/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each, with
+/// `loss` % of the datagrams dropped in the swarm's private namespace.
 pub fn distributed(
     sizes: &[usize],
     cycles: u64,
     bin_dir: Option<&Path>,
     netns: crate::ros::launch::NetNs,
+    loss: u32,
 ) -> Result<()> {
     let bins = crate::ros::launch::bin_dir(bin_dir)?;
+    if loss > 0 && netns != crate::ros::launch::NetNs::Private {
+        bail!(
+            "--loss {loss} drops datagrams in the swarm's private namespace: it needs --netns \
+             private"
+        );
+    }
     if netns == crate::ros::launch::NetNs::Private {
         crate::ros::launch::enter_private_netns_if_needed()?;
+    }
+    if loss > 0 {
+        drop_datagrams(loss)?;
     }
     // Datagram counts are the swarm's own only inside its private namespace.
     let count_datagrams = netns == crate::ros::launch::NetNs::Private;
@@ -196,7 +230,8 @@ pub fn distributed(
         .context("creating the bench's scratch folder")?;
     let base = scratch.path();
     println!(
-        "distributed lockstep swarm, {cycles} cycles per size, paper defaults otherwise; {} cores",
+        "distributed lockstep swarm, {cycles} cycles per size, {loss} % datagram loss, paper \
+         defaults otherwise; {} cores",
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     print_header();

@@ -83,7 +83,10 @@ impl TopicBody {
 impl TopicBody {
     fn malformed(&mut self, e: impl std::fmt::Debug) {
         self.dropped += 1;
-        log::warn!("robot {}: dropped a malformed perception: {e:?}", self.robot);
+        log::warn!(
+            "robot {}: dropped a malformed perception: {e:?}",
+            self.robot
+        );
     }
 }
 
