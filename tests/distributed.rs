@@ -711,3 +711,36 @@ fn lockstep_under_10_and_30_percent_datagram_loss_is_the_embedded_run() {
         );
     }
 }
+
+/// Issue 12: a robot stopped for 10 s and continued (SIGSTOP, SIGCONT: Ctrl-Z, a debugger, a
+/// frozen cgroup) went deaf in 4 of 5 tries: rustdds's event loops ended on EINTR. With the
+/// vendored fix (vendor/README.md) a stopped robot and a stopped arena both go on, and the
+/// lockstep run is still the embedded run.
+#[test]
+fn a_stopped_and_continued_robot_and_arena_go_on() {
+    let base = tmp("sigstop");
+    let args = faulty_run_args();
+    let (d, e) = (base.join("distributed"), base.join("embedded"));
+    let mut launcher = spawn_launch(34, &d, &args);
+    let pid = launcher.id();
+    for (who, at) in [("robot_node --robot 2 ", 30), ("arena_node", 120)] {
+        let mut victim = None;
+        let found = wait_for(Duration::from_secs(60), || {
+            victim = children(pid).into_iter().find(|c| cmdline(*c).contains(who));
+            victim.is_some() && rows(&d) > at
+        });
+        assert!(found, "{who} or row {at} never came");
+        signal(victim.unwrap(), Signal::SIGSTOP);
+        std::thread::sleep(Duration::from_secs(3));
+        signal(victim.unwrap(), Signal::SIGCONT);
+    }
+    let out = launcher.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let logs = std::fs::read_dir(d.join("logs"))
+        .unwrap()
+        .map(|f| std::fs::read_to_string(f.unwrap().path()).unwrap_or_default())
+        .collect::<String>();
+    assert!(!logs.contains("poll failed"), "an event loop ended");
+    embedded(&e, &args);
+    same_files(&d, &e);
+}
