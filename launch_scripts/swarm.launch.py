@@ -8,6 +8,9 @@ Every node reads the same parameters file; `robots` given here overrides it. The
 when the arena ends the run. ros2 launch keeps each process's log under ~/.ros/log.
 Discovery stays on 127.0.0.1 (distributed.discovery: localhost); with more than 12 processes
 the loopback needs multicast (see docs/PROTOCOL.md).
+
+A robot that dies is started again (respawn) and continues from its state in OUT/state/, as
+under `evoswarm launch` (docs/PROTOCOL.md, "Robot state").
 """
 
 from launch import LaunchDescription
@@ -36,9 +39,13 @@ def swarm(context):
     )
     robots = [
         ExecuteProcess(
-            cmd=[f"{bin_dir}/robot_node"] + ros + ["-r", f"__ns:=/robot_{i}"],
+            cmd=[f"{bin_dir}/robot_node", "--state-dir", f"{out}/state"]
+            + ros
+            + ["-r", f"__ns:=/robot_{i}"],
             name=f"robot_{i}",
             output="log",
+            respawn=True,
+            respawn_delay=0.2,
         )
         for i in range(n)
     ]

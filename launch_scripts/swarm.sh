@@ -2,7 +2,7 @@
 # A distributed evoswarm swarm from the shell: one arena_node and N robot_node processes, each
 # logging to its own file in OUT/logs/, all stopped on Ctrl-C, SIGTERM or exit.
 #
-#   launch_scripts/swarm.sh [-n ROBOTS] [-o OUT] [-d DOMAIN_ID] [--host-net] [-- NODE_ARGS…]
+#   launch_scripts/swarm.sh [-n ROBOTS] [-o OUT] [-d DOMAIN_ID] [-r RESPAWN] [--host-net] [-- NODE_ARGS…]
 #
 # NODE_ARGS go to every node, so that all agree on the run, e.g.
 #   launch_scripts/swarm.sh -n 30 -o runs/shell -- --seed 3 --set cycles=30000
@@ -11,25 +11,31 @@
 # user namespaces are enabled) whose loopback gets multicast for DDS discovery; nothing changes
 # on the host's network. --host-net uses the host's network instead. Binaries come from
 # $EVOSWARM_BIN (default: target/release next to this script's folder).
+#
+# A robot that dies (exits with a failure or a signal) is started again, up to RESPAWN times
+# (default 3; 0: never), and continues from its state in OUT/state/, as under `evoswarm launch`.
 set -euo pipefail
 
 n=30
 out=""
 domain="${ROS_DOMAIN_ID:-0}"
 host_net=0
+respawn=3
 orig_args=("$@")
 while [ $# -gt 0 ]; do
     case "$1" in
         -n) n="$2"; shift 2 ;;
         -o) out="$2"; shift 2 ;;
         -d) domain="$2"; shift 2 ;;
+        -r) respawn="$2"; shift 2 ;;
         --host-net) host_net=1; shift ;;
         --) shift; break ;;
-        -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
         *) echo "swarm.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
 node_args=("$@")
+case "$respawn" in ''|*[!0-9]*) echo "swarm.sh: -r $respawn is not a number (allowed: 0..1000)" >&2; exit 2 ;; esac
 case "$n" in ''|*[!0-9]*) echo "swarm.sh: -n $n is not a number (allowed: 1..119)" >&2; exit 2 ;; esac
 if [ "$n" -lt 1 ] || [ "$n" -gt 119 ]; then
     echo "swarm.sh: -n $n is out of range (allowed: 1..119)" >&2; exit 2
@@ -72,9 +78,30 @@ trap 'echo "swarm.sh: interrupted; stopping every process" >&2; stop; exit 130' 
 trap 'echo "swarm.sh: terminated; stopping every process" >&2; stop; exit 143' TERM
 trap stop EXIT
 
+# Robot i, started again when it dies, up to $respawn times; SIGTERM goes on to the robot (which
+# writes its state and exits).
+robot() {
+    local i=$1 tries=0 child st
+    trap 'kill -TERM "$child" 2>/dev/null; wait "$child"; exit 143' TERM
+    while :; do
+        "$bin/robot_node" --robot "$i" --set "robots=$n" "${node_args[@]}" \
+            --state-dir "$out/state" --ros-args -r "__ns:=/robot_$i" >>"$out/logs/robot_$i.log" 2>&1 &
+        child=$!
+        st=0
+        wait "$child" || st=$?
+        [ "$st" = 0 ] && return 0
+        if [ "$tries" -ge "$respawn" ]; then
+            echo "swarm.sh: robot $i exited ($st); not started again (-r $respawn)" >&2
+            return "$st"
+        fi
+        tries=$((tries + 1))
+        echo "swarm.sh: robot $i exited ($st); starting it again from its state ($tries of $respawn)" >&2
+        sleep 0.2
+    done
+}
+
 for ((i = 0; i < n; i++)); do
-    "$bin/robot_node" --robot "$i" --set "robots=$n" "${node_args[@]}" \
-        --ros-args -r "__ns:=/robot_$i" >"$out/logs/robot_$i.log" 2>&1 &
+    robot "$i" &
     pids+=($!)
 done
 "$bin/arena_node" --out "$out" --set "robots=$n" "${node_args[@]}" \

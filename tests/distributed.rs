@@ -167,6 +167,18 @@ fn cmdline(pid: u32) -> String {
         .unwrap_or_default()
 }
 
+/// Every process below `pid` (children, their children, …).
+fn descendants(pid: u32) -> Vec<u32> {
+    let mut all = children(pid);
+    let mut k = 0;
+    while k < all.len() {
+        let more = children(all[k]);
+        all.extend(more);
+        k += 1;
+    }
+    all
+}
+
 /// Waits until `cond` or `limit`; whether it held.
 /// `program` (with the arguments the caller adds) in a private network namespace with a
 /// multicast loopback, as the launchers make one.
@@ -198,12 +210,13 @@ fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
     false
 }
 
-fn swarm_sh(domain: u16, out: &Path, n: usize, node_args: &[&str]) -> Child {
+fn swarm_sh(domain: u16, out: &Path, n: usize, respawn: u32, node_args: &[&str]) -> Child {
     Command::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/launch_scripts/swarm.sh"
     ))
-    .args(["-n", &n.to_string(), "-d", &domain.to_string(), "-o"])
+    .args(["-n", &n.to_string(), "-d", &domain.to_string()])
+    .args(["-r", &respawn.to_string(), "-o"])
     .arg(out)
     .arg("--")
     .args(node_args)
@@ -218,7 +231,7 @@ fn swarm_sh(domain: u16, out: &Path, n: usize, node_args: &[&str]) -> Child {
 
 /// Kills robot 2 of a 6-robot swarm (DDS domain `domain`) once it is under way; checks that the
 /// run goes on to the end without it. Returns the results folder.
-fn kill_robot_2(domain: u16, name: &str, extra: &[&str]) -> PathBuf {
+fn kill_robot_2(domain: u16, name: &str, respawn: u32, extra: &[&str]) -> PathBuf {
     let out = tmp(name);
     let mut args = vec![
         "--seed",
@@ -234,12 +247,12 @@ fn kill_robot_2(domain: u16, name: &str, extra: &[&str]) -> PathBuf {
     ];
     args.extend_from_slice(EVOLVING);
     args.extend_from_slice(extra);
-    let mut sh = swarm_sh(domain, &out, 6, &args);
+    let mut sh = swarm_sh(domain, &out, 6, respawn, &args);
     let pid = sh.id();
     // Robot 2's process, once the run is under way (a few rows of the time series).
     let mut victim = None;
     let started = wait_for(Duration::from_secs(60), || {
-        victim = children(pid)
+        victim = descendants(pid)
             .into_iter()
             .find(|c| cmdline(*c).contains("robot_node --robot 2 "));
         let rows =
@@ -255,9 +268,19 @@ fn kill_robot_2(domain: u16, name: &str, extra: &[&str]) -> PathBuf {
     assert!(status.success(), "swarm.sh: {status}\n{err}");
     let s = summary(&out);
     assert_eq!(s["cycles"], 4000, "the run went on to the end");
-    assert_eq!(s["execution"]["missing_robots"], serde_json::json!([2]));
     let log = std::fs::read_to_string(out.join("logs/arena.log")).unwrap();
-    assert!(log.contains("robot 2 missing"), "{log}");
+    if respawn == 0 {
+        assert!(log.contains("robot 2 missing"), "{log}");
+        assert_eq!(s["execution"]["missing_robots"], serde_json::json!([2]));
+    } else {
+        // Started again, it came back from its state (the arena may not even have given up on
+        // it: a restart takes less than distributed.timeout_s).
+        assert!(s["execution"].get("missing_robots").is_none(), "{s}");
+        assert_eq!(s["execution"]["rejoined"], 1, "{}", s["execution"]);
+        assert!(err.contains("robot 2 exited"), "{err}");
+        let robot = std::fs::read_to_string(out.join("logs/robot_2.log")).unwrap();
+        assert!(robot.contains("continuing after cycle"), "{robot}");
+    }
     // The others went on evolving after the kill.
     let rows = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let last = rows.lines().last().unwrap();
@@ -267,7 +290,13 @@ fn kill_robot_2(domain: u16, name: &str, extra: &[&str]) -> PathBuf {
 
 #[test]
 fn a_robot_killed_with_sigkill_does_not_stop_the_run() {
-    kill_robot_2(22, "fault", &[]);
+    kill_robot_2(22, "fault", 0, &[]);
+}
+
+/// Issue 12: swarm.sh starts a robot that died again, and it continues from its state.
+#[test]
+fn swarm_sh_starts_a_killed_robot_again() {
+    kill_robot_2(36, "fault-respawn", 3, &[]);
 }
 
 /// Issue 16: with encounter selection nobody waits for the offer of a robot that is gone (the
@@ -277,6 +306,7 @@ fn in_encounters_nobody_waits_for_a_killed_robot() {
     let out = kill_robot_2(
         28,
         "fault-encounters",
+        0,
         &["--set", "brain.selection=encounters"],
     );
     for i in [0, 1, 3, 4, 5] {
@@ -311,7 +341,7 @@ fn stops_every_process_on_sigterm(mut launcher: Child, out: &Path, nodes: usize)
     let pid = launcher.id();
     let mut kids = Vec::new();
     let up = wait_for(Duration::from_secs(60), || {
-        kids = children(pid);
+        kids = descendants(pid);
         let running = kids
             .iter()
             .filter(|k| cmdline(**k).contains("_node"))
@@ -425,7 +455,7 @@ fn realtime_steps_on_the_clock_whatever_arrives() {
 #[test]
 fn swarm_sh_stops_every_process_on_sigterm() {
     let out = tmp("sh-sigterm");
-    let sh = swarm_sh(27, &out, 3, &["--set", "cycles=100000000"]);
+    let sh = swarm_sh(27, &out, 3, 3, &["--set", "cycles=100000000"]);
     stops_every_process_on_sigterm(sh, &out, 4);
 }
 
@@ -546,7 +576,7 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
     let base = tmp("rejoin");
     let args = faulty_run_args();
     let (d, e) = (base.join("distributed"), base.join("embedded"));
-    let mut launcher = spawn_launch(30, &d, &args);
+    let launcher = spawn_launch(30, &d, &args);
     let pid = launcher.id();
     for (robot, at) in [(3, random_in(20, 100)), (5, random_in(120, 200))] {
         let mut victim = None;
@@ -641,13 +671,27 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
 /// `percent` % of the UDP datagrams it sends (an nftables `numgen random` rule, in the
 /// namespace only).
 fn launch_lossy(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Output {
+    let o = lossy_launch(percent, domain, out, args)
+        .output()
+        .expect("unshare runs");
+    assert!(
+        o.status.success(),
+        "launch with {percent} % loss failed: {}\narena log:\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        std::fs::read_to_string(out.join("logs/arena.log")).unwrap_or_default()
+    );
+    o
+}
+
+/// The command of [`launch_lossy`].
+fn lossy_launch(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Command {
     let rule = format!(
         "nft add table inet loss && nft add chain inet loss out \
          '{{ type filter hook output priority 0; }}' && nft add rule inet loss out meta l4proto \
          udp numgen random mod 100 '<' {percent} drop"
     );
-    let o = Command::new("unshare")
-        .args(["-rn", "sh", "-c"])
+    let mut c = Command::new("unshare");
+    c.args(["-rn", "sh", "-c"])
         .arg(format!(
             "{} && {rule} && exec \"$@\"",
             evoswarm::ros::launch::NETNS_SETUP
@@ -660,16 +704,8 @@ fn launch_lossy(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Output 
         .arg(out)
         .arg("--bin-dir")
         .arg(bin_dir())
-        .args(args)
-        .output()
-        .expect("unshare runs");
-    assert!(
-        o.status.success(),
-        "launch with {percent} % loss failed: {}\narena log:\n{}",
-        String::from_utf8_lossy(&o.stderr),
-        std::fs::read_to_string(out.join("logs/arena.log")).unwrap_or_default()
-    );
-    o
+        .args(args);
+    c
 }
 
 /// Issue 12: with 10 % of the datagrams lost a lockstep run fell to 4 cycles per second, with
@@ -721,12 +757,14 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
     let base = tmp("sigstop");
     let args = faulty_run_args();
     let (d, e) = (base.join("distributed"), base.join("embedded"));
-    let mut launcher = spawn_launch(34, &d, &args);
+    let launcher = spawn_launch(34, &d, &args);
     let pid = launcher.id();
     for (who, at) in [("robot_node --robot 2 ", 30), ("arena_node", 120)] {
         let mut victim = None;
         let found = wait_for(Duration::from_secs(60), || {
-            victim = children(pid).into_iter().find(|c| cmdline(*c).contains(who));
+            victim = children(pid)
+                .into_iter()
+                .find(|c| cmdline(*c).contains(who));
             victim.is_some() && rows(&d) > at
         });
         assert!(found, "{who} or row {at} never came");
@@ -735,7 +773,11 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
         signal(victim.unwrap(), Signal::SIGCONT);
     }
     let out = launcher.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let logs = std::fs::read_dir(d.join("logs"))
         .unwrap()
         .map(|f| std::fs::read_to_string(f.unwrap().path()).unwrap_or_default())
@@ -743,4 +785,63 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
     assert!(!logs.contains("poll failed"), "an event loop ended");
     embedded(&e, &args);
     same_files(&d, &e);
+}
+
+/// Issue 12: the realtime clock under faults. With 10 % of the datagrams lost and a robot
+/// stopped for 2 s, the arena keeps its period, records the stopped robot's absence and says
+/// that the run is not the embedded run; nothing crashes.
+#[test]
+fn realtime_keeps_its_period_under_loss_and_a_stopped_robot() {
+    let d = tmp("realtime-faults");
+    let args = [
+        "--seed",
+        "3",
+        "--set",
+        "robots=5",
+        "--set",
+        "cycles=1500",
+        "--set",
+        "distributed.clock=realtime",
+        "--set",
+        "distributed.period_ms=5",
+        "--set",
+        "distributed.timeout_s=0.5",
+        "--set",
+        "record.interval=50",
+    ];
+    let launcher = lossy_launch(10, 35, &d, &args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = launcher.id();
+    let mut victim = None;
+    let found = wait_for(Duration::from_secs(60), || {
+        victim = descendants(pid)
+            .into_iter()
+            .find(|c| cmdline(*c).contains("robot_node --robot 1 "));
+        victim.is_some() && rows(&d) > 5
+    });
+    assert!(found, "the swarm did not get going");
+    signal(victim.unwrap(), Signal::SIGSTOP);
+    std::thread::sleep(Duration::from_secs(2));
+    signal(victim.unwrap(), Signal::SIGCONT);
+    let out = launcher.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&d);
+    let e = &s["execution"];
+    assert_eq!(s["cycles"], 1500);
+    // 1,500 cycles of 5 ms: 7.5 s, whatever was lost or stopped.
+    let wall = e["wall_time_s"].as_f64().unwrap();
+    assert!((7.4..9.0).contains(&wall), "{wall} s for 7.5 s of cycles");
+    let absences = e["absences"].as_array().expect("absences recorded");
+    assert!(
+        absences.iter().any(|a| a["robot"] == 1),
+        "robot 1's stop is recorded: {e}"
+    );
+    assert!(e["deviation"].is_string(), "{e}");
 }

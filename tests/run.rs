@@ -384,7 +384,12 @@ fn hand_written_swarms_are_classified_by_what_they_do() {
     );
     // The time series and inspect show the diagnostics.
     let ts = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    assert!(ts.lines().next().unwrap().ends_with(",sensing_share,speed"));
+    assert!(
+        ts.lines()
+            .next()
+            .unwrap()
+            .ends_with(",sensing_share,speed,missing_robots,cycles_stood_still")
+    );
     assert!(
         ts.lines()
             .skip(1)
