@@ -247,8 +247,15 @@ fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
     }
 }
 
+/// When a robot first repeats its offer while it waits. Sooner, in a lossless swarm of 30 an
+/// epoch often outlasted the wait and every offer went out twice (`bench distributed`, N = 30:
+/// 450 cycles/s with 5 ms, 558 with 25 ms, 555 with no repeat at all); later costs under heavy
+/// loss (30 %, N = 8: 77 cycles/s with 5 ms, 55 with 25 ms).
+const FIRST_REPEAT: Duration = Duration::from_millis(25);
+
 /// The next perception, within `silence` (else `Err(Elapsed)`); meanwhile `offer` is sent
-/// again after 5 ms, 10 ms, 20 ms … (at most every 200 ms), for a neighbour that lost it.
+/// again after [`FIRST_REPEAT`], then twice, four times … as long (at most every 200 ms), for a
+/// neighbour that lost it.
 async fn wait_offering(
     body: &mut TopicBody,
     topics: &Topics,
@@ -259,7 +266,7 @@ async fn wait_offering(
         return tokio::time::timeout(silence, body.sense()).await;
     };
     let deadline = tokio::time::Instant::now() + silence;
-    let mut pause = Duration::from_millis(5);
+    let mut pause = FIRST_REPEAT;
     loop {
         let wake = (tokio::time::Instant::now() + pause).min(deadline);
         match tokio::time::timeout_at(wake, body.sense()).await {
@@ -631,13 +638,14 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                 last = Some(said);
             }
         }
-        // The own offer of the last cycle (epochs: its neighbours wait for it now) or of the one
-        // before (encounters: heard in the next cycle), sent again while the next perception
-        // does not come: under datagram loss a neighbour may be waiting for it.
-        let recent = last
-            .as_ref()
-            .and_then(|s| s.offer.as_ref())
-            .or(recent_offer.as_ref().filter(|o| o.cycle + 1 >= t));
+        // The own offer that a neighbour may be waiting for now, sent again while the next
+        // perception does not come (under datagram loss): epochs, the offer of the cycle just
+        // answered (the neighbours select in it); encounters, that of the cycle before (heard
+        // in the cycle the others are in now).
+        let recent = match cfg.brain.selection {
+            Selection::Epochs => last.as_ref().and_then(|s| s.offer.as_ref()),
+            Selection::Encounters => recent_offer.as_ref().filter(|o| o.cycle + 1 == t),
+        };
         next = tokio::select! {
             s = wait_offering(&mut body, &topics, recent, silence) => s.map_err(|_| no_arena(&opts))??,
             _ = sigterm.recv() => {
