@@ -12,12 +12,13 @@
 //! so no type in a checkpoint may skip a field when serializing). Written atomically
 //! (temporary file, rename) after the recorder's cycle; the newest [`KEEP`] are kept.
 
+use crate::behaviour::Tracker;
 use crate::config::RunConfig;
-use crate::record::RecorderState;
-use crate::swarm::Arena;
+use crate::swarm::{Arena, Side};
+use crate::timeseries::Marks;
 use anyhow::{Context, Result, anyhow, bail};
 use arena_sim::WorldState;
-use robot_node::{BrainState, GenomeOffer};
+use arena_sim::Pose;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -57,36 +58,18 @@ impl Arena {
     }
 }
 
-/// What belongs to one runner.
+/// What a [`crate::record::Recorder`] carries from cycle to cycle besides its files, and how much of each
+/// file the run has written so far: a checkpoint holds it, `Recorder::resume` takes it back.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Side {
-    /// The embedded runner: every brain, and (encounter selection) the offers of the last cycle
-    /// and who hears them in the next.
-    Embedded {
-        brains: Vec<BrainState>,
-        said: Vec<Option<GenomeOffer>>,
-        heard: Vec<Vec<u32>>,
-    },
-    /// The arena node: the roster (every robot's newest report, missing flags, counters) and
-    /// who hears whose offer in the next cycle.
-    Distributed {
-        roster: RosterState,
-        heard: Vec<Vec<u32>>,
-    },
-}
-
-/// The arena node's roster as data: by robot, its newest report and whether it is missing,
-/// and the counters of the protocol so far.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RosterState {
-    pub reports: Vec<Option<crate::swarm::Report>>,
-    pub missing: Vec<bool>,
-    /// Per robot, the cycle of its newest offer already passed on (encounter selection).
-    pub offer_listed: Vec<u64>,
-    pub dropped: u64,
-    pub resent: u64,
-    /// The intervals in which robots were missing so far.
-    pub absences: Vec<crate::swarm::Absence>,
+pub struct RecorderState {
+    pub(crate) prev: Marks,
+    pub(crate) behaviour: Tracker,
+    pub(crate) tracks: Vec<Vec<(u64, Pose)>>,
+    /// Bytes of `timeseries.csv` and (with `record.trace`) of `trace.csv`.
+    pub(crate) series_len: u64,
+    pub(crate) trace_len: Option<u64>,
+    /// The cycles after which the run was resumed so far.
+    pub(crate) resumed_after: Vec<u64>,
 }
 
 /// A run's state after `cycle`.
@@ -118,7 +101,7 @@ impl Checkpoint {
         let mut bytes = MAGIC.to_vec();
         bytes.extend(FORMAT.to_le_bytes());
         bytes.extend(postcard::to_stdvec(self).context("encoding a checkpoint")?);
-        crate::record::write_atomic(&file(out, self.cycle), &bytes)?;
+        crate::io::write_atomic(&file(out, self.cycle), &bytes)?;
         let all = cycles(out)?;
         for c in &all[..all.len().saturating_sub(KEEP)] {
             let _ = std::fs::remove_file(file(out, *c));

@@ -1,4 +1,5 @@
-//! Reading the project's small file formats: genes (decimal bytes) and sensor CSVs.
+//! The project's small file chores: reading genes (decimal bytes) and sensor CSVs, and writing a
+//! file atomically.
 
 use anyhow::{Context, Result, bail};
 use std::io::Read;
@@ -80,6 +81,18 @@ pub fn parse_sensor_rows(text: &str, origin: &str) -> Result<Vec<[u8; 7]>> {
         rows.push(row);
     }
     Ok(rows)
+}
+
+/// Writes `data` to `path` atomically (temporary file, then rename), so that a reader never sees
+/// half a file and an interrupted write leaves the old one.
+pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    std::fs::write(&tmp, data).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
 #[cfg(test)]

@@ -225,7 +225,7 @@ impl StateDir {
 
     fn write_state(&self, s: &RobotState) -> Result<()> {
         let text = serde_json::to_string(s)?;
-        crate::record::write_atomic(&self.state_file(), text.as_bytes())
+        crate::io::write_atomic(&self.state_file(), text.as_bytes())
     }
 
     fn reset_journal(&mut self) -> Result<()> {
@@ -261,7 +261,7 @@ impl StateDir {
         if cfg.checkpoint_due(t) {
             let s = state();
             let text = serde_json::to_string(&s)?;
-            crate::record::write_atomic(
+            crate::io::write_atomic(
                 &Self::checkpoint_file(&self.dir, self.robot, t),
                 text.as_bytes(),
             )?;

@@ -15,7 +15,9 @@
 //! of Sec. 5) when it exceeds 0.8 passings per 100 cycles.
 
 use crate::behaviour::{Diagnostics, Tracker};
+use crate::checkpoint::RecorderState;
 use crate::config::RunConfig;
+use crate::io::write_atomic;
 use crate::swarm::{Execution, Observer, SwarmView};
 use crate::timeseries::{Marks, Row};
 use crate::trajectory::{TrajectoryRow, write_trajectory};
@@ -171,31 +173,6 @@ impl Summary {
     }
 }
 
-/// Writes `data` to `path` atomically (temporary file, then rename), so that a reader never sees
-/// half a file and an interrupted write leaves the old one.
-pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, data).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-}
-
-/// What a [`Recorder`] carries from cycle to cycle besides its files, and how much of each
-/// file the run has written so far: a checkpoint holds it, [`Recorder::resume`] takes it back.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RecorderState {
-    prev: Marks,
-    behaviour: Tracker,
-    tracks: Vec<Vec<(u64, Pose)>>,
-    /// Bytes of `timeseries.csv` and (with `record.trace`) of `trace.csv`.
-    series_len: u64,
-    trace_len: Option<u64>,
-    /// The cycles after which the run was resumed so far.
-    resumed_after: Vec<u64>,
-}
 
 /// A csv writer that continues `path` after its first `len` bytes (what follows is cut off);
 /// the header is written again only when the file had none yet.

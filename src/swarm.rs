@@ -7,7 +7,9 @@
 
 use crate::config::RunConfig;
 use arena_sim::{Action, Command, World};
-use robot_node::{BehaviourCmd, BehaviourOp, Brain, Genome, Perception, Status};
+use robot_node::{
+    BehaviourCmd, BehaviourOp, Brain, BrainState, Genome, GenomeOffer, Perception, Status,
+};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -40,7 +42,7 @@ pub trait SwarmView {
     /// parsed once, when its status arrives).
     fn genome(&self, i: usize) -> &Genome;
     /// What belongs to this runner in a checkpoint.
-    fn side(&self) -> crate::checkpoint::Side;
+    fn side(&self) -> Side;
     /// Robots missing now (robot processes that stopped answering; 0 in one process).
     fn missing(&self) -> usize {
         0
@@ -204,6 +206,38 @@ impl Execution {
             deviation: None,
         }
     }
+}
+
+/// What belongs to one runner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Side {
+    /// The embedded runner: every brain, and (encounter selection) the offers of the last cycle
+    /// and who hears them in the next.
+    Embedded {
+        brains: Vec<BrainState>,
+        said: Vec<Option<GenomeOffer>>,
+        heard: Vec<Vec<u32>>,
+    },
+    /// The arena node: the roster (every robot's newest report, missing flags, counters) and
+    /// who hears whose offer in the next cycle.
+    Distributed {
+        roster: RosterState,
+        heard: Vec<Vec<u32>>,
+    },
+}
+
+/// The arena node's roster as data: by robot, its newest report and whether it is missing,
+/// and the counters of the protocol so far.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RosterState {
+    pub reports: Vec<Option<Report>>,
+    pub missing: Vec<bool>,
+    /// Per robot, the cycle of its newest offer already passed on (encounter selection).
+    pub offer_listed: Vec<u64>,
+    pub dropped: u64,
+    pub resent: u64,
+    /// The intervals in which robots were missing so far.
+    pub absences: Vec<Absence>,
 }
 
 /// A robot's status report as the arena node keeps it (typed, its automata parsed once on

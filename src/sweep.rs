@@ -19,7 +19,8 @@
 
 use crate::behaviour::Class;
 use crate::config::{Layers, RunConfig};
-use crate::record::{Summary, write_atomic};
+use crate::io::write_atomic;
+use crate::record::Summary;
 use crate::run_cmd::run_to;
 use crate::stats::{mean_sd, median};
 use anyhow::{Context, Result, anyhow, bail};

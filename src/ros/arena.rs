@@ -34,7 +34,8 @@
 //! roster of per-robot slots ([`crate::ros::roster`]) that the view owns and the recorder
 //! reads. `run` puts them together in the order above.
 
-use crate::checkpoint::{Checkpoint, Side};
+use crate::checkpoint::Checkpoint;
+use crate::swarm::Side;
 use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};

@@ -136,7 +136,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let cfg_file = logs.join("launch.toml");
     if resume_cycle.is_none() {
-        crate::record::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
+        crate::io::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
     }
     let domain = match opts.domain {
         Some(d) => d,
