@@ -17,8 +17,8 @@ use crate::config::RunConfig;
 use crate::swarm::{Arena, Side};
 use crate::timeseries::Marks;
 use anyhow::{Context, Result, anyhow, bail};
-use arena_sim::WorldState;
 use arena_sim::Pose;
+use arena_sim::WorldState;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

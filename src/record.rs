@@ -173,7 +173,6 @@ impl Summary {
     }
 }
 
-
 /// A csv writer that continues `path` after its first `len` bytes (what follows is cut off);
 /// the header is written again only when the file had none yet.
 fn continue_csv(path: &Path, len: u64) -> Result<csv::Writer<File>> {

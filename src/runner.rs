@@ -18,8 +18,8 @@
 //! The loop itself does no I/O; what is recorded is up to the [`Observer`].
 
 use crate::checkpoint::Checkpoint;
-use crate::swarm::Side;
 use crate::config::RunConfig;
+use crate::swarm::Side;
 use crate::swarm::{
     Arena, Execution, Observer, SwarmView, action_of, checksum, listen, new_brains, perception_of,
 };

@@ -62,6 +62,11 @@ fn embedded(out: &Path, args: &[&str]) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Robot `i`'s log in the results folder `out`.
+fn robot_log(out: &Path, i: u32) -> String {
+    std::fs::read_to_string(out.join(format!("logs/robot_{i}.log"))).unwrap()
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
@@ -179,6 +184,22 @@ fn descendants(pid: u32) -> Vec<u32> {
     all
 }
 
+/// The process below `pid` whose command line contains `what`, once the run in `out` has
+/// written more than `rows` rows of its time series.
+fn process_once(pid: u32, what: &str, out: &Path, rows: usize) -> u32 {
+    let mut found = None;
+    let ok = wait_for(Duration::from_secs(60), || {
+        found = descendants(pid)
+            .into_iter()
+            .find(|c| cmdline(*c).contains(what));
+        let written =
+            std::fs::read_to_string(out.join("timeseries.csv")).map_or(0, |t| t.lines().count());
+        found.is_some() && written > rows
+    });
+    assert!(ok, "{what} or row {rows} never came");
+    found.unwrap()
+}
+
 /// Waits until `cond` or `limit`; whether it held.
 /// `program` (with the arguments the caller adds) in a private network namespace with a
 /// multicast loopback, as the launchers make one.
@@ -250,17 +271,7 @@ fn kill_robot_2(domain: u16, name: &str, respawn: u32, extra: &[&str]) -> PathBu
     let mut sh = swarm_sh(domain, &out, 6, respawn, &args);
     let pid = sh.id();
     // Robot 2's process, once the run is under way (a few rows of the time series).
-    let mut victim = None;
-    let started = wait_for(Duration::from_secs(60), || {
-        victim = descendants(pid)
-            .into_iter()
-            .find(|c| cmdline(*c).contains("robot_node --robot 2 "));
-        let rows =
-            std::fs::read_to_string(out.join("timeseries.csv")).map_or(0, |t| t.lines().count());
-        victim.is_some() && rows > 20
-    });
-    assert!(started, "the swarm did not get going");
-    let victim = victim.unwrap();
+    let victim = process_once(pid, "robot_node --robot 2 ", &out, 20);
     signal(victim, Signal::SIGKILL);
     let status = sh.wait().unwrap();
     let mut err = String::new();
@@ -278,7 +289,7 @@ fn kill_robot_2(domain: u16, name: &str, respawn: u32, extra: &[&str]) -> PathBu
         assert!(s["execution"].get("missing_robots").is_none(), "{s}");
         assert_eq!(s["execution"]["rejoined"], 1, "{}", s["execution"]);
         assert!(err.contains("robot 2 exited"), "{err}");
-        let robot = std::fs::read_to_string(out.join("logs/robot_2.log")).unwrap();
+        let robot = robot_log(&out, 2);
         assert!(robot.contains("continuing after cycle"), "{robot}");
     }
     // The others went on evolving after the kill.
@@ -310,7 +321,7 @@ fn in_encounters_nobody_waits_for_a_killed_robot() {
         &["--set", "brain.selection=encounters"],
     );
     for i in [0, 1, 3, 4, 5] {
-        let log = std::fs::read_to_string(out.join(format!("logs/robot_{i}.log"))).unwrap();
+        let log = robot_log(&out, i);
         assert!(
             log.contains("4000 cycles, 0 neighbour offers missed"),
             "robot {i}: {log}"
@@ -579,16 +590,9 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
     let launcher = spawn_launch(30, &d, &args);
     let pid = launcher.id();
     for (robot, at) in [(3, random_in(20, 100)), (5, random_in(120, 200))] {
-        let mut victim = None;
-        let found = wait_for(Duration::from_secs(60), || {
-            victim = children(pid)
-                .into_iter()
-                .find(|c| cmdline(*c).contains(&format!("robot_node --robot {robot} ")));
-            victim.is_some() && rows(&d) > at
-        });
-        assert!(found, "robot {robot} or row {at} never came");
+        let victim = process_once(pid, &format!("robot_node --robot {robot} "), &d, at);
         eprintln!("killing robot {robot} at about cycle {}", rows(&d) * 50);
-        signal(victim.unwrap(), Signal::SIGKILL);
+        signal(victim, Signal::SIGKILL);
     }
     let out = launcher.wait_with_output().unwrap();
     assert!(
@@ -606,7 +610,7 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
         s["execution"]
     );
     for robot in [3, 5] {
-        let log = std::fs::read_to_string(d.join(format!("logs/robot_{robot}.log"))).unwrap();
+        let log = robot_log(&d, robot);
         assert!(
             log.contains("continuing after cycle"),
             "robot {robot}: {log}"
@@ -760,17 +764,10 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
     let launcher = spawn_launch(34, &d, &args);
     let pid = launcher.id();
     for (who, at) in [("robot_node --robot 2 ", 30), ("arena_node", 120)] {
-        let mut victim = None;
-        let found = wait_for(Duration::from_secs(60), || {
-            victim = children(pid)
-                .into_iter()
-                .find(|c| cmdline(*c).contains(who));
-            victim.is_some() && rows(&d) > at
-        });
-        assert!(found, "{who} or row {at} never came");
-        signal(victim.unwrap(), Signal::SIGSTOP);
+        let victim = process_once(pid, who, &d, at);
+        signal(victim, Signal::SIGSTOP);
         std::thread::sleep(Duration::from_secs(3));
-        signal(victim.unwrap(), Signal::SIGCONT);
+        signal(victim, Signal::SIGCONT);
     }
     let out = launcher.wait_with_output().unwrap();
     assert!(
@@ -815,17 +812,10 @@ fn realtime_keeps_its_period_under_loss_and_a_stopped_robot() {
         .spawn()
         .unwrap();
     let pid = launcher.id();
-    let mut victim = None;
-    let found = wait_for(Duration::from_secs(60), || {
-        victim = descendants(pid)
-            .into_iter()
-            .find(|c| cmdline(*c).contains("robot_node --robot 1 "));
-        victim.is_some() && rows(&d) > 5
-    });
-    assert!(found, "the swarm did not get going");
-    signal(victim.unwrap(), Signal::SIGSTOP);
+    let victim = process_once(pid, "robot_node --robot 1 ", &d, 5);
+    signal(victim, Signal::SIGSTOP);
     std::thread::sleep(Duration::from_secs(2));
-    signal(victim.unwrap(), Signal::SIGCONT);
+    signal(victim, Signal::SIGCONT);
     let out = launcher.wait_with_output().unwrap();
     assert!(
         out.status.success(),

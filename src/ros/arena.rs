@@ -35,12 +35,12 @@
 //! reads. `run` puts them together in the order above.
 
 use crate::checkpoint::Checkpoint;
-use crate::swarm::Side;
 use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
 use crate::ros::{self, convert, markers, topic};
+use crate::swarm::Side;
 use crate::swarm::{Arena, Execution, Observer, SwarmView};
 use anyhow::{Result, anyhow, bail};
 use arena_sim::Action;
