@@ -45,6 +45,10 @@ pub enum Shape {
     Polygon { points: Vec<(f64, f64)>, fill: Rgb },
 }
 
+/// The longer side of a PNG picture at most, pixels: a 100 m field at 0.75 px/mm would be
+/// 75,000 px square (22 GB of pixels); the SVG beside it keeps every detail.
+pub const MAX_PNG_SIDE: u32 = 4096;
+
 /// Shapes on a `width × height` mm canvas, y pointing up (the field's frame).
 #[derive(Clone, Debug)]
 pub struct Picture {
@@ -101,7 +105,7 @@ impl Picture {
         s
     }
 
-    /// Rasterises at `scale` pixels per mm.
+    /// Rasterises at `scale` pixels per mm (callers keep it within [`MAX_PNG_SIDE`]).
     pub fn to_png(&self, scale: f64, path: &Path) -> Result<()> {
         use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
         let (w, h) = (
@@ -152,13 +156,15 @@ impl Picture {
             .with_context(|| format!("writing {}", path.display()))
     }
 
-    /// Writes `<stem>.svg` and `<stem>.png`; returns the paths written.
+    /// Writes `<stem>.svg` and `<stem>.png` (at `png_scale` pixels per mm, or smaller, so that
+    /// its longer side stays within [`MAX_PNG_SIDE`] pixels); returns the paths written.
     pub fn save(&self, stem: &Path, png_scale: f64) -> Result<Vec<std::path::PathBuf>> {
         let svg = stem.with_extension("svg");
         std::fs::write(&svg, self.to_svg())
             .with_context(|| format!("writing {}", svg.display()))?;
         let png = stem.with_extension("png");
-        self.to_png(png_scale, &png)?;
+        let fit = MAX_PNG_SIDE as f64 / self.width.max(self.height).max(1.0);
+        self.to_png(png_scale.min(fit), &png)?;
         Ok(vec![svg, png])
     }
 }

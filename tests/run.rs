@@ -571,3 +571,42 @@ fn a_killed_and_resumed_run_equals_the_uninterrupted_run() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+/// Issue 12: a field of 200 × 200 m ran 14 s and then aborted allocating 90 GB for
+/// `trajectory.png`, and 10 km (the allowed maximum then) aborted at the start (an 85 GB grid).
+/// Now a field is at most 100 m a side, refused beyond with the field named, and a large
+/// field's pictures are scaled down to at most 4096 pixels a side.
+#[test]
+fn a_large_field_runs_and_a_too_large_one_is_refused_by_name() {
+    let out = tmp("large-field");
+    let dir = out.display().to_string();
+    ok(&[
+        "run",
+        "--quiet",
+        "--set",
+        "robots=3",
+        "--set",
+        "cycles=300",
+        "--set",
+        "arena.field.width=100000",
+        "--set",
+        "arena.field.height=60000",
+        "--out",
+        &dir,
+    ]);
+    let png = std::fs::read(out.join("trajectory.png")).unwrap();
+    // PNG header: width and height as big-endian u32 at bytes 16..24.
+    let side = |k: usize| u32::from_be_bytes(png[k..k + 4].try_into().unwrap());
+    assert_eq!((side(16), side(20)), (4096, 2458));
+    let o = evoswarm(
+        &["run", "--quiet", "--set", "arena.field.width=200000"],
+        None,
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("field.width = 200000") && err.contains("100000 mm"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}

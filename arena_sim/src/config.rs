@@ -104,6 +104,9 @@ impl Default for ArenaConfig {
     }
 }
 
+/// The largest field side, mm (what bounds the neighbour grid's memory).
+pub const MAX_FIELD_MM: f64 = 100_000.0;
+
 /// A configuration value outside its allowed range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{field} = {value} is out of range (allowed: {allowed})")]
@@ -131,17 +134,19 @@ impl ArenaConfig {
             }
         };
         let pos = |v: f64| v.is_finite() && v > 0.0;
+        // The neighbour grid has a cell per ~0.2 × 0.2 m of field: 100 m × 100 m is 250,000
+        // cells (a few MB); 10 km, the old limit, asked for 85 GB before the first cycle.
         check(
-            pos(f.width) && f.width <= 1e7,
+            pos(f.width) && f.width <= MAX_FIELD_MM,
             "field.width",
             f.width,
-            "> 0 and <= 1e7 mm".into(),
+            "> 0 and <= 100000 mm (100 m)".into(),
         )?;
         check(
-            pos(f.height) && f.height <= 1e7,
+            pos(f.height) && f.height <= MAX_FIELD_MM,
             "field.height",
             f.height,
-            "> 0 and <= 1e7 mm".into(),
+            "> 0 and <= 100000 mm (100 m)".into(),
         )?;
         let wx = f.wall_x();
         check(
