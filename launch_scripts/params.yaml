@@ -26,3 +26,5 @@
       timeout_s: 5.0          # lockstep: wait this long for a robot, then it keeps still
       viz_interval: 10        # cycles between /poses and /markers
       discovery: localhost    # localhost | subnet
+      checkpoint_interval: 10000  # cycles between checkpoints (launch --resume; 0: none)
+      respawn: 3              # restarts of a robot process that died (from its state)
