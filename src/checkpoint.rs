@@ -167,24 +167,5 @@ impl Checkpoint {
 
 /// The cycles of the checkpoints in `out`, oldest first.
 pub fn cycles(out: &Path) -> Result<Vec<u64>> {
-    let d = dir(out);
-    let mut found = Vec::new();
-    let entries = match std::fs::read_dir(&d) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(found),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", d.display())),
-    };
-    for e in entries {
-        let name = e?.file_name();
-        let name = name.to_string_lossy();
-        if let Some(c) = name
-            .strip_prefix("cycle-")
-            .and_then(|n| n.strip_suffix(".ckpt"))
-            .and_then(|n| n.parse::<u64>().ok())
-        {
-            found.push(c);
-        }
-    }
-    found.sort_unstable();
-    Ok(found)
+    crate::io::numbered_files(&dir(out), "cycle-", ".ckpt")
 }

@@ -83,6 +83,30 @@ pub fn parse_sensor_rows(text: &str, origin: &str) -> Result<Vec<[u8; 7]>> {
     Ok(rows)
 }
 
+/// The numbers `n` of the files `<prefix><n><suffix>` in `dir`, smallest first (none when `dir`
+/// does not exist).
+pub fn numbered_files(dir: &Path, prefix: &str, suffix: &str) -> Result<Vec<u64>> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", dir.display())),
+    };
+    let mut found = Vec::new();
+    for e in entries {
+        let name = e?.file_name();
+        if let Some(n) = name
+            .to_string_lossy()
+            .strip_prefix(prefix)
+            .and_then(|n| n.strip_suffix(suffix))
+            .and_then(|n| n.parse::<u64>().ok())
+        {
+            found.push(n);
+        }
+    }
+    found.sort_unstable();
+    Ok(found)
+}
+
 /// Writes `data` to `path` atomically (temporary file, then rename), so that a reader never sees
 /// half a file and an interrupted write leaves the old one.
 pub fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {

@@ -199,8 +199,7 @@ impl StateDir {
         r.restarts += 1;
         self.restarts = r.restarts;
         // The journal continues from the state replayed so far: write it out as the new state.
-        self.write_state(&state_of(&r, &self.config, self.robot))?;
-        self.reset_journal()?;
+        self.fold(&self.state(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed))?;
         Ok(Some(r))
     }
 
@@ -218,17 +217,34 @@ impl StateDir {
         }
         let r = self.restored(s, cfg)?;
         self.restarts = r.restarts;
-        self.write_state(&state_of(&r, &self.config, self.robot))?;
-        self.reset_journal()?;
+        self.fold(&self.state(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed))?;
         Ok(r)
     }
 
-    fn write_state(&self, s: &RobotState) -> Result<()> {
-        let text = serde_json::to_string(s)?;
-        crate::io::write_atomic(&self.state_file(), text.as_bytes())
+    /// Robot state after `cycle` of `brain`, with what it said then.
+    fn state(
+        &self,
+        brain: &Brain,
+        cycle: u64,
+        op: BehaviourOp,
+        offer: Option<&GenomeOffer>,
+        offers_missed: u64,
+    ) -> RobotState {
+        RobotState {
+            format: FORMAT,
+            robot: self.robot,
+            config: self.config.clone(),
+            restarts: self.restarts,
+            brain: brain.snapshot(cycle),
+            offer: offer.cloned(),
+            op,
+            offers_missed,
+        }
     }
 
-    fn reset_journal(&mut self) -> Result<()> {
+    /// Writes `s` as the newest state and empties the journal (which continues from it).
+    fn fold(&mut self, s: &RobotState) -> Result<()> {
+        write_json(&self.state_file(), s)?;
         let path = self.journal_file();
         let f =
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
@@ -248,31 +264,19 @@ impl StateDir {
         cfg: &RunConfig,
     ) -> Result<()> {
         let t = entry.cycle;
-        let state = || RobotState {
-            format: FORMAT,
-            robot: self.robot,
-            config: self.config.clone(),
-            restarts: self.restarts,
-            brain: brain.snapshot(t),
-            offer: offer.cloned(),
-            op,
-            offers_missed,
-        };
-        if cfg.checkpoint_due(t) {
-            let s = state();
-            let text = serde_json::to_string(&s)?;
-            crate::io::write_atomic(
-                &Self::checkpoint_file(&self.dir, self.robot, t),
-                text.as_bytes(),
-            )?;
-            self.forget_old_checkpoints()?;
+        let checkpoint = cfg.checkpoint_due(t);
+        let fold = brain.is_reproduction_cycle(t) || self.journal.is_none();
+        if checkpoint || fold {
+            let s = self.state(brain, t, op, offer, offers_missed);
+            if checkpoint {
+                write_json(&Self::checkpoint_file(&self.dir, self.robot, t), &s)?;
+                self.forget_old_checkpoints()?;
+            }
+            if fold {
+                return self.fold(&s);
+            }
         }
-        if brain.is_reproduction_cycle(t) || self.journal.is_none() {
-            self.write_state(&state())?;
-            self.reset_journal()?;
-            return Ok(());
-        }
-        let j = self.journal.as_mut().expect("opened above");
+        let j = self.journal.as_mut().expect("opened by the first fold");
         let bytes = postcard::to_stdvec(entry)?;
         j.write_all(&(bytes.len() as u32).to_le_bytes())?;
         j.write_all(&bytes)?;
@@ -289,17 +293,7 @@ impl StateDir {
         offer: Option<&GenomeOffer>,
         offers_missed: u64,
     ) -> Result<()> {
-        self.write_state(&RobotState {
-            format: FORMAT,
-            robot: self.robot,
-            config: self.config.clone(),
-            restarts: self.restarts,
-            brain: brain.snapshot(cycle),
-            offer: offer.cloned(),
-            op,
-            offers_missed,
-        })?;
-        self.reset_journal()
+        self.fold(&self.state(brain, cycle, op, offer, offers_missed))
     }
 
     fn forget_old_checkpoints(&self) -> Result<()> {
@@ -313,39 +307,12 @@ impl StateDir {
 
 /// The cycles of robot `robot`'s checkpoint copies in `dir`, oldest first.
 pub fn checkpoint_cycles(dir: &Path, robot: u32) -> Result<Vec<u64>> {
-    let prefix = format!("robot_{robot}.cycle-");
-    let mut found = Vec::new();
-    let entries = match std::fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(found),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", dir.display())),
-    };
-    for e in entries {
-        let name = e?.file_name();
-        if let Some(c) = name
-            .to_string_lossy()
-            .strip_prefix(&prefix)
-            .and_then(|n| n.strip_suffix(".json"))
-            .and_then(|n| n.parse::<u64>().ok())
-        {
-            found.push(c);
-        }
-    }
-    found.sort_unstable();
-    Ok(found)
+    crate::io::numbered_files(dir, &format!("robot_{robot}.cycle-"), ".json")
 }
 
-fn state_of(r: &Restored, config: &str, robot: u32) -> RobotState {
-    RobotState {
-        format: FORMAT,
-        robot,
-        config: config.to_string(),
-        restarts: r.restarts,
-        brain: r.brain.snapshot(r.cycle),
-        offer: r.offer.clone(),
-        op: r.op,
-        offers_missed: r.offers_missed,
-    }
+/// Writes a robot state as JSON, atomically.
+fn write_json(path: &Path, s: &RobotState) -> Result<()> {
+    crate::io::write_atomic(path, serde_json::to_string(s)?.as_bytes())
 }
 
 /// The next journal entry of `rest` (length, postcard), or `None` when it is cut short.

@@ -219,34 +219,24 @@ impl Recorder {
     pub fn create(dir: &Path, cfg: &RunConfig) -> Result<Recorder> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
-        let path = dir.join("timeseries.csv");
-        let series = csv::Writer::from_path(&path)
-            .with_context(|| format!("creating {}", path.display()))?;
-        let trace = if cfg.record.trace {
-            let path = dir.join("trace.csv");
-            Some(
-                csv::Writer::from_path(&path)
-                    .with_context(|| format!("creating {}", path.display()))?,
-            )
-        } else {
-            None
-        };
-        // Poses of the first 100 robots only (see `record.trajectory_robots`).
-        let tracked = cfg.robots.min(TRACKED_ROBOTS);
-        Ok(Recorder {
-            dir: dir.to_path_buf(),
-            interval: cfg.record.interval,
-            series,
+        let mut files = vec!["timeseries.csv"];
+        if cfg.record.trace {
+            files.push("trace.csv");
+        }
+        for f in files {
+            let path = dir.join(f);
+            File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        }
+        let start = RecorderState {
             prev: Marks::default(),
             behaviour: Tracker::new(cfg.robots, cfg.record.interval),
-            tracked,
-            window_start: cfg.cycles.saturating_sub(cfg.record.trajectory_cycles) + 1,
-            tracks: vec![Vec::new(); tracked],
-            trace,
+            // Poses of the first 100 robots only (see `record.trajectory_robots`).
+            tracks: vec![Vec::new(); cfg.robots.min(TRACKED_ROBOTS)],
+            series_len: 0,
+            trace_len: cfg.record.trace.then_some(0),
             resumed_after: Vec::new(),
-            error: None,
-            outcome: None,
-        })
+        };
+        Self::open(dir, cfg, start)
     }
 
     /// The recorder of a run in `dir` that continues from the checkpoint of `cycle`, whose
@@ -258,6 +248,12 @@ impl Recorder {
         mut state: RecorderState,
     ) -> Result<Recorder> {
         state.resumed_after.push(cycle);
+        Self::open(dir, cfg, state)
+    }
+
+    /// The recorder of the run in `dir` in `state`, its files continued after the lengths the
+    /// state gives (a new run: empty files, from their headers).
+    fn open(dir: &Path, cfg: &RunConfig, state: RecorderState) -> Result<Recorder> {
         let series = continue_csv(&dir.join("timeseries.csv"), state.series_len)?;
         let trace = match (cfg.record.trace, state.trace_len) {
             (true, Some(len)) => Some(continue_csv(&dir.join("trace.csv"), len)?),

@@ -166,7 +166,8 @@ pub struct Execution {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub resumed_after: Vec<u64>,
     /// Why this run is not the run the embedded runner gives for its configuration (robots
-    /// missing or standing still); absent when nothing disturbed it.
+    /// missing or standing still, neighbour offers missed, the realtime clock); absent when
+    /// nothing disturbed it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deviation: Option<String>,
 }

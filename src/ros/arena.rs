@@ -54,8 +54,9 @@ use std::time::{Duration, Instant};
 /// The lockstep re-send timer: the time a robot takes to answer its perception, measured, and
 /// a re-send timeout adapted to it, as TCP's retransmission timer does (RFC 6298: smoothed
 /// round trip `srtt`, its variation `rttvar`; only answers to a perception sent once are
-/// measured (Karn); each re-send within a cycle doubles the timeout, up to four times the
-/// base), kept within [`Rto::MIN`] and [`Rto::MAX`]. Measured per robot, not per cycle: under
+/// measured (Karn); within a cycle the first [`Rto::PATIENT`] re-sends keep the timeout, each
+/// later one doubles it, at most [`Rto::DOUBLINGS`] times), kept within [`Rto::MIN`] and
+/// [`Rto::MAX`]. Measured per robot, not per cycle: under
 /// heavy loss hardly a cycle goes without a re-send, and a per-cycle measure would never learn.
 #[derive(Clone, Debug, Default)]
 pub struct Rto {
@@ -72,8 +73,8 @@ impl Rto {
     /// The timeout is `srtt + K · rttvar` (RFC 6298: 4; see `timeout`).
     pub const K: u32 = 4;
     /// Re-sends within a cycle at the base timeout before it doubles: a lost datagram is not
-    /// congestion, and waiting longer only costs (measured: with doubling from the first
-    /// re-send 248 cycles/s at 10 % loss, without 374).
+    /// congestion, and waiting longer only costs (measured with a temporary switch, not in the
+    /// tree: with doubling from the first re-send 248 cycles/s at 10 % loss, without 374).
     pub const PATIENT: u32 = 2;
     /// At most this many doublings (a robot that is slow, not deaf, is asked every 8 · base).
     pub const DOUBLINGS: u32 = 3;
@@ -335,7 +336,13 @@ enum ClockMode {
     /// Wait for every robot's operation of cycle t (up to `timeout`, re-sending to the silent
     /// ones after the adaptive [`Rto`]); then step. The run is the embedded runner's, cycle by
     /// cycle.
-    Lockstep { timeout: Duration, rto: Rto },
+    Lockstep {
+        timeout: Duration,
+        rto: Rto,
+        /// Per robot, in the cycle being gathered: asked again, or its answer already measured
+        /// (kept here so that the hot loop allocates nothing).
+        measured: Vec<bool>,
+    },
     /// Step every `period` whatever has arrived; a robot silent for `patience` cycles is
     /// reported missing.
     Realtime {
@@ -352,6 +359,7 @@ impl Clock {
             config::ClockMode::Lockstep => ClockMode::Lockstep {
                 timeout: Duration::from_secs_f64(d.timeout_s),
                 rto: Rto::default(),
+                measured: Vec::new(),
             },
             config::ClockMode::Realtime => ClockMode::Realtime {
                 period,
@@ -376,14 +384,18 @@ impl Clock {
         let timeout_s = view.arena.cfg.distributed.timeout_s;
         let quiet = self.quiet;
         match &mut self.mode {
-            ClockMode::Lockstep { timeout, rto } => {
+            ClockMode::Lockstep {
+                timeout,
+                rto,
+                measured,
+            } => {
                 let status_due = view.arena.cfg.status_due(t);
                 let sent_at = tokio::time::Instant::now();
                 let deadline = sent_at + *timeout;
                 let mut resends = 0;
                 let mut retry = sent_at + rto.timeout(0);
-                // Per robot: asked again in this cycle, or its answer already measured.
-                let mut measured = vec![false; links.len()];
+                measured.clear();
+                measured.resize(links.len(), false);
                 while !view.roster.complete(t, status_due) {
                     match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
                         Ok(Some(m)) => {

@@ -250,7 +250,8 @@ fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
 /// When a robot first repeats its offer while it waits. Sooner, in a lossless swarm of 30 an
 /// epoch often outlasted the wait and every offer went out twice (`bench distributed`, N = 30:
 /// 450 cycles/s with 5 ms, 558 with 25 ms, 555 with no repeat at all); later costs under heavy
-/// loss (30 %, N = 8: 77 cycles/s with 5 ms, 55 with 25 ms).
+/// loss (30 %, N = 8: 77 cycles/s with 5 ms, 55 with 25 ms). Measured with this delay as a
+/// temporary environment variable, not in the tree.
 const FIRST_REPEAT: Duration = Duration::from_millis(25);
 
 /// The next perception, within `silence` (else `Err(Elapsed)`); meanwhile `offer` is sent
