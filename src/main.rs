@@ -174,7 +174,8 @@ struct SweepArgs {
     /// (the 18 eps_trans values within 0.42..1.15 permille against fixed, as many runs each).
     #[arg(long)]
     preset: Option<String>,
-    /// A custom grid axis KEY=V1,V2,... (repeatable; the grid is their product).
+    /// A grid axis KEY=V1,V2,... (repeatable; the grid is their product). With --preset, the
+    /// preset's blocks are run at every point of the grid (blocks named <block>+<point>).
     #[arg(long, value_name = "KEY=V1,V2,...")]
     vary: Vec<String>,
     /// Seeds 1..=N per point (presets: per eps_trans value; the single-setting blocks get
@@ -350,13 +351,12 @@ fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
         layers.set.push(format!("cycles={c}"));
     }
     let base = layers.build()?;
-    let mut blocks = match &preset {
-        Some(p) => sweep::preset(p, runs)?,
-        None => Vec::new(),
+    let grid = sweep::grid(&vary, runs)?;
+    let blocks = match &preset {
+        Some(p) if vary.is_empty() => sweep::preset(p, runs)?,
+        Some(p) => sweep::cross(sweep::preset(p, runs)?, &grid)?,
+        None => vec![grid],
     };
-    if !vary.is_empty() || blocks.is_empty() {
-        blocks.push(sweep::grid(&vary, runs)?);
-    }
     let total: u64 = blocks
         .iter()
         .map(|b| b.runs.saturating_mul(b.points.len() as u64))

@@ -11,6 +11,7 @@
 //! OUT/aggregate.csv                       one row per run, in definition order
 //! OUT/points.csv                          per point: runs, means, standard deviations, share in the gate-passing groups
 //! OUT/fig11.svg                           the paper's Fig. 11 from the aggregate
+//! OUT/fig11-<point>.svg                   the same per point of a --vary grid crossed with a preset
 //! ```
 //!
 //! A run counts as done when its `summary.json` exists (written last, atomically), so an
@@ -53,6 +54,10 @@ pub struct Block {
     /// translator epoch, and are correlated).
     #[serde(default)]
     pub distinct_seeds: bool,
+    /// The `--vary` point this block was crossed with ([`cross`]; empty for none): blocks of one
+    /// variant draw one Fig. 11 together.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub variant: String,
 }
 
 /// A whole sweep: the base configuration layers and the blocks.
@@ -80,6 +85,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         set: vec!["brain.mode=flexible".into()],
         runs,
         distinct_seeds: false,
+        variant: String::new(),
         points: paper_epsilons_permille()
             .into_iter()
             .map(|e| Point {
@@ -96,6 +102,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         set: vec![format!("brain.mode={mode}")],
         runs: 50 * runs,
         distinct_seeds: false,
+        variant: String::new(),
         points: vec![Point {
             label: if mode == "fixed" {
                 "eps=5permille".into()
@@ -193,7 +200,49 @@ pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
         runs,
         points,
         distinct_seeds: false,
+        variant: String::new(),
     })
+}
+
+/// A preset's blocks at every point of a `--vary` grid: `--preset paper --vary robots=10,30` is
+/// the paper's three blocks at 10 robots and again at 30. Each crossed block is named
+/// `<block>+<point>` (what `compare` selects by) and keeps the preset's points, seeds and runs.
+/// A key the preset sets itself cannot be varied (the preset's value would be overridden
+/// without its label saying so).
+pub fn cross(blocks: Vec<Block>, grid: &Block) -> Result<Vec<Block>> {
+    let key = |s: &str| s.split_once('=').map_or(s, |(k, _)| k).trim().to_string();
+    let preset_keys: Vec<String> = blocks
+        .iter()
+        .flat_map(|b| b.set.iter().chain(b.points.iter().flat_map(|p| &p.set)))
+        .map(|s| key(s))
+        .collect();
+    if let Some(k) = grid
+        .points
+        .iter()
+        .flat_map(|p| &p.set)
+        .map(|s| key(s))
+        .find(|k| preset_keys.contains(k))
+    {
+        bail!(
+            "--vary {k}: the preset sets this key itself (vary it in a --vary grid without --preset)"
+        );
+    }
+    Ok(grid
+        .points
+        .iter()
+        .flat_map(|g| {
+            blocks.iter().map(move |b| {
+                let mut set = g.set.clone();
+                set.extend(b.set.iter().cloned());
+                Block {
+                    name: format!("{}+{}", b.name, g.label),
+                    set,
+                    variant: g.label.clone(),
+                    ..b.clone()
+                }
+            })
+        })
+        .collect())
 }
 
 /// One run of a sweep.
@@ -512,9 +561,13 @@ pub fn write_aggregate(
         .collect();
     write_csv(&out.join("aggregate.csv"), &agg)?;
     let mut pts = Vec::new();
-    let mut flexible = Vec::new();
-    let mut levels = Vec::new();
+    // One Fig. 11 per variant, in definition order: (variant, flexible points, levels).
+    let mut figures: Vec<(&str, Vec<(f64, f64, f64)>, Vec<crate::plot::Level>)> = Vec::new();
     for (bi, b) in sweep.blocks.iter().enumerate() {
+        if figures.last().is_none_or(|f| f.0 != b.variant) {
+            figures.push((&b.variant, Vec::new(), Vec::new()));
+        }
+        let (_, flexible, levels) = figures.last_mut().expect("pushed above");
         for (pi, p) in b.points.iter().enumerate() {
             let runs: Vec<&Summary> = jobs
                 .iter()
@@ -549,8 +602,16 @@ pub fn write_aggregate(
         }
     }
     write_csv(&out.join("points.csv"), &pts)?;
-    if !flexible.is_empty() || !levels.is_empty() {
-        crate::plot::fig11(&flexible, &levels, &out.join("fig11.svg"))?;
+    for (variant, flexible, levels) in figures {
+        if flexible.is_empty() && levels.is_empty() {
+            continue;
+        }
+        let name = if variant.is_empty() {
+            "fig11.svg".to_string()
+        } else {
+            format!("fig11-{}.svg", folder(variant))
+        };
+        crate::plot::fig11(&flexible, &levels, &out.join(name))?;
     }
     Ok(())
 }
@@ -616,6 +677,59 @@ mod tests {
             .collect();
         let e = grid(&axes, 1).unwrap_err().to_string();
         assert!(e.contains("more than 1000000 runs"), "{e}");
+    }
+
+    #[test]
+    fn a_preset_crossed_with_a_grid_runs_every_block_at_every_point() {
+        // Issue 12: `--preset` ignored `--vary`.
+        let g = grid(&["robots=10,30".into()], 1).unwrap();
+        let b = cross(preset("paper", 1).unwrap(), &g).unwrap();
+        let names: Vec<&str> = b.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "flexible+robots=10",
+                "fixed+robots=10",
+                "mold+robots=10",
+                "flexible+robots=30",
+                "fixed+robots=30",
+                "mold+robots=30"
+            ]
+        );
+        let jobs = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: b,
+        }
+        .jobs(Path::new("/tmp/x"))
+        .unwrap();
+        assert_eq!(jobs.len(), 2 * 150);
+        let robots = |block: usize| {
+            let mut r: Vec<usize> = jobs
+                .iter()
+                .filter(|j| j.block == block)
+                .map(|j| j.cfg.robots)
+                .collect();
+            r.dedup();
+            r
+        };
+        assert_eq!((robots(0), robots(5)), (vec![10], vec![30]));
+        assert_eq!(
+            jobs.iter()
+                .filter(|j| j.block == 4)
+                .map(|j| j.cfg.brain.mode)
+                .next(),
+            Some(robot_node::Mode::Fixed)
+        );
+        let e = cross(
+            preset("fixed", 1).unwrap(),
+            &grid(&["brain.mode=flexible,fixed".into()], 1).unwrap(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("--vary brain.mode: the preset sets this key"),
+            "{e}"
+        );
     }
 
     #[test]
