@@ -26,7 +26,10 @@ impl ConfigArgs {
     /// The layers these flags give (the file read now; no ROS parameters).
     pub fn layers(&self) -> anyhow::Result<Layers> {
         let file = match &self.config {
-            Some(p) => Some((p.display().to_string(), crate::io::read_input(p)?)),
+            Some(p) => Some((
+                p.display().to_string(),
+                crate::io::read_input(p, crate::io::Limit::CONFIG)?,
+            )),
             None => None,
         };
         Ok(Layers {

@@ -1,6 +1,6 @@
 //! `evoswarm encode | decode | trace | draw`: tools on automata in the text form.
 
-use crate::io::{format_gene, parse_gene, parse_sensor_rows, read_input};
+use crate::io::{Limit, format_gene, parse_gene, parse_sensor_rows, read_input};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 use robot_node::text::{self, print_op};
@@ -30,7 +30,7 @@ impl Kind {
 
 /// Parses an automaton file, naming the file in errors.
 pub fn load<S: Space>(path: &Path) -> Result<Automaton<S>> {
-    let text = read_input(path)?;
+    let text = read_input(path, Limit::AUTOMATON)?;
     text::parse::<S>(&text)
         .with_context(|| format!("{} is not a valid {} file", path.display(), S::KIND))
 }
@@ -40,12 +40,16 @@ pub fn encode_cmd(file: &Path, kind: Option<Kind>) -> Result<()> {
         Kind::Marb => encode(&load::<Behaviour>(file)?),
         Kind::Mapt => encode(&load::<Translation>(file)?),
     };
+    // A gene no robot would carry is refused, not printed (it could not be used anywhere).
+    robot_node::genome::check_gene("encoded", &gene)
+        .with_context(|| format!("{} is too large for a robot", file.display()))?;
     println!("{}", format_gene(&gene));
     Ok(())
 }
 
 pub fn decode_cmd(gene: &Path, kind: Kind, translator: Option<&PathBuf>) -> Result<()> {
-    let g = parse_gene(&read_input(gene)?, &gene.display().to_string())?;
+    let g = parse_gene(&read_input(gene, Limit::GENE)?, &gene.display().to_string())?;
+    robot_node::genome::check_gene("given", &g).with_context(|| gene.display().to_string())?;
     let t: Mapt = match translator {
         Some(p) => load::<Translation>(p)?,
         None => universal().clone(),
@@ -83,7 +87,10 @@ pub fn trace_lines(a: &Automaton<Behaviour>, rows: &[[u8; 7]]) -> Vec<String> {
 
 pub fn trace_cmd(file: &Path, sensors: &Path) -> Result<()> {
     let a = load::<Behaviour>(file)?;
-    let rows = parse_sensor_rows(&read_input(sensors)?, &sensors.display().to_string())?;
+    let rows = parse_sensor_rows(
+        &read_input(sensors, Limit::SENSORS)?,
+        &sensors.display().to_string(),
+    )?;
     for line in trace_lines(&a, &rows) {
         println!("{line}");
     }

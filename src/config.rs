@@ -83,7 +83,7 @@ impl StartConfig {
             ),
         ] {
             if let Some(path) = file.take() {
-                *text = std::fs::read_to_string(&path)
+                *text = crate::io::read_input(&path, crate::io::Limit::AUTOMATON)
                     .with_context(|| format!("{key} = {}", path.display()))?;
             }
         }
@@ -330,8 +330,7 @@ impl RunConfig {
 
     /// The configuration in the TOML file `path` (a results folder's `config.toml`), validated.
     pub fn read(path: &std::path::Path) -> Result<RunConfig> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = crate::io::read_input(path, crate::io::Limit::CONFIG)?;
         Layers {
             file: Some((path.display().to_string(), text)),
             ..Layers::default()

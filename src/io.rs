@@ -5,17 +5,69 @@ use anyhow::{Context, Result, bail};
 use std::io::Read;
 use std::path::Path;
 
-/// Reads a whole file, or standard input for `-`.
-pub fn read_input(path: &Path) -> Result<String> {
-    if path.as_os_str() == "-" {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .context("reading standard input")?;
-        Ok(s)
+/// The most bytes a file read by [`read_input`] may hold, and what the file is (for the error).
+/// Each bound keeps what the file becomes in memory within this machine.
+#[derive(Clone, Copy, Debug)]
+pub struct Limit {
+    pub bytes: usize,
+    pub what: &'static str,
+}
+
+impl Limit {
+    /// A configuration or scene (TOML).
+    pub const CONFIG: Limit = Limit {
+        bytes: 1 << 20,
+        what: "a configuration",
+    };
+    /// An automaton in the text form ([`robot_node::text::MAX_TEXT_LEN`]).
+    pub const AUTOMATON: Limit = Limit {
+        bytes: robot_node::text::MAX_TEXT_LEN,
+        what: "an automaton",
+    };
+    /// A gene as decimal bytes: `MAX_GENE_LEN` bytes written `255, ` with room for comments.
+    pub const GENE: Limit = Limit {
+        bytes: 1 << 20,
+        what: "a gene",
+    };
+    /// Rows of sensor values for `trace` (about 30 bytes a row: 2 million rows).
+    pub const SENSORS: Limit = Limit {
+        bytes: 64 << 20,
+        what: "sensor rows",
+    };
+    /// A recorded trajectory (a paper run's is about 3 MB; parsed, a row takes some 30 bytes).
+    pub const TRAJECTORY: Limit = Limit {
+        bytes: 256 << 20,
+        what: "a trajectory",
+    };
+}
+
+/// Reads a whole file, or standard input for `-`, of at most `limit` bytes (more is an error
+/// that names the file and the bound, before the rest is read).
+pub fn read_input(path: &Path, limit: Limit) -> Result<String> {
+    let origin = if path.as_os_str() == "-" {
+        "standard input".to_string()
     } else {
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+        path.display().to_string()
+    };
+    let reader: Box<dyn Read> = if path.as_os_str() == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(std::fs::File::open(path).with_context(|| format!("reading {origin}"))?)
+    };
+    let mut s = String::new();
+    reader
+        .take(limit.bytes as u64 + 1)
+        .read_to_string(&mut s)
+        .with_context(|| format!("reading {origin}"))?;
+    if s.len() > limit.bytes {
+        bail!(
+            "{origin} holds more than {} bytes (allowed for {}: 0..={})",
+            limit.bytes,
+            limit.what,
+            limit.bytes
+        );
     }
+    Ok(s)
 }
 
 /// Parses a gene: decimal bytes separated by spaces, commas or newlines; `#` starts a comment.

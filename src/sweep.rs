@@ -562,7 +562,8 @@ pub fn write_aggregate(
     write_csv(&out.join("aggregate.csv"), &agg)?;
     let mut pts = Vec::new();
     // One Fig. 11 per variant, in definition order: (variant, flexible points, levels).
-    let mut figures: Vec<(&str, Vec<(f64, f64, f64)>, Vec<crate::plot::Level>)> = Vec::new();
+    type Figure<'a> = (&'a str, Vec<(f64, f64, f64)>, Vec<crate::plot::Level>);
+    let mut figures: Vec<Figure> = Vec::new();
     for (bi, b) in sweep.blocks.iter().enumerate() {
         if figures.last().is_none_or(|f| f.0 != b.variant) {
             figures.push((&b.variant, Vec::new(), Vec::new()));

@@ -2,7 +2,7 @@
 //! [`crate::trajectory`]).
 
 use crate::draw::trajectory_picture;
-use crate::io::read_input;
+use crate::io::{Limit, read_input};
 use crate::trajectory::read_trajectory;
 use anyhow::{Context, Result, bail};
 use arena_sim::{ArenaConfig, FieldConfig, Pose, World};
@@ -21,7 +21,7 @@ struct Scene {
 /// Reads a scene: optional `[field]` overrides and `[[robot]]` tables with `x`, `y`, `heading`.
 pub fn load_scene(path: &Path) -> Result<(ArenaConfig, Vec<Pose>)> {
     let origin = path.display().to_string();
-    let text = read_input(path)?;
+    let text = read_input(path, Limit::CONFIG)?;
     let scene: Scene = toml::from_str(&text).with_context(|| format!("scene {origin}"))?;
     let poses = scene
         .robot
@@ -60,7 +60,7 @@ pub fn sense_cmd(scene: &Path) -> Result<()> {
 
 pub fn draw_trajectory_cmd(file: &Path, robots: Option<&[u32]>, out: Option<&Path>) -> Result<()> {
     let origin = file.display().to_string();
-    let (cfg, mut tracks) = read_trajectory(&read_input(file)?, &origin)?;
+    let (cfg, mut tracks) = read_trajectory(&read_input(file, Limit::TRAJECTORY)?, &origin)?;
     if let Some(ids) = robots {
         tracks.retain(|t| ids.contains(&t.robot));
         if tracks.is_empty() {

@@ -117,6 +117,56 @@ fn bad_files_name_the_line_and_exit_non_zero() {
     );
 }
 
+#[test]
+fn inputs_past_their_bounds_are_refused_before_they_are_read_whole() {
+    // Issue 12: encoding a 50 MB automaton peaked at 2.3 GB. Now a file past its bound is
+    // refused by name, and an automaton whose gene no robot could carry is not encoded.
+    let huge = format!("state 1 Stop\n{}", "#\n".repeat(3 << 20));
+    let f = scratch("huge.marb", &huge);
+    let o = evoswarm(&["encode", f.to_str().unwrap()], None);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains(
+            "huge.marb holds more than 4194304 bytes (allowed for an automaton: 0..=4194304)"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    // 255 states, each with 100 transitions of three comparisons: within the text bound, but
+    // its gene is longer than a robot's.
+    let mut text = String::new();
+    for q in 1..=255 {
+        text += &format!("state {q} Move(3)\n");
+    }
+    for q in 1..=255u32 {
+        for k in 0..100u32 {
+            text += &format!(
+                "{q} -> {} : (h1 > {} AND (h2 < 9 OR h3 = 7))\n",
+                (q + k) % 255 + 1,
+                k % 255 + 1
+            );
+        }
+    }
+    assert!(text.len() < 4 << 20);
+    let f = scratch("wide.marb", &text);
+    let o = evoswarm(&["encode", f.to_str().unwrap()], None);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("wide.marb is too large for a robot: the encoded gene has"),
+        "{e}"
+    );
+    assert!(e.contains("bytes (allowed: 0..=65536)"), "{e}");
+    let gene = "7 ".repeat(65_537);
+    let o = evoswarm(&["decode", "-"], Some(&gene));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("-: the given gene has 65537 bytes (allowed: 0..=65536)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// `evoswarm sense` on a scene file `name` with `scene`: its standard output (it must succeed).
 fn sense(name: &str, scene: &str) -> String {
     let file = scratch(name, scene);

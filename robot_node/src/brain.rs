@@ -148,6 +148,8 @@ pub enum StartError {
         "a start translator has no meaning in mold mode (M_old mutates the behaviour automaton itself)"
     )]
     TranslatorInMold,
+    #[error("the start genome: {0}")]
+    Bound(#[from] crate::genome::BoundError),
 }
 
 /// Selection's order between two candidates (fitness, robot id; `None` for the own genome):
@@ -193,6 +195,11 @@ pub enum RestoreError {
          configuration?"
     )]
     Phase { phase: u64, t_repr: u64 },
+    #[error("the state's {what}: {bound}")]
+    Bound {
+        what: &'static str,
+        bound: crate::genome::BoundError,
+    },
 }
 
 /// One robot's onboard state (see the module docs for its cycle).
@@ -275,11 +282,14 @@ impl Brain {
             Mode::Flexible | Mode::Fixed => {
                 let t = translator.unwrap_or(universal());
                 let gene = encode_behaviour(behaviour);
+                crate::genome::check_gene("behaviour", &gene)?;
+                let translator_gene = encode_translator(t);
+                crate::genome::check_gene("translator", &translator_gene)?;
                 let decoded = dec(&gene, t);
                 if decoded != *behaviour {
                     return Err(StartError::NotDecodable);
                 }
-                self.genome.translator_gene = encode_translator(t);
+                self.genome.translator_gene = translator_gene;
                 self.genome.translator = Arc::new(t.clone());
                 self.genome.behaviour_gene = gene;
                 self.stale_behaviour = false;
@@ -345,6 +355,13 @@ impl Brain {
                 phase: state.phase,
                 t_repr: config.t_repr,
             });
+        }
+        let genomes = std::iter::once(("genome", &state.genome))
+            .chain(state.heard.iter().map(|o| ("heard offer", &o.genome)))
+            .chain(state.memory.iter().map(|(g, _)| ("remembered genome", g)));
+        for (what, g) in genomes {
+            g.check_bounds()
+                .map_err(|bound| RestoreError::Bound { what, bound })?;
         }
         Ok(Brain {
             id,
@@ -865,12 +882,19 @@ mod tests {
         let mut st = b.snapshot(0);
         st.phase = 20;
         assert!(matches!(
-            Brain::restore(1, cfg, st),
+            Brain::restore(1, Arc::clone(&cfg), st),
             Err(RestoreError::Phase {
                 phase: 20,
                 t_repr: 20
             })
         ));
+        // Issue 12: a state file is input from outside; its genes are bounded like an offer's.
+        let mut st = b.snapshot(0);
+        st.genome.translator_gene = vec![0; crate::genome::MAX_GENE_LEN + 1];
+        assert_eq!(
+            Brain::restore(1, cfg, st).unwrap_err().to_string(),
+            "the state's genome: the translator gene has 65537 bytes (allowed: 0..=65536)"
+        );
     }
 
     #[test]

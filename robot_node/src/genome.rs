@@ -17,6 +17,36 @@ use crate::universal::{encode, initial_translator_gene, universal};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+/// The longest gene a robot carries, in bytes. Mutation M appends no byte to a gene this long,
+/// and a gene from outside (an offer, a state file, a tool's input) that is longer is refused.
+/// Table 1's factors never come near it: the behaviour gene stops growing at 600 bytes
+/// (f⁺(600) = 0) and the translator gene (f⁺ = f⁻) random-walks a few bytes a run from g₀'s
+/// 291. It is there for configurations that make genes grow (f⁺ > f⁻ at every length): decoding
+/// is linear in the gene, and 65,536 bytes decode in about a millisecond.
+pub const MAX_GENE_LEN: usize = 65_536;
+
+/// The most transitions an automaton may hold: M_old's stand-in inserts no transition into an
+/// automaton this large, and an automaton from outside that is larger is refused. A gene of
+/// [`MAX_GENE_LEN`] bytes decodes to fewer (a transition takes at least 3 bytes).
+pub const MAX_TRANSITIONS: usize = 65_536;
+
+/// A genome from outside that breaks a bound, named.
+#[derive(Clone, Debug, thiserror::Error, PartialEq, Eq)]
+pub enum BoundError {
+    #[error("the {gene} gene has {len} bytes (allowed: 0..={MAX_GENE_LEN})")]
+    Gene { gene: &'static str, len: usize },
+    #[error("the {automaton} automaton has {len} transitions (allowed: 0..={MAX_TRANSITIONS})")]
+    Transitions { automaton: &'static str, len: usize },
+}
+
+/// Checks a gene against [`MAX_GENE_LEN`]; `gene` names it in the error.
+pub fn check_gene(gene: &'static str, g: &[u8]) -> Result<(), BoundError> {
+    if g.len() > MAX_GENE_LEN {
+        return Err(BoundError::Gene { gene, len: g.len() });
+    }
+    Ok(())
+}
+
 /// Both genes and both automata of one robot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -47,6 +77,22 @@ impl Genome {
         }
     }
 
+    /// Checks the bounds a genome from outside must keep ([`MAX_GENE_LEN`],
+    /// [`MAX_TRANSITIONS`]); genomes the model made keep them by construction.
+    pub fn check_bounds(&self) -> Result<(), BoundError> {
+        check_gene("behaviour", &self.behaviour_gene)?;
+        check_gene("translator", &self.translator_gene)?;
+        for (automaton, len) in [
+            ("behaviour", self.behaviour.transition_count()),
+            ("translator", self.translator.transition_count()),
+        ] {
+            if len > MAX_TRANSITIONS {
+                return Err(BoundError::Transitions { automaton, len });
+            }
+        }
+        Ok(())
+    }
+
     /// The canonical encoding, in this order, each part preceded by its length as 8
     /// little-endian bytes: behaviour gene, translator gene, `encode(translator)`,
     /// `encode(behaviour)`. Equal genomes give equal bytes and unequal ones unequal bytes.
@@ -70,6 +116,37 @@ impl Genome {
 mod tests {
     use super::*;
     use crate::automaton::{BehaviourCmd, BehaviourOp};
+
+    #[test]
+    fn genomes_past_a_bound_are_refused_by_name() {
+        let mut g = Genome::paper_start(Mode::Flexible);
+        assert_eq!(g.check_bounds(), Ok(()));
+        g.behaviour_gene = vec![7; MAX_GENE_LEN];
+        assert_eq!(g.check_bounds(), Ok(()));
+        g.behaviour_gene.push(7);
+        assert_eq!(
+            g.check_bounds().unwrap_err().to_string(),
+            "the behaviour gene has 65537 bytes (allowed: 0..=65536)"
+        );
+        g.behaviour_gene.clear();
+        let mut m = Marb::new();
+        m.insert_state(1, BehaviourOp::new(BehaviourCmd::Move, 3, 0));
+        for _ in 0..=MAX_TRANSITIONS {
+            m.insert_transition(
+                1,
+                1,
+                crate::condition::Condition::atom(crate::condition::Atom::True),
+            );
+        }
+        g.behaviour = Arc::new(m);
+        assert!(matches!(
+            g.check_bounds(),
+            Err(BoundError::Transitions {
+                automaton: "behaviour",
+                len: 65537
+            })
+        ));
+    }
 
     #[test]
     fn canonical_tells_automata_apart_that_share_genes() {

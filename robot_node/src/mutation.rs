@@ -5,7 +5,8 @@
 //!   `round(N(0,1) · d)` is appended, and with probability `ε · f⁻(|g|)` the rightmost byte is
 //!   deleted (`|g|` is the length before this mutation; both factors from the same length).
 //!   Values are put back into `0..=255` by wrapping modulo 256 (DESIGN.md item 7; see
-//!   `docs/MODEL.md` for why wrap and not clamp).
+//!   `docs/MODEL.md` for why wrap and not clamp). No byte is appended to a gene of
+//!   [`MAX_GENE_LEN`] bytes.
 //! - [`mutate_translator`] is M on the translator gene followed by the fixpoint iteration
 //!   `t := dec_trans(g', t)` until the translator no longer changes (at most
 //!   `max_retranslations` decodings), undone when the result is the empty translator.
@@ -20,6 +21,7 @@ use crate::automaton::{
 };
 use crate::condition::{Atom, CmpOp, Condition, Operand, Token};
 use crate::config::{MoldParams, MutationParams};
+use crate::genome::{MAX_GENE_LEN, MAX_TRANSITIONS};
 use crate::translate::dec_trans;
 use rand::Rng;
 use rand_distr::{Distribution, Geometric, StandardNormal};
@@ -66,7 +68,8 @@ pub fn mutate_gene(gene: &mut Vec<u8>, p: &MutationParams, rng: &mut impl Rng) -
     }
     let grow = (p.epsilon * p.grow.at(len)).min(1.0);
     let shrink = (p.epsilon * p.shrink.at(len)).min(1.0);
-    if grow > 0.0 && rng.random_bool(grow) {
+    // At the bound the draw is still made, so that the stream does not depend on the bound.
+    if grow > 0.0 && rng.random_bool(grow) && len < MAX_GENE_LEN {
         gene.push(wrap_byte(gaussian_step(p.d, rng)));
         out.appended = true;
     }
@@ -195,7 +198,11 @@ pub fn mutate_automaton(a: &mut Marb, p: &MoldParams, rng: &mut impl Rng) -> Opt
     let candidates = [
         (InsertState, p.insert_state, n < 255),
         (DeleteState, p.delete_state, n > 0),
-        (InsertTransition, p.insert_transition, n > 0),
+        (
+            InsertTransition,
+            p.insert_transition,
+            n > 0 && m < MAX_TRANSITIONS,
+        ),
         (DeleteTransition, p.delete_transition, m > 0),
         (ChangeCondition, p.change_condition, m > 0),
         (ChangeOperation, p.change_operation, n > 0),
@@ -312,6 +319,8 @@ fn change_condition(t: &mut Transition, d: f64, rng: &mut impl Rng) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::automaton::BehaviourOp;
+    use crate::config::LengthFactor;
     use crate::universal::{initial_translator_gene, universal};
     use proptest::prelude::*;
     use rand::SeedableRng;
@@ -351,6 +360,48 @@ mod tests {
             "delete rate {}",
             del as f64 / n as f64
         );
+    }
+
+    #[test]
+    fn genes_stop_growing_at_the_bound_and_transitions_too() {
+        // Issue 12: a configuration whose f⁺ never falls grew genes without end.
+        let p = MutationParams {
+            epsilon: 1.0,
+            d: 2.0,
+            grow: LengthFactor {
+                base: 1.0,
+                per_byte: 0.0,
+            },
+            shrink: LengthFactor {
+                base: 0.0,
+                per_byte: 0.0,
+            },
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut g = vec![1u8; MAX_GENE_LEN - 2];
+        let grew: Vec<bool> = (0..4)
+            .map(|_| mutate_gene(&mut g, &p, &mut rng).appended)
+            .collect();
+        assert_eq!(
+            (g.len(), grew),
+            (MAX_GENE_LEN, vec![true, true, false, false])
+        );
+        let only_insert = MoldParams {
+            insert_state: 0.0,
+            delete_state: 0.0,
+            insert_transition: 1.0,
+            delete_transition: 0.0,
+            change_condition: 0.0,
+            change_operation: 0.0,
+            d: 1.0,
+        };
+        let mut a = Marb::new();
+        a.insert_state(1, BehaviourOp::new(BehaviourCmd::Stop, 0, 0));
+        for _ in 0..MAX_TRANSITIONS {
+            a.insert_transition(1, 1, Condition::atom(Atom::True));
+        }
+        assert_eq!(mutate_automaton(&mut a, &only_insert, &mut rng), None);
+        assert_eq!(a.transition_count(), MAX_TRANSITIONS);
     }
 
     #[test]

@@ -24,13 +24,20 @@ use crate::automaton::{Automaton, CommandSet, Operation, Space, State, Transitio
 use crate::condition::{Atom, CmpOp, Condition, Connective, Operand, Token};
 use std::fmt::Write;
 
-/// A syntax or consistency error, with the 1-based line it was found on.
+/// A syntax or consistency error, with the 1-based line it was found on (0: the whole text).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("line {line}: {message}")]
+#[error("{}{message}", if *.line == 0 { String::new() } else { format!("line {}: ", .line) })]
 pub struct ParseError {
     pub line: usize,
     pub message: String,
 }
+
+/// The longest text [`parse`] reads, in bytes: an automaton of [`MAX_TRANSITIONS`] transitions
+/// with conditions of a few comparisons each fits, and parsing it takes about 160 MB (parsing
+/// needs some 40 bytes per byte of text; a 50 MB file took 2.3 GB).
+///
+/// [`MAX_TRANSITIONS`]: crate::genome::MAX_TRANSITIONS
+pub const MAX_TEXT_LEN: usize = 4 << 20;
 
 fn err<T>(line: usize, message: impl Into<String>) -> Result<T, ParseError> {
     Err(ParseError {
@@ -373,6 +380,16 @@ pub fn parse_condition<S: Space>(s: &str, line: usize) -> Result<Condition, Pars
 
 /// Parses an automaton of space `S` from the text form.
 pub fn parse<S: Space>(text: &str) -> Result<Automaton<S>, ParseError> {
+    use crate::genome::MAX_TRANSITIONS;
+    if text.len() > MAX_TEXT_LEN {
+        return err(
+            0,
+            format!(
+                "the text has {} bytes (allowed: 0..={MAX_TEXT_LEN})",
+                text.len()
+            ),
+        );
+    }
     let mut states: Vec<State<S>> = Vec::new();
     let mut declared = [0usize; 256]; // line of declaration
     let mut edges: Vec<(usize, u8, u8, Condition)> = Vec::new();
@@ -416,6 +433,14 @@ pub fn parse<S: Space>(text: &str) -> Result<Automaton<S>, ParseError> {
             };
             let from = parse_name(from, line)?;
             let to = parse_name(to, line)?;
+            if edges.len() == MAX_TRANSITIONS {
+                return err(
+                    line,
+                    format!(
+                        "more than {MAX_TRANSITIONS} transitions (allowed: 0..={MAX_TRANSITIONS})"
+                    ),
+                );
+            }
             edges.push((line, from, to, parse_condition::<S>(cond, line)?));
         } else {
             return err(
@@ -518,6 +543,35 @@ mod tests {
         assert_eq!(t.op(2).unwrap().cmd, TranslatorCmd::NXT);
         assert_eq!(t.op(3).unwrap(), Operation::new(TranslatorCmd::RC, 101, 7));
         assert!(print(&t).contains("state 2 NXT\n"));
+    }
+
+    #[test]
+    fn texts_and_automata_past_their_bounds_are_refused() {
+        // Issue 12: encoding a 50 MB automaton took 2.3 GB.
+        let big = format!("state 1 Stop\n{}", " ".repeat(MAX_TEXT_LEN));
+        assert_eq!(
+            parse::<Behaviour>(&big).unwrap_err().to_string(),
+            format!(
+                "the text has {} bytes (allowed: 0..=4194304)",
+                MAX_TEXT_LEN + 13
+            )
+        );
+        let many = format!(
+            "state 1 Stop\n{}",
+            "1 -> 1 : true\n".repeat(crate::genome::MAX_TRANSITIONS + 1)
+        );
+        assert_eq!(
+            parse::<Behaviour>(&many).unwrap_err().to_string(),
+            "line 65538: more than 65536 transitions (allowed: 0..=65536)"
+        );
+        let at_bound = format!(
+            "state 1 Stop\n{}",
+            "1 -> 1 : true\n".repeat(crate::genome::MAX_TRANSITIONS)
+        );
+        assert_eq!(
+            parse::<Behaviour>(&at_bound).unwrap().transition_count(),
+            65536
+        );
     }
 
     #[test]

@@ -70,6 +70,8 @@ fn genome(
     behaviour: &str,
     translator: &str,
 ) -> Result<Genome> {
+    robot_node::genome::check_gene("behaviour", behaviour_gene)?;
+    robot_node::genome::check_gene("translator", translator_gene)?;
     let translator: robot_node::Mapt =
         robot_node::text::parse(translator).map_err(|e| anyhow!("translator: {e}"))?;
     let behaviour: robot_node::Marb =
@@ -186,4 +188,42 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
         genome,
         offers_missed: m.offers_missed,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn offer_of(genome: Genome) -> msg::GenomeOffer {
+        offer_msg(&robot_node::GenomeOffer {
+            robot: 4,
+            cycle: 100,
+            fitness: 2.5,
+            genome,
+        })
+    }
+
+    #[test]
+    fn an_offer_goes_through_its_message_unchanged() {
+        let g = Genome::paper_start(robot_node::Mode::Flexible);
+        let o = offer(&offer_of(g.clone())).unwrap();
+        assert_eq!((o.robot, o.cycle, o.fitness, o.genome), (4, 100, 2.5, g));
+    }
+
+    #[test]
+    fn an_offer_past_a_bound_is_refused_naming_the_robot_and_the_gene() {
+        // Issue 12: a gene from the network is input from outside; its size is bounded.
+        let mut m = offer_of(Genome::paper_start(robot_node::Mode::Flexible));
+        m.behaviour_gene = vec![1; robot_node::genome::MAX_GENE_LEN + 1];
+        assert_eq!(
+            format!("{:#}", offer(&m).unwrap_err()),
+            "offer of robot 4: the behaviour gene has 65537 bytes (allowed: 0..=65536)"
+        );
+        let mut m = offer_of(Genome::paper_start(robot_node::Mode::Flexible));
+        m.translator = " ".repeat(robot_node::text::MAX_TEXT_LEN + 1);
+        assert!(
+            format!("{:#}", offer(&m).unwrap_err())
+                .starts_with("offer of robot 4: translator: the text has 4194305 bytes"),
+        );
+    }
 }
