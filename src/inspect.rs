@@ -55,12 +55,18 @@ pub fn describe(s: &Summary) -> String {
         s.execution.cycles_per_s,
         s.execution.runner,
         s.execution.host
-    )
+    ) + &match s.execution.interrupted_after {
+        Some(c) => format!(
+            "\nINTERRUPTED after cycle {c}: these are the figures of the cycles so far \
+             (`--resume` continues the run)"
+        ),
+        None => String::new(),
+    }
 }
 
 pub fn inspect_cmd(dir: &Path) -> Result<()> {
     let s = Summary::read(&dir.join("summary.json"))
-        .with_context(|| format!("{} is not a finished run folder", dir.display()))?;
+        .with_context(|| format!("{} is not a run folder with a summary", dir.display()))?;
     println!("{}", describe(&s));
     for p in draw_pictures(dir)? {
         println!("drew {p}");

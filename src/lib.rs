@@ -13,6 +13,8 @@
 //!   (the behaviour diagnostics and classes they report);
 //! - [`progress`], [`plot`], [`draw`]: progress bars, plots, pictures;
 //! - [`sweep`]: grids of runs in parallel, resumable, with the paper's presets;
+//! - [`checkpoint`] and [`persist`]: what a stopped run continues from; [`signals`]: stopping
+//!   on SIGTERM / SIGINT with an interrupted summary;
 //! - [`stats`] (two-sample statistics) and [`compare`] (`evoswarm compare` on sweep
 //!   aggregates read back as [`sweep::AggregateRow`]s);
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
@@ -36,6 +38,7 @@ pub mod record;
 pub mod ros;
 pub mod run_cmd;
 pub mod runner;
+pub mod signals;
 pub mod stats;
 pub mod swarm;
 pub mod sweep;

@@ -377,7 +377,8 @@ fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
         base: base.to_toml(),
         blocks,
     };
-    let summaries = sweep::run_sweep(&def, &out, jobs, quiet)?;
+    let stop = evoswarm::signals::stop_flag()?;
+    let summaries = sweep::run_sweep(&def, &out, jobs, quiet, &stop)?;
     if !quiet {
         println!(
             "{} runs; aggregate in {}",

@@ -43,12 +43,39 @@ pub fn default_out(cfg: &RunConfig) -> PathBuf {
     p
 }
 
+/// Whether the folder holds a finished run: a `summary.json` that is not an interrupted run's.
+pub fn finished(out: &Path) -> bool {
+    let path = out.join("summary.json");
+    path.exists()
+        && Summary::read(&path)
+            .ok()
+            .is_none_or(|s| s.execution.interrupted_after.is_none())
+}
+
 /// Refuses a results folder that already holds a finished run (its `summary.json`), so that a
 /// run is never overwritten by accident.
 pub fn refuse_finished(out: &Path) -> Result<()> {
-    if out.join("summary.json").exists() {
+    if finished(out) {
         anyhow::bail!(
             "--out {} holds a finished run (summary.json); choose another folder or remove it",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Refuses a folder for a fresh run: a finished run ([`refuse_finished`]), or an interrupted
+/// one (checkpoints, robot states or an interrupted summary), which `--resume` continues.
+pub fn refuse_used(out: &Path, resume: &str) -> Result<()> {
+    refuse_finished(out)?;
+    if out.join("summary.json").exists()
+        || out.join("state").exists()
+        || crate::checkpoint::dir(out).exists()
+    {
+        anyhow::bail!(
+            "--out {} holds an interrupted run (checkpoints, robot states or an interrupted \
+             summary): continue it with `{resume} --resume {}`, or remove it",
+            out.display(),
             out.display()
         );
     }
@@ -334,6 +361,15 @@ impl Recorder {
             t.flush().context("writing trace.csv")?;
         }
         let summary = Summary::of(s, &self.behaviour, execution);
+        // An embedded run stopped by a signal continues from where it stopped: a checkpoint of
+        // this cycle (its state is the runner's alone). A distributed one goes on from its newest
+        // periodic checkpoint, the cycle the robots keep copies of their state for.
+        if summary.execution.interrupted_after.is_some()
+            && matches!(s.side(), crate::swarm::Side::Embedded { .. })
+        {
+            self.checkpoint(s)
+                .context("writing the checkpoint of the interruption")?;
+        }
         let best = s.genome(summary.end.best_robot as usize);
         std::fs::write(
             self.dir.join("best.marb"),
@@ -366,9 +402,9 @@ impl Recorder {
             &self.dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;
-        // A finished run is not resumed: its checkpoints go.
+        // A finished run is not resumed: its checkpoints go. An interrupted one keeps them.
         let checkpoints = crate::checkpoint::dir(&self.dir);
-        if checkpoints.exists() {
+        if summary.execution.interrupted_after.is_none() && checkpoints.exists() {
             let _ = std::fs::remove_dir_all(checkpoints);
         }
         if let Err(e) = crate::pictures::draw_pictures(&self.dir) {

@@ -1,19 +1,62 @@
 //! `evoswarm run`: one embedded run with its results folder.
 
+use crate::checkpoint::Checkpoint;
 use crate::config::{Layers, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::runner::Swarm;
 use anyhow::Result;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 
-/// Runs `cfg` to the end, writing its folder; progress as asked.
-pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool) -> Result<Summary> {
-    let mut recorder = Recorder::create(out, cfg)?;
-    let mut swarm = Swarm::new(cfg)?;
+/// Runs `cfg` in `out` until its last cycle or until `stop` (then the summary is marked
+/// `interrupted_after`): from the start, or, when `out` holds checkpoints of this
+/// configuration, on from the newest (what a stopped sweep does when it is run again).
+pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool, stop: &AtomicBool) -> Result<Summary> {
+    let ckpt = match crate::checkpoint::cycles(out) {
+        Ok(c) if !c.is_empty() => Some(Checkpoint::newest(out, cfg)?),
+        _ => None,
+    };
+    let (mut recorder, mut swarm) = match ckpt {
+        None => (Recorder::create(out, cfg)?, Swarm::new(cfg)?),
+        Some(c) => {
+            if !quiet {
+                eprintln!(
+                    "resuming {} after cycle {} of {} (checkpoint {})",
+                    out.display(),
+                    c.cycle,
+                    cfg.cycles,
+                    crate::checkpoint::dir(out).display()
+                );
+            }
+            (
+                Recorder::resume(out, cfg, c.cycle, c.recorder.clone())?,
+                Swarm::restore(cfg, c)?,
+            )
+        }
+    };
     let mut progress = Progress::new(cfg.cycles, quiet);
-    swarm.run(&mut (&mut recorder, &mut progress));
+    swarm.run_until(&mut (&mut recorder, &mut progress), stop);
     recorder.into_summary()
+}
+
+/// What the terminal shows at the end of `run` or `run --resume`; an interrupted run is an
+/// error that says how to go on.
+fn report(summary: &Summary, cfg: &RunConfig, dir: &Path, quiet: bool) -> Result<()> {
+    if !quiet {
+        println!("{}", crate::inspect::describe(summary));
+        println!("results in {}", dir.display());
+    }
+    if let Some(c) = summary.execution.interrupted_after {
+        anyhow::bail!(
+            "interrupted after cycle {c} of {}: {} holds the summary of the cycles so far; \
+             continue with `evoswarm run --resume {}`",
+            cfg.cycles,
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(())
 }
 
 /// `evoswarm run --resume DIR`: continues the run in `dir` from its newest checkpoint, with the
@@ -21,26 +64,11 @@ pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool) -> Result<Summary> {
 pub fn resume_cmd(dir: &Path, quiet: bool) -> Result<()> {
     crate::record::refuse_finished(dir)?;
     let cfg = RunConfig::read(&dir.join("config.toml"))?;
-    let ckpt = crate::checkpoint::Checkpoint::newest(dir, &cfg)?;
-    let cycle = ckpt.cycle;
-    if !quiet {
-        eprintln!(
-            "resuming {} after cycle {cycle} of {} (checkpoint {})",
-            dir.display(),
-            cfg.cycles,
-            crate::checkpoint::dir(dir).display()
-        );
-    }
-    let mut recorder = Recorder::resume(dir, &cfg, cycle, ckpt.recorder.clone())?;
-    let mut swarm = Swarm::restore(&cfg, ckpt)?;
-    let mut progress = Progress::new(cfg.cycles, quiet);
-    swarm.run(&mut (&mut recorder, &mut progress));
-    let summary = recorder.into_summary()?;
-    if !quiet {
-        println!("{}", crate::inspect::describe(&summary));
-        println!("results in {}", dir.display());
-    }
-    Ok(())
+    // Named before anything runs: a folder without checkpoints is not resumed from the start.
+    Checkpoint::newest(dir, &cfg)?;
+    let stop = crate::signals::stop_flag()?;
+    let summary = run_to(&cfg, dir, quiet, &stop)?;
+    report(&summary, &cfg, dir, quiet)
 }
 
 pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {
@@ -48,7 +76,7 @@ pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| crate::record::default_out(&cfg));
-    crate::record::refuse_finished(&out)?;
+    crate::record::refuse_used(&out, "evoswarm run")?;
     if !quiet {
         eprintln!(
             "running {} robots for {} cycles, {} GPM, seed {} → {}",
@@ -59,10 +87,7 @@ pub fn run_cmd(layers: &Layers, out: Option<&Path>, quiet: bool) -> Result<()> {
             out.display()
         );
     }
-    let summary = run_to(&cfg, &out, quiet)?;
-    if !quiet {
-        println!("{}", crate::inspect::describe(&summary));
-        println!("results in {}", out.display());
-    }
-    Ok(())
+    let stop = crate::signals::stop_flag()?;
+    let summary = run_to(&cfg, &out, quiet, &stop)?;
+    report(&summary, &cfg, &out, quiet)
 }

@@ -25,6 +25,7 @@ use crate::swarm::{
 };
 use arena_sim::Action;
 use robot_node::{Brain, GenomeOffer, Selection, Status};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A whole swarm in one process.
 pub struct Swarm {
@@ -153,15 +154,24 @@ impl Swarm {
     /// the observer's `begin`, its `cycle` after each, and its `end` with the execution's wall
     /// time and speed over the cycles run here.
     pub fn run(&mut self, observer: &mut impl Observer) {
+        self.run_until(observer, &AtomicBool::new(false));
+    }
+
+    /// [`Swarm::run`], stopping after the cycle in which `stop` became true (a signal): the
+    /// observer's `end` then gets an execution marked `interrupted_after`.
+    pub fn run_until(&mut self, observer: &mut impl Observer, stop: &AtomicBool) {
         let start = std::time::Instant::now();
         let first = self.arena.cycle;
         observer.begin(self);
-        while self.arena.cycle < self.arena.cfg.cycles {
+        while self.arena.cycle < self.arena.cfg.cycles && !stop.load(Ordering::Relaxed) {
             self.step();
             observer.cycle(self);
         }
         let wall = start.elapsed().as_secs_f64();
-        let execution = Execution::new("embedded", wall, self.arena.cycle - first);
+        let mut execution = Execution::new("embedded", wall, self.arena.cycle - first);
+        if self.arena.cycle < self.arena.cfg.cycles {
+            execution.interrupted_after = Some(self.arena.cycle);
+        }
         observer.end(self, &execution);
     }
 

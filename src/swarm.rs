@@ -170,6 +170,10 @@ pub struct Execution {
     /// nothing disturbed it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deviation: Option<String>,
+    /// The run was stopped (SIGTERM, SIGINT) after this cycle, before its last: the summary is
+    /// of the cycles so far, and the run goes on with `--resume` from its newest checkpoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interrupted_after: Option<u64>,
 }
 
 /// An interval of cycles in which robot `robot` was missing: from `from` (the first cycle it
@@ -205,6 +209,7 @@ impl Execution {
             cycles_stood_still: 0,
             resumed_after: Vec::new(),
             deviation: None,
+            interrupted_after: None,
         }
     }
 }

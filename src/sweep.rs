@@ -14,9 +14,9 @@
 //! OUT/fig11-<point>.svg                   the same per point of a --vary grid crossed with a preset
 //! ```
 //!
-//! A run counts as done when its `summary.json` exists (written last, atomically), so an
-//! interrupted sweep restarted with the same arguments skips what is done and redoes only the
-//! runs that had not finished. Nothing in the aggregate depends on `--jobs` or on timing.
+//! A run counts as done when its `summary.json` exists and is not an interrupted run's, so an
+//! interrupted sweep restarted with the same arguments skips what is done and continues the
+//! runs that had not finished from their newest checkpoints. Nothing in the aggregate depends on `--jobs` or on timing.
 
 use crate::behaviour::Class;
 use crate::config::{Layers, RunConfig};
@@ -28,7 +28,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// One point of a block: a label and its `--set` overrides.
@@ -328,7 +328,15 @@ impl Sweep {
 }
 
 /// Runs the sweep into `out` with `jobs` worker threads; returns the summaries in job order.
-pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<Vec<Summary>> {
+/// `stop` (a signal) ends it early: the runs under way write interrupted summaries and keep
+/// their checkpoints, and running the sweep again continues them.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    quiet: bool,
+    stop: &AtomicBool,
+) -> Result<Vec<Summary>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let def_path = out.join("sweep.toml");
     let def = toml::to_string(sweep)?;
@@ -346,7 +354,7 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<
     let all = sweep.jobs(out)?;
     let todo: Vec<&Job> = all
         .iter()
-        .filter(|j| !j.dir.join("summary.json").exists())
+        .filter(|j| !crate::record::finished(&j.dir))
         .collect();
     if !quiet {
         eprintln!(
@@ -365,12 +373,14 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<
         for _ in 0..jobs.max(1) {
             scope.spawn(|| {
                 loop {
-                    if failure.lock().expect("not poisoned").is_some() {
+                    if failure.lock().expect("not poisoned").is_some() || stop.load(Ordering::Relaxed)
+                    {
                         return;
                     }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = todo.get(k) else { return };
-                    match run_to(&job.cfg, &job.dir, true) {
+                    match run_to(&job.cfg, &job.dir, true, stop) {
+                        Ok(s) if s.execution.interrupted_after.is_some() => return,
                         Ok(s) => {
                             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                             if !quiet {
@@ -400,6 +410,14 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, jobs: usize, quiet: bool) -> Result<
     });
     if let Some(e) = failure.into_inner().expect("not poisoned") {
         return Err(e);
+    }
+    if stop.load(Ordering::Relaxed) {
+        bail!(
+            "sweep interrupted: {} of {} runs done; run the same command again to continue (the \
+             interrupted runs go on from their checkpoints)",
+            done.load(Ordering::Relaxed),
+            all.len()
+        );
     }
     let summaries = all
         .iter()

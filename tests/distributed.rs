@@ -620,8 +620,9 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
 
 /// Issue 12: a killed arena lost the run. Now the arena writes checkpoints and the robots keep
 /// their states of the same cycles: every process of the swarm is killed (SIGKILL) at a random
-/// cycle, `launch --resume` continues from the newest checkpoint, and the results are those of
-/// the run that was never interrupted.
+/// cycle, `launch --resume` continues from the newest checkpoint, is stopped by SIGTERM (an
+/// interrupted summary) and resumed again, and the results are those of the run that was never
+/// interrupted.
 #[test]
 fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
     let base = tmp("resume");
@@ -657,18 +658,44 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
-    let o = Command::new(evoswarm_bin())
-        .args(["launch", "--quiet", "--domain-id", "31", "--resume"])
-        .arg(&d)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .output()
-        .unwrap();
+    let resume = || {
+        Command::new(evoswarm_bin())
+            .args(["launch", "--quiet", "--domain-id", "31", "--resume"])
+            .arg(&d)
+            .arg("--bin-dir")
+            .arg(bin_dir())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // SIGTERM to the resumed launch, later: the arena ends the cycle under way and writes the
+    // summary so far, marked interrupted; the launch says how to go on and exits 143.
+    let launcher = resume();
+    let at = random_in(at + 10, at + 30);
+    assert!(
+        wait_for(Duration::from_secs(60), || rows(&d) > at),
+        "row {at} never came"
+    );
+    signal(launcher.id(), Signal::SIGTERM);
+    let o = launcher.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    let c = summary(&d)["execution"]["interrupted_after"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("no interrupted summary: {err}"));
+    eprintln!("terminated after cycle {c}");
+    assert!(
+        err.contains(&format!("the run stopped after cycle {c} of 12000")),
+        "{err}"
+    );
+    let o = resume().wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     embedded(&e, &args);
     same_files(&d, &e);
     let s = summary(&d);
-    assert_eq!(s["execution"]["resumed_after"].as_array().unwrap().len(), 1);
+    assert_eq!(s["execution"]["resumed_after"].as_array().unwrap().len(), 2);
+    assert!(s["execution"].get("interrupted_after").is_none());
 }
 
 /// `evoswarm launch` of `args` into `out` in a private network namespace whose loopback drops

@@ -222,11 +222,13 @@ fn an_interrupted_sweep_resumes_to_the_same_aggregate() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // Start the same sweep elsewhere and kill it once some, but not all, runs are done.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+    // Start the same sweep elsewhere and stop it (SIGTERM) once some, but not all, runs are
+    // done: the run under way writes an interrupted summary and a checkpoint, and the sweep
+    // says how far it got.
+    let child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
         .args(args(&cut))
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let summaries = |d: &Path| {
@@ -235,14 +237,36 @@ fn an_interrupted_sweep_resumes_to_the_same_aggregate() {
             .filter(|p| p.ends_with("summary.json"))
             .count()
     };
+    // Some run under way: its time series has rows but it has no summary yet.
+    let under_way = |d: &Path| {
+        walk(&d.join("runs")).into_iter().any(|p| {
+            p.ends_with("timeseries.csv")
+                && !p.parent().unwrap().join("summary.json").exists()
+                && std::fs::read_to_string(&p).is_ok_and(|t| t.lines().count() > 20)
+        })
+    };
     let start = Instant::now();
-    while summaries(&cut) < 2 && start.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(5));
+    while !(summaries(&cut) >= 2 && under_way(&cut)) && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
     }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let done = summaries(&cut);
-    assert!((2..8).contains(&done), "killed after {done} of 8 runs");
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGTERM,
+    )
+    .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    let done = walk(&cut.join("runs"))
+        .into_iter()
+        .filter(|p| p.ends_with("summary.json") && evoswarm::record::finished(p.parent().unwrap()))
+        .count();
+    assert!((2..8).contains(&done), "stopped after {done} of 8 runs");
+    assert_eq!(summaries(&cut), done + 1, "one interrupted summary");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("sweep interrupted: {done} of 8 runs done")),
+        "{err}"
+    );
     assert!(!cut.join("aggregate.csv").exists());
     let o = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
         .args(args(&cut).into_iter().filter(|a| a != "--quiet"))
@@ -567,6 +591,113 @@ fn a_killed_and_resumed_run_equals_the_uninterrupted_run() {
         None,
     );
     assert!(!o.status.success());
+    for d in [whole, broken] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Issue 12: SIGTERM to `launch` after 600 s left nothing. Now SIGTERM (or Ctrl-C) ends a run
+/// after the cycle under way with the summary of the cycles so far, marked interrupted, and a
+/// checkpoint of that cycle (even with periodic checkpoints off); a fresh run into the folder is
+/// refused, naming `--resume`, and `--resume` continues from the very cycle where it stopped, to
+/// the uninterrupted run's results.
+#[test]
+fn a_terminated_run_writes_its_summary_so_far_and_resumes_where_it_stopped() {
+    let set = [
+        "robots=10",
+        "cycles=60000",
+        "record.trace=true",
+        "distributed.checkpoint_interval=0",
+    ];
+    let args = |out: &Path| {
+        let mut a: Vec<String> = vec!["run".into(), "--quiet".into(), "--seed".into(), "5".into()];
+        for s in set {
+            a.extend(["--set".into(), s.into()]);
+        }
+        a.extend(["--out".into(), out.display().to_string()]);
+        a
+    };
+    let (whole, broken) = (tmp("term-whole"), tmp("term-broken"));
+    ok(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
+    let stop_at_row = 50
+        + std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .subsec_nanos() as usize
+            % 400;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+        .args(args(&broken))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let rows = |d: &Path| {
+        std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
+    };
+    let start = Instant::now();
+    while rows(&broken) < stop_at_row && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGTERM,
+    )
+    .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(!out.status.success(), "an interrupted run is not a success");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(broken.join("summary.json")).unwrap())
+            .unwrap();
+    let c = summary["execution"]["interrupted_after"].as_u64().unwrap();
+    eprintln!("terminated after cycle {c}");
+    assert!(c > 0 && c < 60000, "{c}");
+    assert_eq!(
+        summary["cycles"].as_u64(),
+        Some(c),
+        "the figures are of the cycles so far"
+    );
+    assert!(
+        err.contains(&format!("interrupted after cycle {c} of 60000"))
+            && err.contains("evoswarm run --resume"),
+        "{err}"
+    );
+    let o = evoswarm(&["inspect", broken.to_str().unwrap()], None);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(&format!("INTERRUPTED after cycle {c}")),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let o = evoswarm(
+        &args(&broken).iter().map(String::as_str).collect::<Vec<_>>(),
+        None,
+    );
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("holds an interrupted run"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    ok(&["run", "--quiet", "--resume", broken.to_str().unwrap()]);
+    assert_eq!(run_part(&whole), run_part(&broken));
+    for f in ["timeseries.csv", "trace.csv", "trajectory.csv", "best.marb"] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(broken.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(broken.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["execution"]["resumed_after"],
+        serde_json::json!([c])
+    );
+    assert!(summary["execution"].get("interrupted_after").is_none());
+    assert!(
+        !broken.join("checkpoints").exists(),
+        "a finished run keeps no checkpoints"
+    );
     for d in [whole, broken] {
         std::fs::remove_dir_all(d).unwrap();
     }

@@ -556,7 +556,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let mut clock = Clock::new(&d, opts.quiet);
     let mut actions = vec![Action::STOP; n];
     let encounters = cfg.brain.selection == robot_node::Selection::Encounters;
+    // SIGTERM / SIGINT end the run after the cycle under way, with an interrupted summary.
+    let stop = crate::signals::stop_flag()?;
     for t in after + 1..=cfg.cycles {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            break;
+        }
         let epoch = !encounters && t.is_multiple_of(cfg.brain.t_repr);
         let stamp = msg::Time::of_cycle(t, period_ns);
         let sent = perceptions(&view, t, stamp, epoch);
@@ -574,9 +579,21 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     clock.settle(&mut view, &mut inbox).await;
     let wall = run_start.elapsed().as_secs_f64();
     end_of_run(&topics).await;
-    let exec = execution(&view, wall, after, startup_s);
+    let mut exec = execution(&view, wall, after, startup_s);
+    if view.arena.cycle < cfg.cycles {
+        exec.interrupted_after = Some(view.arena.cycle);
+    }
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
+    if let Some(c) = summary.execution.interrupted_after {
+        bail!(
+            "interrupted after cycle {c} of {}: {} holds the summary of the cycles so far; \
+             continue with `evoswarm launch --resume {}`",
+            cfg.cycles,
+            opts.out.display(),
+            opts.out.display()
+        );
+    }
     let missing = &summary.execution.missing_robots;
     if missing.len() == n {
         bail!(

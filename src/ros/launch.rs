@@ -109,15 +109,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
                 .out
                 .clone()
                 .unwrap_or_else(|| crate::record::default_out(&cfg));
-            crate::record::refuse_finished(&out)?;
-            if out.join("state").exists() || crate::checkpoint::dir(&out).exists() {
-                bail!(
-                    "--out {} holds an interrupted run (robot states or checkpoints): continue \
-                     it with `evoswarm launch --resume {}`, or remove it",
-                    out.display(),
-                    out.display()
-                );
-            }
+            crate::record::refuse_used(&out, "evoswarm launch")?;
             (cfg, out, None)
         }
         Some(dir) => {
@@ -182,7 +174,10 @@ pub fn node_command(bin: &Path, args: &[String], domain: u16) -> std::process::C
     let mut cmd = std::process::Command::new(bin);
     cmd.args(args)
         .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(std::process::Stdio::null());
+        .stdin(std::process::Stdio::null())
+        // Its own process group: a Ctrl-C at the terminal reaches the launcher only, which
+        // stops the arena first (so that it ends the cycle under way) and the robots after.
+        .process_group(0);
     // SAFETY: pre_exec runs between fork and exec; prctl is async-signal-safe, and it only asks
     // the kernel to send SIGTERM to this child when its parent dies.
     unsafe {
@@ -258,15 +253,18 @@ async fn tee_lines(
     }
 }
 
+/// Sends `sig` to a child that is still running.
+fn send(c: &Child, sig: nix::sys::signal::Signal) -> nix::Result<()> {
+    match c.id() {
+        Some(pid) => nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid as i32), sig),
+        None => Ok(()),
+    }
+}
+
 /// Sends SIGTERM to every child still running, then SIGKILL after a grace period.
 async fn stop_all(children: &mut [Child]) {
     for c in children.iter() {
-        if let Some(pid) = c.id() {
-            let _ = nix::sys::signal::kill(
-                nix::unistd::Pid::from_raw(pid as i32),
-                nix::sys::signal::Signal::SIGTERM,
-            );
-        }
+        let _ = send(c, nix::sys::signal::Signal::SIGTERM);
     }
     let grace = tokio::time::Instant::now() + Duration::from_secs(2);
     for c in children.iter_mut() {
@@ -453,16 +451,44 @@ async fn supervise(
             _ = watch.tick() => robots.respawn_dead(quiet)?,
         }
     };
-    let mut robots = robots.children;
     let status = match end {
         Ok(status) => status,
         Err((what, code)) => {
-            eprintln!("launch: {what}; stopping every process");
-            robots.push(arena);
+            // The arena first: it ends the cycle under way (the robots still answer), writes
+            // the summary of the cycles so far and tells the robots the run is over.
+            eprintln!("launch: {what}; stopping the arena, then the robots");
+            let _ = send(&arena, nix::sys::signal::Signal::SIGTERM);
+            let grace = Duration::from_secs_f64(cfg.distributed.timeout_s + 10.0);
+            let arena_end = loop {
+                tokio::select! {
+                    s = arena.wait() => break s.ok(),
+                    _ = tokio::time::sleep(grace) => break None,
+                    _ = watch.tick() => robots.respawn_dead(quiet)?,
+                }
+            };
+            if arena_end.is_none() {
+                let _ = arena.kill().await;
+            }
+            for c in copies {
+                let _ = c.await;
+            }
+            let mut robots = robots.children;
             stop_all(&mut robots).await;
+            let summary = crate::record::Summary::read(&out.join("summary.json"));
+            match summary.ok().and_then(|s| s.execution.interrupted_after) {
+                Some(c) => eprintln!(
+                    "launch: the run stopped after cycle {c} of {}; its summary so far is in {}; \
+                     continue it with `evoswarm launch --resume {}`",
+                    cfg.cycles,
+                    out.display(),
+                    out.display()
+                ),
+                None => eprintln!("launch: the arena wrote no interrupted summary"),
+            }
             return Ok(ExitCode::from(code));
         }
     };
+    let mut robots = robots.children;
     // The arena has exited: its output is complete once the copies reach its end.
     for c in copies {
         let _ = c.await;
