@@ -625,7 +625,7 @@ fn a_terminated_run_writes_its_summary_so_far_and_resumes_where_it_stopped() {
             .unwrap()
             .subsec_nanos() as usize
             % 400;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
+    let child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
         .args(args(&broken))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
