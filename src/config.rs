@@ -15,6 +15,13 @@ use arena_sim::ArenaConfig;
 use robot_node::{BrainConfig, Mode};
 use serde::{Deserialize, Serialize};
 
+/// The most time-series rows a run writes (`cycles / record.interval`): a million rows are
+/// about 200 MB once read back for the plot.
+pub const MAX_ROWS: u64 = 1_000_000;
+/// The most poses the recorder keeps for the trajectory picture (tracked robots ×
+/// `record.trajectory_cycles`): 10⁷ poses are 320 MB.
+pub const MAX_POSES: u64 = 10_000_000;
+
 /// What a run records besides its summary.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -279,6 +286,29 @@ impl RunConfig {
             "record.trajectory_robots",
             r.trajectory_robots.to_string(),
             "0..=100",
+        )?;
+        // Memory that grows with the run's length: the time series is read whole to be
+        // plotted (about 200 bytes a row), the trajectory window is kept (32 bytes a pose).
+        let rows = self.cycles / r.interval.max(1);
+        range(
+            rows <= MAX_ROWS,
+            "record.interval",
+            r.interval.to_string(),
+            &format!(
+                "{}.. cycles for cycles = {} (at most {MAX_ROWS} time-series rows)",
+                self.cycles.div_ceil(MAX_ROWS),
+                self.cycles
+            ),
+        )?;
+        let tracked = self.robots.min(crate::record::TRACKED_ROBOTS) as u64;
+        range(
+            tracked.saturating_mul(r.trajectory_cycles) <= MAX_POSES,
+            "record.trajectory_cycles",
+            r.trajectory_cycles.to_string(),
+            &format!(
+                "0..={} for {tracked} tracked robots (at most {MAX_POSES} poses kept)",
+                MAX_POSES / tracked.max(1)
+            ),
         )?;
         let d = &self.distributed;
         let secs = |v: f64, field: &str, lo: f64| {
@@ -568,6 +598,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown variant `sideways`"), "{e}");
+    }
+
+    /// Issue 12: what grows with a run's length in memory is bounded before the run starts.
+    #[test]
+    fn long_records_are_refused_by_the_field_that_sizes_them() {
+        let e = layers(None, &["cycles=10000000", "record.interval=1"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "record.interval = 1 is out of range (allowed: 10.. cycles for cycles = 10000000 (at \
+             most 1000000 time-series rows))"
+        );
+        assert!(
+            layers(None, &["cycles=10000000", "record.interval=10"])
+                .build()
+                .is_ok()
+        );
+        let e = layers(None, &["record.trajectory_cycles=400000"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "record.trajectory_cycles = 400000 is out of range (allowed: 0..=333333 for 30 \
+             tracked robots (at most 10000000 poses kept))"
+        );
+        // The paper's whole run fits in the trajectory window.
+        assert!(
+            layers(None, &["record.trajectory_cycles=300000"])
+                .build()
+                .is_ok()
+        );
     }
 
     /// Issue 12: `--seed` ≥ 2⁶³ wrote a config.toml that could not be read back.
