@@ -716,6 +716,14 @@ fn launch_lossy(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Output 
 
 /// The command of [`launch_lossy`].
 fn lossy_launch(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Command {
+    let mut launch: Vec<String> = vec!["--out".into(), out.display().to_string()];
+    launch.extend(args.iter().map(|a| a.to_string()));
+    lossy(percent, domain, &launch)
+}
+
+/// `evoswarm launch --quiet --domain-id DOMAIN --bin-dir … ARGS` in a private network namespace
+/// that drops `percent` % of the UDP datagrams it sends.
+fn lossy(percent: u32, domain: u16, args: &[String]) -> Command {
     let rule = format!(
         "nft add table inet loss && nft add chain inet loss out \
          '{{ type filter hook output priority 0; }}' && nft add rule inet loss out meta l4proto \
@@ -731,8 +739,6 @@ fn lossy_launch(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Command
         .arg(evoswarm_bin())
         .args(["launch", "--netns", "host", "--quiet", "--domain-id"])
         .arg(domain.to_string())
-        .arg("--out")
-        .arg(out)
         .arg("--bin-dir")
         .arg(bin_dir())
         .args(args);
@@ -861,4 +867,134 @@ fn realtime_keeps_its_period_under_loss_and_a_stopped_robot() {
         "robot 1's stop is recorded: {e}"
     );
     assert!(e["deviation"].is_string(), "{e}");
+}
+
+/// The soak (issue 12), outside the default suite (about 10 minutes):
+/// `cargo nextest run --cargo-profile release --run-ignored only -E 'test(soak)' --no-capture`.
+/// A 30-robot lockstep run under 10 % datagram loss in which 100 robot processes are killed (SIGKILL) at random times,
+/// and the arena 3 times, each followed by `launch --resume`. It holds when every killed robot
+/// came back with its genome (no robot started from the start genome twice), and the run is the
+/// uninterrupted embedded run, line by line of the trace. `SOAK_CYCLES` sets the run's length
+/// (default 24,000) and `SOAK_ROBOT_KILLS` the kills (default 100).
+#[test]
+#[ignore = "the soak: about 10 minutes; see the doc comment for the command"]
+fn soak_30_robots_with_robot_and_arena_kills_under_loss_is_the_embedded_run() {
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let cycles = env("SOAK_CYCLES", 24_000);
+    let robot_kills = env("SOAK_ROBOT_KILLS", 100);
+    let arena_kills = 3;
+    let n = 30u32;
+    let base = tmp("soak");
+    let (d, e) = (base.join("distributed"), base.join("embedded"));
+    let cycles_arg = format!("cycles={cycles}");
+    let mut args = vec![
+        "--seed",
+        "12",
+        "--set",
+        "robots=30",
+        "--set",
+        &cycles_arg,
+        "--set",
+        "record.interval=100",
+        "--set",
+        "record.trace=true",
+        "--set",
+        "distributed.timeout_s=60",
+        "--set",
+        "distributed.offer_timeout_s=60",
+        "--set",
+        "distributed.checkpoint_interval=1000",
+        "--set",
+        "distributed.respawn=1000",
+    ];
+    args.extend_from_slice(EVOLVING);
+    let start = Instant::now();
+    let rows_total = cycles / 100;
+    let mut launch_args: Vec<String> = vec!["--out".into(), d.display().to_string()];
+    launch_args.extend(args.iter().map(|a| a.to_string()));
+    let resume_args: Vec<String> = vec!["--resume".into(), d.display().to_string()];
+    let (mut killed, mut arena_killed) = (0, 0);
+    for segment in 0..=arena_kills {
+        let launch_args = if segment == 0 {
+            &launch_args
+        } else {
+            &resume_args
+        };
+        let mut launcher = lossy(10, 40, launch_args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pid = launcher.id();
+        // This segment's share of the robot kills, then (but in the last) the arena, at a row
+        // in the segment's quarter of the run.
+        let share = (robot_kills - killed).div_ceil(arena_kills + 1 - segment);
+        let arena_row =
+            (segment + 1) * rows_total / (arena_kills + 1) - random_in(1, 5 * rows_total / 100);
+        let mut in_segment = 0;
+        while in_segment < share && launcher.try_wait().unwrap().is_none() {
+            let robot = random_in(0, n as usize);
+            let who = format!("robot_node --robot {robot} ");
+            if rows(&d) > 2
+                && let Some(p) = descendants(pid)
+                    .into_iter()
+                    .find(|c| cmdline(*c).contains(&who))
+            {
+                signal(p, Signal::SIGKILL);
+                killed += 1;
+                in_segment += 1;
+            }
+            std::thread::sleep(Duration::from_millis(random_in(100, 1500) as u64));
+        }
+        if segment < arena_kills {
+            assert!(
+                wait_for(Duration::from_secs(600), || rows(&d) > arena_row),
+                "row {arena_row} never came"
+            );
+            let arena = descendants(pid)
+                .into_iter()
+                .find(|c| cmdline(*c).contains("arena_node"))
+                .expect("the arena runs");
+            eprintln!(
+                "killing the arena at about cycle {} ({killed} robot kills so far)",
+                rows(&d) * 100
+            );
+            signal(arena, Signal::SIGKILL);
+            arena_killed += 1;
+            let o = launcher.wait_with_output().unwrap();
+            assert!(!o.status.success(), "a killed arena is a failed launch");
+        } else {
+            let o = launcher.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "the last segment failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    embedded(&e, &args);
+    let logs: Vec<String> = (0..n).map(|i| robot_log(&d, i)).collect();
+    let count = |what: &str| -> usize { logs.iter().map(|l| l.matches(what).count()).sum() };
+    let rejoined = count("continuing after cycle");
+    let fresh = count("starting from the paper's start genome");
+    let lost = fresh.saturating_sub(n as usize);
+    let s = summary(&d);
+    eprintln!(
+        "soak: {cycles} cycles, 30 robots, 10 % loss, {wall:.0} s: {killed} robot kills, \
+         {arena_killed} arena kills and resumes; robots came back {rejoined} times (restarts and \
+         resumes), {lost} genomes lost; resumed after {}; re-sent perceptions (last segment) {}",
+        s["execution"]["resumed_after"], s["execution"]["resent_perceptions"]
+    );
+    assert!(killed >= robot_kills, "only {killed} robot kills");
+    assert_eq!(arena_killed, arena_kills);
+    assert_eq!(lost, 0, "robots that started from the start genome again");
+    assert_eq!(fresh, n as usize);
+    same_files(&d, &e);
+    std::fs::remove_dir_all(base).unwrap();
 }

@@ -531,6 +531,15 @@ fn start(opts: &RobotOptions) -> Result<(Robot, Option<Said>)> {
         (None, None) => None,
     };
     let Some(r) = restored else {
+        if let Some(d) = &opts.state_dir {
+            // Said, because a robot that should have come back with its genome and did not
+            // shows here (the soak test counts these lines).
+            log::warn!(
+                "robot {}: no state in {}: starting from the paper's start genome",
+                opts.robot,
+                d.display()
+            );
+        }
         let brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
         let robot = Robot {
             brain,
