@@ -254,3 +254,23 @@ fn draw_trajectory_writes_svg_and_png() {
     assert!(!svg.contains("100.00,880.00"));
     assert!(f.with_extension("png").exists());
 }
+
+/// Issue 12: a trajectory file whose header gives a field of 10⁷ mm made `draw-trajectory` try
+/// to allocate 225 TB for its picture; the header is validated like a configuration.
+#[test]
+fn draw_trajectory_refuses_a_header_field_past_its_bound() {
+    let f = scratch(
+        "huge-field.csv",
+        "# evoswarm trajectory v1\n# field width=10000000 height=980 middle_wall=true wall_x=720 gate_width=190 gate_y=490 robot_size=26\nrobot,cycle,x,y,heading\n0,1,100,100,0\n",
+    );
+    let o = evoswarm(&["draw-trajectory", f.to_str().unwrap()], None);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains(
+            "field header: field.width = 10000000 is out of range (allowed: > 0 and <= 100000 mm"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!f.with_extension("png").exists());
+}

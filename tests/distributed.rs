@@ -874,7 +874,8 @@ fn realtime_keeps_its_period_under_loss_and_a_stopped_robot() {
 /// A 30-robot lockstep run under 10 % datagram loss in which 100 robot processes are killed (SIGKILL) at random times,
 /// and the arena 3 times, each followed by `launch --resume`. It holds when every killed robot
 /// came back with its genome (no robot started from the start genome twice), and the run is the
-/// uninterrupted embedded run, line by line of the trace. `SOAK_CYCLES` sets the run's length
+/// uninterrupted embedded run: time series, trajectory, best automata and the summary with its
+/// checksum of every robot's final state. `SOAK_CYCLES` sets the run's length
 /// (default 24,000) and `SOAK_ROBOT_KILLS` the kills (default 100).
 #[test]
 #[ignore = "the soak: about 10 minutes; see the doc comment for the command"]
@@ -901,8 +902,9 @@ fn soak_30_robots_with_robot_and_arena_kills_under_loss_is_the_embedded_run() {
         &cycles_arg,
         "--set",
         "record.interval=100",
-        "--set",
-        "record.trace=true",
+        // No trace: it makes every robot send its status (its genome) every cycle, which under
+        // loss repairs at the DDS heartbeat's pace. The summary's checksum of the final state,
+        // the time series, trajectory and best automata are compared instead.
         "--set",
         "distributed.timeout_s=60",
         "--set",
