@@ -9,6 +9,39 @@ fn tmp(name: &str) -> PathBuf {
     crate::util::tmp("run", name)
 }
 
+/// `evoswarm run --quiet --seed SEED --set …` into `out`.
+fn run_args(seed: &str, set: &[&str], out: &Path) -> Vec<String> {
+    let mut a: Vec<String> = vec!["run".into(), "--quiet".into(), "--seed".into(), seed.into()];
+    for s in set {
+        a.extend(["--set".into(), s.to_string()]);
+    }
+    a.extend(["--out".into(), out.display().to_string()]);
+    a
+}
+
+/// Rows of a run folder's time series so far.
+fn rows(d: &Path) -> usize {
+    std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
+}
+
+/// A number that differs from run to run (the tests print what they drew).
+fn nanos() -> usize {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as usize
+}
+
+/// Asserts that two run folders hold the same `files`, byte for byte.
+fn same_files(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
 const SHORT: [&str; 8] = [
     "--set",
     "cycles=3000",
@@ -510,24 +543,11 @@ fn a_killed_and_resumed_run_equals_the_uninterrupted_run() {
         "record.trajectory_cycles=50000",
         "distributed.checkpoint_interval=4000",
     ];
-    let args = |out: &Path| {
-        let mut a: Vec<String> = vec!["run".into(), "--quiet".into(), "--seed".into(), "8".into()];
-        for s in set {
-            a.extend(["--set".into(), s.into()]);
-        }
-        a.extend(["--out".into(), out.display().to_string()]);
-        a
-    };
+    let args = |out: &Path| run_args("8", &set, out);
     let (whole, broken) = (tmp("whole"), tmp("resumed"));
     let a: Vec<String> = args(&whole);
     ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .subsec_nanos() as usize;
-    let rows = |d: &Path| {
-        std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
-    };
+    let nanos = nanos();
     // The second kill falls in the trajectory window (from cycle 70,001): its poses are in the
     // checkpoint too.
     for (k, kill_at_row) in [100 + nanos % 300, 720 + nanos / 7 % 300]
@@ -563,18 +583,17 @@ fn a_killed_and_resumed_run_equals_the_uninterrupted_run() {
     }
     ok(&["run", "--quiet", "--resume", broken.to_str().unwrap()]);
     assert_eq!(run_part(&whole), run_part(&broken));
-    for f in [
-        "timeseries.csv",
-        "trace.csv",
-        "trajectory.csv",
-        "best.marb",
-        "best.mapt",
-    ] {
-        assert!(
-            std::fs::read(whole.join(f)).unwrap() == std::fs::read(broken.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
+    same_files(
+        &whole,
+        &broken,
+        &[
+            "timeseries.csv",
+            "trace.csv",
+            "trajectory.csv",
+            "best.marb",
+            "best.mapt",
+        ],
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(broken.join("summary.json")).unwrap())
             .unwrap();
@@ -609,31 +628,16 @@ fn a_terminated_run_writes_its_summary_so_far_and_resumes_where_it_stopped() {
         "record.trace=true",
         "distributed.checkpoint_interval=0",
     ];
-    let args = |out: &Path| {
-        let mut a: Vec<String> = vec!["run".into(), "--quiet".into(), "--seed".into(), "5".into()];
-        for s in set {
-            a.extend(["--set".into(), s.into()]);
-        }
-        a.extend(["--out".into(), out.display().to_string()]);
-        a
-    };
+    let args = |out: &Path| run_args("5", &set, out);
     let (whole, broken) = (tmp("term-whole"), tmp("term-broken"));
     ok(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
-    let stop_at_row = 50
-        + std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .subsec_nanos() as usize
-            % 400;
+    let stop_at_row = 50 + nanos() % 400;
     let child = Command::new(env!("CARGO_BIN_EXE_evoswarm"))
         .args(args(&broken))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let rows = |d: &Path| {
-        std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
-    };
     let start = Instant::now();
     while rows(&broken) < stop_at_row && start.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(1));
@@ -680,12 +684,11 @@ fn a_terminated_run_writes_its_summary_so_far_and_resumes_where_it_stopped() {
     );
     ok(&["run", "--quiet", "--resume", broken.to_str().unwrap()]);
     assert_eq!(run_part(&whole), run_part(&broken));
-    for f in ["timeseries.csv", "trace.csv", "trajectory.csv", "best.marb"] {
-        assert!(
-            std::fs::read(whole.join(f)).unwrap() == std::fs::read(broken.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
+    same_files(
+        &whole,
+        &broken,
+        &["timeseries.csv", "trace.csv", "trajectory.csv", "best.marb"],
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(broken.join("summary.json")).unwrap())
             .unwrap();
