@@ -458,11 +458,13 @@ async fn supervise(
             // the summary of the cycles so far and tells the robots the run is over.
             eprintln!("launch: {what}; stopping the arena, then the robots");
             let _ = send(&arena, nix::sys::signal::Signal::SIGTERM);
-            let grace = Duration::from_secs_f64(cfg.distributed.timeout_s + 10.0);
+            let grace =
+                tokio::time::sleep(Duration::from_secs_f64(cfg.distributed.timeout_s + 10.0));
+            tokio::pin!(grace);
             let arena_end = loop {
                 tokio::select! {
                     s = arena.wait() => break s.ok(),
-                    _ = tokio::time::sleep(grace) => break None,
+                    _ = &mut grace => break None,
                     _ = watch.tick() => robots.respawn_dead(quiet)?,
                 }
             };
