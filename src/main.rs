@@ -191,6 +191,14 @@ struct SweepArgs {
     /// Sweep folder (default: sweeps/<preset>); rerun with the same arguments to resume.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Run only shard I of N (runs k with k mod N = I − 1, in definition order), anywhere: no
+    /// aggregate; join the shards' folders with --merge.
+    #[arg(long, value_name = "I/N", conflicts_with = "merge")]
+    shard: Option<evoswarm::sweep::Shard>,
+    /// Join the run folders of shards (same sweep arguments) into --out and write the
+    /// aggregate, the same as one sweep run in one place; runs nothing.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    merge: Vec<PathBuf>,
     #[arg(long)]
     quiet: bool,
 }
@@ -336,6 +344,8 @@ fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
         cycles,
         jobs,
         out,
+        shard,
+        merge,
         quiet,
     } = args;
     anyhow::ensure!(
@@ -377,8 +387,25 @@ fn sweep_cmd(cfg: ConfigArgs, args: SweepArgs) -> anyhow::Result<()> {
         base: base.to_toml(),
         blocks,
     };
-    let stop = evoswarm::signals::stop_flag()?;
-    let summaries = sweep::run_sweep(&def, &out, jobs, quiet, &stop)?;
+    let summaries = if merge.is_empty() {
+        let stop = evoswarm::signals::stop_flag()?;
+        sweep::run_sweep(&def, &out, jobs, quiet, &stop, shard)?
+    } else {
+        sweep::merge(&def, &out, &merge)?
+    };
+    if let Some(s) = shard {
+        if !quiet {
+            println!(
+                "shard {}/{}: {} runs done in {}; join the shards with the same arguments and \
+                 --merge DIR…",
+                s.index,
+                s.count,
+                summaries.len(),
+                out.display()
+            );
+        }
+        return Ok(());
+    }
     if !quiet {
         println!(
             "{} runs; aggregate in {}",

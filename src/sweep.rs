@@ -327,19 +327,44 @@ impl Sweep {
     }
 }
 
-/// Runs the sweep into `out` with `jobs` worker threads; returns the summaries in job order.
-/// `stop` (a signal) ends it early: the runs under way write interrupted summaries and keep
-/// their checkpoints, and running the sweep again continues them.
-pub fn run_sweep(
-    sweep: &Sweep,
-    out: &Path,
-    jobs: usize,
-    quiet: bool,
-    stop: &AtomicBool,
-) -> Result<Vec<Summary>> {
+/// One part of a sweep that runs anywhere (`--shard I/N`): the runs whose place `k` in the
+/// definition order (0-based) has `k mod N = I − 1`. Interleaved, so that every shard gets its
+/// share of each block and point (runs of a point cost about the same).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based.
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Shard> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((index, count)) if (1..=count).contains(&index) && count <= MAX_RUNS => {
+                Ok(Shard { index, count })
+            }
+            _ => bail!(
+                "--shard {s}: expected I/N with 1 <= I <= N <= {MAX_RUNS} (shard I of N, e.g. 3/16)"
+            ),
+        }
+    }
+}
+
+impl Shard {
+    /// Whether the run at place `k` of the definition order belongs to this shard.
+    pub fn holds(&self, k: usize) -> bool {
+        k as u64 % self.count == self.index - 1
+    }
+}
+
+/// Creates `out` with the sweep's definition, or checks that the one there is this sweep's.
+fn open_folder(sweep: &Sweep, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let def_path = out.join("sweep.toml");
-    let def = toml::to_string(sweep)?;
     if def_path.exists() {
         let old = std::fs::read_to_string(&def_path)?;
         if !sweep.same_as(&old) {
@@ -348,10 +373,32 @@ pub fn run_sweep(
                 out.display()
             );
         }
+        Ok(())
     } else {
-        write_atomic(&def_path, def.as_bytes())?;
+        write_atomic(&def_path, toml::to_string(sweep)?.as_bytes())
     }
-    let all = sweep.jobs(out)?;
+}
+
+/// Runs the sweep into `out` with `jobs` worker threads; returns the summaries in job order and
+/// writes the aggregate. With a `shard`, only that shard's runs, and no aggregate (`merge`
+/// joins the shards). `stop` (a signal) ends it early: the runs under way write interrupted
+/// summaries and keep their checkpoints, and running the sweep again continues them.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    jobs: usize,
+    quiet: bool,
+    stop: &AtomicBool,
+    shard: Option<Shard>,
+) -> Result<Vec<Summary>> {
+    open_folder(sweep, out)?;
+    let all: Vec<Job> = sweep
+        .jobs(out)?
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.is_none_or(|s| s.holds(*k)))
+        .map(|(_, j)| j)
+        .collect();
     let todo: Vec<&Job> = all
         .iter()
         .filter(|j| !crate::record::finished(&j.dir))
@@ -423,8 +470,81 @@ pub fn run_sweep(
         .iter()
         .map(|j| Summary::read(&j.dir.join("summary.json")))
         .collect::<Result<Vec<_>>>()?;
+    if shard.is_none() {
+        write_aggregate(sweep, &all, &summaries, out)?;
+    }
+    Ok(summaries)
+}
+
+/// Joins the run folders of `shards` (folders of this sweep, run anywhere with `--shard`) into
+/// `out` and writes the aggregate, the same as the sweep run in one place. A run already
+/// finished in `out` is kept; the others are taken from the first shard that finished them
+/// (hard links where the file systems allow, copies elsewhere). A run that no shard finished, or
+/// a shard of another sweep, is an error that names it.
+pub fn merge(sweep: &Sweep, out: &Path, shards: &[PathBuf]) -> Result<Vec<Summary>> {
+    for d in shards {
+        let def = d.join("sweep.toml");
+        let text = std::fs::read_to_string(&def)
+            .with_context(|| format!("--merge {}: reading {}", d.display(), def.display()))?;
+        if !sweep.same_as(&text) {
+            bail!(
+                "--merge {}: its sweep.toml is another sweep's (merge shards run with the same arguments)",
+                d.display()
+            );
+        }
+    }
+    open_folder(sweep, out)?;
+    let all = sweep.jobs(out)?;
+    let mut missing = Vec::new();
+    for j in &all {
+        if crate::record::finished(&j.dir) {
+            continue;
+        }
+        let rel = j
+            .dir
+            .strip_prefix(out)
+            .expect("a job's folder is under out");
+        match shards
+            .iter()
+            .map(|d| d.join(rel))
+            .find(|d| crate::record::finished(d))
+        {
+            Some(from) => link_or_copy(&from, &j.dir)?,
+            None => missing.push(rel.display().to_string()),
+        }
+    }
+    if !missing.is_empty() {
+        bail!(
+            "{} of {} runs are finished in none of the shards, e.g. {}: run the missing shards \
+             (or the sweep in {}) first",
+            missing.len(),
+            all.len(),
+            missing[..missing.len().min(3)].join(", "),
+            out.display()
+        );
+    }
+    let summaries = all
+        .iter()
+        .map(|j| Summary::read(&j.dir.join("summary.json")))
+        .collect::<Result<Vec<_>>>()?;
     write_aggregate(sweep, &all, &summaries, out)?;
     Ok(summaries)
+}
+
+/// The folder `from` at `to`, file by file: hard links where possible, else copies.
+fn link_or_copy(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+    for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+        let entry = entry?;
+        let (src, dst) = (entry.path(), to.join(entry.file_name()));
+        if entry.file_type()?.is_dir() {
+            link_or_copy(&src, &dst)?;
+        } else if !dst.exists() && std::fs::hard_link(&src, &dst).is_err() {
+            std::fs::copy(&src, &dst)
+                .with_context(|| format!("copying {} to {}", src.display(), dst.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The ε_trans of a run in per mille, as the flexible block labels it.

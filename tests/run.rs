@@ -180,6 +180,92 @@ const SWEEP: [&str; 9] = [
     "--cycles=2000",
 ];
 
+/// Issue 17: a sweep split into shards that run anywhere (`--shard I/N`) and joined with
+/// `--merge` gives the aggregate, points and Fig. 11 of the sweep run in one place, byte for
+/// byte; a merge with a shard missing, or of another sweep's shard, is refused by name.
+#[test]
+fn a_sweep_run_in_shards_and_merged_is_the_sweep_run_in_one_place() {
+    let whole = tmp("shard-whole");
+    let sweep = |extra: &[&str]| {
+        let mut a = SWEEP.to_vec();
+        a.extend(["--jobs", "1"]);
+        a.extend(extra);
+        evoswarm(&a, None)
+    };
+    let o = sweep(&["--out", whole.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shards: Vec<PathBuf> = (1..=3).map(|i| tmp(&format!("shard-{i}"))).collect();
+    for (i, d) in shards.iter().enumerate() {
+        let shard = format!("{}/3", i + 1);
+        let o = sweep(&["--shard", &shard, "--out", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            !d.join("aggregate.csv").exists(),
+            "a shard writes no aggregate"
+        );
+    }
+    let count = |d: &Path| {
+        walk(&d.join("runs"))
+            .into_iter()
+            .filter(|p| p.ends_with("summary.json"))
+            .count()
+    };
+    // 8 runs over 3 shards: 3, 3 and 2, none twice.
+    assert_eq!(
+        shards.iter().map(|d| count(d)).collect::<Vec<_>>(),
+        [3, 3, 2]
+    );
+    let merged = tmp("shard-merged");
+    let mut args = vec!["--out", merged.to_str().unwrap(), "--merge"];
+    args.extend(shards[..2].iter().map(|d| d.to_str().unwrap()));
+    let o = sweep(&args);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("2 of 8 runs are finished in none of the shards"),
+        "{e}"
+    );
+    args.push(shards[2].to_str().unwrap());
+    let o = sweep(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["aggregate.csv", "points.csv", "fig11.svg"] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert_eq!(count(&merged), 8);
+    // Another sweep's shard is not joined.
+    let other = tmp("shard-other");
+    let mut a = SWEEP.to_vec();
+    a.retain(|x| *x != "--cycles=2000");
+    a.extend([
+        "--cycles=1000",
+        "--shard",
+        "1/2",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    ok(&a);
+    let o = sweep(&[
+        "--out",
+        tmp("shard-none").to_str().unwrap(),
+        "--merge",
+        other.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("its sweep.toml is another sweep's"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = sweep(&["--shard", "4/3"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--shard 4/3: expected I/N"));
+    for d in shards.iter().chain([&whole, &merged, &other]) {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 #[test]
 fn sweep_results_do_not_depend_on_jobs() {
     let (a, b) = (tmp("sweep1"), tmp("sweep2"));
