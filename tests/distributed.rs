@@ -694,7 +694,18 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
     embedded(&e, &args);
     same_files(&d, &e);
     let s = summary(&d);
-    assert_eq!(s["execution"]["resumed_after"].as_array().unwrap().len(), 2);
+    // The second resume goes on from the newest checkpoint before the SIGTERM (every 1,500
+    // cycles); when that is the checkpoint the first resume started from, the first resume's
+    // cycles were all done again and only one resume is behind the results.
+    let resumed: Vec<u64> = s["execution"]["resumed_after"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let second = c / 1500 * 1500;
+    assert_eq!(resumed.last(), Some(&second), "{resumed:?}");
+    assert!(resumed.len() == 2 || resumed == [second], "{resumed:?}");
     assert!(s["execution"].get("interrupted_after").is_none());
 }
 
