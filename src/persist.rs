@@ -199,7 +199,7 @@ impl StateDir {
         r.restarts += 1;
         self.restarts = r.restarts;
         // The journal continues from the state replayed so far: write it out as the new state.
-        self.fold(&self.state(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed))?;
+        self.save(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed)?;
         Ok(Some(r))
     }
 
@@ -217,7 +217,7 @@ impl StateDir {
         }
         let r = self.restored(s, cfg)?;
         self.restarts = r.restarts;
-        self.fold(&self.state(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed))?;
+        self.save(&r.brain, r.cycle, r.op, r.offer.as_ref(), r.offers_missed)?;
         Ok(r)
     }
 

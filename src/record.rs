@@ -64,6 +64,21 @@ pub fn refuse_finished(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Ok for a finished run; for an interrupted one, the error that says where its summary is
+/// and how to go on (`resume`: the command that continues it).
+pub fn refuse_interrupted(s: &Summary, cfg: &RunConfig, dir: &Path, resume: &str) -> Result<()> {
+    match s.execution.interrupted_after {
+        None => Ok(()),
+        Some(c) => anyhow::bail!(
+            "interrupted after cycle {c} of {}: {} holds the summary of the cycles so far; \
+             continue with `{resume} --resume {}`",
+            cfg.cycles,
+            dir.display(),
+            dir.display()
+        ),
+    }
+}
+
 /// Refuses a folder for a fresh run: a finished run ([`refuse_finished`]), or an interrupted
 /// one (checkpoints, robot states or an interrupted summary), which `--resume` continues.
 pub fn refuse_used(out: &Path, resume: &str) -> Result<()> {
@@ -331,14 +346,14 @@ impl Recorder {
         })
     }
 
-    /// Writes the checkpoint of the cycle just recorded.
-    fn checkpoint(&mut self, s: &dyn SwarmView) -> Result<()> {
+    /// Writes the checkpoint of the cycle just recorded, with the runner's `side` of it.
+    fn checkpoint(&mut self, s: &dyn SwarmView, side: crate::swarm::Side) -> Result<()> {
         crate::checkpoint::Checkpoint {
             cycle: s.cycle(),
             config: s.config().to_toml(),
             arena: s.arena().snapshot(),
             recorder: self.state()?,
-            side: s.side(),
+            side,
         }
         .write(&self.dir)
     }
@@ -353,6 +368,7 @@ impl Recorder {
     /// Writes everything that is written at the end; returns the summary.
     fn write_end(&mut self, s: &dyn SwarmView, mut execution: Execution) -> Result<Summary> {
         execution.resumed_after.clone_from(&self.resumed_after);
+        execution.interrupted_after = (s.cycle() < s.config().cycles).then_some(s.cycle());
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -364,11 +380,12 @@ impl Recorder {
         // An embedded run stopped by a signal continues from where it stopped: a checkpoint of
         // this cycle (its state is the runner's alone). A distributed one goes on from its newest
         // periodic checkpoint, the cycle the robots keep copies of their state for.
-        if summary.execution.interrupted_after.is_some()
-            && matches!(s.side(), crate::swarm::Side::Embedded { .. })
-        {
-            self.checkpoint(s)
-                .context("writing the checkpoint of the interruption")?;
+        if summary.execution.interrupted_after.is_some() {
+            let side = s.side();
+            if matches!(side, crate::swarm::Side::Embedded { .. }) {
+                self.checkpoint(s, side)
+                    .context("writing the checkpoint of the interruption")?;
+            }
         }
         let best = s.genome(summary.end.best_robot as usize);
         std::fs::write(
@@ -456,7 +473,7 @@ impl Observer for Recorder {
         }
         if s.config().checkpoint_due(t)
             && self.error.is_none()
-            && let Err(e) = self.checkpoint(s)
+            && let Err(e) = self.checkpoint(s, s.side())
         {
             self.error = Some(e.context(format!("writing the checkpoint of cycle {t}")));
         }

@@ -17,6 +17,17 @@ pub fn run_to(cfg: &RunConfig, out: &Path, quiet: bool, stop: &AtomicBool) -> Re
         Ok(c) if !c.is_empty() => Some(Checkpoint::newest(out, cfg)?),
         _ => None,
     };
+    run_from(cfg, out, ckpt, quiet, stop)
+}
+
+/// Runs `cfg` in `out` from the start or on from `ckpt`, until its last cycle or `stop`.
+fn run_from(
+    cfg: &RunConfig,
+    out: &Path,
+    ckpt: Option<Checkpoint>,
+    quiet: bool,
+    stop: &AtomicBool,
+) -> Result<Summary> {
     let (mut recorder, mut swarm) = match ckpt {
         None => (Recorder::create(out, cfg)?, Swarm::new(cfg)?),
         Some(c) => {
@@ -47,16 +58,7 @@ fn report(summary: &Summary, cfg: &RunConfig, dir: &Path, quiet: bool) -> Result
         println!("{}", crate::inspect::describe(summary));
         println!("results in {}", dir.display());
     }
-    if let Some(c) = summary.execution.interrupted_after {
-        anyhow::bail!(
-            "interrupted after cycle {c} of {}: {} holds the summary of the cycles so far; \
-             continue with `evoswarm run --resume {}`",
-            cfg.cycles,
-            dir.display(),
-            dir.display()
-        );
-    }
-    Ok(())
+    crate::record::refuse_interrupted(summary, cfg, dir, "evoswarm run")
 }
 
 /// `evoswarm run --resume DIR`: continues the run in `dir` from its newest checkpoint, with the
@@ -64,10 +66,10 @@ fn report(summary: &Summary, cfg: &RunConfig, dir: &Path, quiet: bool) -> Result
 pub fn resume_cmd(dir: &Path, quiet: bool) -> Result<()> {
     crate::record::refuse_finished(dir)?;
     let cfg = RunConfig::read(&dir.join("config.toml"))?;
-    // Named before anything runs: a folder without checkpoints is not resumed from the start.
-    Checkpoint::newest(dir, &cfg)?;
+    // A folder without checkpoints is refused, not run from the start.
+    let ckpt = Checkpoint::newest(dir, &cfg)?;
     let stop = crate::signals::stop_flag()?;
-    let summary = run_to(&cfg, dir, quiet, &stop)?;
+    let summary = run_from(&cfg, dir, Some(ckpt), quiet, &stop)?;
     report(&summary, &cfg, dir, quiet)
 }
 

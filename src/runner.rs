@@ -158,7 +158,7 @@ impl Swarm {
     }
 
     /// [`Swarm::run`], stopping after the cycle in which `stop` became true (a signal): the
-    /// observer's `end` then gets an execution marked `interrupted_after`.
+    /// recorder then marks the run `interrupted_after` that cycle.
     pub fn run_until(&mut self, observer: &mut impl Observer, stop: &AtomicBool) {
         let start = std::time::Instant::now();
         let first = self.arena.cycle;
@@ -168,10 +168,7 @@ impl Swarm {
             observer.cycle(self);
         }
         let wall = start.elapsed().as_secs_f64();
-        let mut execution = Execution::new("embedded", wall, self.arena.cycle - first);
-        if self.arena.cycle < self.arena.cfg.cycles {
-            execution.interrupted_after = Some(self.arena.cycle);
-        }
+        let execution = Execution::new("embedded", wall, self.arena.cycle - first);
         observer.end(self, &execution);
     }
 

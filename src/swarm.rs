@@ -172,6 +172,7 @@ pub struct Execution {
     pub deviation: Option<String>,
     /// The run was stopped (SIGTERM, SIGINT) after this cycle, before its last: the summary is
     /// of the cycles so far, and the run goes on with `--resume` from its newest checkpoint.
+    /// Set by the recorder, which sees where the run ended.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interrupted_after: Option<u64>,
 }

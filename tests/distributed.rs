@@ -200,7 +200,6 @@ fn process_once(pid: u32, what: &str, out: &Path, rows: usize) -> u32 {
     found.unwrap()
 }
 
-/// Waits until `cond` or `limit`; whether it held.
 /// `program` (with the arguments the caller adds) in a private network namespace with a
 /// multicast loopback, as the launchers make one.
 fn in_private_netns(program: &str) -> Command {
@@ -220,6 +219,25 @@ fn signal(pid: u32, sig: Signal) {
     nix::sys::signal::kill(pid, sig).expect("kill(2)");
 }
 
+/// Stops process `pid` (SIGSTOP) for `how_long`, then lets it go on (SIGCONT).
+fn pause(pid: u32, how_long: Duration) {
+    signal(pid, Signal::SIGSTOP);
+    std::thread::sleep(how_long);
+    signal(pid, Signal::SIGCONT);
+}
+
+/// Waits for a launch that must succeed; its output (the error shows its standard error).
+fn succeeds(launcher: Child) -> Output {
+    let out = launcher.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Waits until `cond` or `limit`; whether it held.
 fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
     while start.elapsed() < limit {
@@ -594,12 +612,7 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
         eprintln!("killing robot {robot} at about cycle {}", rows(&d) * 50);
         signal(victim, Signal::SIGKILL);
     }
-    let out = launcher.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(launcher);
     embedded(&e, &args);
     same_files(&d, &e);
     let s = summary(&d);
@@ -689,8 +702,7 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
         err.contains(&format!("the run stopped after cycle {c} of 12000")),
         "{err}"
     );
-    let o = resume().wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(resume());
     embedded(&e, &args);
     same_files(&d, &e);
     let s = summary(&d);
@@ -808,17 +820,9 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
     let launcher = spawn_launch(34, &d, &args);
     let pid = launcher.id();
     for (who, at) in [("robot_node --robot 2 ", 30), ("arena_node", 120)] {
-        let victim = process_once(pid, who, &d, at);
-        signal(victim, Signal::SIGSTOP);
-        std::thread::sleep(Duration::from_secs(3));
-        signal(victim, Signal::SIGCONT);
+        pause(process_once(pid, who, &d, at), Duration::from_secs(3));
     }
-    let out = launcher.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(launcher);
     let logs = std::fs::read_dir(d.join("logs"))
         .unwrap()
         .map(|f| std::fs::read_to_string(f.unwrap().path()).unwrap_or_default())
@@ -856,16 +860,11 @@ fn realtime_keeps_its_period_under_loss_and_a_stopped_robot() {
         .spawn()
         .unwrap();
     let pid = launcher.id();
-    let victim = process_once(pid, "robot_node --robot 1 ", &d, 5);
-    signal(victim, Signal::SIGSTOP);
-    std::thread::sleep(Duration::from_secs(2));
-    signal(victim, Signal::SIGCONT);
-    let out = launcher.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    pause(
+        process_once(pid, "robot_node --robot 1 ", &d, 5),
+        Duration::from_secs(2),
     );
+    succeeds(launcher);
     let s = summary(&d);
     let e = &s["execution"];
     assert_eq!(s["cycles"], 1500);

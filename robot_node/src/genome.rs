@@ -22,7 +22,8 @@ use std::sync::Arc;
 /// Table 1's factors never come near it: the behaviour gene stops growing at 600 bytes
 /// (f⁺(600) = 0) and the translator gene (f⁺ = f⁻) random-walks a few bytes a run from g₀'s
 /// 291. It is there for configurations that make genes grow (f⁺ > f⁻ at every length): decoding
-/// is linear in the gene, and 65,536 bytes decode in about a millisecond.
+/// is linear in the gene: 20 × `evoswarm decode` of a random 65,536-byte gene take 75 ms here,
+/// against 33 ms for 20 empty ones, so about 2 ms each with reading and printing.
 pub const MAX_GENE_LEN: usize = 65_536;
 
 /// The most transitions an automaton may hold: M_old's stand-in inserts no transition into an

@@ -579,21 +579,10 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     clock.settle(&mut view, &mut inbox).await;
     let wall = run_start.elapsed().as_secs_f64();
     end_of_run(&topics).await;
-    let mut exec = execution(&view, wall, after, startup_s);
-    if view.arena.cycle < cfg.cycles {
-        exec.interrupted_after = Some(view.arena.cycle);
-    }
+    let exec = execution(&view, wall, after, startup_s);
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
-    if let Some(c) = summary.execution.interrupted_after {
-        bail!(
-            "interrupted after cycle {c} of {}: {} holds the summary of the cycles so far; \
-             continue with `evoswarm launch --resume {}`",
-            cfg.cycles,
-            opts.out.display(),
-            opts.out.display()
-        );
-    }
+    crate::record::refuse_interrupted(&summary, &cfg, &opts.out, "evoswarm launch")?;
     let missing = &summary.execution.missing_robots;
     if missing.len() == n {
         bail!(

@@ -78,9 +78,7 @@ impl TopicBody {
             dropped: 0,
         })
     }
-}
 
-impl TopicBody {
     fn malformed(&mut self, e: impl std::fmt::Debug) {
         self.dropped += 1;
         log::warn!(
