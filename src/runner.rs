@@ -108,7 +108,10 @@ impl Swarm {
         for (i, b) in self.brains.iter_mut().enumerate() {
             let (op, offer) = b.begin(t, &perception_of(&world.reports()[i]));
             self.actions[i] = action_of(&op);
-            self.offers[i] = offer;
+            // `offers` is all `None` between cycles; most cycles offer nothing.
+            if offer.is_some() {
+                self.offers[i] = offer;
+            }
         }
         let epoch = self.offers.iter().any(Option::is_some);
         let k = self.arena.cfg.arena.neighbours;
@@ -126,7 +129,9 @@ impl Swarm {
                             .filter_map(|&j| self.offers[j as usize].as_ref()),
                     );
                 }
-                self.offers.fill(None);
+                if epoch {
+                    self.offers.fill(None);
+                }
             }
             Selection::Encounters => {
                 for (i, b) in self.brains.iter_mut().enumerate() {

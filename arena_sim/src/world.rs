@@ -40,6 +40,11 @@ pub fn arena_rng(seed: u64) -> ChaCha8Rng {
     rng
 }
 
+/// Slack (mm) added to a body's circumscribed radius when [`World::sense_masked`] decides that
+/// a robot cannot matter to a cone: far above the rounding of positions of at most a few metres
+/// (about 1e-12 mm), far below anything a reading resolves.
+const CIRCLE_MARGIN: f64 = 1e-6;
+
 /// The mask of all seven sensors for [`World::sense_masked`].
 pub const ALL_SENSORS: u8 = 0x7f;
 
@@ -603,9 +608,19 @@ impl World {
 
     /// The IR values of robot `i` for the sensors in `mask` (bit `k` for sensor `k + 1`); the
     /// others read 0. Each value is the same as [`World::sense`] gives.
+    ///
+    /// Walls first, then robots, each obstacle offered to a cone only when it could still be
+    /// the closest thing in it. A robot is first bounded by its circumscribed circle (radius
+    /// `half·√2` about its centre): a cone whose best so far is nearer than the circle, or that
+    /// the circle lies wholly outside of (beyond one of its boundary lines, or behind its
+    /// apex), cannot be changed by it, and a robot no cone can use is passed over without
+    /// building its edges. These are only shortcuts (each skipped test would have found
+    /// nothing nearer, with a margin far above rounding), so the readings are the exhaustive
+    /// search's, bit for bit (the reference in the tests).
     pub fn sense_masked(&self, i: usize, mask: u8) -> [u8; 7] {
         let mut out = [0u8; 7];
-        if mask & ALL_SENSORS == 0 {
+        let mask = mask & ALL_SENSORS;
+        if mask == 0 {
             return out;
         }
         let b = &self.bodies[i];
@@ -622,7 +637,12 @@ impl World {
         // wall that far, is skipped without clipping. A robot too far away to be read still
         // hides a wall behind it (the closest obstacle in the cone decides, DESIGN.md item 10):
         // robots are considered as far as walls are seen, and read 0 beyond their own range.
-        let mut see = |seg: &Segment, lower: f64, what: Obstacle| {
+        let see = |best: &mut [f64; 7],
+                   kind: &mut [Obstacle; 7],
+                   seg: &Segment,
+                   lower: f64,
+                   what: Obstacle,
+                   mask: u8| {
             for k in 0..SENSOR_COUNT {
                 if mask & (1 << k) != 0
                     && lower < best[k]
@@ -639,23 +659,59 @@ impl World {
         for seg in &self.sensed_walls {
             let lower = seg.distance2(c);
             if lower <= wall_range2 {
-                see(seg, lower, Obstacle::Wall);
+                see(&mut best, &mut kind, seg, lower, Obstacle::Wall, mask);
+            }
+        }
+        // Beyond this distance from the centre nothing changes any reading of `mask`.
+        let mut limit2 = 0.0f64;
+        for k in 0..SENSOR_COUNT {
+            if mask & (1 << k) != 0 {
+                limit2 = limit2.max(best[k].min(self.wall_ranges2[k]));
             }
         }
         let diag = self.half * std::f64::consts::SQRT_2;
-        let reach = self.wall_range + diag;
+        // The circumscribed circle with a margin far above the rounding of any distance here.
+        let rho = diag + CIRCLE_MARGIN;
+        let reach = (self.wall_range + diag).min(limit2.sqrt() + rho);
         self.grid.near(c, reach, |j| {
             if j == i {
                 return;
             }
             let o = &self.bodies[j];
-            if (Vec2::new(o.pose.x, o.pose.y) - c).len2() > reach * reach {
+            let p = Vec2::new(o.pose.x, o.pose.y) - c;
+            let dist2 = p.len2();
+            if dist2 > reach * reach {
+                return;
+            }
+            // No point of robot j is nearer than `near` (squared: `near2`).
+            let near = dist2.sqrt() - rho;
+            let near2 = if near > 0.0 { near * near } else { 0.0 };
+            let mut cand = 0u8;
+            for (k, cone) in cones.iter().enumerate() {
+                if mask & (1 << k) != 0
+                    && near2 < best[k]
+                    && near2 <= self.wall_ranges2[k]
+                    && cone.axis.dot(p) > -rho
+                    && cone.right.cross(p) > -rho
+                    && p.cross(cone.left) > -rho
+                {
+                    cand |= 1 << k;
+                }
+            }
+            if cand == 0 {
                 return;
             }
             // Only the edges that face this robot can hold the closest point inside a cone.
             for e in self.body_square(j).edges() {
                 if Square::faces(&e, c) {
-                    see(&e, e.distance2(c), Obstacle::Robot);
+                    see(
+                        &mut best,
+                        &mut kind,
+                        &e,
+                        e.distance2(c),
+                        Obstacle::Robot,
+                        cand,
+                    );
                 }
             }
         });
@@ -800,6 +856,90 @@ impl World {
             Some(Side::Right)
         } else {
             None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// [`World::sense_masked`] as first written: every wall and every robot within the wall
+    /// range tried on every cone of the mask. The readings the shortcuts must keep.
+    fn sense_exhaustive(w: &World, i: usize, mask: u8) -> [u8; 7] {
+        let mut out = [0u8; 7];
+        let b = &w.bodies[i];
+        let c = Vec2::new(b.pose.x, b.pose.y);
+        let cones = w.cones.map(|k| k.turned(c, b.cos, b.sin));
+        let mut best = [f64::INFINITY; 7];
+        let mut kind = [Obstacle::Wall; 7];
+        let mut see = |seg: &Segment, lower: f64, what: Obstacle| {
+            for k in 0..SENSOR_COUNT {
+                if mask & (1 << k) != 0
+                    && lower < best[k]
+                    && lower <= w.wall_ranges2[k]
+                    && let Some(d) = cones[k].distance2_to(seg)
+                    && d < best[k]
+                {
+                    best[k] = d;
+                    kind[k] = what;
+                }
+            }
+        };
+        for seg in &w.sensed_walls {
+            let lower = seg.distance2(c);
+            if lower <= w.wall_range * w.wall_range {
+                see(seg, lower, Obstacle::Wall);
+            }
+        }
+        let reach = w.wall_range + w.half * std::f64::consts::SQRT_2;
+        w.grid.near(c, reach, |j| {
+            let o = &w.bodies[j];
+            if j == i || (Vec2::new(o.pose.x, o.pose.y) - c).len2() > reach * reach {
+                return;
+            }
+            for e in w.body_square(j).edges() {
+                if Square::faces(&e, c) {
+                    see(&e, e.distance2(c), Obstacle::Robot);
+                }
+            }
+        });
+        for k in 0..SENSOR_COUNT {
+            if best[k].is_finite() {
+                let r = w.cfg.sensor_radius;
+                out[k] = ir_value(best[k].sqrt(), kind[k].reflectivity(), SENSORS[k].2, r);
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+        /// Worlds from sparse to crowded (robots touching, in corners, at the gate), after
+        /// random motion so that headings and crash relocations vary; every robot, every mask.
+        #[test]
+        fn shortcut_sensing_reads_what_the_exhaustive_search_reads(
+            seed: u64,
+            n in 2usize..200,
+            steps in 0usize..60,
+        ) {
+            let cfg = ArenaConfig::default();
+            let mut w = World::random(&cfg, n, seed).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1));
+            for _ in 0..steps {
+                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
+                w.step(&a);
+            }
+            for i in 0..n {
+                for mask in [ALL_SENSORS, 1, 2, 0b101_0100, rng.random::<u8>() & ALL_SENSORS] {
+                    prop_assert_eq!(
+                        w.sense_masked(i, mask),
+                        sense_exhaustive(&w, i, mask),
+                        "robot {} mask {:#b}", i, mask
+                    );
+                }
+            }
         }
     }
 }

@@ -498,6 +498,17 @@ impl<S: Space> Automaton<S> {
         mask
     }
 
+    /// [`Automaton::sensors_read`] for every current state at once: entry `c` is
+    /// `sensors_read(Some(c))`, entry 0 (no state is named 0) `sensors_read(None)`. For callers
+    /// that ask every cycle and see the automaton change rarely.
+    pub fn sensors_read_table(&self) -> [u32; 256] {
+        let mut table = [self.sensors_read(None); 256];
+        for s in &self.states {
+            table[s.name as usize] = self.sensors_read(Some(s.name));
+        }
+        table
+    }
+
     /// The output function `λ(q)`.
     #[inline]
     pub fn op(&self, name: u8) -> Option<Operation<S::Cmd>> {

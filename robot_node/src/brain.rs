@@ -202,6 +202,13 @@ pub enum RestoreError {
     },
 }
 
+/// The IR sensors each current state's transitions read (bit `k` for sensor `k + 1`; entry 0:
+/// before the first transition).
+fn reads_of(b: &Marb) -> [u8; 256] {
+    // Seven sensors: every mask fits in a byte.
+    b.sensors_read_table().map(|m| m as u8)
+}
+
 /// One robot's onboard state (see the module docs for its cycle).
 #[derive(Clone, Debug)]
 pub struct Brain {
@@ -220,6 +227,9 @@ pub struct Brain {
     /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
     /// whenever the behaviour is replaced.
     senses: OnceCell<bool>,
+    /// `behaviour.sensors_read_table()`, made whenever the behaviour is replaced (every cycle
+    /// asks it; [`Brain::sensors_needed`]).
+    reads: [u8; 256],
     /// Encounter selection: the phase of this robot's reproduction timer (`0..t_repr`, drawn
     /// from its own stream); 0 with epoch selection.
     phase: u64,
@@ -254,6 +264,7 @@ impl Brain {
             stats: BrainStats::default(),
             fitness_sum: 0.0,
             senses: OnceCell::new(),
+            reads: [0; 256],
             phase,
             heard: Vec::new(),
             memory: None,
@@ -308,6 +319,7 @@ impl Brain {
 
     /// Replaces the behaviour automaton; the automaton restarts in its initial state.
     fn set_behaviour(&mut self, b: Arc<Marb>) {
+        self.reads = reads_of(&b);
         self.genome.behaviour = b;
         self.state = None;
         self.senses = OnceCell::new();
@@ -363,6 +375,7 @@ impl Brain {
             g.check_bounds()
                 .map_err(|bound| RestoreError::Bound { what, bound })?;
         }
+        let reads = reads_of(&state.genome.behaviour);
         Ok(Brain {
             id,
             config,
@@ -375,6 +388,7 @@ impl Brain {
             stats: state.stats,
             fitness_sum: state.fitness_sum,
             senses: OnceCell::new(),
+            reads,
             phase: state.phase,
             heard: state.heard,
             memory: state.memory,
@@ -480,7 +494,7 @@ impl Brain {
     /// The IR sensors the next [`Brain::act`] may read (bit `k` for sensor `k + 1`); the
     /// others cannot change what it does.
     pub fn sensors_needed(&self) -> u8 {
-        self.genome.behaviour.sensors_read(self.state) as u8
+        self.reads[self.state.unwrap_or(0) as usize]
     }
 
     /// Steps 1–4 of the cycle: events, transition, snapshot, evaporation (part of
@@ -784,6 +798,38 @@ mod tests {
             ir: [x, x / 2, 0, 3, 200, x / 3, 9],
             collisions: t.is_multiple_of(97) as u32,
             passings: t.is_multiple_of(211) as u32,
+        }
+    }
+
+    /// The cached table answers what the automaton answers, through mutations (flexible,
+    /// fixed, M_old), adoptions and a restore.
+    #[test]
+    fn sensors_needed_is_what_the_current_state_reads() {
+        for mode in [Mode::Flexible, Mode::Fixed, Mode::Mold] {
+            let mut a = Brain::new(1, 5, config(mode));
+            let mut b = Brain::new(2, 5, config(mode));
+            let mut reading = 0;
+            for t in 1..=20_000 {
+                for x in [&mut a, &mut b] {
+                    assert_eq!(
+                        x.sensors_needed(),
+                        x.behaviour().sensors_read(x.state()) as u8,
+                        "{mode} cycle {t}"
+                    );
+                    reading += (x.sensors_needed() != 0) as u32;
+                }
+                let (_, oa) = a.begin(t, &perception(t));
+                let (_, ob) = b.begin(t, &perception(t + 1));
+                a.finish(t, ob.iter());
+                b.finish(t, oa.iter());
+                if t == 10_000 {
+                    a = Brain::restore(1, config(mode), a.snapshot(t)).unwrap();
+                }
+            }
+            assert!(
+                reading > 100,
+                "{mode}: the behaviours read sensors ({reading} cycles)"
+            );
         }
     }
 
