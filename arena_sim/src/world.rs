@@ -246,7 +246,6 @@ impl Grid {
             self.of[id] = c;
         }
     }
-    /// Calls `f` for every robot in the cells overlapping the square of half side `r` around `p`.
     /// The `k` ids other than `me` whose `centre` is nearest to `c` (ties: lower id first),
     /// nearest first: rings of cells around `c`, outwards until no farther ring can hold a
     /// nearer one.
@@ -290,6 +289,7 @@ impl Grid {
         found.into_iter().map(|(_, j)| j).collect()
     }
 
+    /// Calls `f` for every robot in the cells overlapping the square of half side `r` around `p`.
     fn near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
         let (x0, y0) = self.coords(Vec2::new(p.x - r, p.y - r));
         let (x1, y1) = self.coords(Vec2::new(p.x + r, p.y + r));
@@ -664,9 +664,9 @@ impl World {
         }
         // Beyond this distance from the centre nothing changes any reading of `mask`.
         let mut limit2 = 0.0f64;
-        for k in 0..SENSOR_COUNT {
+        for (k, (b, w)) in best.iter().zip(&self.wall_ranges2).enumerate() {
             if mask & (1 << k) != 0 {
-                limit2 = limit2.max(best[k].min(self.wall_ranges2[k]));
+                limit2 = limit2.max(b.min(*w));
             }
         }
         let diag = self.half * std::f64::consts::SQRT_2;
@@ -864,6 +864,7 @@ impl World {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use rand::Rng;
 
     /// [`World::sense_masked`] as first written: every wall and every robot within the wall
     /// range tried on every cone of the mask. The readings the shortcuts must keep.
