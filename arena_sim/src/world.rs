@@ -40,10 +40,35 @@ pub fn arena_rng(seed: u64) -> ChaCha8Rng {
     rng
 }
 
+/// Up to this many robots (the bits of a `u64`), [`World::near`] scans them all instead of the
+/// grid's cells: at the paper's 30 robots the cells' loops of varying length were a fifth of the
+/// mispredicted branches of a run (callgrind `--branch-sim`), and a branch-free scan took 6 % off
+/// `evoswarm bench run`; the grid wins long before the thousands (`evoswarm bench world`).
+const SCAN_MAX: usize = 64;
+
+/// Slack (mm) added to the half side of a scanned query square ([`World::near`]): far above
+/// the rounding of a difference of positions of at most a few metres (about 1e-12 mm), so that
+/// the scan meets every robot whose distance a caller could find within its radius.
+const SCAN_MARGIN: f64 = 1e-6;
+
 /// Slack (mm) added to a body's circumscribed radius when [`World::sense_masked`] decides that
 /// a robot cannot matter to a cone: far above the rounding of positions of at most a few metres
 /// (about 1e-12 mm), far below anything a reading resolves.
 const CIRCLE_MARGIN: f64 = 1e-6;
+
+/// The indices of the set bits of `mask`, lowest first: a loop over the sensors of a mask that
+/// runs once per sensor in it (its branches are then as predictable as the mask).
+#[inline]
+fn bits(mask: u8) -> impl Iterator<Item = usize> {
+    let mut m = mask;
+    std::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            k
+        })
+    })
+}
 
 /// The mask of all seven sensors for [`World::sense_masked`].
 pub const ALL_SENSORS: u8 = 0x7f;
@@ -593,12 +618,35 @@ impl World {
             return false;
         }
         let mut free = true;
-        self.grid.near(c, 2.0 * diag, |j| {
+        self.near(c, 2.0 * diag, |j| {
             if free && j != id && sq.overlaps(&self.body_square(j)) {
                 free = false;
             }
         });
         free
+    }
+
+    /// Calls `f` for every robot whose centre lies within the square of half side `r` around
+    /// `p`, and maybe for others (the callers test each robot's distance themselves, so which
+    /// superset they are given never changes an answer). Up to [`SCAN_MAX`] robots are all
+    /// tested, without a branch, into a bit set ([`SCAN_MARGIN`] added to `r`), then visited in
+    /// id order; more go through the grid's cells.
+    #[inline]
+    fn near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
+        if self.bodies.len() > SCAN_MAX {
+            return self.grid.near(p, r, f);
+        }
+        let r = r + SCAN_MARGIN;
+        let mut found = 0u64;
+        for (j, b) in self.bodies.iter().enumerate() {
+            let inside = ((b.pose.x - p.x).abs() <= r) & ((b.pose.y - p.y).abs() <= r);
+            found |= (inside as u64) << j;
+        }
+        while found != 0 {
+            let j = found.trailing_zeros() as usize;
+            found &= found - 1;
+            f(j);
+        }
     }
 
     /// The seven IR values of robot `i` in the current world.
@@ -626,8 +674,8 @@ impl World {
         let b = &self.bodies[i];
         let c = Vec2::new(b.pose.x, b.pose.y);
         let mut cones = self.cones;
-        for k in &mut cones {
-            *k = k.turned(c, b.cos, b.sin);
+        for k in bits(mask) {
+            cones[k] = cones[k].turned(c, b.cos, b.sin);
         }
         // Squared distances and kinds of the closest obstacle per sensor.
         let mut best = [f64::INFINITY; 7];
@@ -643,9 +691,8 @@ impl World {
                    lower: f64,
                    what: Obstacle,
                    mask: u8| {
-            for k in 0..SENSOR_COUNT {
-                if mask & (1 << k) != 0
-                    && lower < best[k]
+            for k in bits(mask) {
+                if lower < best[k]
                     && lower <= self.wall_ranges2[k]
                     && let Some(d) = cones[k].distance2_to(seg)
                     && d < best[k]
@@ -664,16 +711,14 @@ impl World {
         }
         // Beyond this distance from the centre nothing changes any reading of `mask`.
         let mut limit2 = 0.0f64;
-        for (k, (b, w)) in best.iter().zip(&self.wall_ranges2).enumerate() {
-            if mask & (1 << k) != 0 {
-                limit2 = limit2.max(b.min(*w));
-            }
+        for k in bits(mask) {
+            limit2 = limit2.max(best[k].min(self.wall_ranges2[k]));
         }
         let diag = self.half * std::f64::consts::SQRT_2;
         // The circumscribed circle with a margin far above the rounding of any distance here.
         let rho = diag + CIRCLE_MARGIN;
         let reach = (self.wall_range + diag).min(limit2.sqrt() + rho);
-        self.grid.near(c, reach, |j| {
+        self.near(c, reach, |j| {
             if j == i {
                 return;
             }
@@ -687,9 +732,9 @@ impl World {
             let near = dist2.sqrt() - rho;
             let near2 = if near > 0.0 { near * near } else { 0.0 };
             let mut cand = 0u8;
-            for (k, cone) in cones.iter().enumerate() {
-                if mask & (1 << k) != 0
-                    && near2 < best[k]
+            for k in bits(mask) {
+                let cone = &cones[k];
+                if near2 < best[k]
                     && near2 <= self.wall_ranges2[k]
                     && cone.axis.dot(p) > -rho
                     && cone.right.cross(p) > -rho
@@ -716,7 +761,7 @@ impl World {
             }
         });
         let r = self.cfg.sensor_radius;
-        for k in 0..SENSOR_COUNT {
+        for k in bits(mask) {
             if best[k].is_finite() {
                 out[k] = ir_value(best[k].sqrt(), kind[k].reflectivity(), SENSORS[k].2, r);
             }
@@ -915,8 +960,45 @@ mod tests {
         out
     }
 
+    /// [`World::fits`] as a search over every robot and every wall.
+    fn fits_exhaustive(w: &World, id: usize, sq: &Square) -> bool {
+        let f = &w.cfg.field;
+        sq.inside(f.width, f.height)
+            && !w.walls.iter().any(|s| sq.overlaps_segment(s))
+            && (0..w.bodies.len()).all(|j| j == id || !sq.overlaps(&w.body_square(j)))
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+        /// Whether a body fits, through the scan (up to 64 robots) or the grid (more), is what
+        /// a search over every robot and wall says: bodies moved and turned a little from every
+        /// robot's pose, where collisions are likely.
+        #[test]
+        fn fits_is_what_the_exhaustive_search_says(seed: u64, n in 2usize..200, steps in 0usize..40) {
+            let cfg = ArenaConfig::default();
+            let mut w = World::random(&cfg, n, seed).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(2));
+            for _ in 0..steps {
+                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
+                w.step(&a);
+            }
+            let mut blocked = 0;
+            for i in 0..n {
+                for _ in 0..8 {
+                    let p = w.bodies[i].pose;
+                    let pose = Pose {
+                        x: p.x + rng.random_range(-30.0..30.0),
+                        y: p.y + rng.random_range(-30.0..30.0),
+                        heading: rng.random_range(0.0..360.0),
+                    };
+                    let sq = w.square(&pose);
+                    let fits = w.fits(i, &sq);
+                    prop_assert_eq!(fits, fits_exhaustive(&w, i, &sq), "robot {} at {:?}", i, pose);
+                    blocked += !fits as u32;
+                }
+            }
+            prop_assert!(n < 20 || blocked > 0, "some tries collide");
+        }
         /// Worlds from sparse to crowded (robots touching, in corners, at the gate), after
         /// random motion so that headings and crash relocations vary; every robot, every mask.
         #[test]
