@@ -777,7 +777,26 @@ impl World {
             let p = self.bodies[j as usize].pose;
             Vec2::new(p.x, p.y)
         };
-        self.grid.nearest(i as u32, centre(i as u32), k, centre)
+        let c = centre(i as u32);
+        if self.bodies.len() > SCAN_MAX {
+            return self.grid.nearest(i as u32, c, k, centre);
+        }
+        // A few robots: all of them, the k first by (distance, id) picked out, then sorted.
+        // The order is total, so this is the grid's answer.
+        let mut found: Vec<(f64, u32)> = (0..self.bodies.len() as u32)
+            .filter(|&j| j != i as u32)
+            .map(|j| ((centre(j) - c).len2(), j))
+            .collect();
+        let by_distance = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if k == 0 {
+            return Vec::new();
+        }
+        if k < found.len() {
+            found.select_nth_unstable_by(k - 1, by_distance);
+            found.truncate(k);
+        }
+        found.sort_unstable_by(by_distance);
+        found.into_iter().map(|(_, j)| j).collect()
     }
 
     /// Applies one action per robot (robot-id order) and returns every robot's report; robots
@@ -958,6 +977,26 @@ mod tests {
             }
         }
         out
+    }
+
+    proptest! {
+        /// The k nearest robots of the scan (up to 64 robots) are those of the grid's rings.
+        #[test]
+        fn the_scanned_neighbours_are_the_grids(seed: u64, n in 2usize..=64, k in 0usize..12, steps in 0usize..30) {
+            let cfg = ArenaConfig::default();
+            let mut w = World::random(&cfg, n, seed).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(3));
+            for _ in 0..steps {
+                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
+                w.step(&a);
+            }
+            for i in 0..n {
+                let kk = k.min(n - 1);
+                let centre = |j: u32| Vec2::new(w.bodies[j as usize].pose.x, w.bodies[j as usize].pose.y);
+                let grid = w.grid.nearest(i as u32, centre(i as u32), kk, centre);
+                prop_assert_eq!(w.neighbours(i, k), grid, "robot {}", i);
+            }
+        }
     }
 
     /// [`World::fits`] as a search over every robot and every wall.
