@@ -930,6 +930,18 @@ mod tests {
     use proptest::prelude::*;
     use rand::Rng;
 
+    /// `n` robots at random on the paper's field after `steps` steps of random actions (so that
+    /// headings and crash relocations vary), and the action generator (stream `stream`) for more.
+    fn moved_world(n: usize, seed: u64, steps: usize, stream: u64) -> (World, ChaCha8Rng) {
+        let mut w = World::random(&ArenaConfig::default(), n, seed).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(stream));
+        for _ in 0..steps {
+            let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
+            w.step(&a);
+        }
+        (w, rng)
+    }
+
     /// [`World::sense_masked`] as first written: every wall and every robot within the wall
     /// range tried on every cone of the mask. The readings the shortcuts must keep.
     fn sense_exhaustive(w: &World, i: usize, mask: u8) -> [u8; 7] {
@@ -983,13 +995,7 @@ mod tests {
         /// The k nearest robots of the scan (up to 64 robots) are those of the grid's rings.
         #[test]
         fn the_scanned_neighbours_are_the_grids(seed: u64, n in 2usize..=64, k in 0usize..12, steps in 0usize..30) {
-            let cfg = ArenaConfig::default();
-            let mut w = World::random(&cfg, n, seed).unwrap();
-            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(3));
-            for _ in 0..steps {
-                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
-                w.step(&a);
-            }
+            let (w, _) = moved_world(n, seed, steps, 3);
             for i in 0..n {
                 let kk = k.min(n - 1);
                 let centre = |j: u32| Vec2::new(w.bodies[j as usize].pose.x, w.bodies[j as usize].pose.y);
@@ -1014,13 +1020,7 @@ mod tests {
         /// robot's pose, where collisions are likely.
         #[test]
         fn fits_is_what_the_exhaustive_search_says(seed: u64, n in 2usize..200, steps in 0usize..40) {
-            let cfg = ArenaConfig::default();
-            let mut w = World::random(&cfg, n, seed).unwrap();
-            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(2));
-            for _ in 0..steps {
-                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
-                w.step(&a);
-            }
+            let (w, mut rng) = moved_world(n, seed, steps, 2);
             let mut blocked = 0;
             for i in 0..n {
                 for _ in 0..8 {
@@ -1046,13 +1046,7 @@ mod tests {
             n in 2usize..200,
             steps in 0usize..60,
         ) {
-            let cfg = ArenaConfig::default();
-            let mut w = World::random(&cfg, n, seed).unwrap();
-            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1));
-            for _ in 0..steps {
-                let a: Vec<Action> = (0..n).map(|_| Action::random(&mut rng)).collect();
-                w.step(&a);
-            }
+            let (w, mut rng) = moved_world(n, seed, steps, 1);
             for i in 0..n {
                 for mask in [ALL_SENSORS, 1, 2, 0b101_0100, rng.random::<u8>() & ALL_SENSORS] {
                     prop_assert_eq!(
