@@ -105,15 +105,16 @@ impl Swarm {
     pub fn step(&mut self) {
         let t = self.arena.cycle + 1;
         let world = &self.arena.world;
+        let mut epoch = false;
         for (i, b) in self.brains.iter_mut().enumerate() {
             let (op, offer) = b.begin(t, &perception_of(&world.reports()[i]));
             self.actions[i] = action_of(&op);
             // `offers` is all `None` between cycles; most cycles offer nothing.
             if offer.is_some() {
                 self.offers[i] = offer;
+                epoch = true;
             }
         }
-        let epoch = self.offers.iter().any(Option::is_some);
         let k = self.arena.cfg.arena.neighbours;
         match self.arena.cfg.brain.selection {
             Selection::Epochs => {

@@ -466,10 +466,7 @@ pub fn run_sweep(
             all.len()
         );
     }
-    let summaries = all
-        .iter()
-        .map(|j| Summary::read(&j.dir.join("summary.json")))
-        .collect::<Result<Vec<_>>>()?;
+    let summaries = summaries_of(&all)?;
     if shard.is_none() {
         write_aggregate(sweep, &all, &summaries, out)?;
     }
@@ -523,12 +520,16 @@ pub fn merge(sweep: &Sweep, out: &Path, shards: &[PathBuf]) -> Result<Vec<Summar
             out.display()
         );
     }
-    let summaries = all
-        .iter()
-        .map(|j| Summary::read(&j.dir.join("summary.json")))
-        .collect::<Result<Vec<_>>>()?;
+    let summaries = summaries_of(&all)?;
     write_aggregate(sweep, &all, &summaries, out)?;
     Ok(summaries)
+}
+
+/// The summaries of the finished runs `all`, in their order.
+fn summaries_of(all: &[Job]) -> Result<Vec<Summary>> {
+    all.iter()
+        .map(|j| Summary::read(&j.dir.join("summary.json")))
+        .collect()
 }
 
 /// The folder `from` at `to`, file by file: hard links where possible, else copies.

@@ -1,6 +1,6 @@
 //! The automaton tools of `evoswarm`, driven from the outside like a user would.
 
-use crate::util::{evoswarm, scratch, stderr, stdout};
+use crate::util::{evoswarm, fails, scratch, stderr, stdout};
 
 const FIG5A: &str = "# Fig. 5 (a)\nstate 1 Move(1)\nstate 2 TurnLeft(1)\n1 -> 2 : h1 > 30\n2 -> 1 : (h1 <= 30 OR h2 ~ 40)\n";
 
@@ -77,16 +77,11 @@ fn draw_prints_dot() {
 fn bad_files_name_the_line_and_exit_non_zero() {
     let f = scratch("bad.marb", "state 1 Move(1)\n1 -> 3 : h1 > 30\n");
     let o = evoswarm(&["encode", f.to_str().unwrap()], None);
-    assert!(!o.status.success());
-    let e = stderr(&o);
-    assert!(e.contains("bad.marb is not a valid marb file"), "{e}");
+    let e = fails(&o, "bad.marb is not a valid marb file");
     assert!(e.contains("line 2: state 3 is not declared"), "{e}");
-    let o = evoswarm(&["decode", "-"], Some("1 2 300"));
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains("-:1: `300` is not a byte"),
-        "{}",
-        stderr(&o)
+    fails(
+        &evoswarm(&["decode", "-"], Some("1 2 300")),
+        "-:1: `300` is not a byte",
     );
     // Issue 12: an empty gene printed nothing at all; the empty automaton is said.
     let o = evoswarm(&["decode", "-"], Some(""));
@@ -109,12 +104,7 @@ fn bad_files_name_the_line_and_exit_non_zero() {
         ],
         None,
     );
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains("bad.csv:2: expected 7 sensor values (h1..h7), found 3"),
-        "{}",
-        stderr(&o)
-    );
+    fails(&o, "bad.csv:2: expected 7 sensor values (h1..h7), found 3");
 }
 
 #[test]
@@ -123,14 +113,9 @@ fn inputs_past_their_bounds_are_refused_before_they_are_read_whole() {
     // refused by name, and an automaton whose gene no robot could carry is not encoded.
     let huge = format!("state 1 Stop\n{}", "#\n".repeat(3 << 20));
     let f = scratch("huge.marb", &huge);
-    let o = evoswarm(&["encode", f.to_str().unwrap()], None);
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains(
-            "huge.marb holds more than 4194304 bytes (allowed for an automaton: 0..=4194304)"
-        ),
-        "{}",
-        stderr(&o)
+    fails(
+        &evoswarm(&["encode", f.to_str().unwrap()], None),
+        "huge.marb holds more than 4194304 bytes (allowed for an automaton: 0..=4194304)",
     );
     // 255 states, each with 100 transitions of three comparisons: within the text bound, but
     // its gene is longer than a robot's.
@@ -150,20 +135,15 @@ fn inputs_past_their_bounds_are_refused_before_they_are_read_whole() {
     assert!(text.len() < 4 << 20);
     let f = scratch("wide.marb", &text);
     let o = evoswarm(&["encode", f.to_str().unwrap()], None);
-    assert!(!o.status.success());
-    let e = stderr(&o);
-    assert!(
-        e.contains("wide.marb is too large for a robot: the encoded gene has"),
-        "{e}"
+    let e = fails(
+        &o,
+        "wide.marb is too large for a robot: the encoded gene has",
     );
     assert!(e.contains("bytes (allowed: 0..=65536)"), "{e}");
     let gene = "7 ".repeat(65_537);
-    let o = evoswarm(&["decode", "-"], Some(&gene));
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains("-: the given gene has 65537 bytes (allowed: 0..=65536)"),
-        "{}",
-        stderr(&o)
+    fails(
+        &evoswarm(&["decode", "-"], Some(&gene)),
+        "-: the given gene has 65537 bytes (allowed: 0..=65536)",
     );
 }
 
@@ -263,14 +243,9 @@ fn draw_trajectory_refuses_a_header_field_past_its_bound() {
         "huge-field.csv",
         "# evoswarm trajectory v1\n# field width=10000000 height=980 middle_wall=true wall_x=720 gate_width=190 gate_y=490 robot_size=26\nrobot,cycle,x,y,heading\n0,1,100,100,0\n",
     );
-    let o = evoswarm(&["draw-trajectory", f.to_str().unwrap()], None);
-    assert!(!o.status.success());
-    assert!(
-        stderr(&o).contains(
-            "field header: field.width = 10000000 is out of range (allowed: > 0 and <= 100000 mm"
-        ),
-        "{}",
-        stderr(&o)
+    fails(
+        &evoswarm(&["draw-trajectory", f.to_str().unwrap()], None),
+        "field header: field.width = 10000000 is out of range (allowed: > 0 and <= 100000 mm",
     );
     assert!(!f.with_extension("png").exists());
 }

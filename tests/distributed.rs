@@ -3,7 +3,7 @@
 //! in a private network namespace of its own (the launchers' default) and in a DDS domain of
 //! its own, so tests may run in parallel without hearing each other.
 
-use crate::util::{evoswarm_bin, run_part};
+use crate::util::{evoswarm_bin, rows, run_part};
 use nix::sys::signal::Signal;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -94,26 +94,9 @@ fn same_run(domain: u16, name: &str, seed: &str, extra: &[&str]) -> serde_json::
     launch(domain, &base.join("distributed"), &args);
     let (e, d) = (base.join("embedded"), base.join("distributed"));
     // Poses, fitness, genes and automata of every robot after every cycle.
-    let trace = |dir: &Path| std::fs::read_to_string(dir.join("trace.csv")).unwrap();
-    let (te, td) = (trace(&e), trace(&d));
-    assert_eq!(te.lines().count(), 2001);
-    if let Some((k, (a, b))) = te
-        .lines()
-        .zip(td.lines())
-        .enumerate()
-        .find(|(_, (a, b))| a != b)
-    {
-        panic!("first difference at line {k}: embedded {a}, distributed {b}");
-    }
-    assert_eq!(te, td);
-    for f in ["timeseries.csv", "best.marb", "best.mapt", "trajectory.csv"] {
-        assert_eq!(
-            std::fs::read_to_string(e.join(f)).unwrap(),
-            std::fs::read_to_string(d.join(f)).unwrap(),
-            "{f}"
-        );
-    }
-    assert_eq!(run_part(&e), run_part(&d));
+    let trace = std::fs::read_to_string(e.join("trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 2001);
+    same_results(&e, &d);
     let s = summary(&d);
     assert_eq!(s["execution"]["runner"], "distributed");
     assert!(s["execution"].get("missing_robots").is_none());
@@ -554,46 +537,23 @@ fn spawn_launch(domain: u16, out: &Path, args: &[&str]) -> Child {
         .expect("evoswarm launch starts")
 }
 
-/// The rows of a results folder's time series so far.
-fn rows(out: &Path) -> usize {
-    std::fs::read_to_string(out.join("timeseries.csv")).map_or(0, |t| t.lines().count())
-}
-
 /// A number in `lo..hi` that differs from run to run (the test prints what it drew).
 fn random_in(lo: usize, hi: usize) -> usize {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .subsec_nanos() as usize;
-    lo + nanos % (hi - lo)
+    lo + crate::util::nanos() % (hi - lo)
 }
 
-/// Checks that the trace, time series and trajectory of `a` and `b` are the same.
-fn same_files(a: &Path, b: &Path) {
-    for f in [
+/// Checks that the trace (where `a` has one), time series, trajectory, best automata and
+/// summaries (outside `execution`) of `a` and `b` are the same.
+fn same_results(a: &Path, b: &Path) {
+    let files = [
         "trace.csv",
         "timeseries.csv",
         "trajectory.csv",
         "best.marb",
         "best.mapt",
-    ] {
-        if f == "trace.csv" && !a.join(f).exists() {
-            continue;
-        }
-        let (x, y) = (
-            std::fs::read_to_string(a.join(f)).unwrap(),
-            std::fs::read_to_string(b.join(f)).unwrap(),
-        );
-        if let Some((k, (l, r))) = x
-            .lines()
-            .zip(y.lines())
-            .enumerate()
-            .find(|(_, (l, r))| l != r)
-        {
-            panic!("{f}: first difference at line {k}: {l} | {r}");
-        }
-        assert_eq!(x, y, "{f}");
-    }
+    ];
+    let traced = a.join("trace.csv").exists();
+    crate::util::same_files(a, b, &files[usize::from(!traced)..]);
     assert_eq!(run_part(a), run_part(b));
 }
 
@@ -614,7 +574,7 @@ fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run
     }
     succeeds(launcher);
     embedded(&e, &args);
-    same_files(&d, &e);
+    same_results(&d, &e);
     let s = summary(&d);
     assert_eq!(s["execution"]["rejoined"], 2, "{}", s["execution"]);
     assert!(
@@ -704,7 +664,7 @@ fn a_killed_swarm_resumes_to_the_uninterrupted_run() {
     );
     succeeds(resume());
     embedded(&e, &args);
-    same_files(&d, &e);
+    same_results(&d, &e);
     let s = summary(&d);
     // The second resume goes on from the newest checkpoint before the SIGTERM (every 1,500
     // cycles); when that is the checkpoint the first resume started from, the first resume's
@@ -794,7 +754,7 @@ fn lockstep_under_10_and_30_percent_datagram_loss_is_the_embedded_run() {
     for (percent, domain) in [(10, 32), (30, 33)] {
         let d = base.join(format!("loss-{percent}"));
         launch_lossy(percent, domain, &d, &args);
-        same_files(&d, &e);
+        same_results(&d, &e);
         let s = summary(&d);
         let resent = s["execution"]["resent_perceptions"].as_u64().unwrap_or(0);
         assert!(
@@ -829,7 +789,7 @@ fn a_stopped_and_continued_robot_and_arena_go_on() {
         .collect::<String>();
     assert!(!logs.contains("poll failed"), "an event loop ended");
     embedded(&e, &args);
-    same_files(&d, &e);
+    same_results(&d, &e);
 }
 
 /// Issue 12: the realtime clock under faults. With 10 % of the datagrams lost and a robot
@@ -1007,6 +967,6 @@ fn soak_30_robots_with_robot_and_arena_kills_under_loss_is_the_embedded_run() {
     assert_eq!(arena_killed, arena_kills);
     assert_eq!(lost, 0, "robots that started from the start genome again");
     assert_eq!(fresh, n as usize);
-    same_files(&d, &e);
+    same_results(&d, &e);
     std::fs::remove_dir_all(base).unwrap();
 }

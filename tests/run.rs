@@ -1,6 +1,6 @@
 //! `evoswarm run`, `inspect` and `sweep` as separate processes.
 
-use crate::util::{evoswarm, ok, run_part};
+use crate::util::{evoswarm, fails, nanos, ok, rows, run_part, same_files};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -17,29 +17,6 @@ fn run_args(seed: &str, set: &[&str], out: &Path) -> Vec<String> {
     }
     a.extend(["--out".into(), out.display().to_string()]);
     a
-}
-
-/// Rows of a run folder's time series so far.
-fn rows(d: &Path) -> usize {
-    std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
-}
-
-/// A number that differs from run to run (the tests print what they drew).
-fn nanos() -> usize {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .subsec_nanos() as usize
-}
-
-/// Asserts that two run folders hold the same `files`, byte for byte.
-fn same_files(a: &Path, b: &Path, files: &[&str]) {
-    for f in files {
-        assert!(
-            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
 }
 
 const SHORT: [&str; 8] = [
@@ -218,22 +195,18 @@ fn a_sweep_run_in_shards_and_merged_is_the_sweep_run_in_one_place() {
     let merged = tmp("shard-merged");
     let mut args = vec!["--out", merged.to_str().unwrap(), "--merge"];
     args.extend(shards[..2].iter().map(|d| d.to_str().unwrap()));
-    let o = sweep(&args);
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("2 of 8 runs are finished in none of the shards"),
-        "{e}"
+    fails(
+        &sweep(&args),
+        "2 of 8 runs are finished in none of the shards",
     );
     args.push(shards[2].to_str().unwrap());
     let o = sweep(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["aggregate.csv", "points.csv", "fig11.svg"] {
-        assert!(
-            std::fs::read(whole.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
+    same_files(
+        &whole,
+        &merged,
+        &["aggregate.csv", "points.csv", "fig11.svg"],
+    );
     assert_eq!(count(&merged), 8);
     // Another sweep's shard is not joined.
     let other = tmp("shard-other");
@@ -247,20 +220,15 @@ fn a_sweep_run_in_shards_and_merged_is_the_sweep_run_in_one_place() {
         other.to_str().unwrap(),
     ]);
     ok(&a);
+    let none = tmp("shard-none");
     let o = sweep(&[
         "--out",
-        tmp("shard-none").to_str().unwrap(),
+        none.to_str().unwrap(),
         "--merge",
         other.to_str().unwrap(),
     ]);
-    assert!(!o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("its sweep.toml is another sweep's"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let o = sweep(&["--shard", "4/3"]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--shard 4/3: expected I/N"));
+    fails(&o, "its sweep.toml is another sweep's");
+    fails(&sweep(&["--shard", "4/3"]), "--shard 4/3: expected I/N");
     for d in shards.iter().chain([&whole, &merged, &other]) {
         std::fs::remove_dir_all(d).unwrap();
     }
@@ -408,8 +376,7 @@ fn an_interrupted_sweep_resumes_to_the_same_aggregate() {
         .args(other)
         .output()
         .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("holds a different sweep"));
+    fails(&o, "holds a different sweep");
 }
 
 fn walk(d: &Path) -> Vec<PathBuf> {
@@ -606,9 +573,7 @@ fn a_finished_run_is_not_overwritten() {
         ],
         None,
     );
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("holds a finished run (summary.json)"), "{e}");
+    fails(&o, "holds a finished run (summary.json)");
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
 }
 

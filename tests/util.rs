@@ -34,6 +34,47 @@ pub fn ok(args: &[&str]) -> String {
     stdout(&o)
 }
 
+/// Asserts that `o` failed with `want` in its standard error; returns the standard error.
+pub fn fails(o: &Output, want: &str) -> String {
+    let e = stderr(o);
+    assert!(!o.status.success(), "it succeeded: {e}");
+    assert!(e.contains(want), "{e}");
+    e
+}
+
+/// Rows of a run folder's time series so far.
+pub fn rows(d: &Path) -> usize {
+    std::fs::read_to_string(d.join("timeseries.csv")).map_or(0, |t| t.lines().count())
+}
+
+/// A number that differs from run to run (the tests print what they draw from it).
+pub fn nanos() -> usize {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as usize
+}
+
+/// Asserts that run folders `a` and `b` hold the same `files`, naming the first line that
+/// differs.
+pub fn same_files(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
+        let (x, y) = (
+            std::fs::read_to_string(a.join(f)).unwrap(),
+            std::fs::read_to_string(b.join(f)).unwrap(),
+        );
+        if let Some((k, (l, r))) = x
+            .lines()
+            .zip(y.lines())
+            .enumerate()
+            .find(|(_, (l, r))| l != r)
+        {
+            panic!("{f}: first difference at line {k}: {l} | {r}");
+        }
+        assert_eq!(x, y, "{f} differs");
+    }
+}
+
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }

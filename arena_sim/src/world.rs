@@ -41,20 +41,15 @@ pub fn arena_rng(seed: u64) -> ChaCha8Rng {
 }
 
 /// Up to this many robots (the bits of a `u64`), [`World::near`] scans them all instead of the
-/// grid's cells: at the paper's 30 robots the cells' loops of varying length were a fifth of the
-/// mispredicted branches of a run (callgrind `--branch-sim`), and a branch-free scan took 6 % off
-/// `evoswarm bench run`; the grid wins long before the thousands (`evoswarm bench world`).
+/// grid's cells, whose loops of varying length no branch predictor learns: at the paper's 30
+/// robots the scan took 6 % off `evoswarm bench run` (min of 4 alternating runs). More robots go
+/// through the grid, which keeps a query's cost independent of N at a fixed density.
 const SCAN_MAX: usize = 64;
 
-/// Slack (mm) added to the half side of a scanned query square ([`World::near`]): far above
-/// the rounding of a difference of positions of at most a few metres (about 1e-12 mm), so that
-/// the scan meets every robot whose distance a caller could find within its radius.
-const SCAN_MARGIN: f64 = 1e-6;
-
-/// Slack (mm) added to a body's circumscribed radius when [`World::sense_masked`] decides that
-/// a robot cannot matter to a cone: far above the rounding of positions of at most a few metres
-/// (about 1e-12 mm), far below anything a reading resolves.
-const CIRCLE_MARGIN: f64 = 1e-6;
+/// Slack (mm) added wherever a shortcut decides that a robot is too far to matter (the half side
+/// of a scanned query square, a body's circumscribed radius in sensing): far above the rounding
+/// of positions of at most a few metres (about 1e-12 mm), far below anything a reading resolves.
+const MARGIN: f64 = 1e-6;
 
 /// The indices of the set bits of `mask`, lowest first: a loop over the sensors of a mask that
 /// runs once per sensor in it (its branches are then as predictable as the mask).
@@ -629,14 +624,14 @@ impl World {
     /// Calls `f` for every robot whose centre lies within the square of half side `r` around
     /// `p`, and maybe for others (the callers test each robot's distance themselves, so which
     /// superset they are given never changes an answer). Up to [`SCAN_MAX`] robots are all
-    /// tested, without a branch, into a bit set ([`SCAN_MARGIN`] added to `r`), then visited in
+    /// tested, without a branch, into a bit set ([`MARGIN`] added to `r`), then visited in
     /// id order; more go through the grid's cells.
     #[inline]
     fn near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
         if self.bodies.len() > SCAN_MAX {
             return self.grid.near(p, r, f);
         }
-        let r = r + SCAN_MARGIN;
+        let r = r + MARGIN;
         let mut found = 0u64;
         for (j, b) in self.bodies.iter().enumerate() {
             let inside = ((b.pose.x - p.x).abs() <= r) & ((b.pose.y - p.y).abs() <= r);
@@ -716,7 +711,7 @@ impl World {
         }
         let diag = self.half * std::f64::consts::SQRT_2;
         // The circumscribed circle with a margin far above the rounding of any distance here.
-        let rho = diag + CIRCLE_MARGIN;
+        let rho = diag + MARGIN;
         let reach = (self.wall_range + diag).min(limit2.sqrt() + rho);
         self.near(c, reach, |j| {
             if j == i {
@@ -781,6 +776,9 @@ impl World {
         if self.bodies.len() > SCAN_MAX {
             return self.grid.nearest(i as u32, c, k, centre);
         }
+        if k == 0 {
+            return Vec::new();
+        }
         // A few robots: all of them, the k first by (distance, id) picked out, then sorted.
         // The order is total, so this is the grid's answer.
         let mut found: Vec<(f64, u32)> = (0..self.bodies.len() as u32)
@@ -788,9 +786,6 @@ impl World {
             .map(|j| ((centre(j) - c).len2(), j))
             .collect();
         let by_distance = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-        if k == 0 {
-            return Vec::new();
-        }
         if k < found.len() {
             found.select_nth_unstable_by(k - 1, by_distance);
             found.truncate(k);
