@@ -26,5 +26,6 @@
       timeout_s: 5.0          # lockstep: wait this long for a robot, then it keeps still
       viz_interval: 10        # cycles between /poses and /markers
       discovery: localhost    # localhost | subnet
+      link: dds               # dds | local (same host: perception/operation as Unix datagrams)
       checkpoint_interval: 10000  # cycles between checkpoints (launch --resume; 0: none)
       respawn: 3              # restarts of a robot process that died (from its state)

@@ -146,6 +146,20 @@ pub enum Discovery {
     Subnet,
 }
 
+/// How a simulated robot's body reaches the arena (`distributed.link`): the per-cycle
+/// perception and operation. Status, genome offers and the tool topics go over DDS either way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Link {
+    /// The `perception` and `operation` topics, every cycle: what a ROS 2 tool or a robot on
+    /// another host sees and speaks.
+    Dds,
+    /// Arena and robots on one host (one network namespace): Unix datagrams carrying the same
+    /// CDR payloads (`crate::ros::local`), one system call and one wake-up per message; the
+    /// two topics are still published, every `viz_interval` cycles, for tools.
+    Local,
+}
+
 /// The distributed swarm: the arena node's clock and the processes' timeouts. The embedded
 /// runner ignores this section; nothing in it changes the model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -165,9 +179,12 @@ pub struct DistributedConfig {
     /// default 1: all); with fewer the arena exits with an error naming the others, and writes
     /// no summary.
     pub ready_share: f64,
-    /// Cycles between publications of the robots' poses and markers (0: never).
+    /// Cycles between publications of the robots' poses and markers (0: never); with
+    /// `link = "local"`, of the perceptions and operations on their topics too.
     pub viz_interval: u64,
     pub discovery: Discovery,
+    /// How the robots' bodies reach the arena: `"dds"` (default) or `"local"` (same host only).
+    pub link: Link,
     /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
     /// runner's too (`evoswarm run --resume`). The newest two are kept in `<out>/checkpoints/`;
     /// robot processes keep their state of the same cycles (docs/PROTOCOL.md, "Resume").
@@ -188,6 +205,7 @@ impl Default for DistributedConfig {
             ready_share: 1.0,
             viz_interval: 10,
             discovery: Discovery::Localhost,
+            link: Link::Dds,
             checkpoint_interval: 10_000,
             respawn: 3,
         }

@@ -231,6 +231,10 @@ enum BenchWhat {
         /// nftables rule; needs `nft`).
         #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=90))]
         loss: u32,
+        /// How the robots' bodies reach the arena (`distributed.link`), each measured (comma
+        /// separated); `--loss` drops only UDP datagrams, so only DDS's.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "dds,local")]
+        link: Vec<evoswarm::config::Link>,
     },
 }
 
@@ -253,7 +257,15 @@ fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
             netns,
             bin_dir,
             loss,
-        } => evoswarm::ros::bench::distributed(&robots, cycles, bin_dir.as_deref(), netns, loss),
+            link,
+        } => evoswarm::ros::bench::distributed(
+            &robots,
+            &link,
+            cycles,
+            bin_dir.as_deref(),
+            netns,
+            loss,
+        ),
     }
 }
 

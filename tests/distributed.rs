@@ -114,6 +114,23 @@ fn lockstep_gives_the_embedded_run_cycle_by_cycle() {
     assert_eq!(s["epochs"], 40);
 }
 
+/// Issue 17: the same-host link (perception and operation as Unix datagrams) is the same run.
+#[test]
+fn the_local_link_gives_the_embedded_run_cycle_by_cycle() {
+    let s = same_run(50, "local", "6", &["--set", "distributed.link=local"]);
+    assert!(
+        s["final"]["adoptions"].as_u64().unwrap() > 8,
+        "{}",
+        s["final"]
+    );
+    // Nothing was lost or asked again: the link is lossless, and no robot was slow for long.
+    assert!(
+        s["execution"].get("dropped_messages").is_none(),
+        "{}",
+        s["execution"]
+    );
+}
+
 /// Issue 16: the clock-free variants are the same run distributed as embedded.
 #[test]
 fn encounters_memory_and_recombination_give_the_embedded_run_in_lockstep() {
@@ -415,11 +432,9 @@ fn bad_launch_options_name_the_field() {
     assert!(err.contains("robot = 9 is out of range"), "{err}");
 }
 
-#[test]
-fn cyclone_dds_reads_and_writes_the_swarm_topics() {
-    // Eclipse Cyclone DDS (an independent DDS implementation, the default of several ROS 2
-    // distributions) decodes the topics from the .msg files and plays a robot the arena accepts.
-    let out = tmp("cyclone");
+/// Runs `tests/interop/cyclone_interop.py` with `--link link`; its standard output.
+fn cyclone_interop(link: &str, domain: u16) -> String {
+    let out = tmp(&format!("cyclone-{link}"));
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/cyclone_interop.py"
@@ -430,7 +445,7 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
         .arg(bin_dir())
         .arg("--out")
         .arg(&out)
-        .args(["--domain", "25"])
+        .args(["--domain", &domain.to_string(), "--link", link])
         .output()
         .expect("unshare and python3 run");
     let (so, se) = (
@@ -439,6 +454,22 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
     );
     assert!(o.status.success(), "{so}\n{se}");
     assert!(so.contains("cyclone_interop: ok"), "{so}");
+    so.into_owned()
+}
+
+#[test]
+fn cyclone_dds_reads_and_writes_the_swarm_topics() {
+    // Eclipse Cyclone DDS (an independent DDS implementation, the default of several ROS 2
+    // distributions) decodes the topics from the .msg files and plays a robot the arena accepts.
+    cyclone_interop("dds", 25);
+}
+
+/// Issue 17: on the same-host link the robots' bodies leave DDS, and a tool still sees every
+/// topic (perception and operation every `viz_interval` cycles).
+#[test]
+fn cyclone_dds_sees_the_topics_of_a_swarm_on_the_local_link() {
+    let so = cyclone_interop("local", 26);
+    assert!(so.contains("30 perceptions, 30 operations"), "{so}");
 }
 
 #[test]
@@ -562,10 +593,23 @@ fn same_results(a: &Path, b: &Path) {
 /// journal, and the lockstep run is still the embedded run, line by line of the trace.
 #[test]
 fn killed_robots_come_back_with_their_genomes_and_the_run_stays_the_embedded_run() {
-    let base = tmp("rejoin");
-    let args = faulty_run_args();
+    rejoin(30, "rejoin", &[]);
+}
+
+/// Issue 17: on the same-host link too (a restarted robot binds its address again).
+#[test]
+fn on_the_local_link_killed_robots_come_back_and_the_run_stays_the_embedded_run() {
+    rejoin(51, "rejoin-local", &["--set", "distributed.link=local"]);
+}
+
+/// Kills robots 3 and 5 (SIGKILL) at random cycles of a launched run of `faulty_run_args` and
+/// `extra`; they come back, and the run is the embedded run.
+fn rejoin(domain: u16, name: &str, extra: &[&str]) {
+    let base = tmp(name);
+    let mut args = faulty_run_args();
+    args.extend_from_slice(extra);
     let (d, e) = (base.join("distributed"), base.join("embedded"));
-    let launcher = spawn_launch(30, &d, &args);
+    let launcher = spawn_launch(domain, &d, &args);
     let pid = launcher.id();
     for (robot, at) in [(3, random_in(20, 100)), (5, random_in(120, 200))] {
         let victim = process_once(pid, &format!("robot_node --robot {robot} "), &d, at);

@@ -39,7 +39,7 @@ use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
-use crate::ros::{self, convert, markers, topic};
+use crate::ros::{self, convert, local, markers, topic};
 use crate::swarm::Side;
 use crate::swarm::{Arena, Execution, Observer, SwarmView};
 use anyhow::{Result, anyhow, bail};
@@ -179,13 +179,21 @@ impl SwarmView for View {
 /// One robot's endpoints at the arena.
 struct Link {
     perception: ros2_client::Publisher<msg::Perception>,
-    operation: ros2_client::Subscription<msg::Operation>,
+    /// `link = "dds"`: the robot's operations; with the local link they come as datagrams
+    /// (`Topics::inbox`).
+    operation: Option<ros2_client::Subscription<msg::Operation>>,
     status: ros2_client::Subscription<msg::RobotStatus>,
+    /// The local link: the robot's receiving address for its perceptions.
+    local: Option<std::os::unix::net::SocketAddr>,
 }
 
 /// Every topic of the arena: each robot's link, and the swarm-wide tool topics.
 struct Topics {
     links: Vec<Link>,
+    /// The local link's sending socket (`link = "local"`).
+    sender: Option<local::Sender>,
+    /// With the local link, perceptions go out on their topics every this many cycles too.
+    viz_interval: u64,
     clock: ros2_client::Publisher<std_msg::Clock>,
     poses: ros2_client::Publisher<std_msg::PoseArray>,
     markers: ros2_client::Publisher<std_msg::MarkerArray>,
@@ -195,39 +203,91 @@ struct Topics {
 type Inbox<'a> = SelectAll<LocalBoxStream<'a, Incoming>>;
 
 impl Topics {
-    fn open(node: &mut ros2_client::Node, n: usize, names: &ros::args::RosArgs) -> Result<Topics> {
+    /// The arena's endpoints for `n` robots; with the local link (`domain` names its
+    /// addresses), also the receiving addresses of the robots' operations, for [`Topics::inbox`].
+    fn open(
+        node: &mut ros2_client::Node,
+        n: usize,
+        names: &ros::args::RosArgs,
+        d: &config::DistributedConfig,
+        domain: u16,
+    ) -> Result<(Topics, Vec<local::Receiver>)> {
+        let is_local = d.link == config::Link::Local;
         let mut links = Vec::with_capacity(n);
+        let mut receivers = Vec::new();
         for i in 0..n as u32 {
             let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
             let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
+            let operation = match is_local {
+                false => Some(ros::subscription(node, o, &name(o))?),
+                true => {
+                    let at = local::address(domain, i, local::End::Operation);
+                    receivers.push(local::Receiver::bind(&at, domain, i)?);
+                    None
+                }
+            };
             links.push(Link {
                 perception: ros::publisher(node, p, &name(p))?,
-                operation: ros::subscription(node, o, &name(o))?,
+                operation,
                 status: ros::subscription(node, s, &name(s))?,
+                local: is_local.then(|| local::address(domain, i, local::End::Perception)),
             });
         }
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
-        Ok(Topics {
+        let topics = Topics {
             links,
+            sender: is_local.then(local::Sender::new).transpose()?,
+            viz_interval: d.viz_interval,
             clock: ros::publisher(node, c, names.remap(c.name))?,
             poses: ros::publisher(node, p, names.remap(p.name))?,
             markers: ros::publisher(node, m, names.remap(m.name))?,
-        })
+        };
+        Ok((topics, receivers))
     }
 
-    /// The robots' operations and statuses as they arrive; undecodable ones as `Malformed`.
-    fn inbox(&self) -> Inbox<'_> {
+    /// Sends perception `p` to robot `i`: on its topic, or on the local link (and then on its
+    /// topic too every `viz_interval` cycles, for tools). A lost one is re-sent by the clock.
+    fn send(&self, i: usize, p: &msg::Perception) {
+        let l = &self.links[i];
+        let on_topic = match (&l.local, &self.sender) {
+            (Some(to), Some(tx)) => {
+                if let Err(e) = tx.send(to, p) {
+                    log::warn!("robot {i}: {e:#}");
+                }
+                self.viz_interval > 0 && p.cycle.is_multiple_of(self.viz_interval)
+            }
+            _ => true,
+        };
+        if on_topic {
+            let _ = l.perception.publish(p.clone());
+        }
+    }
+
+    /// The robots' operations (from their topics, or from `local`: the local link's receivers,
+    /// by robot) and statuses as they arrive; undecodable ones as `Malformed`.
+    fn inbox(&self, local: Vec<local::Receiver>) -> Inbox<'_> {
         let mut inbox: Inbox<'_> = SelectAll::new();
-        for (i, l) in self.links.iter().enumerate() {
+        for (i, rx) in local.into_iter().enumerate() {
             inbox.push(
-                l.operation
-                    .async_stream()
+                rx.into_stream::<msg::Operation>()
                     .map(move |r| match r {
-                        Ok((m, _)) => Incoming::Op(i, m),
-                        Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
+                        Ok(m) => Incoming::Op(i, m),
+                        Err(e) => Incoming::Malformed(i, format!("operation: {e:#}")),
                     })
                     .boxed_local(),
             );
+        }
+        for (i, l) in self.links.iter().enumerate() {
+            if let Some(op) = &l.operation {
+                inbox.push(
+                    op.async_stream()
+                        .map(move |r| match r {
+                            Ok((m, _)) => Incoming::Op(i, m),
+                            Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
+                        })
+                        .boxed_local(),
+                );
+            }
             inbox.push(
                 l.status
                     .async_stream()
@@ -377,7 +437,7 @@ impl Clock {
         t: u64,
         view: &mut View,
         inbox: &mut Inbox<'_>,
-        links: &[Link],
+        topics: &Topics,
         sent: &[msg::Perception],
         actions: &mut [Action],
     ) {
@@ -395,7 +455,7 @@ impl Clock {
                 let mut resends = 0;
                 let mut retry = sent_at + rto.timeout(0);
                 measured.clear();
-                measured.resize(links.len(), false);
+                measured.resize(sent.len(), false);
                 while !view.roster.complete(t, status_due) {
                     match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
                         Ok(Some(m)) => {
@@ -410,7 +470,7 @@ impl Clock {
                         Ok(None) => break,
                         Err(_) => {
                             let late = tokio::time::Instant::now() >= deadline;
-                            for i in 0..links.len() {
+                            for i in 0..sent.len() {
                                 let r = &mut view.roster;
                                 if r.slots[i].missing || r.answered(i, t, status_due) {
                                     continue;
@@ -420,7 +480,7 @@ impl Clock {
                                         format!("no answer for cycle {t} within {timeout_s} s");
                                     r.mark_missing(i, t, &why, quiet);
                                 } else {
-                                    let _ = links[i].perception.publish(sent[i].clone());
+                                    topics.send(i, &sent[i]);
                                     r.resent += 1;
                                     measured[i] = true;
                                 }
@@ -456,7 +516,7 @@ impl Clock {
                 }
                 *next_tick += *period;
                 // Silent for timeout_s: missing (reported; nobody waits for it anyway).
-                for i in 0..links.len() {
+                for i in 0..sent.len() {
                     let slot = &view.roster.slots[i];
                     if !slot.missing && t.saturating_sub(slot.heard) > *patience {
                         let why = format!("no operation for {timeout_s} s");
@@ -511,8 +571,8 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     };
     let ctx = ros::context(opts.domain, d.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
-    let topics = Topics::open(&mut node, n, &opts.names)?;
-    let mut inbox = topics.inbox();
+    let (topics, local_ops) = Topics::open(&mut node, n, &opts.names, &d, opts.domain)?;
+    let mut inbox = topics.inbox(local_ops);
 
     let start = crate::swarm::new_brains(&cfg, 0..n as u32)?
         .iter()
@@ -565,11 +625,11 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         let epoch = !encounters && t.is_multiple_of(cfg.brain.t_repr);
         let stamp = msg::Time::of_cycle(t, period_ns);
         let sent = perceptions(&view, t, stamp, epoch);
-        for (l, p) in topics.links.iter().zip(&sent) {
-            let _ = l.perception.publish(p.clone());
+        for (i, p) in sent.iter().enumerate() {
+            topics.send(i, p);
         }
         clock
-            .gather(t, &mut view, &mut inbox, &topics.links, &sent, &mut actions)
+            .gather(t, &mut view, &mut inbox, &topics, &sent, &mut actions)
             .await;
         let offered = encounters && view.listen();
         view.arena.step(&actions, epoch || offered, None);
@@ -688,8 +748,8 @@ fn check_start(
 /// on its own later).
 async fn end_of_run(topics: &Topics) {
     for _ in 0..3 {
-        for l in &topics.links {
-            let _ = l.perception.publish(msg::Perception::default());
+        for i in 0..topics.links.len() {
+            topics.send(i, &msg::Perception::default());
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }

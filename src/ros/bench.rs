@@ -3,7 +3,7 @@
 //! `wait4`'s resource usage) to show where the time goes. Runs in a private network namespace
 //! like `evoswarm launch`.
 
-use crate::config::RunConfig;
+use crate::config::{Link, RunConfig};
 use crate::record::Summary;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
@@ -131,8 +131,9 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
 /// The table's two header lines.
 fn print_header() {
     println!(
-        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "robots",
+        "link",
         "start-up",
         "cycles/s",
         "× real",
@@ -144,7 +145,8 @@ fn print_header() {
         "datagrams"
     );
     println!(
-        "{:>6} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "",
         "",
         "s",
         "lockstep",
@@ -159,12 +161,16 @@ fn print_header() {
 }
 
 /// One swarm size's line of the table.
-fn print_row(n: usize, cycles: u64, m: &Measure, embedded: f64, count_datagrams: bool) {
+fn print_row(n: usize, link: Link, cycles: u64, m: &Measure, embedded: f64, count: bool) {
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
+    let link = match link {
+        Link::Dds => "dds",
+        Link::Local => "local",
+    };
     println!(
-        "{n:>6} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
+        "{n:>6} {link:>5} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
         e.startup_s.unwrap_or(f64::NAN),
         e.cycles_per_s,
         e.cycles_per_s * 0.011,
@@ -173,7 +179,7 @@ fn print_row(n: usize, cycles: u64, m: &Measure, embedded: f64, count_datagrams:
         (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
         100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
         m.robots.voluntary as f64 / robot_cycles,
-        match m.datagrams.filter(|_| count_datagrams) {
+        match m.datagrams.filter(|_| count) {
             Some(d) => format!("{:.0}", d as f64 / cycles as f64),
             None => "-".into(),
         },
@@ -200,10 +206,12 @@ fn drop_datagrams(percent: u32) -> Result<()> {
     Ok(())
 }
 
-/// Runs the benchmark for each swarm size in `sizes`, `cycles` lockstep cycles each, with
-/// `loss` % of the datagrams dropped in the swarm's private namespace.
+/// Runs the benchmark for each swarm size in `sizes` and each link in `links`, `cycles`
+/// lockstep cycles each, with `loss` % of the UDP datagrams dropped in the swarm's private
+/// namespace.
 pub fn distributed(
     sizes: &[usize],
+    links: &[Link],
     cycles: u64,
     bin_dir: Option<&Path>,
     netns: crate::ros::launch::NetNs,
@@ -235,27 +243,34 @@ pub fn distributed(
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     print_header();
-    for (k, &n) in sizes.iter().enumerate() {
-        let cfg = RunConfig {
+    let mut domain = 40;
+    for &n in sizes {
+        let mut cfg = RunConfig {
             robots: n,
             cycles,
             ..RunConfig::default()
         };
         cfg.validate()?;
         crate::ros::arena::check(&cfg)?;
-        let m = measure(&cfg, &bins, &base.join(format!("n{n}")), 40 + k as u16)?;
-        // The same run embedded, for scale.
+        // The same run embedded, for scale and as the reference.
         let mut swarm = crate::runner::Swarm::new(&cfg)?;
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        print_row(n, cycles, &m, embedded, count_datagrams);
-        if m.summary.checksum != swarm.checksum() {
-            return Err(anyhow!(
-                "N = {n}: the distributed run differs from the embedded one ({} vs {})",
-                m.summary.checksum,
-                swarm.checksum()
-            ));
+        for &link in links {
+            cfg.distributed.link = link;
+            let dir = base.join(format!("n{n}-{link:?}"));
+            let m = measure(&cfg, &bins, &dir, domain)?;
+            domain += 1;
+            print_row(n, link, cycles, &m, embedded, count_datagrams);
+            if m.summary.checksum != swarm.checksum() {
+                return Err(anyhow!(
+                    "N = {n}, link {link:?}: the distributed run differs from the embedded one \
+                     ({} vs {})",
+                    m.summary.checksum,
+                    swarm.checksum()
+                ));
+            }
         }
     }
     println!(

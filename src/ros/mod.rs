@@ -6,6 +6,8 @@
 //! - [`robot`]: the robot node: a [`robot_node::Brain`] behind a [`robot::Body`];
 //! - [`arena`]: the arena node: the [`arena_sim::World`], the lockstep / realtime clock, the
 //!   results folder;
+//! - [`local`]: the same-host link (`distributed.link = "local"`): perception and operation
+//!   as Unix datagrams instead of DDS samples;
 //! - [`convert`]: the conversions between the model's types and the messages of `evoswarm_msgs`;
 //! - [`launch`]: `evoswarm launch` (an arena and N robots as processes, in a private network
 //!   namespace);
@@ -29,6 +31,7 @@ pub mod bench;
 pub mod cli;
 pub mod convert;
 pub mod launch;
+pub mod local;
 pub mod markers;
 pub mod robot;
 pub mod roster;

@@ -20,7 +20,7 @@
 //! A perception for a cycle already answered (the arena's retry) gets the same operation and
 //! status again; a perception with cycle 0 ends the run.
 
-use crate::config::{ClockMode, RunConfig};
+use crate::config::{ClockMode, Link, RunConfig};
 use crate::ros::{self, convert, topic};
 use anyhow::{Context, Result, anyhow, bail};
 use evoswarm_msgs as msg;
@@ -42,9 +42,10 @@ pub struct Sensed {
     pub heard: Vec<u32>,
 }
 
-/// A robot's body as its brain sees it: perceptions in, operations out. The first
-/// implementation is the arena's topics ([`TopicBody`]); a real robot's driver (IR sensors,
-/// motors, its own cycle clock and IR link) implements the same two methods.
+/// A robot's body as its brain sees it: perceptions in, operations out. Two implementations
+/// reach the simulated arena: its topics ([`TopicBody`], `distributed.link = "dds"`) and the
+/// same-host link ([`LocalBody`], `"local"`); a real robot's driver (IR sensors, motors, its own
+/// cycle clock and IR link) implements the same methods.
 pub trait Body {
     /// The next perception; `None` when the run is over.
     fn sense(&mut self) -> impl Future<Output = Result<Option<Sensed>>>;
@@ -52,6 +53,24 @@ pub trait Body {
     /// this cycle (a simulated body tells the arena, which models who is in range; a real
     /// robot's radio range is physical and its body may ignore it).
     fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()>;
+    /// Perceptions that did not decode, dropped so far.
+    fn dropped(&self) -> u64;
+}
+
+/// The [`Sensed`] of the newest perception; `None` for the end of the run (cycle 0).
+fn sensed(newest: msg::Perception) -> Option<Sensed> {
+    (newest.cycle != 0).then(|| Sensed {
+        cycle: newest.cycle,
+        perception: convert::perception(&newest),
+        neighbours: newest.neighbours,
+        heard: newest.heard,
+    })
+}
+
+/// Counts and logs a perception that did not decode.
+fn malformed(robot: u32, dropped: &mut u64, e: impl std::fmt::Debug) {
+    *dropped += 1;
+    log::warn!("robot {robot}: dropped a malformed perception: {e:?}");
 }
 
 /// The body of a simulated robot: the arena's `perception` and `operation` topics in the
@@ -61,7 +80,7 @@ pub struct TopicBody {
     perception: ros2_client::Subscription<msg::Perception>,
     operation: ros2_client::Publisher<msg::Operation>,
     /// Perceptions that did not decode, dropped.
-    pub dropped: u64,
+    dropped: u64,
 }
 
 impl TopicBody {
@@ -80,11 +99,7 @@ impl TopicBody {
     }
 
     fn malformed(&mut self, e: impl std::fmt::Debug) {
-        self.dropped += 1;
-        log::warn!(
-            "robot {}: dropped a malformed perception: {e:?}",
-            self.robot
-        );
+        malformed(self.robot, &mut self.dropped, e);
     }
 }
 
@@ -107,21 +122,95 @@ impl Body for TopicBody {
                 Err(e) => self.malformed(e),
             }
         }
-        if newest.cycle == 0 {
-            return Ok(None);
-        }
-        Ok(Some(Sensed {
-            cycle: newest.cycle,
-            perception: convert::perception(&newest),
-            neighbours: newest.neighbours,
-            heard: newest.heard,
-        }))
+        Ok(sensed(newest))
     }
 
     fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()> {
         self.operation
             .publish(convert::operation(self.robot, cycle, op, offered))
             .map_err(|e| anyhow!("publishing operation {cycle}: {e:?}"))
+    }
+
+    fn dropped(&self) -> u64 {
+        self.dropped
+    }
+}
+
+/// The body of a simulated robot on the arena's host (`distributed.link = "local"`): the
+/// perception and operation as datagrams of [`ros::local`]; the operation is also published on
+/// its topic every `viz_interval` cycles, for tools.
+pub struct LocalBody {
+    robot: u32,
+    perception: ros::local::Receiver,
+    sender: ros::local::Sender,
+    /// The arena's receiving address for this robot's operations.
+    arena: std::os::unix::net::SocketAddr,
+    operation: ros2_client::Publisher<msg::Operation>,
+    viz_interval: u64,
+    dropped: u64,
+}
+
+impl LocalBody {
+    pub fn new(
+        node: &mut ros2_client::Node,
+        robot: u32,
+        domain: u16,
+        names: &ros::args::RosArgs,
+        viz_interval: u64,
+    ) -> Result<Self> {
+        use ros::local::{End, address};
+        let o = &topic::OPERATION;
+        Ok(LocalBody {
+            robot,
+            perception: ros::local::Receiver::bind(
+                &address(domain, robot, End::Perception),
+                domain,
+                robot,
+            )?,
+            sender: ros::local::Sender::new()?,
+            arena: address(domain, robot, End::Operation),
+            operation: ros::publisher(node, o, names.remap(o.name))?,
+            viz_interval,
+            dropped: 0,
+        })
+    }
+}
+
+impl Body for LocalBody {
+    /// As [`TopicBody::sense`]: the newest of what has arrived.
+    async fn sense(&mut self) -> Result<Option<Sensed>> {
+        let mut newest = loop {
+            match self.perception.recv::<msg::Perception>().await {
+                Ok(p) => break p,
+                Err(e) => malformed(self.robot, &mut self.dropped, e),
+            }
+        };
+        while let Some(r) = self.perception.try_recv::<msg::Perception>() {
+            match r {
+                Ok(p) if newest.cycle != 0 => newest = p,
+                Ok(_) => {}
+                Err(e) => malformed(self.robot, &mut self.dropped, e),
+            }
+        }
+        Ok(sensed(newest))
+    }
+
+    /// Sends the operation; one that is lost (the arena gone, its queue full) is asked for
+    /// again by the arena, or the run has ended.
+    fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()> {
+        let m = convert::operation(self.robot, cycle, op, offered);
+        self.sender.send(&self.arena, &m)?;
+        if self.viz_interval > 0
+            && cycle.is_multiple_of(self.viz_interval)
+            && let Err(e) = self.operation.publish(m)
+        {
+            log::warn!("robot {}: publishing operation {cycle}: {e:?}", self.robot);
+        }
+        Ok(())
+    }
+
+    fn dropped(&self) -> u64 {
+        self.dropped
     }
 }
 
@@ -256,7 +345,7 @@ const FIRST_REPEAT: Duration = Duration::from_millis(25);
 /// again after [`FIRST_REPEAT`], then twice, four times … as long (at most every 200 ms), for a
 /// neighbour that lost it.
 async fn wait_offering(
-    body: &mut TopicBody,
+    body: &mut impl Body,
     topics: &Topics,
     offer: Option<&GenomeOffer>,
     silence: Duration,
@@ -326,7 +415,7 @@ fn no_arena(opts: &RobotOptions) -> anyhow::Error {
 /// perception; with none within `start_timeout_s`, an error.
 async fn handshake(
     node: &ros2_client::Node,
-    body: &mut TopicBody,
+    body: &mut impl Body,
     topics: &Topics,
     brain: &Brain,
     after: u64,
@@ -590,12 +679,35 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             cfg.robots
         );
     }
-    let (mut robot, mut last) = start(&opts)?;
-    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+    let (robot, last) = start(&opts)?;
+    let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
     let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
-    let mut body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
+    match cfg.distributed.link {
+        Link::Dds => {
+            let body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
+            live(node, body, robot, last, sigterm, &opts).await
+        }
+        Link::Local => {
+            let viz = cfg.distributed.viz_interval;
+            let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz)?;
+            live(node, body, robot, last, sigterm, &opts).await
+        }
+    }
+}
+
+/// The robot's life with its body: the handshake, then a cycle for every perception until the
+/// arena ends the run (or SIGTERM).
+async fn live(
+    mut node: ros2_client::Node,
+    mut body: impl Body,
+    mut robot: Robot,
+    mut last: Option<Said>,
+    mut sigterm: tokio::signal::unix::Signal,
+    opts: &RobotOptions,
+) -> Result<RobotReport> {
+    let cfg = &opts.config;
     let mut topics = Topics::open(&mut node, &opts.names)?;
     ros::spawn_spinner(&mut node)?;
     let after = last.as_ref().map_or(0, |s| s.cycle);
@@ -606,7 +718,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
         &robot.brain,
         after,
         robot.restarts,
-        &opts,
+        opts,
     )
     .await?;
     // The spinner was only needed for the match counts; stopping it also drops its /clock
@@ -638,7 +750,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
                     missed_cycle(&mut robot, missed, cfg)?;
                 }
                 let said =
-                    live_cycle(&mut robot, &sensed, &mut topics, &opts, body.dropped).await?;
+                    live_cycle(&mut robot, &sensed, &mut topics, opts, body.dropped()).await?;
                 body.act(t, &said.op, said.offer.is_some())?;
                 if let Some(previous) = last.take().and_then(|s| s.offer) {
                     recent_offer = Some(previous);
@@ -655,7 +767,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             Selection::Encounters => recent_offer.as_ref().filter(|o| o.cycle + 1 == t),
         };
         next = tokio::select! {
-            s = wait_offering(&mut body, &topics, recent, silence) => s.map_err(|_| no_arena(&opts))??,
+            s = wait_offering(&mut body, &topics, recent, silence) => s.map_err(|_| no_arena(opts))??,
             _ = sigterm.recv() => {
                 if let (Some(files), Some(said)) = (&mut robot.files, &last) {
                     let missed = robot.report.offers_missed;
@@ -666,7 +778,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             }
         };
     }
-    robot.report.dropped = body.dropped + topics.inbox.dropped;
+    robot.report.dropped = body.dropped() + topics.inbox.dropped;
     robot.report.cycles_stood_still = robot.brain.stats().cycles_stood_still;
     Ok(robot.report)
 }

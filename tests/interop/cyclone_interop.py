@@ -8,6 +8,10 @@ moved, nobody is missing). This is what `ros2 topic echo` on a ROS 2 machine doe
 topics. Run it inside a network namespace whose loopback has multicast (the Rust test
 `distributed::cyclone_dds_reads_and_writes_the_swarm_topics` does).
 
+With `--link local` both robots are robot_nodes on the same-host link (`distributed.link =
+"local"`), and Cyclone only watches: robot 0's perceptions and operations every
+`viz_interval` cycles, its statuses and offers, the poses and markers, as a tool would.
+
     python3 tests/interop/cyclone_interop.py --bin-dir target/release --out /tmp/x --domain 25
 """
 
@@ -117,15 +121,19 @@ def main():
     ap.add_argument("--bin-dir", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--domain", type=int, required=True)
+    ap.add_argument("--link", choices=["dds", "local"], default="dds")
     a = ap.parse_args()
-    cycles, interval = 300, 100
+    watch = a.link == "local"
+    cycles, interval, viz = 300, 100, 10
     common = ["--seed", "5", "--set", "robots=2", "--set", f"cycles={cycles}",
               "--set", f"record.interval={interval}", "--set", "distributed.offer_timeout_s=0.3",
+              "--set", f"distributed.viz_interval={viz}", "--set", f"distributed.link={a.link}",
               "--domain-id", str(a.domain)]
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    robot0 = subprocess.Popen([f"{a.bin_dir}/robot_node", "--robot", "0", *common],
-                              stderr=open(out / "robot_0.log", "w"))
+    robots = [subprocess.Popen([f"{a.bin_dir}/robot_node", "--robot", str(i), *common],
+                               stderr=open(out / f"robot_{i}.log", "w"))
+              for i in ([0, 1] if watch else [0])]
     arena = subprocess.Popen([f"{a.bin_dir}/arena_node", "--out", str(out / "run"), "--quiet", *common],
                              stderr=open(out / "arena.log", "w"))
 
@@ -180,7 +188,11 @@ def main():
             behaviour_gene=[], translator_gene=[], behaviour="", translator="")
 
     answered, started, deadline = 0, False, time.time() + 60
-    while arena.poll() is None and time.time() < deadline:
+    while watch and arena.poll() is None and time.time() < deadline:
+        for k, r in readers.items():
+            seen[k].extend(valid(r.take(N=256)))
+        time.sleep(0.002)
+    while not watch and arena.poll() is None and time.time() < deadline:
         if not started:
             my_status.write(status(0))
         for p in valid(my_perception.take(N=64)):
@@ -207,22 +219,25 @@ def main():
     for k, r in readers.items():
         seen[k].extend(valid(r.take(N=256)))
     arena.wait(timeout=30)
-    robot0.wait(timeout=30)
+    for r in robots:
+        r.wait(timeout=30)
 
     def check(ok, what):
         if not ok:
             sys.exit(f"cyclone_interop: FAILED: {what}\narena log:\n{(out / 'arena.log').read_text()}")
 
     check(arena.returncode == 0, f"arena exit {arena.returncode}")
-    check(answered == cycles, f"robot 1 answered up to cycle {answered} of {cycles}")
+    check(watch or answered == cycles, f"robot 1 answered up to cycle {answered} of {cycles}")
     # (A perception may come twice: the arena re-sends it while robot 0 waits for the offer
-    # robot 1 never makes.)
+    # robot 1 never makes.) On the local link the topics carry every viz-th cycle.
+    published = list(range(viz if watch else 1, cycles + 1, viz if watch else 1))
     pc = sorted({p.cycle for p in seen["perception"] if p.cycle > 0})
-    check(pc == list(range(1, cycles + 1)), f"perceptions of robot 0: {pc[:5]}…{pc[-5:]}")
+    check(pc == published, f"perceptions of robot 0: {pc[:5]}…{pc[-5:]}")
     check(all(len(p.ir) == 7 for p in seen["perception"]), "7 IR values")
     check(any(p.neighbours == [1] for p in seen["perception"]), "neighbour ids on epochs")
     ops = seen["operation"]
-    check(len({o.cycle for o in ops}) == cycles and all(o.robot == 0 and o.command <= 4 for o in ops),
+    check(sorted({o.cycle for o in ops}) == published
+          and all(o.robot == 0 and o.command <= 4 for o in ops),
           f"operations of robot 0: {len(ops)}")
     offers = [o for o in seen["offers"] if o.robot == 0]
     check([o.cycle for o in offers] == [100, 200, 300], f"genome offers: {[o.cycle for o in offers]}")
@@ -239,14 +254,14 @@ def main():
              and not any(" h" in l for l in s.behaviour.splitlines() if "->" in l)]
     check(blind and all(s.senses is False for s in blind),
           f"sensor-free automata report senses = false: {[(s.cycle, s.senses) for s in blind]}")
-    check(last.dropped_messages >= 1 and last.adoptions == 0,
+    check(watch or (last.dropped_messages >= 1 and last.adoptions == 0),
           f"robot 0 did not drop the malformed offer: dropped {last.dropped_messages}, "
           f"adoptions {last.adoptions}")
     poses = seen["poses"]
     check(len(poses) >= 20 and all(len(p.poses) == 2 for p in poses), f"{len(poses)} pose arrays")
     p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position
     moved = math.hypot(p1.x - p0.x, p1.y - p0.y)
-    check(moved > 0.002, f"robot 1 (played here) moved {moved * 1000:.1f} mm: the arena took its operations")
+    check(watch or moved > 0.002, f"robot 1 (played here) moved {moved * 1000:.1f} mm: the arena took its operations")
     mk = seen["markers"]
     check(len(mk) >= 20, f"{len(mk)} marker arrays")
     kinds = sorted((m.ns, m.id, m.type) for m in mk[-1].markers)
@@ -254,11 +269,11 @@ def main():
                     ("wall", 0, 1), ("wall", 1, 1)], f"markers {kinds}")
     summary = json.loads((out / "run" / "summary.json").read_text())
     check("missing_robots" not in summary["execution"], f"missing: {summary['execution']}")
-    check(summary["execution"].get("dropped_messages", 0) >= 2,
+    check(watch or summary["execution"].get("dropped_messages", 0) >= 2,
           f"the malformed operations were not counted: {summary['execution']}")
-    print(f"cyclone_interop: ok: {len(pc)} perceptions, {len(ops)} operations, {len(offers)} offers, "
+    print(f"cyclone_interop: ok ({a.link} link): {len(pc)} perceptions, {len(ops)} operations, {len(offers)} offers, "
           f"{len(st)} statuses, {len(poses)} pose arrays, {len(mk)} marker arrays decoded; "
-          f"robot 1 moved {moved * 1000:.0f} mm; {summary['execution']['dropped_messages']} "
+          f"robot 1 moved {moved * 1000:.0f} mm; {summary['execution'].get('dropped_messages', 0)} "
           "malformed operations dropped by the arena")
 
 
