@@ -469,7 +469,8 @@ fn cyclone_dds_reads_and_writes_the_swarm_topics() {
 #[test]
 fn cyclone_dds_sees_the_topics_of_a_swarm_on_the_local_link() {
     let so = cyclone_interop("local", 26);
-    assert!(so.contains("30 perceptions, 30 operations"), "{so}");
+    // Cycles 10, 20 … 300 (the script checks that the operations are of those cycles too).
+    assert!(so.contains("(local link): 30 perceptions"), "{so}");
 }
 
 #[test]

@@ -299,6 +299,26 @@ fn check_mutation(prefix: &str, m: &MutationParams) -> Result<(), ConfigError> {
 }
 
 impl BrainConfig {
+    /// The range in which every fitness that this configuration's rules can produce lies
+    /// (Sec. 4; docs/MODEL.md, "Fitness bounds"). A snapshot adds at most `s⁺ = gate⁺ +
+    /// not_moving⁺ + t_fit · collision⁺` and at least `s⁻ = gate⁻ + not_moving⁻ + t_fit ·
+    /// collision⁻` (x⁺ = max(x, 0), x⁻ = min(x, 0); at most one collision per cycle, as the
+    /// arena reports them). At most `m = ⌈t_evap / t_fit⌉` snapshots fall between two halvings,
+    /// and a snapshot followed by e halvings counts 2⁻ᵉ of itself, so a fitness is a sum of at
+    /// most m snapshots per power of ½: it lies in `[2m · s⁻, 2m · s⁺]` (paper: [−1,812, 120]).
+    /// Epoch selection and recombination hand on another robot's value of the same cycle, and
+    /// the memory genome's value evaporates with the robot's own, so they stay inside. (With
+    /// encounter selection an offer made in the cycle before a halving is heard after it and
+    /// escapes that halving; chains of such adoptions are bounded by nothing proved here.)
+    pub fn fitness_bounds(&self) -> (f64, f64) {
+        let f = &self.fitness;
+        let per_cycle = self.t_fit as f64;
+        let hi = f.gate.max(0.0) + f.not_moving.max(0.0) + per_cycle * f.collision.max(0.0);
+        let lo = f.gate.min(0.0) + f.not_moving.min(0.0) + per_cycle * f.collision.min(0.0);
+        let m = self.t_evap.div_ceil(self.t_fit) as f64;
+        (2.0 * m * lo, 2.0 * m * hi)
+    }
+
     /// Checks every field against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in [
@@ -366,6 +386,86 @@ impl BrainConfig {
 
 #[cfg(test)]
 mod tests {
+    /// Robots' fitness driven by the brain's cycle rule (`Brain::begin`: events, snapshot at
+    /// `t % t_fit`, halving at `t % t_evap`; then `Brain::finish`'s epoch selection, where a
+    /// robot may take another's value of the same cycle) with the events `events(robot, t)`
+    /// gives (collided, passed, moving) and the adoptions `adopt(robot, t)` names (whose value);
+    /// the lowest and the highest value any robot had at the end of a cycle.
+    fn drive(
+        c: &super::BrainConfig,
+        robots: usize,
+        cycles: u64,
+        mut events: impl FnMut(usize, u64) -> (bool, bool, bool),
+        mut adopt: impl FnMut(usize, u64) -> Option<usize>,
+    ) -> (f64, f64) {
+        let mut f = vec![crate::fitness::Fitness::default(); robots];
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for t in 1..=cycles {
+            for (i, f) in f.iter_mut().enumerate() {
+                let (collided, passed, moving) = events(i, t);
+                f.observe(collided as u32, passed as u32);
+                if t.is_multiple_of(c.t_fit) {
+                    f.snapshot(moving, &c.fitness);
+                }
+                if t.is_multiple_of(c.t_evap) {
+                    f.evaporate();
+                }
+            }
+            let offered: Vec<f64> = f.iter().map(|f| f.value).collect();
+            for (i, f) in f.iter_mut().enumerate() {
+                if let Some(j) = adopt(i, t) {
+                    f.value = offered[j];
+                }
+                (lo, hi) = (lo.min(f.value), hi.max(f.value));
+            }
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn the_fitness_bounds_hold_and_are_reached() {
+        let c = super::BrainConfig::default();
+        let (lo, hi) = c.fitness_bounds();
+        assert_eq!((lo, hi), (-1812.0, 120.0));
+        // The best and the worst a robot can do, every cycle: within one snapshot of the
+        // bounds (here a snapshot that falls on a halving is halved at once: 110 and −1,661).
+        let (_, best) = drive(&c, 1, 20_000, |_, _| (false, true, true), |_, _| None);
+        assert!(best <= hi && best >= hi - 10.0, "{best}");
+        let (worst, _) = drive(&c, 1, 20_000, |_, _| (true, false, false), |_, _| None);
+        assert!(worst >= lo && worst <= lo + 151.0, "{worst}");
+        // Any mix of events and adoptions (of a value of the same cycle, as in an epoch) stays
+        // inside, for periods that divide each other or not.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        for (t_fit, t_evap) in [(50, 300), (7, 300), (300, 50), (1, 1), (13, 14)] {
+            let c = super::BrainConfig {
+                t_fit,
+                t_evap,
+                ..super::BrainConfig::default()
+            };
+            let (lo, hi) = c.fitness_bounds();
+            let (a, b) = drive(
+                &c,
+                8,
+                20_000,
+                |i, _| {
+                    let p = if i < 4 { 0.02 } else { 0.9 };
+                    (
+                        rng.random_bool(p),
+                        rng.random_bool(1.0 - p),
+                        rng.random_bool(1.0 - p),
+                    )
+                },
+                |_, t| (t % 10 == 0).then(|| r2.random_range(0..8)),
+            );
+            assert!(
+                a >= lo && b <= hi,
+                "t_fit {t_fit}, t_evap {t_evap}: {a}..{b} not in {lo}..{hi}"
+            );
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -101,6 +101,45 @@ pub fn offer(m: &msg::GenomeOffer) -> Result<robot_node::GenomeOffer> {
     })
 }
 
+/// Why the offer `m` cannot be an honest robot's (issue 13, whatever the security setting): a
+/// fitness that is not finite or, with epoch selection, outside what the fitness rules allow
+/// ([`robot_node::BrainConfig::fitness_bounds`]); or, given `now` (the cycle of a lockstep robot
+/// that hears it), a cycle more than `max(t_repr / 2, 1)` ahead: in lockstep the robots are
+/// within one cycle of each other, so an offer for an epoch to come is a forgery. (Older offers
+/// are honest re-sends and late deliveries; the inbox forgets them unused. A realtime robot
+/// may lag the swarm by any number of cycles after a pause, so it passes `None`.) `None`:
+/// plausible.
+pub fn implausible(
+    m: &msg::GenomeOffer,
+    now: Option<u64>,
+    b: &robot_node::BrainConfig,
+) -> Option<String> {
+    let (lo, hi) = b.fitness_bounds();
+    let bounded = b.selection == robot_node::Selection::Epochs;
+    if !m.fitness.is_finite() || (bounded && !(lo..=hi).contains(&m.fitness)) {
+        let allowed = if bounded {
+            format!("{lo}..={hi} (brain.fitness, t_fit, t_evap)")
+        } else {
+            "finite".into()
+        };
+        return Some(format!(
+            "the offer of robot {} for cycle {} claims fitness {} (allowed: {allowed})",
+            m.robot, m.cycle, m.fitness
+        ));
+    }
+    let ahead = (b.t_repr / 2).max(1);
+    match now {
+        Some(now) if m.cycle > now + ahead => Some(format!(
+            "the offer of robot {} is for cycle {}, this robot is at cycle {now} (allowed: up to \
+             {}: t_repr / 2 ahead)",
+            m.robot,
+            m.cycle,
+            now + ahead
+        )),
+        _ => None,
+    }
+}
+
 pub fn status_msg(
     robot: u32,
     cycle: u64,
@@ -201,6 +240,50 @@ mod tests {
             fitness: 2.5,
             genome,
         })
+    }
+
+    /// Issue 13: the forged offers of the outsider's attack (fitness 10⁹, epochs to come) are
+    /// refused by name; honest ones at the bounds are not.
+    #[test]
+    fn implausible_offers_are_named_and_honest_ones_pass() {
+        let epochs = robot_node::BrainConfig::default();
+        let encounters = robot_node::BrainConfig {
+            selection: robot_node::Selection::Encounters,
+            ..robot_node::BrainConfig::default()
+        };
+        let m = |cycle: u64, fitness: f64| msg::GenomeOffer {
+            robot: 3,
+            cycle,
+            fitness,
+            ..msg::GenomeOffer::default()
+        };
+        let now = Some(500);
+        for f in [-1812.0, -3.5, 0.0, 110.0, 120.0] {
+            assert_eq!(implausible(&m(500, f), now, &epochs), None, "{f}");
+        }
+        let why = implausible(&m(500, 1e9), now, &epochs).unwrap();
+        assert!(
+            why.contains("fitness 1000000000 (allowed: -1812..=120"),
+            "{why}"
+        );
+        assert!(implausible(&m(500, 120.001), now, &epochs).is_some());
+        assert!(implausible(&m(500, -1812.5), None, &epochs).is_some());
+        // Encounters: a heard offer may have escaped a halving, so only a finite fitness is asked.
+        assert_eq!(implausible(&m(500, 1e9), now, &encounters), None);
+        for f in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(implausible(&m(500, f), now, &encounters).is_some(), "{f}");
+            assert!(implausible(&m(500, f), now, &epochs).is_some(), "{f}");
+        }
+        // Cycles (lockstep): up to half a period ahead, so the next epoch's offer is refused;
+        // old ones pass (they are forgotten unused); realtime robots do not ask.
+        assert_eq!(implausible(&m(550, 1.0), now, &epochs), None);
+        assert_eq!(implausible(&m(3, 1.0), now, &epochs), None);
+        let why = implausible(&m(600, 1.0), now, &epochs).unwrap();
+        assert!(
+            why.contains("for cycle 600, this robot is at cycle 500 (allowed: up to 550"),
+            "{why}"
+        );
+        assert_eq!(implausible(&m(600, 1.0), None, &epochs), None);
     }
 
     #[test]

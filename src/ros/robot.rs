@@ -220,10 +220,21 @@ struct Inbox {
     sub: ros2_client::Subscription<msg::GenomeOffer>,
     offers: BTreeMap<(u32, u64), msg::GenomeOffer>,
     dropped: u64,
+    /// What makes an offer plausible ([`convert::implausible`]).
+    brain: robot_node::BrainConfig,
+    /// Lockstep: the cycle this robot is in (set by `live_cycle` before it takes offers);
+    /// realtime: `None` (see [`convert::implausible`]).
+    now: Option<u64>,
 }
 
 impl Inbox {
+    /// Keeps `m` if it is plausible; else counts and drops it.
     fn keep(&mut self, m: msg::GenomeOffer) {
+        if let Some(why) = convert::implausible(&m, self.now, &self.brain) {
+            self.dropped += 1;
+            log::warn!("dropped an implausible genome offer: {why}");
+            return;
+        }
         self.offers.insert((m.robot, m.cycle), m);
     }
 
@@ -475,7 +486,11 @@ struct Topics {
 }
 
 impl Topics {
-    fn open(node: &mut ros2_client::Node, names: &ros::args::RosArgs) -> Result<Topics> {
+    fn open(
+        node: &mut ros2_client::Node,
+        names: &ros::args::RosArgs,
+        brain: &robot_node::BrainConfig,
+    ) -> Result<Topics> {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
         Ok(Topics {
             status: ros::publisher(node, st, names.remap(st.name))?,
@@ -484,6 +499,8 @@ impl Topics {
                 sub: ros::subscription(node, go, names.remap(go.name))?,
                 offers: BTreeMap::new(),
                 dropped: 0,
+                brain: brain.clone(),
+                now: None,
             },
         })
     }
@@ -508,6 +525,7 @@ async fn live_cycle(
     dropped_by_body: u64,
 ) -> Result<Said> {
     let t = sensed.cycle;
+    topics.inbox.now = (opts.config.distributed.clock == ClockMode::Lockstep).then_some(t);
     let brain = &mut robot.brain;
     let (op, own) = brain.begin(t, &sensed.perception);
     let cfg = &opts.config;
@@ -708,7 +726,7 @@ async fn live(
     opts: &RobotOptions,
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
-    let mut topics = Topics::open(&mut node, &opts.names)?;
+    let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain)?;
     ros::spawn_spinner(&mut node)?;
     let after = last.as_ref().map_or(0, |s| s.cycle);
     let mut next = handshake(

@@ -187,7 +187,7 @@ def main():
             restarts=0, handshake=(cycle == 0), peers=1,
             behaviour_gene=[], translator_gene=[], behaviour="", translator="")
 
-    answered, started, deadline = 0, False, time.time() + 60
+    answered, started, forged, deadline = 0, False, 0, time.time() + 60
     while watch and arena.poll() is None and time.time() < deadline:
         for k, r in readers.items():
             seen[k].extend(valid(r.take(N=256)))
@@ -208,6 +208,18 @@ def main():
                 offers_out.write(GenomeOffer(robot=1, cycle=100, fitness=1e9, behaviour_gene=[],
                                              translator_gene=[], translator="state ?? garbage",
                                              behaviour=""))
+            if p.cycle == 150 and not forged:
+                # Issue 13: well-formed forgeries (robot 0's own genome of cycle 100) that robot 0
+                # must refuse as implausible: a fitness no robot can reach, and an offer for an
+                # epoch to come (robot 0 takes offers at cycle 200, half a period ahead at most).
+                own = [o for o in seen["offers"] if o.robot == 0 and o.cycle == 100]
+                for cycle, fitness in ([(200, 1e9), (300, 100.0)] if own else []):
+                    o = own[0]
+                    offers_out.write(GenomeOffer(robot=1, cycle=cycle, fitness=fitness,
+                                                 behaviour_gene=o.behaviour_gene,
+                                                 translator_gene=o.translator_gene,
+                                                 translator=o.translator, behaviour=o.behaviour))
+                    forged += 1
             if p.cycle % interval == 0 or p.cycle == cycles:
                 my_status.write(status(p.cycle))
             my_operation.write(Operation(robot=1, cycle=p.cycle, command=0, parameter=4, additional=0,
@@ -254,9 +266,13 @@ def main():
              and not any(" h" in l for l in s.behaviour.splitlines() if "->" in l)]
     check(blind and all(s.senses is False for s in blind),
           f"sensor-free automata report senses = false: {[(s.cycle, s.senses) for s in blind]}")
-    check(watch or (last.dropped_messages >= 1 and last.adoptions == 0),
-          f"robot 0 did not drop the malformed offer: dropped {last.dropped_messages}, "
-          f"adoptions {last.adoptions}")
+    check(watch or forged == 2, f"{forged} forged offers sent (robot 0's offer 100 not seen?)")
+    check(watch or (last.dropped_messages >= 3 and last.adoptions == 0),
+          f"robot 0 did not drop the malformed and the two implausible offers: dropped "
+          f"{last.dropped_messages}, adoptions {last.adoptions}")
+    log0 = (out / "robot_0.log").read_text()
+    check(watch or ("claims fitness 1000000000" in log0 and "is for cycle 300" in log0),
+          f"robot 0's log does not name the implausible offers:\n{log0}")
     poses = seen["poses"]
     check(len(poses) >= 20 and all(len(p.poses) == 2 for p in poses), f"{len(poses)} pose arrays")
     p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position
