@@ -603,6 +603,63 @@ fn on_the_local_link_killed_robots_come_back_and_the_run_stays_the_embedded_run(
     rejoin(51, "rejoin-local", &["--set", "distributed.link=local"]);
 }
 
+/// Issue 17: on the same-host link, datagrams from outside the swarm (garbage on the arena's
+/// and a robot's addresses, a well-formed operation claiming another robot) are counted and
+/// dropped, and the run is still the embedded run.
+#[test]
+fn foreign_datagrams_on_the_local_link_are_counted_and_change_nothing() {
+    let base = tmp("local-garbage");
+    let (d, e) = (base.join("distributed"), base.join("embedded"));
+    let mut args = vec![
+        "--seed",
+        "8",
+        "--set",
+        "robots=3",
+        "--set",
+        "cycles=6000",
+        "--set",
+        "record.interval=50",
+    ];
+    args.extend_from_slice(EVOLVING);
+    // The launcher on the network of a namespace made here, so that this script shares the
+    // swarm's abstract addresses; it sends once the time series has rows.
+    let script = format!(
+        r#"{bin} launch --quiet --netns host --domain-id 52 --out {out} --bin-dir {bins} \
+             --set distributed.link=local {args} &
+        launcher=$!
+        while [ "$(cat {out}/timeseries.csv 2>/dev/null | wc -l)" -lt 5 ]; do sleep 0.05; done
+        python3 -c '
+import socket, struct
+s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+at = lambda robot, end: "\0evoswarm/52/robot_%d/%s" % (robot, end)
+s.sendto(b"garbage", at(0, "operation"))
+s.sendto(b"\0\1\0\0" + struct.pack("<IIQBBBB", 2, 0, 1, 0, 4, 0, 0), at(0, "operation"))
+s.sendto(b"\0\1\0\0" + b"\xff" * 40, at(1, "perception"))
+'
+        wait $launcher"#,
+        bin = evoswarm_bin(),
+        out = d.display(),
+        bins = bin_dir().display(),
+        args = args.join(" "),
+    );
+    let o = in_private_netns("sh")
+        .args(["-c", &script])
+        .output()
+        .expect("unshare and sh run");
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    embedded(&e, &args);
+    same_results(&d, &e);
+    let s = summary(&d);
+    assert_eq!(s["execution"]["dropped_messages"], 2, "{}", s["execution"]);
+    let log = robot_log(&d, 1);
+    assert!(log.contains("dropped a malformed perception"), "{log}");
+}
+
 /// Kills robots 3 and 5 (SIGKILL) at random cycles of a launched run of `faulty_run_args` and
 /// `extra`; they come back, and the run is the embedded run.
 fn rejoin(domain: u16, name: &str, extra: &[&str]) {
