@@ -26,6 +26,7 @@
       timeout_s: 5.0          # lockstep: wait this long for a robot, then it keeps still
       viz_interval: 10        # cycles between /poses and /markers
       discovery: localhost    # localhost | subnet
+      networks: []            # subnet: only interfaces in these networks, e.g. ["10.77.0.0/24"]
       link: dds               # dds | local (same host: perception/operation as Unix datagrams)
       checkpoint_interval: 10000  # cycles between checkpoints (launch --resume; 0: none)
       respawn: 3              # restarts of a robot process that died (from its state)

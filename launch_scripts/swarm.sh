@@ -2,10 +2,18 @@
 # A distributed evoswarm swarm from the shell: one arena_node and N robot_node processes, each
 # logging to its own file in OUT/logs/, all stopped on Ctrl-C, SIGTERM or exit.
 #
-#   launch_scripts/swarm.sh [-n ROBOTS] [-o OUT] [-d DOMAIN_ID] [-r RESPAWN] [--host-net] [-- NODE_ARGS…]
+#   launch_scripts/swarm.sh [-n ROBOTS] [-o OUT] [-d DOMAIN_ID] [-r RESPAWN] [--host-net]
+#                           [--ids FIRST..LAST] [--no-arena] [-- NODE_ARGS…]
 #
 # NODE_ARGS go to every node, so that all agree on the run, e.g.
 #   launch_scripts/swarm.sh -n 30 -o runs/shell -- --seed 3 --set cycles=30000
+#
+# A swarm over several hosts: each host starts its part, robots FIRST..LAST (--ids), with the
+# same NODE_ARGS and domain, on the hosts' network (--host-net) and discovery on their subnet;
+# one host also runs the arena, the others give --no-arena and end when it ends the run:
+#   swarm.sh -n 30 --host-net --ids 0..9 -- --set distributed.discovery=subnet \
+#       --set 'distributed.networks=["10.77.0.0/24"]'                     # host A (arena)
+#   swarm.sh -n 30 --host-net --ids 10..19 --no-arena -- …                # host B, and so on
 #
 # By default the swarm runs in a private network namespace (unshare -rn: no root needed where
 # user namespaces are enabled) whose loopback gets multicast for DDS discovery; nothing changes
@@ -21,6 +29,8 @@ out=""
 domain="${ROS_DOMAIN_ID:-0}"
 host_net=0
 respawn=3
+ids=""
+arena_here=1
 orig_args=("$@")
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -29,8 +39,10 @@ while [ $# -gt 0 ]; do
         -d) domain="$2"; shift 2 ;;
         -r) respawn="$2"; shift 2 ;;
         --host-net) host_net=1; shift ;;
+        --ids) ids="$2"; shift 2 ;;
+        --no-arena) arena_here=0; shift ;;
         --) shift; break ;;
-        -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
         *) echo "swarm.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -39,6 +51,16 @@ case "$respawn" in ''|*[!0-9]*) echo "swarm.sh: -r $respawn is not a number (all
 case "$n" in ''|*[!0-9]*) echo "swarm.sh: -n $n is not a number (allowed: 1..119)" >&2; exit 2 ;; esac
 if [ "$n" -lt 1 ] || [ "$n" -gt 119 ]; then
     echo "swarm.sh: -n $n is out of range (allowed: 1..119)" >&2; exit 2
+fi
+first=0
+last=$((n - 1))
+if [ -n "$ids" ]; then
+    first="${ids%%..*}"
+    last="${ids##*..}"
+    case "$first$last" in ''|*[!0-9]*) echo "swarm.sh: --ids $ids is not FIRST..LAST (e.g. 0..9)" >&2; exit 2 ;; esac
+    if [ "$first" -gt "$last" ] || [ "$last" -ge "$n" ]; then
+        echo "swarm.sh: --ids $ids is out of range (allowed: within 0..$((n - 1)) for -n $n)" >&2; exit 2
+    fi
 fi
 
 if [ "$host_net" = 0 ] && [ -z "${EVOSWARM_NETNS_INSIDE:-}" ]; then
@@ -100,15 +122,22 @@ robot() {
     done
 }
 
-for ((i = 0; i < n; i++)); do
+robots=()
+for ((i = first; i <= last; i++)); do
     robot "$i" &
+    robots+=($!)
     pids+=($!)
 done
+status=0
+if [ "$arena_here" = 0 ]; then
+    # The arena runs on another host: this part ends when its robots have ended.
+    for p in "${robots[@]}"; do wait "$p" || status=$?; done
+    exit "$status"
+fi
 "$bin/arena_node" --out "$out" --set "robots=$n" "${node_args[@]}" \
     > >(tee "$out/logs/arena.log") 2>&1 &
 arena=$!
 pids+=("$arena")
-status=0
 wait "$arena" || status=$?
 # The robots exit on the arena's end-of-run message; stop() takes care of any that did not.
 exit "$status"

@@ -183,6 +183,10 @@ pub struct DistributedConfig {
     /// `link = "local"`, of the perceptions and operations on their topics too.
     pub viz_interval: u64,
     pub discovery: Discovery,
+    /// With `discovery = "subnet"`: the networks (CIDR, e.g. `"10.77.0.0/24"`) whose interfaces
+    /// DDS uses, for discovery and data; empty: every interface. A host uses its interfaces
+    /// with an address in one of them (a real swarm's subnet, not the office network).
+    pub networks: Vec<String>,
     /// How the robots' bodies reach the arena: `"dds"` (default) or `"local"` (same host only).
     pub link: Link,
     /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
@@ -192,6 +196,23 @@ pub struct DistributedConfig {
     /// How many times `evoswarm launch` (and `swarm.sh`) starts a robot process again that died,
     /// per robot, resuming from its state file (0: never).
     pub respawn: u32,
+}
+
+impl DistributedConfig {
+    /// `networks`, parsed; an entry that is not a network names itself.
+    pub fn networks(&self) -> Result<Vec<ipnet::IpNet>> {
+        self.networks
+            .iter()
+            .map(|n| {
+                n.parse::<ipnet::IpNet>().map_err(|e| {
+                    anyhow!(
+                        "distributed.networks: {n:?} is not a network ({e}; allowed: CIDR \
+                         notation such as \"10.77.0.0/24\")"
+                    )
+                })
+            })
+            .collect()
+    }
 }
 
 impl Default for DistributedConfig {
@@ -205,6 +226,7 @@ impl Default for DistributedConfig {
             ready_share: 1.0,
             viz_interval: 10,
             discovery: Discovery::Localhost,
+            networks: Vec::new(),
             link: Link::Dds,
             checkpoint_interval: 10_000,
             respawn: 3,
@@ -353,6 +375,7 @@ impl RunConfig {
             d.respawn.to_string(),
             "0..=1000 restarts per robot",
         )?;
+        d.networks()?;
         Ok(())
     }
 

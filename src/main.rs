@@ -60,6 +60,13 @@ enum Command {
         /// their states of that cycle (its logs/launch.toml; no other configuration flags).
         #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "robots"])]
         resume: Option<PathBuf>,
+        /// Start only robots FIRST..LAST (inclusive) here, for a swarm spread over hosts: each
+        /// host launches its part with the same configuration and DDS domain (default: all).
+        #[arg(long, value_name = "FIRST..LAST", value_parser = evoswarm::ros::launch::parse_ids)]
+        robot_ids: Option<(u32, u32)>,
+        /// Start no arena here (it runs on another host); this host's robots end with its run.
+        #[arg(long)]
+        no_arena: bool,
     },
     /// Run a grid of configurations × seeds in parallel (resumable), e.g. the paper's three blocks.
     Sweep {
@@ -290,6 +297,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             domain_id,
             bin_dir,
             resume,
+            robot_ids,
+            no_arena,
         } => {
             if resume.is_some() {
                 cfg.refuse_with("--resume")?;
@@ -306,6 +315,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 domain: domain_id,
                 bin_dir,
                 resume,
+                robot_ids,
+                arena: !no_arena,
             })?;
             return Ok(code);
         }

@@ -569,7 +569,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         true => Some(Checkpoint::newest(&opts.out, &cfg)?),
         false => None,
     };
-    let ctx = ros::context(opts.domain, d.discovery)?;
+    let ctx = ros::context(opts.domain, &d)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
     let (topics, local_ops) = Topics::open(&mut node, n, &opts.names, &d, opts.domain)?;
     let mut inbox = topics.inbox(local_ops);

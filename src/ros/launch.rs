@@ -8,6 +8,11 @@
 //! leaves the namespace. `--netns host` runs on the host's own network instead (discovery on
 //! 127.0.0.1; with more than 12 processes the host's `lo` needs multicast, see docs/PROTOCOL.md).
 //!
+//! A swarm over several hosts: each host launches its part, `--robot-ids FIRST..LAST`, with the
+//! same configuration and domain on the hosts' network (`--netns host`,
+//! `distributed.discovery = "subnet"`, `distributed.networks`); one of them also runs the arena,
+//! the others give `--no-arena` and end when their robots do (the arena ends the run).
+//!
 //! ```text
 //! evoswarm launch …                       (host)
 //!   └ exec unshare -rn sh -c 'ip link set lo up multicast on; ip route add 224.0.0.0/4 dev lo;
@@ -51,6 +56,25 @@ pub struct LaunchOptions {
     pub bin_dir: Option<PathBuf>,
     /// Continue the interrupted run in this folder from its newest checkpoint.
     pub resume: Option<PathBuf>,
+    /// Only these robots (first, last; inclusive) are started here; `None`: all.
+    pub robot_ids: Option<(u32, u32)>,
+    /// Whether the arena runs here (a part of a swarm on another host: `false`).
+    pub arena: bool,
+}
+
+/// `FIRST..LAST` (inclusive), as `--robot-ids` takes it.
+pub fn parse_ids(s: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("{s:?} is not a range of robot ids (allowed: FIRST..LAST, e.g. 0..9)");
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    let b = b.strip_prefix('=').unwrap_or(b);
+    let (a, b) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > b {
+        return Err(format!("--robot-ids {s}: FIRST is after LAST"));
+    }
+    Ok((a, b))
 }
 
 /// The folder with the node binaries.
@@ -120,6 +144,15 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         }
     };
     crate::ros::arena::check(&cfg)?;
+    let ids: Vec<u32> = match opts.robot_ids {
+        None => (0..cfg.robots as u32).collect(),
+        Some((a, b)) if (b as usize) < cfg.robots => (a..=b).collect(),
+        Some((a, b)) => bail!(
+            "--robot-ids {a}..{b} is out of range (allowed: within 0..{} for robots = {})",
+            cfg.robots - 1,
+            cfg.robots
+        ),
+    };
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.netns == NetNs::Private {
         enter_private_netns_if_needed()?;
@@ -139,8 +172,9 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     }
     if !opts.quiet {
         eprintln!(
-            "launching an arena and {} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
-            cfg.robots,
+            "launching {}{} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
+            if opts.arena { "an arena and " } else { "" },
+            ids.len(),
             cfg.cycles,
             cfg.brain.mode,
             cfg.seed,
@@ -155,6 +189,11 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         .enable_all()
         .build()
         .context("starting the tokio runtime")?;
+    let part = Part {
+        robots: ids,
+        arena: opts.arena,
+        resume_cycle,
+    };
     rt.block_on(supervise(
         &cfg,
         &bins,
@@ -162,8 +201,18 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         &out,
         domain,
         opts.quiet,
-        resume_cycle,
+        &part,
     ))
+}
+
+/// What of the swarm this launch runs on this host, and from where.
+struct Part {
+    /// The robot ids started here.
+    robots: Vec<u32>,
+    /// Whether the arena runs here.
+    arena: bool,
+    /// A resumed run: the checkpoint cycle it continues from.
+    resume_cycle: Option<u64>,
 }
 
 /// The command that starts a node process `bin` with `args` in DDS domain `domain`, with no
@@ -279,6 +328,8 @@ async fn stop_all(children: &mut [Child]) {
 /// signal) before the run is over, up to `distributed.respawn` times, like ROS 2 launch's
 /// `respawn`. A robot that exits successfully was told the run is over, or stopped on purpose.
 struct Robots {
+    /// The ids of the robots started here, and their processes (in the same order).
+    ids: Vec<u32>,
     children: Vec<Child>,
     /// Restarts so far, by robot.
     restarts: Vec<u32>,
@@ -293,11 +344,12 @@ struct Robots {
 }
 
 impl Robots {
-    /// Starts robots `0..n`; with `resume_cycle`, each from its state of that checkpoint cycle
+    /// Starts robots `ids`; with `resume_cycle`, each from its state of that checkpoint cycle
     /// when it has one (a robot that was missing then has none: it continues from its newest
     /// state).
     fn start(
         cfg: &RunConfig,
+        ids: &[u32],
         bins: &Path,
         cfg_arg: &str,
         out: &Path,
@@ -305,9 +357,10 @@ impl Robots {
         resume_cycle: Option<u64>,
     ) -> Result<Robots> {
         let mut r = Robots {
-            children: Vec::with_capacity(cfg.robots),
-            restarts: vec![0; cfg.robots],
-            given_up: vec![false; cfg.robots],
+            ids: ids.to_vec(),
+            children: Vec::with_capacity(ids.len()),
+            restarts: vec![0; ids.len()],
+            given_up: vec![false; ids.len()],
             bin: bins.join("robot_node"),
             cfg_arg: cfg_arg.to_string(),
             logs: out.join("logs"),
@@ -315,7 +368,7 @@ impl Robots {
             domain,
             limit: cfg.distributed.respawn,
         };
-        for i in 0..cfg.robots as u32 {
+        for &i in ids {
             let at = resume_cycle
                 .filter(|&c| crate::persist::StateDir::checkpoint_file(&r.state, i, c).exists());
             let child = r.spawn(i, at)?;
@@ -348,20 +401,21 @@ impl Robots {
 
     /// Starts again every robot that has died, within its limit; says so on the terminal.
     fn respawn_dead(&mut self, quiet: bool) -> Result<()> {
-        for i in 0..self.children.len() {
-            if self.given_up[i] {
+        for k in 0..self.children.len() {
+            let i = self.ids[k];
+            if self.given_up[k] {
                 continue;
             }
-            let Some(status) = self.children[i].try_wait()? else {
+            let Some(status) = self.children[k].try_wait()? else {
                 continue;
             };
             if status.success() {
                 // Told that the run is over (or stopped on purpose): not a fault.
-                self.given_up[i] = true;
+                self.given_up[k] = true;
                 continue;
             }
-            if self.restarts[i] >= self.limit {
-                self.given_up[i] = true;
+            if self.restarts[k] >= self.limit {
+                self.given_up[k] = true;
                 if !quiet {
                     eprintln!(
                         "launch: robot {i} exited ({status}); not started again \
@@ -371,26 +425,31 @@ impl Robots {
                 }
                 continue;
             }
-            self.restarts[i] += 1;
+            self.restarts[k] += 1;
             if !quiet {
                 eprintln!(
                     "launch: robot {i} exited ({status}); starting it again from its state \
                      ({} of {})",
-                    self.restarts[i], self.limit
+                    self.restarts[k], self.limit
                 );
             }
-            self.children[i] = self.spawn(i as u32, None)?;
+            self.children[k] = self.spawn(i, None)?;
         }
         Ok(())
+    }
+
+    /// Every robot here has exited and is not started again.
+    fn all_ended(&self) -> bool {
+        self.given_up.iter().all(|&g| g)
     }
 }
 
 /// Waits up to `grace` for the robots to exit on their own (they do on the arena's
 /// end-of-run perception); returns those that failed, with their exit status.
-async fn reap(robots: &mut [Child], grace: Duration) -> Vec<String> {
+async fn reap(ids: &[u32], robots: &mut [Child], grace: Duration) -> Vec<String> {
     let grace = tokio::time::Instant::now() + grace;
     let mut failed = Vec::new();
-    for (i, r) in robots.iter_mut().enumerate() {
+    for (&i, r) in ids.iter().zip(robots.iter_mut()) {
         match tokio::time::timeout_at(grace, r.wait()).await {
             Ok(Ok(s)) if s.success() => {}
             Ok(Ok(s)) => failed.push(format!("robot {i}: {s}")),
@@ -404,8 +463,9 @@ async fn reap(robots: &mut [Child], grace: Duration) -> Vec<String> {
 /// How a launch ended, for its exit code.
 const EXIT_DEVIATED: u8 = 3;
 
-/// Runs the swarm's processes until the arena exits or a signal comes, starting robots that
-/// die again; stops them all. `resume_cycle`: the checkpoint a resumed run continues from.
+/// Runs this host's part of the swarm (`part`) until the arena exits (or, without an arena
+/// here, until its robots have ended) or a signal comes, starting robots that die again; stops
+/// them all.
 async fn supervise(
     cfg: &RunConfig,
     bins: &Path,
@@ -413,14 +473,42 @@ async fn supervise(
     out: &Path,
     domain: u16,
     quiet: bool,
-    resume_cycle: Option<u64>,
+    part: &Part,
 ) -> Result<ExitCode> {
+    let resume_cycle = part.resume_cycle;
     use tokio::signal::unix::{SignalKind, signal};
     let mut sigint = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
     let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let logs = out.join("logs");
     let cfg_arg = cfg_file.display().to_string();
-    let mut robots = Robots::start(cfg, bins, &cfg_arg, out, domain, resume_cycle)?;
+    let ids = &part.robots;
+    let mut robots = Robots::start(cfg, ids, bins, &cfg_arg, out, domain, resume_cycle)?;
+    if !part.arena {
+        // A part of a swarm whose arena runs on another host: until its robots have ended.
+        let mut watch = tokio::time::interval(Duration::from_millis(100));
+        let code = loop {
+            tokio::select! {
+                _ = sigint.recv() => break 130,
+                _ = sigterm.recv() => break 143,
+                _ = watch.tick() => {
+                    robots.respawn_dead(quiet)?;
+                    if robots.all_ended() {
+                        break 0;
+                    }
+                }
+            }
+        };
+        let failed = reap(ids, &mut robots.children, Duration::ZERO).await;
+        stop_all(&mut robots.children).await;
+        if !failed.is_empty() {
+            eprintln!("launch: robot processes that failed: {}", failed.join(", "));
+        }
+        return Ok(match (code, failed.is_empty()) {
+            (0, true) => ExitCode::SUCCESS,
+            (0, false) => ExitCode::FAILURE,
+            (c, _) => ExitCode::from(c),
+        });
+    }
     let mut arena_args = vec![
         "--config".into(),
         cfg_arg,
@@ -495,7 +583,7 @@ async fn supervise(
     for c in copies {
         let _ = c.await;
     }
-    let failed = reap(&mut robots, Duration::from_secs(5)).await;
+    let failed = reap(ids, &mut robots, Duration::from_secs(5)).await;
     stop_all(&mut robots).await;
     if !quiet && !failed.is_empty() {
         eprintln!(

@@ -36,7 +36,7 @@ pub mod markers;
 pub mod robot;
 pub mod roster;
 
-use crate::config::Discovery;
+use crate::config::{Discovery, DistributedConfig};
 use anyhow::{Result, anyhow};
 use evoswarm_msgs as msg;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
@@ -154,17 +154,53 @@ pub fn domain_id_from_env() -> Result<u16> {
     }
 }
 
-/// A ROS 2 context on its own DDS participant in `domain`, discovering only on 127.0.0.1 unless
-/// `discovery` opens it to every interface.
-pub fn context(domain: u16, discovery: Discovery) -> Result<Context> {
+/// A ROS 2 context on its own DDS participant in `domain` (`d.discovery`): only on 127.0.0.1, or
+/// on this host's interfaces in `d.networks` (every interface when it is empty).
+pub fn context(domain: u16, d: &DistributedConfig) -> Result<Context> {
     let mut b = rustdds::DomainParticipantBuilder::new(domain);
-    if discovery == Discovery::Localhost {
-        b = b.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    match d.discovery {
+        Discovery::Localhost => {
+            b = b.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+        }
+        Discovery::Subnet => {
+            let nets = d.networks()?;
+            if !nets.is_empty() {
+                b = b.with_only_networks(interfaces_in(&nets)?);
+            }
+        }
     }
     let dp = b
         .build()
         .map_err(|e| anyhow!("creating the DDS participant in domain {domain}: {e:?}"))?;
     Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
+}
+
+/// This host's interface addresses that lie in one of `nets`; none is an error that names
+/// them and the addresses the host has.
+fn interfaces_in(nets: &[ipnet::IpNet]) -> Result<Vec<std::net::IpAddr>> {
+    let mut all = Vec::new();
+    for ifa in nix::ifaddrs::getifaddrs().map_err(|e| anyhow!("listing interfaces: {e}"))? {
+        let Some(a) = ifa.address else { continue };
+        let ip = match (a.as_sockaddr_in(), a.as_sockaddr_in6()) {
+            (Some(v4), _) => std::net::IpAddr::V4(v4.ip()),
+            (_, Some(v6)) => std::net::IpAddr::V6(v6.ip()),
+            _ => continue,
+        };
+        all.push(ip);
+    }
+    let inside: Vec<_> = all
+        .iter()
+        .copied()
+        .filter(|ip| nets.iter().any(|n| n.contains(ip)))
+        .collect();
+    if inside.is_empty() {
+        let nets: Vec<String> = nets.iter().map(|n| n.to_string()).collect();
+        anyhow::bail!(
+            "distributed.networks = {nets:?}: this host has no interface in them (its \
+             addresses: {all:?})"
+        );
+    }
+    Ok(inside)
 }
 
 /// A node `name` in namespace `ns`.

@@ -700,7 +700,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let (robot, last) = start(&opts)?;
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
-    let ctx = ros::context(opts.domain, cfg.distributed.discovery)?;
+    let ctx = ros::context(opts.domain, &cfg.distributed)?;
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
     match cfg.distributed.link {
         Link::Dds => {
