@@ -195,13 +195,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         resume_cycle,
     };
     rt.block_on(supervise(
-        &cfg,
-        &bins,
-        &cfg_file,
-        &out,
-        domain,
-        opts.quiet,
-        &part,
+        &cfg, &bins, &cfg_file, &out, domain, opts.quiet, &part,
     ))
 }
 
