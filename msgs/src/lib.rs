@@ -194,6 +194,12 @@ mod tests {
         tracer
             .trace_simple_type::<crate::standard::MarkerArray>()
             .unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::TFMessage>()
+            .unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::DiagnosticArray>()
+            .unwrap();
         tracer.registry().unwrap()
     }
 
@@ -338,6 +344,36 @@ mod tests {
             "visualization_msgs/MarkerArray",
             "visualization_msgs/Marker[] markers",
         ),
+        (
+            "Transform",
+            "geometry_msgs/Transform",
+            "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation",
+        ),
+        (
+            "TransformStamped",
+            "geometry_msgs/TransformStamped",
+            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform",
+        ),
+        (
+            "TFMessage",
+            "tf2_msgs/TFMessage",
+            "geometry_msgs/TransformStamped[] transforms",
+        ),
+        (
+            "KeyValue",
+            "diagnostic_msgs/KeyValue",
+            "string key\nstring value",
+        ),
+        (
+            "DiagnosticStatus",
+            "diagnostic_msgs/DiagnosticStatus",
+            "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring name\nstring message\nstring hardware_id\ndiagnostic_msgs/KeyValue[] values",
+        ),
+        (
+            "DiagnosticArray",
+            "diagnostic_msgs/DiagnosticArray",
+            "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status",
+        ),
     ];
 
     #[test]
@@ -345,8 +381,32 @@ mod tests {
         let reg = traced();
         for (rust, ros, def) in STANDARD {
             let (fields, _) = parse_msg(def);
+            // A ROS 2 `byte` is one octet in CDR, as a `uint8`.
+            let fields: Vec<(String, String)> = fields
+                .into_iter()
+                .map(|(t, n)| (if t == "byte" { "uint8".into() } else { t }, n))
+                .collect();
             assert_eq!(rust_fields(&reg, rust), fields, "{rust} vs {ros}");
         }
+        let (_, consts) = parse_msg(
+            STANDARD
+                .iter()
+                .find(|s| s.0 == "DiagnosticStatus")
+                .unwrap()
+                .2,
+        );
+        use crate::standard::DiagnosticStatus as D;
+        let ours = [
+            ("OK", D::OK),
+            ("WARN", D::WARN),
+            ("ERROR", D::ERROR),
+            ("STALE", D::STALE),
+        ];
+        let ours: Vec<(String, String)> = ours
+            .iter()
+            .map(|(n, v)| (n.to_string(), v.to_string()))
+            .collect();
+        assert_eq!(consts, ours);
         assert_eq!(crate::standard::Marker::SPHERE, 2);
         assert_eq!(crate::standard::Marker::ARROW, 0);
         assert_eq!(crate::standard::Marker::TEXT_VIEW_FACING, 9);

@@ -1,6 +1,7 @@
 //! Mirrors of the standard ROS 2 messages (ROS 2 Jazzy layout) that the arena publishes for
 //! ROS tools: `/clock` (`rosgraph_msgs/Clock`), the robots' poses (`geometry_msgs/PoseArray`)
-//! and markers for rviz2 / Foxglove (`visualization_msgs/MarkerArray`).
+//! and their frames (`tf2_msgs/TFMessage` on `/tf`), markers for rviz2 / Foxglove
+//! (`visualization_msgs/MarkerArray`) and the run's health (`diagnostic_msgs/DiagnosticArray`).
 //!
 //! Field for field as upstream; the test `standard_mirrors_match_the_upstream_definitions`
 //! compares each with its definition. `visualization_msgs/Marker` has had the texture and mesh
@@ -152,6 +153,58 @@ impl Marker {
     pub const LINE_LIST: i32 = 5;
     pub const TEXT_VIEW_FACING: i32 = 9;
     pub const ADD: i32 = 0;
+}
+
+/// `geometry_msgs/Transform`: translation in m, rotation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/TransformStamped`: `child_frame_id` in the frame of `header`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/TFMessage`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TFMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+
+/// `diagnostic_msgs/KeyValue`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KeyValue {
+    pub key: String,
+    pub value: String,
+}
+
+/// `diagnostic_msgs/DiagnosticStatus` (`level` is a ROS `byte`: one octet, as `uint8`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    pub level: u8,
+    pub name: String,
+    pub message: String,
+    pub hardware_id: String,
+    pub values: Vec<KeyValue>,
+}
+
+impl DiagnosticStatus {
+    pub const OK: u8 = 0;
+    pub const WARN: u8 = 1;
+    pub const ERROR: u8 = 2;
+    pub const STALE: u8 = 3;
+}
+
+/// `diagnostic_msgs/DiagnosticArray`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    pub header: Header,
+    pub status: Vec<DiagnosticStatus>,
 }
 
 /// `visualization_msgs/MarkerArray`.

@@ -197,6 +197,8 @@ struct Topics {
     clock: ros2_client::Publisher<std_msg::Clock>,
     poses: ros2_client::Publisher<std_msg::PoseArray>,
     markers: ros2_client::Publisher<std_msg::MarkerArray>,
+    tf: ros2_client::Publisher<std_msg::TFMessage>,
+    diagnostics: ros2_client::Publisher<std_msg::DiagnosticArray>,
 }
 
 /// Everything the robots send, as one stream.
@@ -234,6 +236,7 @@ impl Topics {
             });
         }
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
+        let (tf, diag) = (&topic::TF, &topic::DIAGNOSTICS);
         let topics = Topics {
             links,
             sender: is_local.then(local::Sender::new).transpose()?,
@@ -241,6 +244,8 @@ impl Topics {
             clock: ros::publisher(node, c, names.remap(c.name))?,
             poses: ros::publisher(node, p, names.remap(p.name))?,
             markers: ros::publisher(node, m, names.remap(m.name))?,
+            tf: ros::publisher(node, tf, names.remap(tf.name))?,
+            diagnostics: ros::publisher(node, diag, names.remap(diag.name))?,
         };
         Ok((topics, receivers))
     }
@@ -301,10 +306,22 @@ impl Topics {
         inbox
     }
 
-    /// /clock every cycle; poses and markers every `viz_interval` cycles.
+    /// /clock every cycle; poses, frames and markers every `viz_interval` cycles; diagnostics
+    /// whenever the robots report (`status_due`).
     fn publish_tools(&self, view: &View, stamp: msg::Time, viz_interval: u64) {
         let _ = self.clock.publish(std_msg::Clock { clock: stamp });
+        if view.arena.cfg.status_due(view.arena.cycle)
+            && let Err(e) = self.diagnostics.publish(diagnostics(view, stamp))
+        {
+            log::warn!("publishing diagnostics: {e:?}");
+        }
         if viz_interval > 0 && view.arena.cycle.is_multiple_of(viz_interval) {
+            if let Err(e) = self
+                .tf
+                .publish(markers::transforms(&view.arena.world, stamp))
+            {
+                log::warn!("publishing /tf: {e:?}");
+            }
             if let Err(e) = self
                 .poses
                 .publish(markers::pose_array(&view.arena.world, stamp))
@@ -752,6 +769,46 @@ async fn end_of_run(topics: &Topics) {
             topics.send(i, &msg::Perception::default());
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+/// The run's health for `/diagnostics` (REP 107): one status for the arena, a warning while
+/// robots are missing; the counts as key-value pairs.
+fn diagnostics(view: &View, stamp: msg::Time) -> std_msg::DiagnosticArray {
+    use std_msg::{DiagnosticStatus, KeyValue};
+    let r = &view.roster;
+    let missing = r.missing();
+    let n = view.arena.cfg.robots;
+    let (level, message) = match missing.len() {
+        0 => (DiagnosticStatus::OK, format!("{n} robots answering")),
+        m => (
+            DiagnosticStatus::WARN,
+            format!("{m} of {n} robots missing: {missing:?}"),
+        ),
+    };
+    let kv = |key: &str, value: String| KeyValue {
+        key: key.into(),
+        value,
+    };
+    std_msg::DiagnosticArray {
+        header: std_msg::Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level,
+            name: "evoswarm: arena".into(),
+            message,
+            hardware_id: "arena".into(),
+            values: vec![
+                kv("cycle", view.arena.cycle.to_string()),
+                kv("robots", n.to_string()),
+                kv("missing robots", format!("{missing:?}")),
+                kv("dropped messages", r.dropped.to_string()),
+                kv("resent perceptions", r.resent.to_string()),
+                kv("rejoined", r.rejoined().to_string()),
+            ],
+        }],
     }
 }
 

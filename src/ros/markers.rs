@@ -33,7 +33,38 @@ pub fn pose_of(p: &arena_sim::Pose) -> std_msg::Pose {
             y: p.y / 1000.0,
             z: 0.0,
         },
-        orientation: std_msg::Quaternion::yaw(p.heading),
+        orientation: std_msg::Quaternion::yaw(p.heading.to_radians()),
+    }
+}
+
+/// Robot `i`'s body frame (REP 105 naming, under its namespace).
+pub fn base_link(i: usize) -> String {
+    format!("robot_{i}/base_link")
+}
+
+/// The robots' frames for `/tf`: `arena` → `robot_<i>/base_link`, each at its pose.
+pub fn transforms(w: &World, stamp: msg::Time) -> std_msg::TFMessage {
+    std_msg::TFMessage {
+        transforms: w
+            .bodies()
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let p = pose_of(&b.pose);
+                std_msg::TransformStamped {
+                    header: header(stamp),
+                    child_frame_id: base_link(i),
+                    transform: std_msg::Transform {
+                        translation: std_msg::Vector3 {
+                            x: p.position.x,
+                            y: p.position.y,
+                            z: p.position.z,
+                        },
+                        rotation: p.orientation,
+                    },
+                }
+            })
+            .collect(),
     }
 }
 
@@ -138,5 +169,37 @@ mod tests {
         let span: f64 = walls.iter().map(|k| k.scale.y).sum::<f64>() + f.gate_width / 1000.0;
         assert!((span - f.height / 1000.0).abs() < 1e-9, "{span}");
         assert!(m.markers.iter().all(|k| k.header.frame_id == FRAME));
+    }
+
+    /// Headings are degrees in the model, radians in ROS (REP 103): a robot heading 90° (along
+    /// +y) has the quaternion of a quarter turn about z, in its pose and in its frame.
+    #[test]
+    fn poses_and_frames_turn_by_the_heading_in_radians() {
+        let q = pose_of(&arena_sim::Pose {
+            x: 100.0,
+            y: 200.0,
+            heading: 90.0,
+        })
+        .orientation;
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((q.z - h).abs() < 1e-12 && (q.w - h).abs() < 1e-12, "{q:?}");
+        let w = World::random(&arena_sim::ArenaConfig::default(), 3, 2).unwrap();
+        let tf = transforms(&w, msg::Time::default());
+        assert_eq!(tf.transforms.len(), 3);
+        for (i, t) in tf.transforms.iter().enumerate() {
+            assert_eq!(
+                (t.header.frame_id.as_str(), t.child_frame_id.clone()),
+                (FRAME, base_link(i))
+            );
+            let p = w.pose(i);
+            assert!((t.transform.translation.x - p.x / 1000.0).abs() < 1e-12);
+            let yaw = 2.0 * t.transform.rotation.z.atan2(t.transform.rotation.w);
+            let d = (yaw.to_degrees() - p.heading).rem_euclid(360.0);
+            assert!(
+                d < 1e-9 || d > 360.0 - 1e-9,
+                "robot {i}: {yaw} rad for {}°",
+                p.heading
+            );
+        }
     }
 }

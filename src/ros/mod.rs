@@ -22,6 +22,8 @@
 //! | `/robot_<i>/status` | `evoswarm_msgs/RobotStatus` | robot i → arena, monitors |
 //! | `/genome_offers` | `evoswarm_msgs/GenomeOffer` | robot → robots in range, every epoch |
 //! | `/clock` | `rosgraph_msgs/Clock` | arena → all, every cycle |
+//! | `/tf` | `tf2_msgs/TFMessage` | arena → tools: `arena` → `robot_<i>/base_link`, with the poses |
+//! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | arena → tools, every `record.interval` cycles |
 //! | `/poses` | `geometry_msgs/PoseArray` | arena → tools, every `viz_interval` cycles |
 //! | `/markers` | `visualization_msgs/MarkerArray` | arena → rviz2 / Foxglove |
 
@@ -131,7 +133,18 @@ pub mod topic {
         late_joiners: 2,
         ..t("/genome_offers", PACKAGE, "GenomeOffer", true, 256)
     };
-    pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", true, 1);
+    /// rclcpp's clock QoS (`rclcpp::ClockQoS`: best effort, keep last 1).
+    pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", false, 1);
+    /// tf2's broadcaster QoS (reliable, keep last 100).
+    pub const TF: Topic = t("/tf", "tf2_msgs", "TFMessage", true, 100);
+    /// rclcpp's default QoS (reliable, keep last 10), as diagnostic_updater publishes.
+    pub const DIAGNOSTICS: Topic = t(
+        "/diagnostics",
+        "diagnostic_msgs",
+        "DiagnosticArray",
+        true,
+        10,
+    );
     pub const POSES: Topic = t("poses", "geometry_msgs", "PoseArray", true, 1);
     pub const MARKERS: Topic = t("markers", "visualization_msgs", "MarkerArray", true, 1);
 }

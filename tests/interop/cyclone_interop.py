@@ -111,6 +111,26 @@ def geometry():
     return struct("geometry_msgs", "PoseArray", {"header": header, "poses": t.sequence[pose]})
 
 
+def frames_and_diagnostics():
+    """tf2_msgs/TFMessage, diagnostic_msgs/DiagnosticArray and rosgraph_msgs/Clock."""
+    vec = struct("geometry_msgs", "Vector3", {"x": t.float64, "y": t.float64, "z": t.float64})
+    quat = struct("geometry_msgs", "Quaternion",
+                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
+    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
+    transform = struct("geometry_msgs", "Transform", {"translation": vec, "rotation": quat})
+    stamped = struct("geometry_msgs", "TransformStamped",
+                     {"header": header, "child_frame_id": str, "transform": transform})
+    tf = struct("tf2_msgs", "TFMessage", {"transforms": t.sequence[stamped]})
+    kv = struct("diagnostic_msgs", "KeyValue", {"key": str, "value": str})
+    status = struct("diagnostic_msgs", "DiagnosticStatus", {
+        "level": t.uint8, "name": str, "message": str, "hardware_id": str,
+        "values": t.sequence[kv]})
+    diag = struct("diagnostic_msgs", "DiagnosticArray",
+                  {"header": header, "status": t.sequence[status]})
+    clock = struct("rosgraph_msgs", "Clock", {"clock": TIME})
+    return tf, diag, clock
+
+
 def valid(samples):
     """Data samples only (Cyclone also returns instance state changes as InvalidSample)."""
     return [x for x in samples if type(x).__name__ != "InvalidSample"]
@@ -140,6 +160,7 @@ def main():
     Perception, Operation = msg_type("Perception"), msg_type("Operation")
     GenomeOffer, RobotStatus = msg_type("GenomeOffer"), msg_type("RobotStatus")
     PoseArray = geometry()
+    TFMessage, DiagnosticArray, Clock = frames_and_diagnostics()
     # Perception and operation are best effort (the lockstep protocol re-sends), the rest
     # reliable: docs/PROTOCOL.md.
     xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
@@ -159,7 +180,8 @@ def main():
     durable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(64),
                   Policy.Durability.TransientLocal, xcdr1)
     offers_topic = Topic(dp, "rt/genome_offers", GenomeOffer, qos=durable)
-    seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses", "markers"]}
+    seen = {k: [] for k in ["perception", "operation", "status", "offers", "poses", "markers",
+                            "tf", "diagnostics", "clock"]}
     readers = {
         "perception": reader("robot_0/perception", Perception, lossy),
         "operation": reader("robot_0/operation", Operation, lossy),
@@ -167,6 +189,10 @@ def main():
         "offers": DataReader(dp, offers_topic, qos=durable),
         "poses": reader("poses", PoseArray),
         "markers": reader("markers", markers()),
+        "tf": reader("tf", TFMessage),
+        "diagnostics": reader("diagnostics", DiagnosticArray),
+        # rclcpp's clock QoS: best effort, keep last 1.
+        "clock": reader("clock", Clock, lossy),
     }
     my_perception = reader("robot_1/perception", Perception, lossy)
     my_operation = writer("robot_1/operation", Operation, lossy)
@@ -283,12 +309,29 @@ def main():
     kinds = sorted((m.ns, m.id, m.type) for m in mk[-1].markers)
     check(kinds == [("headings", 0, 0), ("headings", 1, 0), ("robots", 0, 3), ("robots", 1, 3),
                     ("wall", 0, 1), ("wall", 1, 1)], f"markers {kinds}")
+    tf = seen["tf"]
+    check(len(tf) >= 20, f"{len(tf)} TF messages")
+    frames = sorted((x.header.frame_id, x.child_frame_id) for x in tf[-1].transforms)
+    check(frames == [("arena", "robot_0/base_link"), ("arena", "robot_1/base_link")],
+          f"TF frames {frames}")
+    r = tf[-1].transforms[0].transform.rotation
+    check(abs(r.x * r.x + r.y * r.y + r.z * r.z + r.w * r.w - 1) < 1e-9, f"rotation {r}")
+    diag = [d for d in seen["diagnostics"] if d.status]
+    check(len(diag) >= 3, f"{len(diag)} diagnostics")
+    values = {v.key: v.value for v in diag[-1].status[0].values}
+    check(diag[-1].status[0].name == "evoswarm: arena" and values.get("cycle") == str(cycles)
+          and values.get("missing robots") == "[]", f"diagnostics {diag[-1].status[0]}")
+    check(watch or int(values["dropped messages"]) >= 2,
+          f"the arena's diagnostics do not count the malformed operations: {values}")
+    clocks = [c.clock.sec * 10**9 + c.clock.nanosec for c in seen["clock"]]
+    check(len(clocks) >= 100 and clocks == sorted(clocks), f"{len(clocks)} /clock samples")
     summary = json.loads((out / "run" / "summary.json").read_text())
     check("missing_robots" not in summary["execution"], f"missing: {summary['execution']}")
     check(watch or summary["execution"].get("dropped_messages", 0) >= 2,
           f"the malformed operations were not counted: {summary['execution']}")
     print(f"cyclone_interop: ok ({a.link} link): {len(pc)} perceptions, {len(ops)} operations, {len(offers)} offers, "
-          f"{len(st)} statuses, {len(poses)} pose arrays, {len(mk)} marker arrays decoded; "
+          f"{len(st)} statuses, {len(poses)} pose arrays, {len(mk)} marker arrays, {len(tf)} TF "
+          f"messages, {len(diag)} diagnostics, {len(clocks)} clocks decoded; "
           f"robot 1 moved {moved * 1000:.0f} mm; {summary['execution'].get('dropped_messages', 0)} "
           "malformed operations dropped by the arena")
 
