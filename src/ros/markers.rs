@@ -196,7 +196,7 @@ mod tests {
             let yaw = 2.0 * t.transform.rotation.z.atan2(t.transform.rotation.w);
             let d = (yaw.to_degrees() - p.heading).rem_euclid(360.0);
             assert!(
-                d < 1e-9 || d > 360.0 - 1e-9,
+                !(1e-9..=360.0 - 1e-9).contains(&d),
                 "robot {i}: {yaw} rad for {}°",
                 p.heading
             );
