@@ -24,7 +24,7 @@
       clock: lockstep         # lockstep | realtime
       period_ms: 11.0         # realtime: the Jasmine IIIp's cycle
       timeout_s: 5.0          # lockstep: wait this long for a robot, then it keeps still
-      viz_interval: 10        # cycles between /poses and /markers
+      viz_interval: 10        # cycles between /arena/poses, /tf and /arena/markers
       discovery: localhost    # localhost | subnet
       networks: []            # subnet: only interfaces in these networks, e.g. ["10.77.0.0/24"]
       link: dds               # dds | local (same host: perception/operation as Unix datagrams)

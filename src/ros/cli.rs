@@ -184,10 +184,12 @@ fn arena() -> Result<()> {
     let cli = ArenaCli::try_parse_from(std::iter::once("arena_node".to_string()).chain(plain))
         .unwrap_or_else(|e| e.exit());
     ros::init_logging(ros_args.log_level.as_deref());
+    // Its tool topics (poses, markers) live under its own namespace; the robots' topics are
+    // named absolutely and /clock, /tf, /diagnostics are global (issue 15).
     let namespace = ros_args
         .namespace
         .clone()
-        .unwrap_or_else(|| "/".to_string());
+        .unwrap_or_else(|| ros::ARENA_NAMESPACE.to_string());
     let node_name = ros_args
         .node_name
         .clone()

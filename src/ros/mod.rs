@@ -24,8 +24,8 @@
 //! | `/clock` | `rosgraph_msgs/Clock` | arena → all, every cycle |
 //! | `/tf` | `tf2_msgs/TFMessage` | arena → tools: `arena` → `robot_<i>/base_link`, with the poses |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | arena → tools, every `record.interval` cycles |
-//! | `/poses` | `geometry_msgs/PoseArray` | arena → tools, every `viz_interval` cycles |
-//! | `/markers` | `visualization_msgs/MarkerArray` | arena → rviz2 / Foxglove |
+//! | `/arena/poses` | `geometry_msgs/PoseArray` | arena → tools, every `viz_interval` cycles |
+//! | `/arena/markers` | `visualization_msgs/MarkerArray` | arena → rviz2 / Foxglove |
 
 pub mod arena;
 pub mod args;
@@ -48,6 +48,8 @@ use std::time::Duration;
 pub const ROBOT_NODE: &str = "robot_node";
 /// The node name of the arena process.
 pub const ARENA_NODE: &str = "arena_node";
+/// The arena's default namespace: its tool topics are `/arena/poses` and `/arena/markers`.
+pub const ARENA_NAMESPACE: &str = "/arena";
 
 /// One topic of the protocol: its name as the code writes it (relative names resolve in the
 /// node's namespace), its message type and its QoS. Publisher and subscriber both take their
@@ -316,6 +318,32 @@ pub fn spawn_spinner(node: &mut Node) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
+    /// The shipped rviz2 configuration shows what the arena publishes: its fixed frame, and
+    /// each display's topic with the publisher's reliability.
+    #[test]
+    fn the_rviz_config_shows_the_arena_topics() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/swarm.rviz");
+        let text = std::fs::read_to_string(path).unwrap();
+        let v: serde_yaml_ng::Value = serde_yaml_ng::from_str(&text).unwrap();
+        let m = &v["Visualization Manager"];
+        assert_eq!(m["Global Options"]["Fixed Frame"], super::markers::FRAME);
+        let ours = |t: &super::Topic| super::resolve(super::ARENA_NAMESPACE, t.name);
+        let mut shown = Vec::new();
+        for d in m["Displays"].as_sequence().unwrap() {
+            let Some(topic) = d["Topic"]["Value"].as_str() else {
+                continue;
+            };
+            let t = [super::topic::POSES, super::topic::MARKERS]
+                .into_iter()
+                .find(|t| ours(t) == topic)
+                .unwrap_or_else(|| panic!("{topic}: not a topic of the arena"));
+            let reliable = d["Topic"]["Reliability Policy"] == "Reliable";
+            assert_eq!(reliable, t.reliable, "{topic}");
+            shown.push(topic.to_string());
+        }
+        assert_eq!(shown, ["/arena/markers", "/arena/poses"]);
+    }
+
     #[test]
     fn names_resolve_like_ros() {
         assert_eq!(super::resolve("/", "poses"), "/poses");

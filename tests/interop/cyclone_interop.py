@@ -187,8 +187,8 @@ def main():
         "operation": reader("robot_0/operation", Operation, lossy),
         "status": reader("robot_0/status", RobotStatus),
         "offers": DataReader(dp, offers_topic, qos=durable),
-        "poses": reader("poses", PoseArray),
-        "markers": reader("markers", markers()),
+        "poses": reader("arena/poses", PoseArray),
+        "markers": reader("arena/markers", markers()),
         "tf": reader("tf", TFMessage),
         "diagnostics": reader("diagnostics", DiagnosticArray),
         # rclcpp's clock QoS: best effort, keep last 1.
