@@ -1,8 +1,9 @@
 # Arena -> robot, once per cycle on <robot namespace>/perception: what the robot's body senses.
 # Mirrored by evoswarm_msgs::Perception (msgs/src/lib.rs).
 
-# Simulated time of the cycle (cycle x the robot's cycle period, ~11 ms).
-builtin_interfaces/Time stamp
+# Simulated time of the cycle (cycle x the robot's cycle period, ~11 ms) and the frame of the
+# readings: robot_<i>/base_link.
+std_msgs/Header header
 # The cycle this perception opens (cycles are numbered from 1).
 uint64 cycle
 # IR sensors 1..7 (index 0 is sensor 1, looking forward), each 0..255.

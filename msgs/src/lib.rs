@@ -42,7 +42,7 @@ impl Time {
 /// Mirror of `msg/Perception.msg`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Perception {
-    pub stamp: Time,
+    pub header: standard::Header,
     pub cycle: u64,
     pub ir: [u8; 7],
     pub collisions: u32,

@@ -379,7 +379,10 @@ fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::P
         .map(|i| {
             let r = &view.arena.world.reports()[i];
             msg::Perception {
-                stamp,
+                header: std_msg::Header {
+                    stamp,
+                    frame_id: markers::base_link(i),
+                },
                 cycle: t,
                 ir: r.ir,
                 collisions: r.collided as u32,

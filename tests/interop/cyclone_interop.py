@@ -55,7 +55,8 @@ def struct(pkg, name, fields):
 
 
 TIME = struct("builtin_interfaces", "Time", {"sec": t.int32, "nanosec": t.uint32})
-KNOWN = {"builtin_interfaces/Time": TIME}
+KNOWN = {"builtin_interfaces/Time": TIME,
+         "std_msgs/Header": struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})}
 
 
 def field_type(ros):
@@ -272,6 +273,11 @@ def main():
     pc = sorted({p.cycle for p in seen["perception"] if p.cycle > 0})
     check(pc == published, f"perceptions of robot 0: {pc[:5]}…{pc[-5:]}")
     check(all(len(p.ir) == 7 for p in seen["perception"]), "7 IR values")
+    check(all(p.header.frame_id == "robot_0/base_link" for p in seen["perception"] if p.cycle > 0),
+          "perceptions in robot 0's body frame")
+    stamps = [p.header.stamp.sec * 10**9 + p.header.stamp.nanosec for p in seen["perception"]
+              if p.cycle > 0]
+    check(stamps and stamps[-1] == cycles * 11_000_000, f"perception stamps {stamps[-1:]}")
     check(any(p.neighbours == [1] for p in seen["perception"]), "neighbour ids on epochs")
     ops = seen["operation"]
     check(sorted({o.cycle for o in ops}) == published
