@@ -227,6 +227,18 @@ fn pause(pid: u32, how_long: Duration) {
 }
 
 /// Waits for a launch that must succeed; its output (the error shows its standard error).
+/// Runs `c` (`what` names it), asserts that it succeeded (showing both its outputs if not), and
+/// returns its standard output.
+fn ran(c: &mut Command, what: &str) -> String {
+    let o = c.output().unwrap_or_else(|e| panic!("{what}: {e}"));
+    let (so, se) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{what} failed:\n{so}\n{se}");
+    so.into_owned()
+}
+
 fn succeeds(launcher: Child) -> Output {
     let out = launcher.wait_with_output().unwrap();
     assert!(
@@ -541,15 +553,9 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
         h2 = out(2),
         h3 = out(3),
     );
-    let o = Command::new("unshare")
-        .args(["-rmn", "sh", "-c", &script])
-        .output()
-        .expect("unshare runs");
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
+    ran(
+        Command::new("unshare").args(["-rmn", "sh", "-c", &script]),
+        "the three hosts",
     );
     let d = base.join("h1");
     same_results(&e, &d);
@@ -571,22 +577,16 @@ fn cyclone_interop(link: &str, domain: u16) -> String {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/interop/cyclone_interop.py"
     );
-    let o = in_private_netns("python3")
-        .arg(script)
+    let mut c = in_private_netns("python3");
+    c.arg(script)
         .arg("--bin-dir")
         .arg(bin_dir())
         .arg("--out")
         .arg(&out)
-        .args(["--domain", &domain.to_string(), "--link", link])
-        .output()
-        .expect("unshare and python3 run");
-    let (so, se) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert!(o.status.success(), "{so}\n{se}");
+        .args(["--domain", &domain.to_string(), "--link", link]);
+    let so = ran(&mut c, "cyclone_interop.py");
     assert!(so.contains("cyclone_interop: ok"), "{so}");
-    so.into_owned()
+    so
 }
 
 #[test]
@@ -774,16 +774,7 @@ s.sendto(b"\0\1\0\0" + b"\xff" * 40, at(1, "perception"))
         bins = bin_dir().display(),
         args = args.join(" "),
     );
-    let o = in_private_netns("sh")
-        .args(["-c", &script])
-        .output()
-        .expect("unshare and sh run");
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    ran(in_private_netns("sh").args(["-c", &script]), "the swarm");
     embedded(&e, &args);
     same_results(&d, &e);
     let s = summary(&d);

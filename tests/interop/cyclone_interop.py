@@ -54,9 +54,15 @@ def struct(pkg, name, fields):
     return make_idl_struct(f"{name}_", f"{pkg}::msg::dds_::{name}_", fields)
 
 
+# The standard types the others are made of, each defined once.
 TIME = struct("builtin_interfaces", "Time", {"sec": t.int32, "nanosec": t.uint32})
-KNOWN = {"builtin_interfaces/Time": TIME,
-         "std_msgs/Header": struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})}
+HEADER = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
+POINT = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
+VECTOR3 = struct("geometry_msgs", "Vector3", {"x": t.float64, "y": t.float64, "z": t.float64})
+QUATERNION = struct("geometry_msgs", "Quaternion",
+                    {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
+POSE = struct("geometry_msgs", "Pose", {"position": POINT, "orientation": QUATERNION})
+KNOWN = {"builtin_interfaces/Time": TIME, "std_msgs/Header": HEADER}
 
 
 def field_type(ros):
@@ -82,12 +88,7 @@ def msg_type(name):
 
 def markers():
     """visualization_msgs/MarkerArray, ROS 2 Jazzy layout."""
-    point = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
-    vec = struct("geometry_msgs", "Vector3", {"x": t.float64, "y": t.float64, "z": t.float64})
-    quat = struct("geometry_msgs", "Quaternion",
-                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
-    pose = struct("geometry_msgs", "Pose", {"position": point, "orientation": quat})
-    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
+    point, vec, pose, header = POINT, VECTOR3, POSE, HEADER
     color = struct("std_msgs", "ColorRGBA", {"r": t.float32, "g": t.float32, "b": t.float32, "a": t.float32})
     dur = struct("builtin_interfaces", "Duration", {"sec": t.int32, "nanosec": t.uint32})
     image = struct("sensor_msgs", "CompressedImage",
@@ -104,21 +105,14 @@ def markers():
 
 
 def geometry():
-    point = struct("geometry_msgs", "Point", {"x": t.float64, "y": t.float64, "z": t.float64})
-    quat = struct("geometry_msgs", "Quaternion",
-                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
-    pose = struct("geometry_msgs", "Pose", {"position": point, "orientation": quat})
-    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
-    return struct("geometry_msgs", "PoseArray", {"header": header, "poses": t.sequence[pose]})
+    return struct("geometry_msgs", "PoseArray", {"header": HEADER, "poses": t.sequence[POSE]})
 
 
 def frames_and_diagnostics():
     """tf2_msgs/TFMessage, diagnostic_msgs/DiagnosticArray and rosgraph_msgs/Clock."""
-    vec = struct("geometry_msgs", "Vector3", {"x": t.float64, "y": t.float64, "z": t.float64})
-    quat = struct("geometry_msgs", "Quaternion",
-                  {"x": t.float64, "y": t.float64, "z": t.float64, "w": t.float64})
-    header = struct("std_msgs", "Header", {"stamp": TIME, "frame_id": str})
-    transform = struct("geometry_msgs", "Transform", {"translation": vec, "rotation": quat})
+    header = HEADER
+    transform = struct("geometry_msgs", "Transform",
+                       {"translation": VECTOR3, "rotation": QUATERNION})
     stamped = struct("geometry_msgs", "TransformStamped",
                      {"header": header, "child_frame_id": str, "transform": transform})
     tf = struct("tf2_msgs", "TFMessage", {"transforms": t.sequence[stamped]})
