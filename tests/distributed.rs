@@ -469,6 +469,11 @@ fn bad_launch_options_name_the_field() {
         &["launch", "--robot-ids", "5..2"],
         "FIRST is after LAST",
     );
+    fails(
+        &evoswarm,
+        &["launch", "--resume", "/nonexistent", "--no-arena"],
+        "a part of one (--robot-ids, --no-arena) cannot be resumed yet",
+    );
     let robot = env!("CARGO_BIN_EXE_robot_node");
     fails(
         robot,

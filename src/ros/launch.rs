@@ -126,6 +126,13 @@ pub fn enter_private_netns_if_needed() -> Result<()> {
 
 /// Runs the whole launch; the exit code is the arena's.
 pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
+    if opts.resume.is_some() && (!opts.arena || opts.robot_ids.is_some()) {
+        bail!(
+            "--resume continues a swarm launched whole on this host; a part of one (--robot-ids, \
+             --no-arena) cannot be resumed yet: its robots would need the arena's checkpoint \
+             cycle from the other host"
+        );
+    }
     let (cfg, out, resume_cycle) = match &opts.resume {
         None => {
             let cfg = opts.layers.build()?;
