@@ -1016,8 +1016,11 @@ mod tests {
         #[test]
         fn fits_is_what_the_exhaustive_search_says(seed: u64, n in 2usize..200, steps in 0usize..40) {
             let (w, mut rng) = moved_world(n, seed, steps, 2);
-            let mut blocked = 0;
             for i in 0..n {
+                // On another robot's centre: a collision, whatever the world (it was a chance
+                // that some of the random tries below collide, and a sparse world once had none).
+                let other = w.square(&w.bodies[(i + 1) % n].pose);
+                prop_assert!(!w.fits(i, &other) && !fits_exhaustive(&w, i, &other), "robot {}", i);
                 for _ in 0..8 {
                     let p = w.bodies[i].pose;
                     let pose = Pose {
@@ -1028,10 +1031,8 @@ mod tests {
                     let sq = w.square(&pose);
                     let fits = w.fits(i, &sq);
                     prop_assert_eq!(fits, fits_exhaustive(&w, i, &sq), "robot {} at {:?}", i, pose);
-                    blocked += !fits as u32;
                 }
             }
-            prop_assert!(n < 20 || blocked > 0, "some tries collide");
         }
         /// Worlds from sparse to crowded (robots touching, in corners, at the gate), after
         /// random motion so that headings and crash relocations vary; every robot, every mask.
