@@ -136,6 +136,20 @@ pub enum ClockMode {
     Realtime,
 }
 
+/// The name a value of a configuration enum has in a file and on the command line (clap's and
+/// serde's lowercase names agree).
+fn enum_name(v: &impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+impl std::fmt::Display for ClockMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&enum_name(self))
+    }
+}
+
 /// Where DDS discovery looks for peers (`distributed.discovery`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -158,6 +172,12 @@ pub enum Link {
     /// CDR payloads (`crate::ros::local`), one system call and one wake-up per message; the
     /// two topics are still published, every `viz_interval` cycles, for tools.
     Local,
+}
+
+impl std::fmt::Display for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&enum_name(self))
+    }
 }
 
 /// The distributed swarm: the arena node's clock and the processes' timeouts. The embedded

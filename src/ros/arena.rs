@@ -192,7 +192,8 @@ struct Topics {
     links: Vec<Link>,
     /// The local link's sending socket (`link = "local"`).
     sender: Option<local::Sender>,
-    /// With the local link, perceptions go out on their topics every this many cycles too.
+    /// `distributed.viz_interval`: cycles between the tool topics' messages, and with the local
+    /// link between perceptions on their topics.
     viz_interval: u64,
     clock: ros2_client::Publisher<std_msg::Clock>,
     poses: ros2_client::Publisher<std_msg::PoseArray>,
@@ -308,7 +309,8 @@ impl Topics {
 
     /// /clock every cycle; poses, frames and markers every `viz_interval` cycles; diagnostics
     /// whenever the robots report (`status_due`).
-    fn publish_tools(&self, view: &View, stamp: msg::Time, viz_interval: u64) {
+    fn publish_tools(&self, view: &View, stamp: msg::Time) {
+        let viz_interval = self.viz_interval;
         let _ = self.clock.publish(std_msg::Clock { clock: stamp });
         if view.arena.cfg.status_due(view.arena.cycle)
             && let Err(e) = self.diagnostics.publish(diagnostics(view, stamp))
@@ -653,7 +655,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
             .await;
         let offered = encounters && view.listen();
         view.arena.step(&actions, epoch || offered, None);
-        topics.publish_tools(&view, stamp, d.viz_interval);
+        topics.publish_tools(&view, stamp);
         (&mut recorder, &mut progress).cycle(&view);
     }
     clock.settle(&mut view, &mut inbox).await;
@@ -742,10 +744,7 @@ fn check_start(
     if !quiet {
         eprintln!(
             "arena: {ready} of {n} robots ready after {startup_s:.2} s; {} clock",
-            match d.clock {
-                config::ClockMode::Lockstep => "lockstep",
-                config::ClockMode::Realtime => "realtime",
-            }
+            d.clock
         );
     }
     let required = ((d.ready_share * n as f64).ceil() as usize).clamp(1, n);

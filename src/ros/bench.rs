@@ -165,10 +165,6 @@ fn print_row(n: usize, link: Link, cycles: u64, m: &Measure, embedded: f64, coun
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
-    let link = match link {
-        Link::Dds => "dds",
-        Link::Local => "local",
-    };
     println!(
         "{n:>6} {link:>5} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
         e.startup_s.unwrap_or(f64::NAN),
@@ -259,13 +255,13 @@ pub fn distributed(
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
         for &link in links {
             cfg.distributed.link = link;
-            let dir = base.join(format!("n{n}-{link:?}"));
+            let dir = base.join(format!("n{n}-{link}"));
             let m = measure(&cfg, &bins, &dir, domain)?;
             domain += 1;
             print_row(n, link, cycles, &m, embedded, count_datagrams);
             if m.summary.checksum != swarm.checksum() {
                 return Err(anyhow!(
-                    "N = {n}, link {link:?}: the distributed run differs from the embedded one \
+                    "N = {n}, link {link}: the distributed run differs from the embedded one \
                      ({} vs {})",
                     m.summary.checksum,
                     swarm.checksum()

@@ -54,12 +54,13 @@ pub fn address(domain: u16, robot: u32, end: End) -> SocketAddr {
     SocketAddr::from_abstract_name(name).expect("an abstract name of under 108 bytes")
 }
 
-/// The datagram of `m`: its serialized payload as a DDS topic carries it.
+/// The datagram of `m`: its serialized payload as a DDS topic carries it (CDR aligns relative
+/// to the body, so the body is written straight after the header).
 pub fn encode<M: Serialize>(m: &M) -> Vec<u8> {
-    let mut bytes = CDR_LE.to_vec();
-    bytes.extend(
-        cdr_encoding::to_vec::<M, LittleEndian>(m).expect("a message always serializes as CDR"),
-    );
+    let mut bytes = Vec::with_capacity(64);
+    bytes.extend_from_slice(&CDR_LE);
+    cdr_encoding::to_writer::<M, LittleEndian, _>(&mut bytes, m)
+        .expect("a message always serializes as CDR");
     bytes
 }
 
@@ -153,6 +154,11 @@ mod tests {
 
     fn perception() -> msg::Perception {
         msg::Perception {
+            // A frame name whose length makes the body's next field need padding.
+            header: evoswarm_msgs::standard::Header {
+                frame_id: "robot_0/base_link".into(),
+                ..Default::default()
+            },
             cycle: 7,
             ir: [1, 2, 3, 4, 5, 6, 255],
             collisions: 1,
@@ -167,6 +173,9 @@ mod tests {
         let p = perception();
         let d = encode(&p);
         assert_eq!(&d[..4], &CDR_LE);
+        // The body is what rustdds's serializer writes for the topic.
+        let body = cdr_encoding::to_vec::<msg::Perception, LittleEndian>(&p).unwrap();
+        assert_eq!(&d[4..], &body[..]);
         assert_eq!(decode::<msg::Perception>(&d).unwrap(), p);
         // Cut, or without the header: refused, not misread.
         assert!(decode::<msg::Perception>(&d[..d.len() - 3]).is_err());

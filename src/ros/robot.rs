@@ -57,8 +57,24 @@ pub trait Body {
     fn dropped(&self) -> u64;
 }
 
-/// The [`Sensed`] of the newest perception; `None` for the end of the run (cycle 0).
-fn sensed(newest: msg::Perception) -> Option<Sensed> {
+/// What a body senses after waiting: `first`, the perception that ended the wait, or of those
+/// that arrived with it (`rest`: re-sends that queued up while the robot was busy) the last, so
+/// that a robot answers a burst of re-sends once; the end of the run (cycle 0) stays the newest.
+/// Perceptions that did not decode are counted in `dropped`. `None`: the run is over.
+fn newest<E: std::fmt::Debug>(
+    robot: u32,
+    dropped: &mut u64,
+    first: msg::Perception,
+    rest: impl Iterator<Item = std::result::Result<msg::Perception, E>>,
+) -> Option<Sensed> {
+    let mut newest = first;
+    for r in rest {
+        match r {
+            Ok(p) if newest.cycle != 0 => newest = p,
+            Ok(_) => {}
+            Err(e) => malformed(robot, dropped, e),
+        }
+    }
     (newest.cycle != 0).then(|| Sensed {
         cycle: newest.cycle,
         perception: convert::perception(&newest),
@@ -97,32 +113,20 @@ impl TopicBody {
             dropped: 0,
         })
     }
-
-    fn malformed(&mut self, e: impl std::fmt::Debug) {
-        malformed(self.robot, &mut self.dropped, e);
-    }
 }
 
 impl Body for TopicBody {
-    /// The newest perception: the next one that arrives, and of those that arrived with it
-    /// (re-sends that queued up while the robot was busy) the last, so that a robot answers
-    /// a burst of re-sends once.
+    /// The newest perception ([`newest`]).
     async fn sense(&mut self) -> Result<Option<Sensed>> {
-        let mut newest = loop {
+        let first = loop {
             match self.perception.async_take().await {
                 Ok((p, _)) => break p,
-                Err(e) => self.malformed(e),
+                Err(e) => malformed(self.robot, &mut self.dropped, e),
             }
         };
-        loop {
-            match self.perception.take() {
-                Ok(Some((p, _))) if newest.cycle != 0 => newest = p,
-                Ok(Some(_)) => {}
-                Ok(None) => break,
-                Err(e) => self.malformed(e),
-            }
-        }
-        Ok(sensed(newest))
+        let sub = &mut self.perception;
+        let rest = std::iter::from_fn(|| sub.take().transpose()).map(|r| r.map(|(p, _)| p));
+        Ok(newest(self.robot, &mut self.dropped, first, rest))
     }
 
     fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()> {
@@ -177,22 +181,17 @@ impl LocalBody {
 }
 
 impl Body for LocalBody {
-    /// As [`TopicBody::sense`]: the newest of what has arrived.
+    /// The newest perception ([`newest`]).
     async fn sense(&mut self) -> Result<Option<Sensed>> {
-        let mut newest = loop {
+        let first = loop {
             match self.perception.recv::<msg::Perception>().await {
                 Ok(p) => break p,
                 Err(e) => malformed(self.robot, &mut self.dropped, e),
             }
         };
-        while let Some(r) = self.perception.try_recv::<msg::Perception>() {
-            match r {
-                Ok(p) if newest.cycle != 0 => newest = p,
-                Ok(_) => {}
-                Err(e) => malformed(self.robot, &mut self.dropped, e),
-            }
-        }
-        Ok(sensed(newest))
+        let rx = &mut self.perception;
+        let rest = std::iter::from_fn(|| rx.try_recv::<msg::Perception>());
+        Ok(newest(self.robot, &mut self.dropped, first, rest))
     }
 
     /// Sends the operation; one that is lost (the arena gone, its queue full) is asked for
