@@ -4,13 +4,16 @@ project(evoswarm_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
+find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Perception.msg"
   "msg/Operation.msg"
   "msg/GenomeOffer.msg"
   "msg/RobotStatus.msg"
-  DEPENDENCIES builtin_interfaces
+  "msg/BodyEvents.msg"
+  "msg/Neighbours.msg"
+  DEPENDENCIES builtin_interfaces std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -172,6 +172,11 @@ pub enum Link {
     /// CDR payloads (`crate::ros::local`), one system call and one wake-up per message; the
     /// two topics are still published, every `viz_interval` cycles, for tools.
     Local,
+    /// Standard ROS 2 interfaces, as a robot driver or a simulator offers them: the IR sensors
+    /// as `sensor_msgs/Range` on `ir`, motion as `geometry_msgs/Twist` on `cmd_vel`, crashes and
+    /// gate passings on `events`, who is in range on `neighbours`; the robot acts on its own
+    /// clock. Realtime only: a Twist names no cycle, so nobody can wait for a cycle's answer.
+    Standard,
 }
 
 impl std::fmt::Display for Link {
@@ -207,7 +212,8 @@ pub struct DistributedConfig {
     /// DDS uses, for discovery and data; empty: every interface. A host uses its interfaces
     /// with an address in one of them (a real swarm's subnet, not the office network).
     pub networks: Vec<String>,
-    /// How the robots' bodies reach the arena: `"dds"` (default) or `"local"` (same host only).
+    /// How the robots' bodies reach the arena: `"dds"` (default), `"local"` (same host only) or
+    /// `"standard"` (standard ROS 2 interfaces, realtime clock only).
     pub link: Link,
     /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
     /// runner's too (`evoswarm run --resume`). The newest two are kept in `<out>/checkpoints/`;
@@ -396,6 +402,14 @@ impl RunConfig {
             "0..=1000 restarts per robot",
         )?;
         d.networks()?;
+        if d.link == Link::Standard && d.clock != ClockMode::Realtime {
+            return Err(anyhow!(
+                "distributed.link = \"standard\" needs distributed.clock = \"realtime\" (it is \
+                 \"{}\"): a cmd_vel Twist names no cycle, so the arena cannot wait for a \
+                 cycle's answer",
+                d.clock
+            ));
+        }
         Ok(())
     }
 
@@ -659,6 +673,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown variant `sideways`"), "{e}");
+        // Issue 15: the standard-interface body has no cycle numbers to wait for.
+        let e = layers(None, &["distributed.link=standard"])
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("distributed.link = \"standard\" needs distributed.clock = \"realtime\"")
+                && e.contains("\"lockstep\""),
+            "{e}"
+        );
+        let standard = ["distributed.link=standard", "distributed.clock=realtime"];
+        assert!(layers(None, &standard).build().is_ok());
     }
 
     /// Issue 12: what grows with a run's length in memory is bounded before the run starts.

@@ -633,6 +633,69 @@ fn realtime_steps_on_the_clock_whatever_arrives() {
     assert_eq!(rows.lines().count(), 1 + 3);
 }
 
+/// Issue 15: the robot node runs unchanged against a driver written apart from it (Python,
+/// Cyclone DDS, its own box world and kinematics) over the standard interfaces: Range readings,
+/// Twist commands, its own clock; it evolves, and drops the two malformed readings.
+#[test]
+fn a_robot_evolves_against_an_independent_standard_driver() {
+    let out = tmp("standard-driver");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/standard_driver.py"
+    );
+    let mut c = in_private_netns("python3");
+    c.arg(script)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .arg("--out")
+        .arg(&out)
+        .args(["--domain", "40"]);
+    let so = ran(&mut c, "standard_driver.py");
+    assert!(so.contains("standard_driver: ok"), "{so}");
+}
+
+/// Issue 15: a swarm whose robots and arena speak only standard interfaces (the arena as the
+/// robots' driver): it runs on the realtime clock, the robots trade genomes in the epochs that
+/// the readings' stamps name, and nothing is dropped.
+#[test]
+fn a_swarm_on_standard_interfaces_evolves() {
+    let out = tmp("standard-swarm");
+    let mut args = vec![
+        "--robots",
+        "5",
+        "--seed",
+        "2",
+        "--set",
+        "cycles=1500",
+        "--set",
+        "distributed.clock=realtime",
+        "--set",
+        "distributed.link=standard",
+    ];
+    args.extend_from_slice(EVOLVING);
+    launch(41, &out, &args);
+    let s = summary(&out);
+    assert_eq!(s["cycles"], 1500);
+    let (fin, exec) = (&s["final"], &s["execution"]);
+    assert!(exec.get("missing_robots").is_none(), "{exec}");
+    assert!(exec.get("dropped_messages").is_none(), "{exec}");
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 20, "{fin}");
+    // Epoch trades: the robots agree on the epochs by the stamps of their readings.
+    assert!(fin["adoptions"].as_u64().unwrap() > 5, "{fin}");
+    // The bodies moved: the arena carried out the twists (robot, cycle, x, y, heading rows).
+    let trajectory = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let poses: Vec<Vec<f64>> = trajectory
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("robot"))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let moved = (0..5).filter(|&i| {
+        let mine: Vec<&Vec<f64>> = poses.iter().filter(|p| p[0] == i as f64).collect();
+        mine.first().map(|p| &p[2..4]) != mine.last().map(|p| &p[2..4])
+    });
+    assert!(moved.count() >= 3, "fewer than 3 of 5 robots moved");
+}
+
 #[test]
 fn swarm_sh_stops_every_process_on_sigterm() {
     let out = tmp("sh-sigterm");

@@ -64,9 +64,43 @@ pub fn max_range(a: f64, b: f64, r: f64) -> f64 {
     (r + 150.0 * 255f64.ln() / 51f64.ln()) / (a * b)
 }
 
+/// What a reading says in metres' worth, for a body that reports ranges (the standard-interface
+/// body, `sensor_msgs/Range`): the distance `x` (mm, from the robot's centre) of a wall that gives
+/// `value` on a sensor with factor `b` (B) at `r` mm, so that `ir_value(wall_distance(v), 1, b, r)
+/// == v` for every `v`. A reading does not say what it sees (a robot at `x` reads like a wall at
+/// `2x`), so the distance is the wall's. `None` for the two ends, where a reading names no
+/// distance: 0 (nothing within [`max_range`]) and 255 (an obstacle at `r / b` or closer).
+/// Between, the geometric middle of the distances that give `value` (`d(x) = value + ½`), far
+/// from both ends of the interval (at least 0.07 mm, for `value` = 254), so that a distance
+/// passed on in single precision reads back the same.
+pub fn wall_distance(value: u8, b: f64, r: f64) -> Option<f64> {
+    (1..=254).contains(&value).then(|| {
+        // d(x) = 255 · 51^((r − x·b)/150) = value + ½  ⇔  x = (r − 150 · log₅₁((value + ½)/255)) / b
+        (r - 150.0 * ((f64::from(value) + 0.5) / 255.0).ln() / 51f64.ln()) / b
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_reading_turned_into_a_distance_reads_back_the_same() {
+        for (_, _, b) in SENSORS {
+            for v in 1..=254u8 {
+                let x = wall_distance(v, b, 13.0).unwrap();
+                assert_eq!(ir_value(x, 1.0, b, 13.0), v, "value {v}, B = {b}");
+                // Through metres in single precision, as a Range message carries it.
+                let m = (x / 1000.0) as f32;
+                assert_eq!(ir_value(f64::from(m) * 1000.0, 1.0, b, 13.0), v);
+                assert!(x > 13.0 / b && x < max_range(1.0, b, 13.0), "{x}");
+            }
+            assert_eq!(wall_distance(0, b, 13.0), None);
+            assert_eq!(wall_distance(255, b, 13.0), None);
+        }
+        // Farther is weaker.
+        assert!(wall_distance(10, 1.0, 13.0) > wall_distance(200, 1.0, 13.0));
+    }
 
     #[test]
     fn values_against_hand_computation() {

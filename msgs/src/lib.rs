@@ -9,7 +9,8 @@
 //! The ROS type names that DDS carries are `evoswarm_msgs::msg::dds_::<Name>_` ([`dds_type_name`]).
 //!
 //! [`standard`] mirrors the standard ROS 2 messages (Jazzy layout) that the swarm publishes for
-//! ROS tools: `rosgraph_msgs/Clock`, `geometry_msgs/PoseArray`, `visualization_msgs/MarkerArray`.
+//! ROS tools (`rosgraph_msgs/Clock`, `geometry_msgs/PoseArray`, `visualization_msgs/MarkerArray`
+//! …) and those of the standard-interface body (`sensor_msgs/Range`, `geometry_msgs/Twist`).
 
 use serde::{Deserialize, Serialize};
 
@@ -124,6 +125,21 @@ pub struct RobotStatus {
     pub translator: String,
 }
 
+/// Mirror of `msg/BodyEvents.msg`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BodyEvents {
+    pub header: standard::Header,
+    pub collisions: u32,
+    pub gate_passings: u32,
+}
+
+/// Mirror of `msg/Neighbours.msg`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Neighbours {
+    pub header: standard::Header,
+    pub robots: Vec<u32>,
+}
+
 pub mod standard;
 
 #[cfg(test)]
@@ -185,6 +201,14 @@ mod tests {
         tracer.trace_simple_type::<Operation>().unwrap();
         tracer.trace_simple_type::<GenomeOffer>().unwrap();
         tracer.trace_simple_type::<RobotStatus>().unwrap();
+        tracer.trace_simple_type::<BodyEvents>().unwrap();
+        tracer.trace_simple_type::<Neighbours>().unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::Range>()
+            .unwrap();
+        tracer
+            .trace_simple_type::<crate::standard::Twist>()
+            .unwrap();
         tracer
             .trace_simple_type::<crate::standard::Clock>()
             .unwrap();
@@ -215,6 +239,15 @@ mod tests {
 
     #[test]
     fn mirrors_match_msg_files() {
+        /// Every message of the package.
+        const MESSAGES: [&str; 6] = [
+            "Perception",
+            "Operation",
+            "GenomeOffer",
+            "RobotStatus",
+            "BodyEvents",
+            "Neighbours",
+        ];
         let reg = traced();
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("msg");
         let mut seen = 0;
@@ -239,7 +272,7 @@ mod tests {
             }
             seen += 1;
         }
-        assert_eq!(seen, 4);
+        assert_eq!(seen, MESSAGES.len());
         // builtin_interfaces/Time is int32 sec, uint32 nanosec.
         assert_eq!(
             rust_fields(&reg, "Time"),
@@ -248,9 +281,30 @@ mod tests {
                 ("uint32".to_string(), "nanosec".to_string())
             ]
         );
-        // Every message is in CMakeLists.txt.
+        // Every message is in CMakeLists.txt, and every package whose types they use is a
+        // dependency there and in package.xml.
         let cmake = std::fs::read_to_string(dir.parent().unwrap().join("CMakeLists.txt")).unwrap();
-        for n in ["Perception", "Operation", "GenomeOffer", "RobotStatus"] {
+        let package = std::fs::read_to_string(dir.parent().unwrap().join("package.xml")).unwrap();
+        let dependencies = cmake
+            .lines()
+            .find(|l| l.trim_start().starts_with("DEPENDENCIES"))
+            .expect("a DEPENDENCIES line in CMakeLists.txt");
+        for n in MESSAGES {
+            let text = std::fs::read_to_string(dir.join(format!("{n}.msg"))).unwrap();
+            for (ty, _) in parse_msg(&text).0 {
+                if let Some((pkg, _)) = ty.split_once('/') {
+                    assert!(
+                        dependencies.split_whitespace().any(|d| d == pkg),
+                        "{n}.msg uses {pkg}, not in CMakeLists.txt's DEPENDENCIES"
+                    );
+                    assert!(
+                        package.contains(&format!("<depend>{pkg}</depend>")),
+                        "{n}.msg uses {pkg}, not a <depend> of package.xml"
+                    );
+                }
+            }
+        }
+        for n in MESSAGES {
             assert!(
                 cmake.contains(&format!("\"msg/{n}.msg\"")),
                 "{n} missing in CMakeLists.txt"
@@ -360,6 +414,16 @@ mod tests {
             "geometry_msgs/TransformStamped[] transforms",
         ),
         (
+            "Range",
+            "sensor_msgs/Range",
+            "uint8 ULTRASOUND=0\nuint8 INFRARED=1\nstd_msgs/Header header\nuint8 radiation_type\nfloat32 field_of_view\nfloat32 min_range\nfloat32 max_range\nfloat32 range",
+        ),
+        (
+            "Twist",
+            "geometry_msgs/Twist",
+            "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
+        ),
+        (
             "KeyValue",
             "diagnostic_msgs/KeyValue",
             "string key\nstring value",
@@ -407,6 +471,13 @@ mod tests {
             .map(|(n, v)| (n.to_string(), v.to_string()))
             .collect();
         assert_eq!(consts, ours);
+        let (_, consts) = parse_msg(STANDARD.iter().find(|s| s.0 == "Range").unwrap().2);
+        use crate::standard::Range as R;
+        assert_eq!(
+            consts,
+            [("ULTRASOUND", R::ULTRASOUND), ("INFRARED", R::INFRARED)]
+                .map(|(n, v)| (n.to_string(), v.to_string()))
+        );
         assert_eq!(crate::standard::Marker::SPHERE, 2);
         assert_eq!(crate::standard::Marker::ARROW, 0);
         assert_eq!(crate::standard::Marker::TEXT_VIEW_FACING, 9);

@@ -1,7 +1,9 @@
 //! Mirrors of the standard ROS 2 messages (ROS 2 Jazzy layout) that the arena publishes for
 //! ROS tools: `/clock` (`rosgraph_msgs/Clock`), the robots' poses (`geometry_msgs/PoseArray`)
 //! and their frames (`tf2_msgs/TFMessage` on `/tf`), markers for rviz2 / Foxglove
-//! (`visualization_msgs/MarkerArray`) and the run's health (`diagnostic_msgs/DiagnosticArray`).
+//! (`visualization_msgs/MarkerArray`) and the run's health (`diagnostic_msgs/DiagnosticArray`);
+//! and those of the standard-interface body (`distributed.link = "standard"`): the IR sensors as
+//! `sensor_msgs/Range`, motion as `geometry_msgs/Twist`.
 //!
 //! Field for field as upstream; the test `standard_mirrors_match_the_upstream_definitions`
 //! compares each with its definition. `visualization_msgs/Marker` has had the texture and mesh
@@ -211,4 +213,34 @@ pub struct DiagnosticArray {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MarkerArray {
     pub markers: Vec<Marker>,
+}
+
+/// `sensor_msgs/Range`: one range reading, in m (REP 103), along the x axis of `header.frame_id`.
+/// `range` is `+∞` when nothing is within `max_range`, `−∞` when something is closer than
+/// `min_range` (REP 117).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Range {
+    pub header: Header,
+    pub radiation_type: u8,
+    /// The cone's full opening angle, rad.
+    pub field_of_view: f32,
+    /// m.
+    pub min_range: f32,
+    /// m.
+    pub max_range: f32,
+    /// m.
+    pub range: f32,
+}
+
+impl Range {
+    pub const ULTRASOUND: u8 = 0;
+    pub const INFRARED: u8 = 1;
+}
+
+/// `geometry_msgs/Twist`: velocities in the body frame, m/s and rad/s (REP 103: x forward, z up,
+/// positive z turns left).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    pub linear: Vector3,
+    pub angular: Vector3,
 }

@@ -176,15 +176,34 @@ impl SwarmView for View {
     }
 }
 
+/// How the arena reaches one robot's body (`distributed.link`). (One per robot, made once:
+/// the variants' sizes do not matter.)
+#[allow(clippy::large_enum_variant)]
+enum Body {
+    /// `"dds"`: the perception and operation topics.
+    Topics {
+        perception: ros2_client::Publisher<msg::Perception>,
+        operation: ros2_client::Subscription<msg::Operation>,
+    },
+    /// `"local"`: datagrams to the robot's receiving address (the operations come on the
+    /// receivers of [`Topics::inbox`]); the perception topic every `viz_interval` cycles.
+    Local {
+        to: std::os::unix::net::SocketAddr,
+        perception: ros2_client::Publisher<msg::Perception>,
+    },
+    /// `"standard"`: what a robot driver speaks ([`ros::standard`]).
+    Standard {
+        ir: ros2_client::Publisher<std_msg::Range>,
+        events: ros2_client::Publisher<msg::BodyEvents>,
+        neighbours: ros2_client::Publisher<msg::Neighbours>,
+        cmd_vel: ros2_client::Subscription<std_msg::Twist>,
+    },
+}
+
 /// One robot's endpoints at the arena.
 struct Link {
-    perception: ros2_client::Publisher<msg::Perception>,
-    /// `link = "dds"`: the robot's operations; with the local link they come as datagrams
-    /// (`Topics::inbox`).
-    operation: Option<ros2_client::Subscription<msg::Operation>>,
+    body: Body,
     status: ros2_client::Subscription<msg::RobotStatus>,
-    /// The local link: the robot's receiving address for its perceptions.
-    local: Option<std::os::unix::net::SocketAddr>,
 }
 
 /// Every topic of the arena: each robot's link, and the swarm-wide tool topics.
@@ -192,6 +211,10 @@ struct Topics {
     links: Vec<Link>,
     /// The local link's sending socket (`link = "local"`).
     sender: Option<local::Sender>,
+    /// The cycle period, s (`link = "standard"`: a twist's velocities over one cycle), and the
+    /// sensors' distance from the centre, mm (its ranges).
+    period_s: f64,
+    sensor_radius: f64,
     /// `distributed.viz_interval`: cycles between the tool topics' messages, and with the local
     /// link between perceptions on their topics.
     viz_interval: u64,
@@ -210,37 +233,54 @@ impl Topics {
     /// addresses), also the receiving addresses of the robots' operations, for [`Topics::inbox`].
     fn open(
         node: &mut ros2_client::Node,
-        n: usize,
+        cfg: &RunConfig,
         names: &ros::args::RosArgs,
-        d: &config::DistributedConfig,
         domain: u16,
     ) -> Result<(Topics, Vec<local::Receiver>)> {
-        let is_local = d.link == config::Link::Local;
-        let mut links = Vec::with_capacity(n);
+        let d = &cfg.distributed;
+        let mut links = Vec::with_capacity(cfg.robots);
         let mut receivers = Vec::new();
-        for i in 0..n as u32 {
+        for i in 0..cfg.robots as u32 {
             let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
             let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
-            let operation = match is_local {
-                false => Some(ros::subscription(node, o, &name(o))?),
-                true => {
+            let body = match d.link {
+                config::Link::Dds => Body::Topics {
+                    perception: ros::publisher(node, p, &name(p))?,
+                    operation: ros::subscription(node, o, &name(o))?,
+                },
+                config::Link::Local => {
                     let at = local::address(domain, i, local::End::Operation);
                     receivers.push(local::Receiver::bind(&at, domain, i)?);
-                    None
+                    Body::Local {
+                        to: local::address(domain, i, local::End::Perception),
+                        perception: ros::publisher(node, p, &name(p))?,
+                    }
+                }
+                config::Link::Standard => {
+                    let (ir, ev) = (&topic::IR, &topic::EVENTS);
+                    let (nb, cv) = (&topic::NEIGHBOURS, &topic::CMD_VEL);
+                    Body::Standard {
+                        ir: ros::publisher(node, ir, &name(ir))?,
+                        events: ros::publisher(node, ev, &name(ev))?,
+                        neighbours: ros::publisher(node, nb, &name(nb))?,
+                        cmd_vel: ros::subscription(node, cv, &name(cv))?,
+                    }
                 }
             };
             links.push(Link {
-                perception: ros::publisher(node, p, &name(p))?,
-                operation,
+                body,
                 status: ros::subscription(node, s, &name(s))?,
-                local: is_local.then(|| local::address(domain, i, local::End::Perception)),
             });
         }
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
         let (tf, diag) = (&topic::TF, &topic::DIAGNOSTICS);
         let topics = Topics {
             links,
-            sender: is_local.then(local::Sender::new).transpose()?,
+            sender: (d.link == config::Link::Local)
+                .then(local::Sender::new)
+                .transpose()?,
+            period_s: d.period_ms / 1000.0,
+            sensor_radius: cfg.arena.sensor_radius,
             viz_interval: d.viz_interval,
             clock: ros::publisher(node, c, names.remap(c.name))?,
             poses: ros::publisher(node, p, names.remap(p.name))?,
@@ -252,20 +292,59 @@ impl Topics {
     }
 
     /// Sends perception `p` to robot `i`: on its topic, or on the local link (and then on its
-    /// topic too every `viz_interval` cycles, for tools). A lost one is re-sent by the clock.
+    /// topic too every `viz_interval` cycles, for tools), or as standard messages (the seven
+    /// ranges; events and neighbours when there are any; nothing for the end of the run, after
+    /// which a standard body ends by itself). A lost one is re-sent by the clock.
     fn send(&self, i: usize, p: &msg::Perception) {
-        let l = &self.links[i];
-        let on_topic = match (&l.local, &self.sender) {
-            (Some(to), Some(tx)) => {
-                if let Err(e) = tx.send(to, p) {
+        match &self.links[i].body {
+            Body::Topics { perception, .. } => {
+                let _ = perception.publish(p.clone());
+            }
+            Body::Local { to, perception } => {
+                if let Some(tx) = &self.sender
+                    && let Err(e) = tx.send(to, p)
+                {
                     log::warn!("robot {i}: {e:#}");
                 }
-                self.viz_interval > 0 && p.cycle.is_multiple_of(self.viz_interval)
+                if self.viz_interval > 0 && p.cycle.is_multiple_of(self.viz_interval) {
+                    let _ = perception.publish(p.clone());
+                }
             }
-            _ => true,
-        };
-        if on_topic {
-            let _ = l.perception.publish(p.clone());
+            Body::Standard {
+                ir,
+                events,
+                neighbours,
+                ..
+            } if p.cycle > 0 => {
+                let stamp = p.header.stamp;
+                for r in ros::standard::ranges(i, &p.ir, stamp, self.sensor_radius) {
+                    let _ = ir.publish(r);
+                }
+                let header = p.header.clone();
+                if p.collisions > 0 || p.gate_passings > 0 {
+                    let m = msg::BodyEvents {
+                        header: header.clone(),
+                        collisions: p.collisions,
+                        gate_passings: p.gate_passings,
+                    };
+                    if let Err(e) = events.publish(m) {
+                        log::warn!("robot {i}: publishing events: {e:?}");
+                    }
+                }
+                let near = if p.neighbours.is_empty() {
+                    &p.heard
+                } else {
+                    &p.neighbours
+                };
+                if !near.is_empty() {
+                    let m = msg::Neighbours {
+                        header,
+                        robots: near.clone(),
+                    };
+                    let _ = neighbours.publish(m);
+                }
+            }
+            Body::Standard { .. } => {}
         }
     }
 
@@ -283,16 +362,33 @@ impl Topics {
                     .boxed_local(),
             );
         }
+        let period_s = self.period_s;
         for (i, l) in self.links.iter().enumerate() {
-            if let Some(op) = &l.operation {
-                inbox.push(
-                    op.async_stream()
+            match &l.body {
+                Body::Topics { operation, .. } => inbox.push(
+                    operation
+                        .async_stream()
                         .map(move |r| match r {
                             Ok((m, _)) => Incoming::Op(i, m),
                             Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
                         })
                         .boxed_local(),
-                );
+                ),
+                Body::Standard { cmd_vel, .. } => inbox.push(
+                    cmd_vel
+                        .async_stream()
+                        .map(move |r| {
+                            let op = r.map_err(|e| anyhow!("cmd_vel: {e:?}")).and_then(|(t, _)| {
+                                ros::standard::operation_of_twist(i as u32, &t, period_s)
+                            });
+                            match op {
+                                Ok(op) => Incoming::Drive(i, op),
+                                Err(e) => Incoming::Malformed(i, format!("{e:#}")),
+                            }
+                        })
+                        .boxed_local(),
+                ),
+                Body::Local { .. } => {}
             }
             inbox.push(
                 l.status
@@ -375,8 +471,25 @@ async fn wait_ready(
 /// Every robot's perception of cycle `t`: the report of the last step, on reproduction
 /// cycles (epoch selection) the k nearest robots that are not missing, and (encounter
 /// selection) the robots whose offers of the last cycle it hears.
-fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::Perception> {
+///
+/// `in_range`: encounter selection with `link = "standard"`, where the arena does not know who
+/// offered (a twist does not say): every robot hears the k nearest that are not missing.
+fn perceptions(
+    view: &View,
+    t: u64,
+    stamp: msg::Time,
+    epoch: bool,
+    in_range: bool,
+) -> Vec<msg::Perception> {
     let k = view.arena.cfg.arena.neighbours;
+    let near = |i: usize| -> Vec<u32> {
+        view.arena
+            .world
+            .neighbours(i, k)
+            .into_iter()
+            .filter(|&j| !view.roster.slots[j as usize].missing)
+            .collect()
+    };
     (0..view.arena.cfg.robots)
         .map(|i| {
             let r = &view.arena.world.reports()[i];
@@ -389,17 +502,12 @@ fn perceptions(view: &View, t: u64, stamp: msg::Time, epoch: bool) -> Vec<msg::P
                 ir: r.ir,
                 collisions: r.collided as u32,
                 gate_passings: r.passed as u32,
-                neighbours: if epoch {
-                    view.arena
-                        .world
-                        .neighbours(i, k)
-                        .into_iter()
-                        .filter(|&j| !view.roster.slots[j as usize].missing)
-                        .collect()
+                neighbours: if epoch { near(i) } else { Vec::new() },
+                heard: if in_range {
+                    near(i)
                 } else {
-                    Vec::new()
+                    view.heard[i].clone()
                 },
-                heard: view.heard[i].clone(),
             }
         })
         .collect()
@@ -593,7 +701,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     };
     let ctx = ros::context(opts.domain, &d)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
-    let (topics, local_ops) = Topics::open(&mut node, n, &opts.names, &d, opts.domain)?;
+    let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;
     let mut inbox = topics.inbox(local_ops);
 
     let start = crate::swarm::new_brains(&cfg, 0..n as u32)?
@@ -638,6 +746,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let mut clock = Clock::new(&d, opts.quiet);
     let mut actions = vec![Action::STOP; n];
     let encounters = cfg.brain.selection == robot_node::Selection::Encounters;
+    let in_range = encounters && d.link == config::Link::Standard;
     // SIGTERM / SIGINT end the run after the cycle under way, with an interrupted summary.
     let stop = crate::signals::stop_flag()?;
     for t in after + 1..=cfg.cycles {
@@ -646,7 +755,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         }
         let epoch = !encounters && t.is_multiple_of(cfg.brain.t_repr);
         let stamp = msg::Time::of_cycle(t, period_ns);
-        let sent = perceptions(&view, t, stamp, epoch);
+        let sent = perceptions(&view, t, stamp, epoch, in_range);
         for (i, p) in sent.iter().enumerate() {
             topics.send(i, p);
         }

@@ -37,6 +37,7 @@ pub mod local;
 pub mod markers;
 pub mod robot;
 pub mod roster;
+pub mod standard;
 
 use crate::config::{Discovery, DistributedConfig};
 use anyhow::{Result, anyhow};
@@ -147,6 +148,15 @@ pub mod topic {
         true,
         10,
     );
+    /// The standard-interface body (`distributed.link = "standard"`). The IR readings: seven
+    /// `sensor_msgs/Range` per cycle on one topic, told apart by frame id; best effort as
+    /// rclcpp's sensor-data QoS, two cycles deep.
+    pub const IR: Topic = t("ir", "sensor_msgs", "Range", false, 14);
+    /// What the robot drives: reliable (a driver's default-QoS subscription matches it).
+    pub const CMD_VEL: Topic = t("cmd_vel", "geometry_msgs", "Twist", true, 10);
+    /// Crashes and gate passings: reliable, they count in the fitness.
+    pub const EVENTS: Topic = t("events", PACKAGE, "BodyEvents", true, 16);
+    pub const NEIGHBOURS: Topic = t("neighbours", PACKAGE, "Neighbours", true, 4);
     pub const POSES: Topic = t("poses", "geometry_msgs", "PoseArray", true, 1);
     pub const MARKERS: Topic = t("markers", "visualization_msgs", "MarkerArray", true, 1);
 }

@@ -42,10 +42,11 @@ pub struct Sensed {
     pub heard: Vec<u32>,
 }
 
-/// A robot's body as its brain sees it: perceptions in, operations out. Two implementations
-/// reach the simulated arena: its topics ([`TopicBody`], `distributed.link = "dds"`) and the
-/// same-host link ([`LocalBody`], `"local"`); a real robot's driver (IR sensors, motors, its own
-/// cycle clock and IR link) implements the same methods.
+/// A robot's body as its brain sees it: perceptions in, operations out. Three implementations:
+/// the simulated arena's topics ([`TopicBody`], `distributed.link = "dds"`), the same-host link
+/// ([`LocalBody`], `"local"`), and standard ROS 2 interfaces
+/// ([`ros::standard::StandardBody`], `"standard"`: `sensor_msgs/Range` in, `geometry_msgs/Twist`
+/// out, the robot's own clock), which a real robot's driver or a simulator speaks.
 pub trait Body {
     /// The next perception; `None` when the run is over.
     fn sense(&mut self) -> impl Future<Output = Result<Option<Sensed>>>;
@@ -709,6 +710,10 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
         Link::Local => {
             let viz = cfg.distributed.viz_interval;
             let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz)?;
+            live(node, body, robot, last, sigterm, &opts).await
+        }
+        Link::Standard => {
+            let body = ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
             live(node, body, robot, last, sigterm, &opts).await
         }
     }

@@ -10,6 +10,9 @@ use crate::swarm::RosterState;
 /// What came in from the robots.
 pub enum Incoming {
     Op(usize, msg::Operation),
+    /// An operation that names no cycle (`link = "standard"`: a cmd_vel twist): it counts for
+    /// the cycle in which it arrives.
+    Drive(usize, msg::Operation),
     /// Boxed: a status is large beside an operation.
     Status(usize, Box<msg::RobotStatus>),
     Malformed(usize, String),
@@ -40,7 +43,10 @@ impl Incoming {
     /// The robot whose topic it came on.
     pub fn robot(&self) -> usize {
         match self {
-            Incoming::Op(i, _) | Incoming::Status(i, _) | Incoming::Malformed(i, _) => *i,
+            Incoming::Op(i, _)
+            | Incoming::Drive(i, _)
+            | Incoming::Status(i, _)
+            | Incoming::Malformed(i, _) => *i,
         }
     }
 }
@@ -119,6 +125,9 @@ impl Roster {
     /// Takes one message that arrived during cycle `t`; a malformed one is counted and dropped.
     pub fn take(&mut self, m: Incoming, t: u64) {
         match m {
+            Incoming::Drive(i, op) => {
+                self.take(Incoming::Op(i, msg::Operation { cycle: t, ..op }), t)
+            }
             Incoming::Op(i, op) => {
                 if op.robot as usize != i || op.cycle > t || convert::action(&op).is_none() {
                     self.dropped += 1;
