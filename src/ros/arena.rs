@@ -450,10 +450,38 @@ async fn wait_ready(
 ) -> f64 {
     let t0 = Instant::now();
     let deadline = tokio::time::Instant::now() + timeout;
+    let mut said = t0;
     while !view.roster.all_ready(after) {
         match tokio::time::timeout_at(deadline, inbox.next()).await {
             Ok(Some(m)) => view.roster.take(m, after),
             Ok(None) | Err(_) => break,
+        }
+        // How discovery goes (`RUST_LOG=evoswarm=debug`): ready robots and the genome topic's
+        // matches they report, every second.
+        if said.elapsed() >= Duration::from_secs(1) {
+            said = Instant::now();
+            let slots = &view.roster.slots;
+            let ready = (0..slots.len())
+                .filter(|&i| view.roster.ready(i, after))
+                .count();
+            let heard = slots.iter().filter(|s| s.handshake.is_some()).count();
+            let others = slots.len() as u32 - 1;
+            let short: Vec<(usize, u32)> = (0..slots.len())
+                .filter(|&i| slots[i].handshake.is_some() && slots[i].peers < others)
+                .map(|i| (i, slots[i].peers))
+                .take(10)
+                .collect();
+            let unheard: Vec<usize> = (0..slots.len())
+                .filter(|&i| slots[i].handshake.is_none())
+                .take(10)
+                .collect();
+            log::debug!(
+                "start after {:.1} s: {ready} of {} robots ready, {heard} heard (not heard: \
+                 {unheard:?}…); robots that know fewer than {others} peers (robot, peers): \
+                 {short:?}",
+                t0.elapsed().as_secs_f64(),
+                slots.len(),
+            );
         }
     }
     for i in 0..view.roster.slots.len() {

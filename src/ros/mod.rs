@@ -313,17 +313,32 @@ pub async fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> b
     }
 }
 
-/// Runs `node`'s spinner (graph events, parameter services) on the current tokio runtime.
-pub fn spawn_spinner(node: &mut Node) -> Result<()> {
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow!("starting the node's spinner: {e:?}"))?;
-    tokio::task::spawn_local(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("spinner stopped: {e:?}");
-        }
-    });
-    Ok(())
+/// The DDS topic name of ROS name `name` resolved in `namespace` (`rt/genome_offers`).
+pub fn dds_name(namespace: &str, name: &str) -> String {
+    format!("rt{}", resolve(namespace, name))
+}
+
+/// How many other participants this participant's discovery knows with a reader on DDS topic
+/// `dds_topic`, or with a writer there, whichever is fewer: the robots whose genome offers this
+/// robot can hear and that can hear its own (once each of them knows this robot's endpoints in
+/// turn, which its own count says). From the discovery database, so the node needs no spinner:
+/// a spinner's ROS graph reader (`ros_discovery_info`, reliable) matched every other node, N²
+/// reliable pairs in a swarm of N that only its start handshake used.
+pub fn discovered_peers(ctx: &Context, dds_topic: &str) -> usize {
+    let dp = ctx.domain_participant();
+    let readers: std::collections::BTreeSet<_> = dp
+        .discovered_readers()
+        .into_iter()
+        .filter(|r| r.subscription_topic_data.topic_name() == dds_topic)
+        .map(|r| r.reader_proxy.remote_reader_guid.prefix)
+        .collect();
+    let writers: std::collections::BTreeSet<_> = dp
+        .discovered_writers()
+        .into_iter()
+        .filter(|w| w.publication_topic_data.topic_name == dds_topic)
+        .map(|w| w.writer_proxy.remote_writer_guid.prefix)
+        .collect();
+    readers.len().min(writers.len())
 }
 
 #[cfg(test)]

@@ -425,7 +425,7 @@ fn no_arena(opts: &RobotOptions) -> anyhow::Error {
 /// (or `start_timeout_s` went by: it goes on with fewer, and says so). Returns the newest
 /// perception; with none within `start_timeout_s`, an error.
 async fn handshake(
-    node: &ros2_client::Node,
+    ctx: &ros2_client::Context,
     body: &mut impl Body,
     topics: &Topics,
     brain: &Brain,
@@ -439,10 +439,13 @@ async fn handshake(
     let waiting = tokio::time::Instant::now();
     let mut newest: Option<Option<Sensed>> = None;
     loop {
-        let peers = topics
-            .offers
-            .get_subscription_count(node)
-            .min(topics.inbox.sub.get_publisher_count(node));
+        let peers = ros::discovered_peers(ctx, &topics.offers_dds);
+        log::debug!(
+            "robot {}: start after {:.2} s: {peers} of {others} peers known, perception {}",
+            opts.robot,
+            waiting.elapsed().as_secs_f64(),
+            if newest.is_some() { "come" } else { "not yet" }
+        );
         let matched = peers >= others;
         let patient = waiting.elapsed() < patience;
         if let Some(s) = newest.take_if(|_| matched || !patient) {
@@ -482,6 +485,8 @@ async fn handshake(
 struct Topics {
     status: ros2_client::Publisher<msg::RobotStatus>,
     offers: ros2_client::Publisher<msg::GenomeOffer>,
+    /// The DDS name of the offers' topic (for [`ros::discovered_peers`]).
+    offers_dds: String,
     inbox: Inbox,
 }
 
@@ -495,6 +500,7 @@ impl Topics {
         Ok(Topics {
             status: ros::publisher(node, st, names.remap(st.name))?,
             offers: ros::publisher(node, go, names.remap(go.name))?,
+            offers_dds: ros::dds_name(node.namespace(), names.remap(go.name)),
             inbox: Inbox {
                 sub: ros::subscription(node, go, names.remap(go.name))?,
                 offers: BTreeMap::new(),
@@ -705,16 +711,16 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     match cfg.distributed.link {
         Link::Dds => {
             let body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
-            live(node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts).await
         }
         Link::Local => {
             let viz = cfg.distributed.viz_interval;
             let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz)?;
-            live(node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts).await
         }
         Link::Standard => {
             let body = ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
-            live(node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts).await
         }
     }
 }
@@ -722,6 +728,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
 /// The robot's life with its body: the handshake, then a cycle for every perception until the
 /// arena ends the run (or SIGTERM).
 async fn live(
+    ctx: &ros2_client::Context,
     mut node: ros2_client::Node,
     mut body: impl Body,
     mut robot: Robot,
@@ -731,10 +738,11 @@ async fn live(
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
     let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain)?;
-    ros::spawn_spinner(&mut node)?;
+    // No spinner: the handshake counts peers from the discovery database
+    // (`ros::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
     let after = last.as_ref().map_or(0, |s| s.cycle);
     let mut next = handshake(
-        &node,
+        ctx,
         &mut body,
         &topics,
         &robot.brain,
@@ -743,9 +751,6 @@ async fn live(
         opts,
     )
     .await?;
-    // The spinner was only needed for the match counts; stopping it also drops its /clock
-    // subscription, so the arena's /clock does not wake every robot every cycle.
-    node.stop_spinner();
     // After a restart: the own offer of the last cycle answered goes out again (its neighbours
     // may not have heard it before this robot died).
     if let Some(offer) = last.as_ref().and_then(|s| s.offer.as_ref()) {
