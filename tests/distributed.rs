@@ -696,6 +696,35 @@ fn a_swarm_on_standard_interfaces_evolves() {
     assert!(moved.count() >= 3, "fewer than 3 of 5 robots moved");
 }
 
+/// Issue 15: 100 robot processes on one host (the arena refuses more than 119). Their start
+/// never completed before (76–79 of 100 ready after 400 s); now they start, and the lockstep
+/// run is the embedded run.
+#[test]
+fn a_swarm_of_100_robots_starts_and_is_the_embedded_run() {
+    let base = tmp("hundred");
+    let args = [
+        "--seed",
+        "8",
+        "--set",
+        "robots=100",
+        "--set",
+        "cycles=200",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "distributed.link=local",
+        "--set",
+        "distributed.start_timeout_s=180",
+    ];
+    let (e, d) = (base.join("embedded"), base.join("distributed"));
+    embedded(&e, &args);
+    launch(42, &d, &args);
+    same_results(&e, &d);
+    let exec = &summary(&d)["execution"];
+    assert!(exec.get("missing_robots").is_none(), "{exec}");
+    eprintln!("100 robots: start-up {} s", exec["startup_s"]);
+}
+
 #[test]
 fn swarm_sh_stops_every_process_on_sigterm() {
     let out = tmp("sh-sigterm");
