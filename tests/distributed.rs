@@ -654,6 +654,24 @@ fn a_robot_evolves_against_an_independent_standard_driver() {
     assert!(so.contains("standard_driver: ok"), "{so}");
 }
 
+/// Issue 15: `launch_scripts/swarm.launch.py` (launch_ros `Node` actions in namespaces) checked
+/// with stand-ins for ROS 2's launch modules, and the swarm run from the command lines that
+/// launch_ros builds for those Nodes.
+#[test]
+fn the_ros2_launch_file_runs_a_swarm() {
+    let out = tmp("launch-file");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/launch_file.py");
+    let mut c = in_private_netns("python3");
+    c.arg(script)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .arg("--out")
+        .arg(&out)
+        .args(["--domain", "43"]);
+    let so = ran(&mut c, "launch_file.py");
+    assert!(so.contains("launch_file: ok: 4 Nodes"), "{so}");
+}
+
 /// Issue 15: a swarm whose robots and arena speak only standard interfaces (the arena as the
 /// robots' driver): it runs on the realtime clock, the robots trade genomes in the epochs that
 /// the readings' stamps name, and nothing is dropped.

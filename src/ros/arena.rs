@@ -223,6 +223,8 @@ struct Topics {
     markers: ros2_client::Publisher<std_msg::MarkerArray>,
     tf: ros2_client::Publisher<std_msg::TFMessage>,
     diagnostics: ros2_client::Publisher<std_msg::DiagnosticArray>,
+    /// `link = "standard"`: the IR frames' writer, kept for late joiners.
+    _tf_static: Option<ros2_client::Publisher<std_msg::TFMessage>>,
 }
 
 /// Everything the robots send, as one stream.
@@ -274,7 +276,20 @@ impl Topics {
         }
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
         let (tf, diag) = (&topic::TF, &topic::DIAGNOSTICS);
+        // The standard body's IR frames, once (transient local: a later tool still gets them).
+        let tf_static = match d.link {
+            config::Link::Standard => {
+                let ts = &topic::TF_STATIC;
+                let p = ros::publisher(node, ts, names.remap(ts.name))?;
+                if let Err(e) = p.publish(ros::standard::ir_frames(cfg.robots)) {
+                    log::warn!("publishing /tf_static: {e:?}");
+                }
+                Some(p)
+            }
+            _ => None,
+        };
         let topics = Topics {
+            _tf_static: tf_static,
             links,
             sender: (d.link == config::Link::Local)
                 .then(local::Sender::new)

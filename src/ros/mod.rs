@@ -140,6 +140,12 @@ pub mod topic {
     pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", false, 1);
     /// tf2's broadcaster QoS (reliable, keep last 100).
     pub const TF: Topic = t("/tf", "tf2_msgs", "TFMessage", true, 100);
+    /// tf2's static broadcaster QoS (reliable, transient local, keep last 1): the standard
+    /// body's IR frames, once.
+    pub const TF_STATIC: Topic = Topic {
+        late_joiners: 1,
+        ..t("/tf_static", "tf2_msgs", "TFMessage", true, 1)
+    };
     /// rclcpp's default QoS (reliable, keep last 10), as diagnostic_updater publishes.
     pub const DIAGNOSTICS: Topic = t(
         "/diagnostics",

@@ -37,6 +37,28 @@ pub fn ir_frame(robot: usize, k: usize) -> String {
     format!("robot_{robot}/ir_{k}")
 }
 
+/// The IR frames of robots `0..n` for `/tf_static`: `robot_<i>/base_link` → `robot_<i>/ir_<k>`,
+/// no translation (a cone's apex is the centre), turned by the sensor's direction.
+pub fn ir_frames(n: usize) -> evoswarm_msgs::standard::TFMessage {
+    use evoswarm_msgs::standard::{Quaternion, TFMessage, Transform, TransformStamped};
+    let transforms = (0..n)
+        .flat_map(|i| {
+            (0..SENSOR_COUNT).map(move |k| TransformStamped {
+                header: Header {
+                    stamp: msg::Time::default(),
+                    frame_id: crate::ros::markers::base_link(i),
+                },
+                child_frame_id: ir_frame(i, k + 1),
+                transform: Transform {
+                    translation: Vector3::default(),
+                    rotation: Quaternion::yaw(SENSORS[k].0.to_radians()),
+                },
+            })
+        })
+        .collect();
+    TFMessage { transforms }
+}
+
 /// The sensor index (0..7) of an IR frame `robot_<i>/ir_<k>`; `None` for any other frame.
 pub fn sensor_of_frame(frame: &str) -> Option<usize> {
     let k: usize = frame.rsplit_once("/ir_")?.1.parse().ok()?;
@@ -409,6 +431,24 @@ mod tests {
         assert_eq!(reading(0, 5.0, r), Some(0), "out of reach");
         assert_eq!(sensor_of_frame("robot_3/ir_8"), None);
         assert_eq!(sensor_of_frame("robot_3/base_link"), None);
+    }
+
+    #[test]
+    fn the_ir_frames_turn_by_the_sensor_directions() {
+        let tf = ir_frames(2);
+        assert_eq!(tf.transforms.len(), 14);
+        let t = &tf.transforms[7 + 3];
+        assert_eq!(
+            (t.header.frame_id.as_str(), t.child_frame_id.as_str()),
+            ("robot_1/base_link", "robot_1/ir_4")
+        );
+        // Sensor 4 looks 120° left of the heading.
+        let q = t.transform.rotation;
+        assert!(
+            (2.0 * q.z.atan2(q.w) - 120f64.to_radians()).abs() < 1e-12,
+            "{q:?}"
+        );
+        assert_eq!(sensor_of_frame(&t.child_frame_id), Some(3));
     }
 
     #[test]
