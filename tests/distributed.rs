@@ -575,23 +575,28 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
     }
 }
 
-/// Runs `tests/interop/cyclone_interop.py` with `--link link`; its standard output.
-fn cyclone_interop(link: &str, domain: u16) -> String {
-    let out = tmp(&format!("cyclone-{link}"));
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/interop/cyclone_interop.py"
-    );
+/// Runs the Python script `tests/interop/<name>.py` in a private network namespace with the
+/// node binaries, a results folder `out` and DDS domain `domain` (then `extra`); checks that it
+/// says `<name>: ok` and returns its standard output.
+fn interop(name: &str, out: &Path, domain: u16, extra: &[&str]) -> String {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/interop/{name}.py"));
     let mut c = in_private_netns("python3");
     c.arg(script)
         .arg("--bin-dir")
         .arg(bin_dir())
         .arg("--out")
-        .arg(&out)
-        .args(["--domain", &domain.to_string(), "--link", link]);
-    let so = ran(&mut c, "cyclone_interop.py");
-    assert!(so.contains("cyclone_interop: ok"), "{so}");
+        .arg(out)
+        .args(["--domain", &domain.to_string()])
+        .args(extra);
+    let so = ran(&mut c, &format!("{name}.py"));
+    assert!(so.contains(&format!("{name}: ok")), "{so}");
     so
+}
+
+/// Runs `tests/interop/cyclone_interop.py` with `--link link`; its standard output.
+fn cyclone_interop(link: &str, domain: u16) -> String {
+    let out = tmp(&format!("cyclone-{link}"));
+    interop("cyclone_interop", &out, domain, &["--link", link])
 }
 
 #[test]
@@ -638,20 +643,7 @@ fn realtime_steps_on_the_clock_whatever_arrives() {
 /// Twist commands, its own clock; it evolves, and drops the two malformed readings.
 #[test]
 fn a_robot_evolves_against_an_independent_standard_driver() {
-    let out = tmp("standard-driver");
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/interop/standard_driver.py"
-    );
-    let mut c = in_private_netns("python3");
-    c.arg(script)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .arg("--out")
-        .arg(&out)
-        .args(["--domain", "40"]);
-    let so = ran(&mut c, "standard_driver.py");
-    assert!(so.contains("standard_driver: ok"), "{so}");
+    interop("standard_driver", &tmp("standard-driver"), 40, &[]);
 }
 
 /// Issue 15: `launch_scripts/swarm.launch.py` (launch_ros `Node` actions in namespaces) checked
@@ -659,16 +651,7 @@ fn a_robot_evolves_against_an_independent_standard_driver() {
 /// launch_ros builds for those Nodes.
 #[test]
 fn the_ros2_launch_file_runs_a_swarm() {
-    let out = tmp("launch-file");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/launch_file.py");
-    let mut c = in_private_netns("python3");
-    c.arg(script)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .arg("--out")
-        .arg(&out)
-        .args(["--domain", "43"]);
-    let so = ran(&mut c, "launch_file.py");
+    let so = interop("launch_file", &tmp("launch-file"), 43, &[]);
     assert!(so.contains("launch_file: ok: 4 Nodes"), "{so}");
 }
 
