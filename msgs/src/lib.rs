@@ -38,6 +38,13 @@ impl Time {
             nanosec: (ns % 1_000_000_000) as u32,
         }
     }
+
+    /// The cycle this time names with a cycle period of `period_ns` nanoseconds: the nearest
+    /// (the inverse of [`Time::of_cycle`]; a time before 0 is cycle 0).
+    pub fn cycle(&self, period_ns: u64) -> u64 {
+        let ns = u64::try_from(self.sec).unwrap_or(0) * 1_000_000_000 + u64::from(self.nanosec);
+        (ns + period_ns / 2) / period_ns
+    }
 }
 
 /// Mirror of `msg/Perception.msg`.
@@ -495,6 +502,14 @@ mod tests {
 
     #[test]
     fn cycle_times() {
+        for c in [0, 1, 7, 300_000, 10_000_000_000] {
+            assert_eq!(Time::of_cycle(c, 11_000_000).cycle(11_000_000), c);
+        }
+        let late = Time {
+            sec: 0,
+            nanosec: 16_499_999,
+        };
+        assert_eq!(late.cycle(11_000_000), 1, "the nearest cycle");
         assert_eq!(
             Time::of_cycle(300_000, 11_000_000),
             Time {

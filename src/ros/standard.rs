@@ -29,6 +29,7 @@ use anyhow::{Result, anyhow};
 use arena_sim::sensors::{SENSOR_COUNT, SENSORS, ir_value, max_range, wall_distance};
 use evoswarm_msgs::standard::{Header, Range, Twist, Vector3};
 use robot_node::{BehaviourCmd, BehaviourOp, Perception};
+use ros2_client::{MessageInfo, error::ReadResult};
 use std::time::Duration;
 
 /// The frame of robot `robot`'s IR sensor `k` (1..=7): at the robot's centre, its x axis along
@@ -158,12 +159,6 @@ pub fn operation_of_twist(robot: u32, t: &Twist, period_s: f64) -> Result<msg::O
     })
 }
 
-/// The cycle that a stamp names, with a cycle period of `period_ns`: the nearest.
-fn cycle_of(stamp: msg::Time, period_ns: u64) -> u64 {
-    let ns = u64::try_from(stamp.sec).unwrap_or(0) * 1_000_000_000 + u64::from(stamp.nanosec);
-    (ns + period_ns / 2) / period_ns
-}
-
 /// What the body has heard from its driver since it last sensed.
 #[derive(Debug, Default)]
 struct Heard {
@@ -181,7 +176,7 @@ impl Heard {
         let k = sensor_of_frame(&m.header.frame_id);
         match (k, k.and_then(|k| reading(k, m.range, r))) {
             (Some(k), Some(v)) => {
-                let c = cycle_of(m.header.stamp, period_ns);
+                let c = m.header.stamp.cycle(period_ns);
                 if self.ir[k].is_none_or(|(old, _)| old <= c) {
                     self.ir[k] = Some((c, v));
                 }
@@ -196,7 +191,7 @@ impl Heard {
     }
 
     fn neighbours(&mut self, m: msg::Neighbours, period_ns: u64) {
-        let c = cycle_of(m.header.stamp, period_ns);
+        let c = m.header.stamp.cycle(period_ns);
         if self.neighbours.as_ref().is_none_or(|(old, _)| *old <= c) {
             self.neighbours = Some((c, m.robots));
         }
@@ -229,45 +224,47 @@ struct Driver {
 }
 
 impl Driver {
+    /// Takes in one reading, or counts one that did not decode.
+    fn ir(&self, heard: &mut Heard, m: ReadResult<(Range, MessageInfo)>) {
+        match m {
+            Ok((m, _)) => heard.range(self.robot, m, self.period_ns, self.sensor_radius),
+            Err(e) => heard.malformed(self.robot, format!("{e:?}")),
+        }
+    }
+
+    fn events(&self, heard: &mut Heard, m: ReadResult<(msg::BodyEvents, MessageInfo)>) {
+        match m {
+            Ok((m, _)) => heard.events(m),
+            Err(e) => heard.malformed(self.robot, format!("{e:?}")),
+        }
+    }
+
+    fn neighbours(&self, heard: &mut Heard, m: ReadResult<(msg::Neighbours, MessageInfo)>) {
+        match m {
+            Ok((m, _)) => heard.neighbours(m, self.period_ns),
+            Err(e) => heard.malformed(self.robot, format!("{e:?}")),
+        }
+    }
+
     /// Waits for one message and takes it in.
     async fn hear_one(&self, heard: &mut Heard) {
-        let (ns, r, robot) = (self.period_ns, self.sensor_radius, self.robot);
         tokio::select! {
-            m = self.ir.async_take() => match m {
-                Ok((m, _)) => heard.range(robot, m, ns, r),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            },
-            m = self.events.async_take() => match m {
-                Ok((m, _)) => heard.events(m),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            },
-            m = self.neighbours.async_take() => match m {
-                Ok((m, _)) => heard.neighbours(m, ns),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            },
+            m = self.ir.async_take() => self.ir(heard, m),
+            m = self.events.async_take() => self.events(heard, m),
+            m = self.neighbours.async_take() => self.neighbours(heard, m),
         }
     }
 
     /// Takes in everything that has arrived, without waiting.
     fn hear_all(&self, heard: &mut Heard) {
-        let (ns, r, robot) = (self.period_ns, self.sensor_radius, self.robot);
         while let Some(m) = self.ir.take().transpose() {
-            match m {
-                Ok((m, _)) => heard.range(robot, m, ns, r),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            }
+            self.ir(heard, m);
         }
         while let Some(m) = self.events.take().transpose() {
-            match m {
-                Ok((m, _)) => heard.events(m),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            }
+            self.events(heard, m);
         }
         while let Some(m) = self.neighbours.take().transpose() {
-            match m {
-                Ok((m, _)) => heard.neighbours(m, ns),
-                Err(e) => heard.malformed(robot, format!("{e:?}")),
-            }
+            self.neighbours(heard, m);
         }
     }
 }
