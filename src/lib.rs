@@ -18,10 +18,14 @@
 //! - [`stats`] (two-sample statistics) and [`compare`] (`evoswarm compare` on sweep
 //!   aggregates read back as [`sweep::AggregateRow`]s);
 //! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
-//! - [`ros`]: the distributed swarm (ROS 2 nodes, their protocol, and the launcher).
+//! - [`ros`]: the distributed swarm (ROS 2 nodes, their protocol, and the launcher);
+//! - [`bag`] (rosbag2 MCAP recordings) and [`view`] (the live web view): watching, recording
+//!   and replaying a swarm, embedded or distributed, through its messages
+//!   ([`ros::wire::Wire`]).
 
 pub mod args;
 pub mod automata_cmd;
+pub mod bag;
 pub mod behaviour;
 pub mod bench;
 pub mod checkpoint;
@@ -44,4 +48,5 @@ pub mod swarm;
 pub mod sweep;
 pub mod timeseries;
 pub mod trajectory;
+pub mod view;
 pub mod world_cmd;

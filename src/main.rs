@@ -34,6 +34,8 @@ enum Command {
         /// configuration flags), to the results it would have had without stopping.
         #[arg(long, value_name = "DIR", conflicts_with = "out")]
         resume: Option<PathBuf>,
+        #[command(flatten)]
+        watch: evoswarm::run_cmd::WatchArgs,
     },
     /// Run a distributed swarm: an arena process and one ROS 2 robot process per robot, in a
     /// private network namespace, each logging to the results folder's logs/ (defaults: the
@@ -67,6 +69,63 @@ enum Command {
         /// Start no arena here (it runs on another host); this host's robots end with its run.
         #[arg(long)]
         no_arena: bool,
+        /// Show the swarm live on a web page (the URL is printed): `evoswarm view` as one more
+        /// node on the swarm's domain, its page served on the host.
+        #[arg(long)]
+        view: bool,
+        /// Record every topic into <out>/rosbag2 (rosbag2 MCAP: `ros2 bag info/play`, Foxglove).
+        #[arg(long)]
+        record: bool,
+        #[command(flatten)]
+        serve: evoswarm::view::cmd::ServeArgs,
+    },
+    /// Watch a swarm on a web page: a live distributed swarm (no DIR: the swarm of the
+    /// configuration on the DDS domain), or a finished run (a results folder or a recording)
+    /// with a time slider.
+    View {
+        /// A results folder, a rosbag2 folder or an .mcap file (none: a live swarm).
+        dir: Option<PathBuf>,
+        #[command(flatten)]
+        serve: evoswarm::view::cmd::ServeArgs,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// DDS domain id of a live swarm (default: ROS_DOMAIN_ID, else 0).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain_id: Option<u16>,
+        /// A finished run plays at real time × SPEED (0: as fast as it goes).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+    },
+    /// Record every topic of a live distributed swarm into a rosbag2 folder (MCAP) until
+    /// Ctrl-C or the end of its run.
+    Record {
+        /// The rosbag2 folder to create.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain_id: Option<u16>,
+    },
+    /// Play a recording: into the web view (default), or with --publish on its topics again,
+    /// with /clock, at real time × --speed.
+    Replay {
+        /// An .mcap file, a rosbag2 folder or a results folder holding one.
+        file: PathBuf,
+        /// Real time × SPEED (0: as fast as it goes).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Publish the recorded topics on the DDS domain instead of showing them.
+        #[arg(long)]
+        publish: bool,
+        /// DDS domain id for --publish (default: ROS_DOMAIN_ID, else 0).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain_id: Option<u16>,
+        #[command(flatten)]
+        serve: evoswarm::view::cmd::ServeArgs,
+        #[command(flatten)]
+        cfg: ConfigArgs,
     },
     /// Run a grid of configurations × seeds in parallel (resumable), e.g. the paper's three blocks.
     Sweep {
@@ -282,13 +341,77 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             cfg,
             output,
             resume,
+            watch,
         } => match resume {
             Some(dir) => {
                 cfg.refuse_with("--resume")?;
-                evoswarm::run_cmd::resume_cmd(&dir, output.quiet)
+                evoswarm::run_cmd::resume_cmd(&dir, output.quiet, &watch)
             }
-            None => evoswarm::run_cmd::run_cmd(&cfg.layers()?, output.out.as_deref(), output.quiet),
+            None => evoswarm::run_cmd::run_cmd(
+                &cfg.layers()?,
+                output.out.as_deref(),
+                output.quiet,
+                &watch,
+            ),
         },
+        Command::View {
+            dir,
+            serve,
+            cfg,
+            domain_id,
+            speed,
+        } => match dir {
+            Some(d) => evoswarm::view::cmd::replay_view(&d, &cfg.layers()?, &serve, speed),
+            None => {
+                let domain = match domain_id {
+                    Some(d) => d,
+                    None => evoswarm::ros::domain_id_from_env()?,
+                };
+                evoswarm::ros::init_logging(None);
+                evoswarm::view::cmd::live_view(&cfg.layers()?, domain, &serve)
+            }
+        },
+        Command::Record {
+            out,
+            cfg,
+            domain_id,
+        } => {
+            let domain = match domain_id {
+                Some(d) => d,
+                None => evoswarm::ros::domain_id_from_env()?,
+            };
+            evoswarm::ros::init_logging(None);
+            let stop = evoswarm::signals::stop_flag()?;
+            evoswarm::ros::tools::record(&cfg.layers()?.build()?, domain, &out, &stop).map(|_| ())
+        }
+        Command::Replay {
+            file,
+            speed,
+            publish,
+            domain_id,
+            serve,
+            cfg,
+        } => {
+            if publish {
+                let domain = match domain_id {
+                    Some(d) => d,
+                    None => evoswarm::ros::domain_id_from_env()?,
+                };
+                evoswarm::ros::init_logging(None);
+                if !(speed.is_finite() && speed >= 0.0) {
+                    anyhow::bail!("--speed {speed} is out of range (allowed: 0 or more)");
+                }
+                let rec = evoswarm::bag::read(&file)?;
+                let layers = cfg.layers()?;
+                let stop = evoswarm::signals::stop_flag()?;
+                let n =
+                    evoswarm::ros::tools::publish(&rec, &layers.build()?, domain, speed, &stop)?;
+                println!("published {n} messages on DDS domain {domain}");
+                Ok(())
+            } else {
+                evoswarm::view::cmd::replay_view(&file, &cfg.layers()?, &serve, speed)
+            }
+        }
         Command::Launch {
             robots,
             cfg,
@@ -299,6 +422,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             resume,
             robot_ids,
             no_arena,
+            view,
+            record,
+            serve,
         } => {
             if resume.is_some() {
                 cfg.refuse_with("--resume")?;
@@ -317,6 +443,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 resume,
                 robot_ids,
                 arena: !no_arena,
+                view: view.then_some(serve),
+                record,
             })?;
             return Ok(code);
         }

@@ -21,10 +21,11 @@ use crate::checkpoint::Checkpoint;
 use crate::config::RunConfig;
 use crate::swarm::Side;
 use crate::swarm::{
-    Arena, Execution, Observer, SwarmView, action_of, checksum, listen, new_brains, perception_of,
+    Arena, Exchange, Execution, Observer, SwarmView, action_of, checksum, listen, new_brains,
+    perception_of,
 };
 use arena_sim::Action;
-use robot_node::{Brain, GenomeOffer, Selection, Status};
+use robot_node::{BehaviourOp, Brain, GenomeOffer, Selection, Status};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A whole swarm in one process.
@@ -40,6 +41,11 @@ pub struct Swarm {
     heard: Vec<Vec<u32>>,
     /// Compute all seven sensors of every robot, not only those its next transition reads.
     full_sensing: bool,
+    /// What the last cycle exchanged, for observers that show or record it ([`Exchange`]):
+    /// each robot's operation, and the epoch's offers with the cycle they were made in.
+    ops: Vec<BehaviourOp>,
+    epoch_offers: Vec<Option<GenomeOffer>>,
+    epoch_offers_cycle: u64,
 }
 
 impl Swarm {
@@ -54,6 +60,9 @@ impl Swarm {
             said: vec![None; cfg.robots],
             heard: vec![Vec::new(); cfg.robots],
             full_sensing: false,
+            ops: vec![BehaviourOp::STOP; cfg.robots],
+            epoch_offers: vec![None; cfg.robots],
+            epoch_offers_cycle: 0,
         })
     }
 
@@ -88,6 +97,9 @@ impl Swarm {
             said,
             heard,
             full_sensing: false,
+            ops: vec![BehaviourOp::STOP; n],
+            epoch_offers: vec![None; n],
+            epoch_offers_cycle: 0,
         })
     }
 
@@ -109,6 +121,7 @@ impl Swarm {
         for (i, b) in self.brains.iter_mut().enumerate() {
             let (op, offer) = b.begin(t, &perception_of(&world.reports()[i]));
             self.actions[i] = action_of(&op);
+            self.ops[i] = op;
             // `offers` is all `None` between cycles; most cycles offer nothing.
             if offer.is_some() {
                 self.offers[i] = offer;
@@ -131,6 +144,9 @@ impl Swarm {
                     );
                 }
                 if epoch {
+                    // Kept for the observers until the next epoch, then cleared for reuse.
+                    std::mem::swap(&mut self.offers, &mut self.epoch_offers);
+                    self.epoch_offers_cycle = t;
                     self.offers.fill(None);
                 }
             }
@@ -196,6 +212,20 @@ impl SwarmView for Swarm {
     }
     fn genome(&self, i: usize) -> &robot_node::Genome {
         self.brains[i].genome()
+    }
+    fn exchange(&self) -> Option<Exchange<'_>> {
+        let t = self.arena.cycle;
+        let offers: &[Option<GenomeOffer>] = match self.arena.cfg.brain.selection {
+            Selection::Epochs if self.epoch_offers_cycle == t && t > 0 => &self.epoch_offers,
+            Selection::Epochs => &[],
+            // After a cycle `said` holds the offers made in it (heard in the next).
+            Selection::Encounters => &self.said,
+        };
+        Some(Exchange {
+            ops: &self.ops,
+            offers,
+            heard: &self.heard,
+        })
     }
     fn side(&self) -> Side {
         Side::Embedded {

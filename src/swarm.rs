@@ -47,6 +47,23 @@ pub trait SwarmView {
     fn missing(&self) -> usize {
         0
     }
+    /// What the last cycle exchanged between the brains and the arena, where this runner holds
+    /// it (the embedded one; the arena node does not see the robots' offers to each other).
+    fn exchange(&self) -> Option<Exchange<'_>> {
+        None
+    }
+}
+
+/// What the last cycle exchanged, as the distributed swarm's topics would carry it: the
+/// observers that show or record an embedded run ([`crate::ros::wire::Tap`]) read it.
+#[derive(Clone, Copy, Debug)]
+pub struct Exchange<'a> {
+    /// Each robot's operation in that cycle.
+    pub ops: &'a [BehaviourOp],
+    /// The offers made in that cycle, by robot (empty when nobody offered).
+    pub offers: &'a [Option<GenomeOffer>],
+    /// Encounter selection: by robot, whose offers of that cycle it hears in the next.
+    pub heard: &'a [Vec<u32>],
 }
 
 /// The arena's side of a swarm, as both runners keep it: the run's configuration, the world,
@@ -110,6 +127,24 @@ impl<T: Observer + ?Sized> Observer for &mut T {
     }
     fn end(&mut self, s: &dyn SwarmView, e: &Execution) {
         (**self).end(s, e);
+    }
+}
+
+impl<T: Observer> Observer for Option<T> {
+    fn begin(&mut self, s: &dyn SwarmView) {
+        if let Some(o) = self {
+            o.begin(s);
+        }
+    }
+    fn cycle(&mut self, s: &dyn SwarmView) {
+        if let Some(o) = self {
+            o.cycle(s);
+        }
+    }
+    fn end(&mut self, s: &dyn SwarmView, e: &Execution) {
+        if let Some(o) = self {
+            o.end(s, e);
+        }
     }
 }
 

@@ -4,3 +4,4 @@ mod cli;
 mod distributed;
 mod run;
 mod util;
+mod view;

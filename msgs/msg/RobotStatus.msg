@@ -47,3 +47,7 @@ uint8[] behaviour_gene
 uint8[] translator_gene
 string behaviour
 string translator
+# The newest adoption, the lineage a viewer follows: the reproduction cycle in which this robot
+# took another's genome (0: none yet) and that robot's id.
+uint64 adopted_cycle
+uint32 adopted_from

@@ -130,6 +130,8 @@ pub struct RobotStatus {
     pub translator_gene: Vec<u8>,
     pub behaviour: String,
     pub translator: String,
+    pub adopted_cycle: u64,
+    pub adopted_from: u32,
 }
 
 /// Mirror of `msg/BodyEvents.msg`.
@@ -147,11 +149,13 @@ pub struct Neighbours {
     pub robots: Vec<u32>,
 }
 
+pub mod schema;
 pub mod standard;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::schema::STANDARD;
     use serde_reflection::{ContainerFormat, Format, Named, Tracer, TracerConfig};
     use std::collections::BTreeMap;
 
@@ -326,126 +330,6 @@ mod tests {
             .find(|(r, _, _)| *r == rust)
             .map(|(_, ros, _)| *ros)
     }
-
-    /// The upstream definitions (ROS 2 Jazzy, comments and constants left out) of the standard
-    /// messages mirrored in [`crate::std`], as (Rust name, ROS name, fields).
-    const STANDARD: &[(&str, &str, &str)] = &[
-        (
-            "Time",
-            "builtin_interfaces/Time",
-            "int32 sec\nuint32 nanosec",
-        ),
-        (
-            "Duration",
-            "builtin_interfaces/Duration",
-            "int32 sec\nuint32 nanosec",
-        ),
-        (
-            "Clock",
-            "rosgraph_msgs/Clock",
-            "builtin_interfaces/Time clock",
-        ),
-        (
-            "Header",
-            "std_msgs/Header",
-            "builtin_interfaces/Time stamp\nstring frame_id",
-        ),
-        (
-            "ColorRGBA",
-            "std_msgs/ColorRGBA",
-            "float32 r\nfloat32 g\nfloat32 b\nfloat32 a",
-        ),
-        (
-            "Point",
-            "geometry_msgs/Point",
-            "float64 x\nfloat64 y\nfloat64 z",
-        ),
-        (
-            "Vector3",
-            "geometry_msgs/Vector3",
-            "float64 x\nfloat64 y\nfloat64 z",
-        ),
-        (
-            "Quaternion",
-            "geometry_msgs/Quaternion",
-            "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
-        ),
-        (
-            "Pose",
-            "geometry_msgs/Pose",
-            "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
-        ),
-        (
-            "PoseArray",
-            "geometry_msgs/PoseArray",
-            "std_msgs/Header header\ngeometry_msgs/Pose[] poses",
-        ),
-        (
-            "CompressedImage",
-            "sensor_msgs/CompressedImage",
-            "std_msgs/Header header\nstring format\nuint8[] data",
-        ),
-        (
-            "UVCoordinate",
-            "visualization_msgs/UVCoordinate",
-            "float32 u\nfloat32 v",
-        ),
-        (
-            "MeshFile",
-            "visualization_msgs/MeshFile",
-            "string filename\nuint8[] data",
-        ),
-        (
-            "Marker",
-            "visualization_msgs/Marker",
-            "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\nvisualization_msgs/UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nvisualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials",
-        ),
-        (
-            "MarkerArray",
-            "visualization_msgs/MarkerArray",
-            "visualization_msgs/Marker[] markers",
-        ),
-        (
-            "Transform",
-            "geometry_msgs/Transform",
-            "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation",
-        ),
-        (
-            "TransformStamped",
-            "geometry_msgs/TransformStamped",
-            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform",
-        ),
-        (
-            "TFMessage",
-            "tf2_msgs/TFMessage",
-            "geometry_msgs/TransformStamped[] transforms",
-        ),
-        (
-            "Range",
-            "sensor_msgs/Range",
-            "uint8 ULTRASOUND=0\nuint8 INFRARED=1\nstd_msgs/Header header\nuint8 radiation_type\nfloat32 field_of_view\nfloat32 min_range\nfloat32 max_range\nfloat32 range",
-        ),
-        (
-            "Twist",
-            "geometry_msgs/Twist",
-            "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
-        ),
-        (
-            "KeyValue",
-            "diagnostic_msgs/KeyValue",
-            "string key\nstring value",
-        ),
-        (
-            "DiagnosticStatus",
-            "diagnostic_msgs/DiagnosticStatus",
-            "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring name\nstring message\nstring hardware_id\ndiagnostic_msgs/KeyValue[] values",
-        ),
-        (
-            "DiagnosticArray",
-            "diagnostic_msgs/DiagnosticArray",
-            "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status",
-        ),
-    ];
 
     #[test]
     fn standard_mirrors_match_the_upstream_definitions() {

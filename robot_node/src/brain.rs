@@ -113,6 +113,16 @@ pub struct BrainStats {
     /// down and resumed from its state, [`Brain::stand_still`]); 0 in an undisturbed run.
     #[serde(default)]
     pub cycles_stood_still: u64,
+    /// The newest adoption (the lineage a viewer follows); `None` before the first.
+    #[serde(default)]
+    pub last_adoption: Option<Adoption>,
+}
+
+/// An adoption: in reproduction cycle `cycle` this robot took robot `from`'s genome.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Adoption {
+    pub cycle: u64,
+    pub from: u32,
 }
 
 /// What a robot reports of itself for monitoring and recording: plain numbers, cheap to copy
@@ -766,6 +776,9 @@ impl Brain {
                 }
             }
         };
+        if let Some(from) = parent {
+            self.stats.last_adoption = Some(Adoption { cycle, from });
+        }
         self.develop(cycle);
         self.fitness_sum += self.fitness.value;
         parent

@@ -41,8 +41,8 @@ pub use automaton::{
     TranslatorCmd,
 };
 pub use brain::{
-    Brain, BrainState, BrainStats, GenomeOffer, Perception, RestoreError, StartError, Status,
-    robot_rng,
+    Adoption, Brain, BrainState, BrainStats, GenomeOffer, Perception, RestoreError, StartError,
+    Status, robot_rng,
 };
 pub use config::{BrainConfig, ConfigError, Mode, MutationParams, Selection};
 pub use genome::Genome;

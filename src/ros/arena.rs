@@ -39,7 +39,7 @@ use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
-use crate::ros::{self, convert, local, markers, topic};
+use crate::ros::{self, convert, local, markers, topic, wire};
 use crate::swarm::Side;
 use crate::swarm::{Arena, Execution, Observer, SwarmView};
 use anyhow::{Result, anyhow, bail};
@@ -926,44 +926,19 @@ async fn end_of_run(topics: &Topics) {
     }
 }
 
-/// The run's health for `/diagnostics` (REP 107): one status for the arena, a warning while
-/// robots are missing; the counts as key-value pairs.
+/// The run's health for `/diagnostics` ([`wire::diagnostics`]).
 fn diagnostics(view: &View, stamp: msg::Time) -> std_msg::DiagnosticArray {
-    use std_msg::{DiagnosticStatus, KeyValue};
     let r = &view.roster;
-    let missing = r.missing();
-    let n = view.arena.cfg.robots;
-    let (level, message) = match missing.len() {
-        0 => (DiagnosticStatus::OK, format!("{n} robots answering")),
-        m => (
-            DiagnosticStatus::WARN,
-            format!("{m} of {n} robots missing: {missing:?}"),
-        ),
+    let h = wire::Health {
+        cycle: view.arena.cycle,
+        robots: view.arena.cfg.robots,
+        missing: r.missing(),
+        dropped: r.dropped,
+        resent: r.resent,
+        rejoined: r.rejoined(),
+        totals: view.arena.totals.clone(),
     };
-    let kv = |key: &str, value: String| KeyValue {
-        key: key.into(),
-        value,
-    };
-    std_msg::DiagnosticArray {
-        header: std_msg::Header {
-            stamp,
-            frame_id: String::new(),
-        },
-        status: vec![DiagnosticStatus {
-            level,
-            name: "evoswarm: arena".into(),
-            message,
-            hardware_id: "arena".into(),
-            values: vec![
-                kv("cycle", view.arena.cycle.to_string()),
-                kv("robots", n.to_string()),
-                kv("missing robots", format!("{missing:?}")),
-                kv("dropped messages", r.dropped.to_string()),
-                kv("resent perceptions", r.resent.to_string()),
-                kv("rejoined", r.rejoined().to_string()),
-            ],
-        }],
-    }
+    wire::diagnostics(&h, stamp)
 }
 
 /// Every robot's fitness now, by id.

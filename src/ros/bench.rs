@@ -221,7 +221,7 @@ pub fn distributed(
         );
     }
     if netns == crate::ros::launch::NetNs::Private {
-        crate::ros::launch::enter_private_netns_if_needed()?;
+        crate::ros::launch::enter_private_netns_if_needed(&[])?;
     }
     if loss > 0 {
         drop_datagrams(loss)?;

@@ -177,6 +177,8 @@ pub fn status_msg(
         translator_gene: g.translator_gene.clone(),
         behaviour: robot_node::text::print(&*g.behaviour),
         translator: robot_node::text::print(&*g.translator),
+        adopted_cycle: s.stats.last_adoption.map_or(0, |a| a.cycle),
+        adopted_from: s.stats.last_adoption.map_or(0, |a| a.from),
     }
 }
 
@@ -212,6 +214,10 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
             recombinations: m.recombinations,
             memory_restores: m.memory_restores,
             cycles_stood_still: m.cycles_stood_still,
+            last_adoption: (m.adopted_cycle > 0).then_some(robot_node::Adoption {
+                cycle: m.adopted_cycle,
+                from: m.adopted_from,
+            }),
         },
     };
     let genome = genome(

@@ -60,6 +60,35 @@ pub struct LaunchOptions {
     pub robot_ids: Option<(u32, u32)>,
     /// Whether the arena runs here (a part of a swarm on another host: `false`).
     pub arena: bool,
+    /// `--view`: where the web view's page is served (on the host, whatever `netns`).
+    pub view: Option<crate::view::cmd::ServeArgs>,
+    /// `--record`: every topic into `<out>/rosbag2`.
+    pub record: bool,
+}
+
+/// Set in the environment of the launcher inside its namespace: the descriptor of the view's
+/// listening socket, bound on the host before the launcher entered the namespace.
+const VIEW_FD: &str = "EVOSWARM_VIEW_FD";
+
+/// The view's listening socket as a descriptor that child processes inherit: bound here (and
+/// its URL printed), or the one the launcher bound before it entered its namespace.
+fn view_socket(serve: &crate::view::cmd::ServeArgs) -> Result<i32> {
+    use std::os::fd::IntoRawFd;
+    if let Some(fd) = std::env::var(VIEW_FD).ok().and_then(|v| v.parse().ok()) {
+        return Ok(fd);
+    }
+    let (l, url) = serve.listener()?;
+    println!("evoswarm view of the swarm: open {url}");
+    let fd = l.into_raw_fd();
+    // Inherited by the re-executed launcher and by the view process.
+    // SAFETY: `fd` is the socket just taken out of `l`, open and owned by this process.
+    if unsafe { libc::fcntl(fd, libc::F_SETFD, 0) } != 0 {
+        bail!(
+            "keeping the view's socket open for the view process: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+    Ok(fd)
 }
 
 /// `FIRST..LAST` (inclusive), as `--robot-ids` takes it.
@@ -101,7 +130,7 @@ pub fn bin_dir(given: Option<&Path>) -> Result<PathBuf> {
 
 /// Re-executes this very command inside a private network namespace unless it already runs
 /// in one (does not return when it re-executes).
-pub fn enter_private_netns_if_needed() -> Result<()> {
+pub fn enter_private_netns_if_needed(env: &[(&str, String)]) -> Result<()> {
     if std::env::var_os(INSIDE).is_some() {
         return Ok(());
     }
@@ -116,6 +145,7 @@ pub fn enter_private_netns_if_needed() -> Result<()> {
         .arg(&me)
         .args(std::env::args_os().skip(1))
         .env(INSIDE, "1")
+        .envs(env.iter().map(|(k, v)| (*k, v)))
         .exec();
     Err(anyhow!(
         "could not enter a private network namespace (`unshare -rn`: {err}); user namespaces \
@@ -161,8 +191,19 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         ),
     };
     let bins = bin_dir(opts.bin_dir.as_deref())?;
+    if opts.record && opts.resume.is_some() {
+        bail!("--record cannot record a resumed run (its recording would begin at the checkpoint)");
+    }
+    let view_fd = match &opts.view {
+        Some(serve) => Some(view_socket(serve)?),
+        None => None,
+    };
     if opts.netns == NetNs::Private {
-        enter_private_netns_if_needed()?;
+        let env: Vec<(&str, String)> = view_fd
+            .map(|fd| (VIEW_FD, fd.to_string()))
+            .into_iter()
+            .collect();
+        enter_private_netns_if_needed(&env)?;
     }
     let logs = out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
@@ -200,6 +241,8 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         robots: ids,
         arena: opts.arena,
         resume_cycle,
+        view_fd,
+        record: opts.record,
     };
     rt.block_on(supervise(
         &cfg, &bins, &cfg_file, &out, domain, opts.quiet, &part,
@@ -214,6 +257,68 @@ struct Part {
     arena: bool,
     /// A resumed run: the checkpoint cycle it continues from.
     resume_cycle: Option<u64>,
+    /// The view's listening socket (`--view`).
+    view_fd: Option<i32>,
+    /// `--record`.
+    record: bool,
+}
+
+/// The watching tools of a launch (`--view`, `--record`): `evoswarm view` and `evoswarm
+/// record` processes on the swarm's domain, started before the swarm so that they hear it
+/// from its first cycle, stopped after it (the recorder finishes its files on SIGTERM).
+async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Result<Vec<Child>> {
+    let me = std::env::current_exe().context("locating the evoswarm binary")?;
+    let logs = out.join("logs");
+    let mut tools = Vec::new();
+    if part.record {
+        let bag = out.join(crate::bag::BAG_DIR);
+        let args: Vec<String> = vec![
+            "record".into(),
+            "--out".into(),
+            bag.display().to_string(),
+            "--config".into(),
+            cfg_arg.into(),
+        ];
+        let log = logs.join("record.log");
+        let (child, _) = spawn(&me, &args, &log, domain, false)?;
+        // Its subscriptions exist once it says so.
+        let t0 = std::time::Instant::now();
+        while !std::fs::read_to_string(&log)
+            .unwrap_or_default()
+            .contains("ready")
+        {
+            if t0.elapsed() > Duration::from_secs(20) {
+                bail!("the recorder did not start (see {})", log.display());
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        tools.push(child);
+    }
+    if let Some(fd) = part.view_fd {
+        let args: Vec<String> = vec![
+            "view".into(),
+            "--listen-fd".into(),
+            fd.to_string(),
+            "--config".into(),
+            cfg_arg.into(),
+        ];
+        let (child, _) = spawn(&me, &args, &logs.join("view.log"), domain, false)?;
+        tools.push(child);
+    }
+    Ok(tools)
+}
+
+/// Stops the watching tools: the recorder first, given time to finish its files.
+async fn stop_tools(tools: &mut [Child]) {
+    for c in tools.iter() {
+        let _ = send(c, nix::sys::signal::Signal::SIGTERM);
+    }
+    let grace = tokio::time::Instant::now() + Duration::from_secs(15);
+    for c in tools.iter_mut() {
+        if tokio::time::timeout_at(grace, c.wait()).await.is_err() {
+            let _ = c.kill().await;
+        }
+    }
 }
 
 /// The command that starts a node process `bin` with `args` in DDS domain `domain`, with no
@@ -483,6 +588,7 @@ async fn supervise(
     let logs = out.join("logs");
     let cfg_arg = cfg_file.display().to_string();
     let ids = &part.robots;
+    let mut tools = start_tools(part, &cfg_arg, out, domain).await?;
     let mut robots = Robots::start(cfg, ids, bins, &cfg_arg, out, domain, resume_cycle)?;
     if !part.arena {
         // A part of a swarm whose arena runs on another host: until its robots have ended.
@@ -501,6 +607,7 @@ async fn supervise(
         };
         let failed = reap(ids, &mut robots.children, Duration::ZERO).await;
         stop_all(&mut robots.children).await;
+        stop_tools(&mut tools).await;
         if !failed.is_empty() {
             eprintln!("launch: robot processes that failed: {}", failed.join(", "));
         }
@@ -565,6 +672,7 @@ async fn supervise(
             }
             let mut robots = robots.children;
             stop_all(&mut robots).await;
+            stop_tools(&mut tools).await;
             let summary = crate::record::Summary::read(&out.join("summary.json"));
             match summary.ok().and_then(|s| s.execution.interrupted_after) {
                 Some(c) => eprintln!(
@@ -586,6 +694,7 @@ async fn supervise(
     }
     let failed = reap(ids, &mut robots, Duration::from_secs(5)).await;
     stop_all(&mut robots).await;
+    stop_tools(&mut tools).await;
     if !quiet && !failed.is_empty() {
         eprintln!(
             "launch: robot processes that failed: {} (their logs are in {})",

@@ -33,11 +33,14 @@ pub mod bench;
 pub mod cli;
 pub mod convert;
 pub mod launch;
+pub mod listen;
 pub mod local;
 pub mod markers;
 pub mod robot;
 pub mod roster;
 pub mod standard;
+pub mod tools;
+pub mod wire;
 
 use crate::config::{Discovery, DistributedConfig};
 use anyhow::{Result, anyhow};
@@ -99,6 +102,26 @@ impl Topic {
         } else {
             q
         }
+    }
+
+    /// The writer's QoS as rosbag2 (metadata version 9) writes `offered_qos_profiles`: a YAML
+    /// list of one profile.
+    pub fn rosbag2_qos(&self) -> String {
+        let (depth, durability) = match self.late_joiners {
+            0 => (self.depth, "volatile"),
+            n => (n, "transient_local"),
+        };
+        let reliability = if self.reliable {
+            "reliable"
+        } else {
+            "best_effort"
+        };
+        let inf = "\n    sec: 9223372036\n    nsec: 854775807";
+        format!(
+            "- history: keep_last\n  depth: {depth}\n  reliability: {reliability}\n  \
+             durability: {durability}\n  deadline:{inf}\n  lifespan:{inf}\n  liveliness: \
+             automatic\n  liveliness_lease_duration:{inf}\n  avoid_ros_namespace_conventions: false"
+        )
     }
 
     pub fn type_name(&self) -> MessageTypeName {

@@ -206,7 +206,8 @@ def main():
             translator_unstable=0, translator_decodings=0, adoptions=0, recombinations=0,
             memory_restores=0, cycles_stood_still=0, dropped_messages=0, offers_missed=0,
             restarts=0, handshake=(cycle == 0), peers=1,
-            behaviour_gene=[], translator_gene=[], behaviour="", translator="")
+            behaviour_gene=[], translator_gene=[], behaviour="", translator="",
+            adopted_cycle=0, adopted_from=0)
 
     answered, started, forged, deadline = 0, False, 0, time.time() + 60
     while watch and arena.poll() is None and time.time() < deadline:

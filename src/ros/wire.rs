@@ -1,0 +1,496 @@
+//! The swarm's topics as values: every message a swarm puts on the wire, with the topic it goes
+//! on ([`Wire`]), for the tools that watch, record and replay a swarm without taking part in it
+//! (`evoswarm view`, `record`, `replay`).
+//!
+//! Three places make them, and all give the same messages for the same cycle:
+//! - a distributed swarm: [`crate::ros::listen`] subscribes to every topic of [`topics`];
+//! - an embedded run: [`Tap`], an observer that builds from the runner what the arena and the
+//!   robot nodes would have published (the same conversions, on the same schedule);
+//! - a recording: [`Wire::decode`] of each message of a rosbag2 MCAP file ([`crate::bag`]).
+//!
+//! A message's bytes ([`Wire::cdr`]) are its serialized payload as DDS carries it: the 4-byte
+//! CDR encapsulation header, then the CDR body, what rosbag2 stores.
+
+use crate::config::{Link, RunConfig};
+use crate::ros::{
+    ARENA_NAMESPACE, Topic, convert, local, markers, resolve, robot_namespace, topic,
+};
+use crate::swarm::{Observer, SwarmView, Totals};
+use anyhow::{Result, anyhow};
+use evoswarm_msgs as msg;
+use evoswarm_msgs::standard as std_msg;
+use robot_node::Selection;
+
+/// A message of one of the swarm's topics.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Payload {
+    Perception(msg::Perception),
+    Operation(msg::Operation),
+    Status(Box<msg::RobotStatus>),
+    Offer(Box<msg::GenomeOffer>),
+    Clock(std_msg::Clock),
+    Tf(std_msg::TFMessage),
+    TfStatic(std_msg::TFMessage),
+    Diagnostics(std_msg::DiagnosticArray),
+    Poses(std_msg::PoseArray),
+    Markers(std_msg::MarkerArray),
+    Ir(std_msg::Range),
+    CmdVel(std_msg::Twist),
+    Events(msg::BodyEvents),
+    Neighbours(msg::Neighbours),
+}
+
+/// Which topic a message kind goes on, and whether it is a robot's (in its namespace) or the
+/// arena's tool topic (in [`ARENA_NAMESPACE`]); absolute names are the swarm's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Owner {
+    Robot,
+    Arena,
+    Swarm,
+}
+
+/// Every kind: its topic and owner, in the order [`topics`] lists them.
+const KINDS: [(Topic, Owner); 14] = [
+    (topic::PERCEPTION, Owner::Robot),
+    (topic::OPERATION, Owner::Robot),
+    (topic::STATUS, Owner::Robot),
+    (topic::IR, Owner::Robot),
+    (topic::CMD_VEL, Owner::Robot),
+    (topic::EVENTS, Owner::Robot),
+    (topic::NEIGHBOURS, Owner::Robot),
+    (topic::GENOME_OFFERS, Owner::Swarm),
+    (topic::CLOCK, Owner::Swarm),
+    (topic::TF, Owner::Swarm),
+    (topic::TF_STATIC, Owner::Swarm),
+    (topic::DIAGNOSTICS, Owner::Swarm),
+    (topic::POSES, Owner::Arena),
+    (topic::MARKERS, Owner::Arena),
+];
+
+impl Payload {
+    fn kind(&self) -> usize {
+        match self {
+            Payload::Perception(_) => 0,
+            Payload::Operation(_) => 1,
+            Payload::Status(_) => 2,
+            Payload::Ir(_) => 3,
+            Payload::CmdVel(_) => 4,
+            Payload::Events(_) => 5,
+            Payload::Neighbours(_) => 6,
+            Payload::Offer(_) => 7,
+            Payload::Clock(_) => 8,
+            Payload::Tf(_) => 9,
+            Payload::TfStatic(_) => 10,
+            Payload::Diagnostics(_) => 11,
+            Payload::Poses(_) => 12,
+            Payload::Markers(_) => 13,
+        }
+    }
+
+    /// The protocol's topic of this message (name, type, QoS).
+    pub fn topic(&self) -> &'static Topic {
+        &KINDS[self.kind()].0
+    }
+
+    fn encode(&self) -> Vec<u8> {
+        match self {
+            Payload::Perception(m) => local::encode(m),
+            Payload::Operation(m) => local::encode(m),
+            Payload::Status(m) => local::encode(m),
+            Payload::Offer(m) => local::encode(m),
+            Payload::Clock(m) => local::encode(m),
+            Payload::Tf(m) | Payload::TfStatic(m) => local::encode(m),
+            Payload::Diagnostics(m) => local::encode(m),
+            Payload::Poses(m) => local::encode(m),
+            Payload::Markers(m) => local::encode(m),
+            Payload::Ir(m) => local::encode(m),
+            Payload::CmdVel(m) => local::encode(m),
+            Payload::Events(m) => local::encode(m),
+            Payload::Neighbours(m) => local::encode(m),
+        }
+    }
+
+    fn decode(kind: usize, cdr: &[u8]) -> Result<Payload> {
+        Ok(match kind {
+            0 => Payload::Perception(local::decode(cdr)?),
+            1 => Payload::Operation(local::decode(cdr)?),
+            2 => Payload::Status(Box::new(local::decode(cdr)?)),
+            3 => Payload::Ir(local::decode(cdr)?),
+            4 => Payload::CmdVel(local::decode(cdr)?),
+            5 => Payload::Events(local::decode(cdr)?),
+            6 => Payload::Neighbours(local::decode(cdr)?),
+            7 => Payload::Offer(Box::new(local::decode(cdr)?)),
+            8 => Payload::Clock(local::decode(cdr)?),
+            9 => Payload::Tf(local::decode(cdr)?),
+            10 => Payload::TfStatic(local::decode(cdr)?),
+            11 => Payload::Diagnostics(local::decode(cdr)?),
+            12 => Payload::Poses(local::decode(cdr)?),
+            _ => Payload::Markers(local::decode(cdr)?),
+        })
+    }
+}
+
+/// The ROS type name of a topic's messages as rosbag2 writes it: `pkg/msg/Name`.
+pub fn ros_type(t: &Topic) -> String {
+    let full = t.type_name();
+    format!("{}/msg/{}", full.package_name(), full.type_name())
+}
+
+/// A message on its topic: `robot` is the robot whose namespace the topic is in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wire {
+    pub topic: String,
+    pub robot: Option<u32>,
+    pub payload: Payload,
+}
+
+impl Wire {
+    /// `payload` on its topic: robot `robot`'s when the topic is a robot's.
+    pub fn new(robot: Option<u32>, payload: Payload) -> Wire {
+        let (t, owner) = KINDS[payload.kind()];
+        let topic = match (owner, robot) {
+            (Owner::Robot, Some(i)) => resolve(&robot_namespace(i), t.name),
+            (Owner::Arena, _) => resolve(ARENA_NAMESPACE, t.name),
+            _ => t.name.to_string(),
+        };
+        Wire {
+            topic,
+            robot: robot.filter(|_| owner == Owner::Robot),
+            payload,
+        }
+    }
+
+    /// `pkg/msg/Name`.
+    pub fn type_name(&self) -> String {
+        ros_type(self.payload.topic())
+    }
+
+    /// The serialized payload (encapsulation header and CDR body).
+    pub fn cdr(&self) -> Vec<u8> {
+        self.payload.encode()
+    }
+
+    /// The message `cdr` of type `type_name` on `topic`; an error names a topic or type that
+    /// is not the swarm's, or a payload that does not decode.
+    pub fn decode(topic: &str, type_name: &str, cdr: &[u8]) -> Result<Wire> {
+        let (ns, leaf) = topic.rsplit_once('/').unwrap_or(("", topic));
+        let robot = ns
+            .strip_prefix("/robot_")
+            .and_then(|i| i.parse::<u32>().ok());
+        let kind = KINDS
+            .iter()
+            .position(|(t, owner)| {
+                ros_type(t) == type_name
+                    && match owner {
+                        Owner::Robot => robot.is_some() && leaf == t.name,
+                        Owner::Arena => topic == resolve(ARENA_NAMESPACE, t.name),
+                        Owner::Swarm => topic == t.name,
+                    }
+            })
+            .ok_or_else(|| anyhow!("{topic} ({type_name}) is not a topic of the swarm"))?;
+        let payload =
+            Payload::decode(kind, cdr).map_err(|e| anyhow!("{topic} ({type_name}): {e:#}"))?;
+        Ok(Wire {
+            topic: topic.to_string(),
+            robot: robot.filter(|_| KINDS[kind].1 == Owner::Robot),
+            payload,
+        })
+    }
+}
+
+/// Every topic a swarm of `cfg` uses on DDS, with the robot it belongs to: what a recorder
+/// subscribes to. Per robot its status and its body's topics (on the same-host link the
+/// perception and operation topics carry only every `viz_interval`-th cycle's, for tools: the
+/// others go as datagrams); the swarm's and the arena's.
+pub fn topics(cfg: &RunConfig) -> Vec<(String, Topic, Option<u32>)> {
+    let body: &[Topic] = match cfg.distributed.link {
+        Link::Dds | Link::Local => &[topic::PERCEPTION, topic::OPERATION],
+        Link::Standard => &[topic::IR, topic::CMD_VEL, topic::EVENTS, topic::NEIGHBOURS],
+    };
+    let mut all = Vec::new();
+    for i in 0..cfg.robots as u32 {
+        for t in body.iter().chain([&topic::STATUS]) {
+            all.push((resolve(&robot_namespace(i), t.name), *t, Some(i)));
+        }
+    }
+    for (t, owner) in KINDS {
+        match owner {
+            Owner::Robot => {}
+            Owner::Arena => all.push((resolve(ARENA_NAMESPACE, t.name), t, None)),
+            Owner::Swarm => {
+                if t.name != topic::TF_STATIC.name || cfg.distributed.link == Link::Standard {
+                    all.push((t.name.to_string(), t, None));
+                }
+            }
+        }
+    }
+    all
+}
+
+/// Where the messages of a cycle go: a recording, a view.
+pub trait Sink {
+    /// The messages of cycle `cycle` (simulated time `time_ns`), in publishing order.
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>);
+    /// After the last cycle.
+    fn close(&mut self) {}
+}
+
+impl<S: Sink> Sink for Option<S> {
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>) {
+        if let Some(s) = self {
+            s.put(cycle, time_ns, wires);
+        }
+    }
+    fn close(&mut self) {
+        if let Some(s) = self {
+            s.close();
+        }
+    }
+}
+
+/// The embedded run's wire: after every cycle, the messages the distributed swarm's nodes
+/// would have published for it, on the arena's and the robots' schedules (`/clock` and the
+/// perceptions of the next cycle every cycle, the operations of this one, offers on their
+/// cycles, statuses and `/diagnostics` when `status_due`, poses, frames and markers every
+/// `distributed.viz_interval`), handed to a [`Sink`]. It only reads the swarm, so a run is the
+/// same run with a tap or without.
+pub struct Tap<S: Sink> {
+    pub sink: S,
+    period_ns: u64,
+}
+
+impl<S: Sink> Tap<S> {
+    pub fn new(cfg: &RunConfig, sink: S) -> Tap<S> {
+        Tap {
+            sink,
+            period_ns: (cfg.distributed.period_ms * 1e6) as u64,
+        }
+    }
+
+    fn wires(&self, s: &dyn SwarmView) -> Vec<Wire> {
+        let cfg = s.config();
+        let t = s.cycle();
+        let n = cfg.robots;
+        let stamp = msg::Time::of_cycle(t, self.period_ns);
+        let mut out = Vec::with_capacity(3 * n + 4);
+        let ex = s.exchange();
+        if let Some(ex) = ex
+            && t > 0
+        {
+            for i in 0..n {
+                let offered = ex.offers.get(i).is_some_and(Option::is_some);
+                let op = convert::operation(i as u32, t, &ex.ops[i], offered);
+                out.push(Wire::new(Some(i as u32), Payload::Operation(op)));
+            }
+            for o in ex.offers.iter().flatten() {
+                let m = convert::offer_msg(o);
+                out.push(Wire::new(None, Payload::Offer(Box::new(m))));
+            }
+        }
+        out.push(Wire::new(
+            None,
+            Payload::Clock(std_msg::Clock { clock: stamp }),
+        ));
+        if cfg.status_due(t) {
+            for i in 0..n {
+                let m =
+                    convert::status_msg(i as u32, t, s.fitness_sum(i), &s.status(i), s.genome(i));
+                out.push(Wire::new(Some(i as u32), Payload::Status(Box::new(m))));
+            }
+            let h = Health {
+                cycle: t,
+                robots: n,
+                totals: s.totals().clone(),
+                ..Health::default()
+            };
+            let d = diagnostics(&h, stamp);
+            out.push(Wire::new(None, Payload::Diagnostics(d)));
+        }
+        let viz = cfg.distributed.viz_interval;
+        if viz > 0 && t.is_multiple_of(viz) {
+            let w = s.world();
+            let fitness: Vec<f64> = (0..n).map(|i| s.status(i).fitness).collect();
+            out.push(Wire::new(None, Payload::Tf(markers::transforms(w, stamp))));
+            out.push(Wire::new(
+                None,
+                Payload::Poses(markers::pose_array(w, stamp)),
+            ));
+            out.push(Wire::new(
+                None,
+                Payload::Markers(markers::marker_array(w, &fitness, stamp)),
+            ));
+        }
+        // The perceptions that open the next cycle.
+        if t < cfg.cycles {
+            let next = t + 1;
+            let next_stamp = msg::Time::of_cycle(next, self.period_ns);
+            let k = cfg.arena.neighbours;
+            let epoch =
+                cfg.brain.selection == Selection::Epochs && next.is_multiple_of(cfg.brain.t_repr);
+            for (i, r) in s.world().reports().iter().enumerate() {
+                let heard = match (cfg.brain.selection, ex) {
+                    (Selection::Encounters, Some(ex)) => ex.heard[i].clone(),
+                    _ => Vec::new(),
+                };
+                let p = msg::Perception {
+                    header: std_msg::Header {
+                        stamp: next_stamp,
+                        frame_id: markers::base_link(i),
+                    },
+                    cycle: next,
+                    ir: r.ir,
+                    collisions: r.collided as u32,
+                    gate_passings: r.passed as u32,
+                    neighbours: if epoch {
+                        s.world().neighbours(i, k)
+                    } else {
+                        Vec::new()
+                    },
+                    heard,
+                };
+                out.push(Wire::new(Some(i as u32), Payload::Perception(p)));
+            }
+        }
+        out
+    }
+}
+
+impl<S: Sink> Observer for Tap<S> {
+    fn begin(&mut self, s: &dyn SwarmView) {
+        let w = self.wires(s);
+        self.sink.put(s.cycle(), s.cycle() * self.period_ns, w);
+    }
+    fn cycle(&mut self, s: &dyn SwarmView) {
+        let w = self.wires(s);
+        self.sink.put(s.cycle(), s.cycle() * self.period_ns, w);
+    }
+    fn end(&mut self, _s: &dyn SwarmView, _e: &crate::swarm::Execution) {
+        self.sink.close();
+    }
+}
+
+/// What `/diagnostics` reports of a run ([`diagnostics`]).
+#[derive(Clone, Debug, Default)]
+pub struct Health {
+    pub cycle: u64,
+    pub robots: usize,
+    pub missing: Vec<u32>,
+    pub dropped: u64,
+    pub resent: u64,
+    pub rejoined: u64,
+    pub totals: Totals,
+}
+
+/// The run's health for `/diagnostics` (REP 107): one status for the arena, a warning while
+/// robots are missing; the counts (and the swarm's gate passings and collisions since the
+/// start, which a viewer's time series take from here) as key-value pairs. The arena node
+/// publishes it; an embedded run's [`Tap`] gives the same with nobody missing.
+pub fn diagnostics(h: &Health, stamp: msg::Time) -> std_msg::DiagnosticArray {
+    use std_msg::{DiagnosticStatus, KeyValue};
+    let (robots, missing) = (h.robots, &h.missing);
+    let (level, message) = match missing.len() {
+        0 => (DiagnosticStatus::OK, format!("{robots} robots answering")),
+        m => (
+            DiagnosticStatus::WARN,
+            format!("{m} of {robots} robots missing: {missing:?}"),
+        ),
+    };
+    let kv = |key: &str, value: String| KeyValue {
+        key: key.into(),
+        value,
+    };
+    std_msg::DiagnosticArray {
+        header: std_msg::Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level,
+            name: "evoswarm: arena".into(),
+            message,
+            hardware_id: "arena".into(),
+            values: vec![
+                kv("cycle", h.cycle.to_string()),
+                kv("robots", robots.to_string()),
+                kv("missing robots", format!("{missing:?}")),
+                kv("dropped messages", h.dropped.to_string()),
+                kv("resent perceptions", h.resent.to_string()),
+                kv("rejoined", h.rejoined.to_string()),
+                kv(GATE_PASSINGS, h.totals.passings.to_string()),
+                kv(COLLISIONS, h.totals.collisions.to_string()),
+            ],
+        }],
+    }
+}
+
+/// The keys of the swarm's totals in `/diagnostics`.
+pub const GATE_PASSINGS: &str = "gate passings";
+pub const COLLISIONS: &str = "collisions";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_message_decodes_from_its_topic_and_type() {
+        let cfg = RunConfig::default();
+        let mut samples = vec![
+            Wire::new(
+                Some(3),
+                Payload::Perception(msg::Perception {
+                    cycle: 7,
+                    ir: [1, 2, 3, 4, 5, 6, 7],
+                    ..Default::default()
+                }),
+            ),
+            Wire::new(Some(3), Payload::Operation(msg::Operation::default())),
+            Wire::new(Some(12), Payload::Status(Box::default())),
+            Wire::new(None, Payload::Offer(Box::default())),
+            Wire::new(None, Payload::Clock(std_msg::Clock::default())),
+            Wire::new(None, Payload::Tf(std_msg::TFMessage::default())),
+            Wire::new(None, Payload::TfStatic(std_msg::TFMessage::default())),
+            Wire::new(None, Payload::Poses(std_msg::PoseArray::default())),
+            Wire::new(None, Payload::Markers(std_msg::MarkerArray::default())),
+            Wire::new(
+                None,
+                Payload::Diagnostics(diagnostics(&Health::default(), Default::default())),
+            ),
+            Wire::new(Some(0), Payload::Ir(std_msg::Range::default())),
+            Wire::new(Some(0), Payload::CmdVel(std_msg::Twist::default())),
+            Wire::new(Some(0), Payload::Events(msg::BodyEvents::default())),
+            Wire::new(Some(0), Payload::Neighbours(msg::Neighbours::default())),
+        ];
+        assert_eq!(samples.len(), KINDS.len());
+        assert_eq!(samples[0].topic, "/robot_3/perception");
+        assert_eq!(samples[3].topic, "/genome_offers");
+        assert_eq!(samples[7].topic, "/arena/poses");
+        assert_eq!(samples[0].type_name(), "evoswarm_msgs/msg/Perception");
+        assert_eq!(samples[4].type_name(), "rosgraph_msgs/msg/Clock");
+        for w in samples.drain(..) {
+            let back = Wire::decode(&w.topic, &w.type_name(), &w.cdr()).unwrap();
+            assert_eq!(back, w);
+            // Each type has its schema for the recording.
+            assert!(
+                evoswarm_msgs::schema::ros2msg(&w.type_name()).is_some(),
+                "{}",
+                w.topic
+            );
+        }
+        let e = Wire::decode(
+            "/robot_3/perception",
+            "rosgraph_msgs/msg/Clock",
+            &[0, 1, 0, 0],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("not a topic of the swarm"), "{e}");
+        let e = Wire::decode("/clock", "rosgraph_msgs/msg/Clock", &[0, 1, 0, 0]).unwrap_err();
+        assert!(format!("{e:#}").contains("/clock"), "{e:#}");
+        // The recorder's list: 3 robots' topics, then the swarm's and the arena's.
+        let mut c = cfg.clone();
+        c.robots = 3;
+        let names: Vec<String> = topics(&c).into_iter().map(|(n, _, _)| n).collect();
+        assert_eq!(names.len(), 3 * 3 + 7, "{names:?}");
+        assert!(names.contains(&"/robot_2/operation".to_string()));
+        assert!(!names.contains(&"/tf_static".to_string()));
+    }
+}

@@ -1,0 +1,246 @@
+//! `evoswarm view`: a web page that shows a swarm as it evolves, served on 127.0.0.1.
+//!
+//! ```text
+//! source ──Wire──▶ Scene (scene.rs) ◀── HTTP/WebSocket server (axum) ──▶ page (web/, no build step)
+//!   live swarm:  ros::listen::Listener, one more DDS participant        (no control)
+//!   embedded:    ros::wire::Tap<ViewSink>, paced at real time × k       (pause, step, speed)
+//!   recording:   Player over a rosbag2 MCAP file or a results folder    (pause, step, speed, slider)
+//! ```
+//!
+//! The page asks for `/api/frame` and then takes frames pushed on `/ws` (at most
+//! [`FRAMES_PER_S`] per second, only when something changed); a click on a robot asks
+//! `/api/robot/<id>`; the buttons post to `/api/control`. Watching never changes a run: the
+//! embedded source only reads the swarm after each cycle and waits between cycles.
+
+pub mod cmd;
+pub mod player;
+pub mod scene;
+pub mod server;
+
+use crate::ros::wire::{Sink, Wire};
+use scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// Frames pushed to a page per second at most.
+pub const FRAMES_PER_S: f64 = 10.0;
+
+/// Where the view's picture comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// A distributed swarm, live: nothing to control.
+    Live,
+    /// An embedded run, live: pause, single step, speed.
+    Embedded,
+    /// A recording or a results folder: pause, single step, speed, and the time slider.
+    Replay,
+}
+
+/// What the page's controls set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Control {
+    pub paused: bool,
+    /// Cycles to run while paused ("step").
+    pub steps: u64,
+    /// Real time × `speed` (one cycle per cycle period at 1); 0: as fast as it goes.
+    pub speed: f64,
+    /// Replay: the cycle to jump to.
+    pub seek: Option<u64>,
+    /// Replay: the last cycle of the recording (the slider's end).
+    pub end: u64,
+    /// The source has finished.
+    pub finished: bool,
+}
+
+/// A control request from the page (`POST /api/control`).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlRequest {
+    pub pause: Option<bool>,
+    pub step: Option<u64>,
+    pub speed: Option<f64>,
+    pub seek: Option<u64>,
+}
+
+/// What the server, the page and the source share.
+pub struct Shared {
+    pub mode: Mode,
+    pub title: String,
+    pub scene: Mutex<Scene>,
+    pub control: Mutex<Control>,
+    /// Wakes a paused source when the control changes.
+    pub wake: Condvar,
+    /// Bumped whenever the scene changed: the push channel sends a frame then.
+    pub version: tokio::sync::watch::Sender<u64>,
+}
+
+impl Shared {
+    pub fn new(mode: Mode, title: String, scene: Scene, speed: f64) -> Arc<Shared> {
+        Arc::new(Shared {
+            mode,
+            title,
+            scene: Mutex::new(scene),
+            control: Mutex::new(Control {
+                paused: false,
+                steps: 0,
+                speed,
+                seek: None,
+                end: 0,
+                finished: false,
+            }),
+            wake: Condvar::new(),
+            version: tokio::sync::watch::channel(0).0,
+        })
+    }
+
+    /// Applies `f` to the scene and tells the push channel.
+    pub fn update(&self, f: impl FnOnce(&mut Scene)) {
+        f(&mut self.scene.lock().unwrap_or_else(|e| e.into_inner()));
+        self.version.send_modify(|v| *v += 1);
+    }
+
+    pub fn control(&self) -> std::sync::MutexGuard<'_, Control> {
+        self.control.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Takes a request from the page; an error names the value out of range.
+    pub fn request(&self, r: &ControlRequest) -> Result<(), String> {
+        if let Some(s) = r.speed
+            && !(s.is_finite() && (0.0..=10_000.0).contains(&s))
+        {
+            return Err(format!(
+                "speed = {s} is out of range (allowed: 0..=10000; 0: as fast as it goes)"
+            ));
+        }
+        if r.seek.is_some() && self.mode != Mode::Replay {
+            return Err("seek: only a recording or a results folder has a time slider".into());
+        }
+        if (r.pause.is_some() || r.step.is_some()) && self.mode == Mode::Live {
+            return Err("a live swarm cannot be paused from its view".into());
+        }
+        let mut c = self.control();
+        if let Some(p) = r.pause {
+            c.paused = p;
+        }
+        if let Some(n) = r.step {
+            c.paused = true;
+            c.steps += n.min(1_000_000);
+        }
+        if let Some(s) = r.speed {
+            c.speed = s;
+        }
+        if let Some(s) = r.seek {
+            c.seek = Some(s.min(c.end));
+        }
+        drop(c);
+        self.wake.notify_all();
+        self.version.send_modify(|v| *v += 1);
+        Ok(())
+    }
+}
+
+/// Paces a source by the page's controls: one cycle per `period / speed`, waiting while
+/// paused unless steps are asked for.
+pub struct Pace {
+    period: Duration,
+    /// The cycle and instant the current stretch of steady speed began.
+    since: Option<(u64, Instant, f64)>,
+}
+
+impl Pace {
+    pub fn new(period_ms: f64) -> Pace {
+        Pace {
+            period: Duration::from_secs_f64(period_ms.max(0.0) / 1000.0),
+            since: None,
+        }
+    }
+
+    /// Waits until cycle `cycle` may be shown: returns false when the source should stop
+    /// (a seek in a replay, which the caller handles, interrupts the wait and returns true).
+    pub fn wait(&mut self, shared: &Shared, cycle: u64) -> bool {
+        let mut c = shared.control();
+        loop {
+            if c.seek.is_some() {
+                self.since = None;
+                return true;
+            }
+            if !c.paused {
+                break;
+            }
+            if c.steps > 0 {
+                c.steps -= 1;
+                self.since = None;
+                return true;
+            }
+            self.since = None;
+            c = shared
+                .wake
+                .wait_timeout(c, Duration::from_millis(200))
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+        let speed = c.speed;
+        drop(c);
+        if speed <= 0.0 {
+            self.since = None;
+            return true;
+        }
+        let (c0, t0, s0) = *self.since.get_or_insert((cycle, Instant::now(), speed));
+        if s0 != speed {
+            self.since = Some((cycle, Instant::now(), speed));
+            return true;
+        }
+        let due = t0 + self.period.mul_f64((cycle - c0) as f64 / speed);
+        let now = Instant::now();
+        if due > now {
+            std::thread::sleep(due - now);
+        }
+        true
+    }
+}
+
+/// The embedded run's messages into the view: a [`Sink`] for [`crate::ros::wire::Tap`] that
+/// updates the scene after each cycle and then waits as the page's controls say.
+pub struct ViewSink {
+    pub shared: Arc<Shared>,
+    pace: Pace,
+}
+
+impl ViewSink {
+    pub fn new(shared: Arc<Shared>, period_ms: f64) -> ViewSink {
+        ViewSink {
+            shared,
+            pace: Pace::new(period_ms),
+        }
+    }
+}
+
+impl Sink for ViewSink {
+    fn put(&mut self, cycle: u64, _time_ns: u64, wires: Vec<Wire>) {
+        self.shared.update(|s| {
+            for w in &wires {
+                s.apply(w);
+            }
+            s.set_cycle(cycle);
+        });
+        self.pace.wait(&self.shared, cycle);
+    }
+    fn close(&mut self) {
+        self.shared.control().finished = true;
+        self.shared.version.send_modify(|v| *v += 1);
+    }
+}
+
+/// Both sinks at once (`run --view --record`).
+impl<A: Sink, B: Sink> Sink for (A, B) {
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>) {
+        self.1.put(cycle, time_ns, wires.clone());
+        self.0.put(cycle, time_ns, wires);
+    }
+    fn close(&mut self) {
+        self.1.close();
+        self.0.close();
+    }
+}
