@@ -314,3 +314,71 @@ fn the_view_replays_a_recording_with_its_time_slider() {
     check_seen(&seen, 6);
     assert_eq!(seen["seeked"], 2500, "{seen}");
 }
+
+/// `replay --publish` puts a recording back on its topics: `evoswarm record` on the same domain
+/// (in a private network namespace) hears every message of its reliable topics again.
+#[test]
+fn a_replayed_recording_is_heard_on_its_topics() {
+    let out = tmp("view", "republish");
+    let o = Command::new(evoswarm_bin())
+        .args([
+            "run",
+            "--record",
+            "--quiet",
+            "--set",
+            "robots=3",
+            "--set",
+            "cycles=600",
+        ])
+        .args(EVOLVING)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = out.join("heard");
+    let e = evoswarm_bin();
+    let cfg = out.join("config.toml");
+    let script = format!(
+        "{setup} && {e} record --out {again} --config {cfg} --domain-id 46 & rec=$!; \
+         sleep 1; {e} replay {bag} --publish --speed 5 --domain-id 46 --config {cfg} && sleep 1; \
+         kill -TERM $rec; wait $rec",
+        setup = evoswarm::ros::launch::NETNS_SETUP,
+        again = again.display(),
+        cfg = cfg.display(),
+        bag = out.join("rosbag2").display(),
+    );
+    let o = Command::new("unshare")
+        .args(["-rn", "sh", "-c", &script])
+        .output()
+        .unwrap();
+    let so = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{so}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(so.contains("published "), "{so}");
+    let sent = read_bag(&out.join("rosbag2"));
+    let heard = read_bag(&again);
+    for topic in [
+        "/robot_0/status",
+        "/robot_2/status",
+        "/diagnostics",
+        "/genome_offers",
+        "/arena/poses",
+    ] {
+        assert_eq!(
+            heard["counts"][topic], sent["counts"][topic],
+            "{topic}: {heard}"
+        );
+    }
+    // Best effort topics may lose a sample here and there, not most.
+    let n = |b: &Value| b["counts"]["/robot_1/perception"].as_u64().unwrap_or(0);
+    assert!(
+        n(&heard) * 10 >= n(&sent) * 9,
+        "{} of {}",
+        n(&heard),
+        n(&sent)
+    );
+}
