@@ -22,7 +22,7 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A run long enough for many behaviour mutations (t_mut = 20), translator mutations that
 /// change the translator (t_trans = 100 at ε_trans = 1 %) and reproduction epochs (t_repr = 50).
-const EVOLVING: &[&str] = &[
+pub const EVOLVING: &[&str] = &[
     "--set",
     "brain.t_mut=20",
     "--set",

@@ -8,15 +8,8 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-/// A run long enough that automata grow quickly (as `distributed::EVOLVING`).
-const EVOLVING: &[&str] = &[
-    "--set",
-    "brain.t_mut=20",
-    "--set",
-    "brain.t_trans=100",
-    "--set",
-    "brain.t_repr=50",
-];
+/// Automata grow quickly in these runs.
+use crate::distributed::EVOLVING;
 
 fn script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/interop/{name}.py"))
@@ -288,25 +281,25 @@ fn an_embedded_recording_has_the_swarm_topics_and_does_not_change_the_run() {
     );
 }
 
-#[test]
-fn the_view_replays_a_recording_with_its_time_slider() {
-    let out = tmp("view", "replay");
+/// An embedded run of `robots` for `cycles` with `--record`, into `out`.
+fn recorded_run(out: &Path, robots: usize, cycles: u64) {
     let o = Command::new(evoswarm_bin())
-        .args([
-            "run",
-            "--record",
-            "--quiet",
-            "--set",
-            "robots=6",
-            "--set",
-            "cycles=3000",
-        ])
+        .args(["run", "--record", "--quiet", "--set"])
+        .arg(format!("robots={robots}"))
+        .arg("--set")
+        .arg(format!("cycles={cycles}"))
         .args(EVOLVING)
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn the_view_replays_a_recording_with_its_time_slider() {
+    let out = tmp("view", "replay");
+    recorded_run(&out, 6, 3000);
     let bag = out.join("rosbag2").display().to_string();
     let (_view, url) = serving(&["replay", &bag, "--port", "0", "--speed", "3"]);
     let shot = out.with_extension("png");
@@ -320,22 +313,7 @@ fn the_view_replays_a_recording_with_its_time_slider() {
 #[test]
 fn a_replayed_recording_is_heard_on_its_topics() {
     let out = tmp("view", "republish");
-    let o = Command::new(evoswarm_bin())
-        .args([
-            "run",
-            "--record",
-            "--quiet",
-            "--set",
-            "robots=3",
-            "--set",
-            "cycles=600",
-        ])
-        .args(EVOLVING)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    recorded_run(&out, 3, 600);
     let again = out.join("heard");
     let e = evoswarm_bin();
     let cfg = out.join("config.toml");

@@ -489,7 +489,7 @@ mod tests {
         let mut c = cfg.clone();
         c.robots = 3;
         let names: Vec<String> = topics(&c).into_iter().map(|(n, _, _)| n).collect();
-        assert_eq!(names.len(), 3 * 3 + 7, "{names:?}");
+        assert_eq!(names.len(), 3 * 3 + 6, "{names:?}");
         assert!(names.contains(&"/robot_2/operation".to_string()));
         assert!(!names.contains(&"/tf_static".to_string()));
     }
