@@ -145,27 +145,51 @@ impl BagWriter {
         let messages: u64 = self.channels.values().map(|c| c.count).sum();
         let start = self.first_ns.unwrap_or(0);
         let duration = self.last_ns.saturating_sub(start);
-        let mut topics = String::new();
-        for (name, c) in &self.channels {
-            let qos = c.qos.replace('\n', "\\n");
-            topics.push_str(&format!(
-                "    - topic_metadata:\n        name: {name}\n        type: {}\n        \
-                 serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n        \
-                 type_description_hash: \"\"\n      message_count: {}\n",
-                c.type_name, c.count
-            ));
-        }
-        let yaml = format!(
-            "rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n  \
-             duration:\n    nanoseconds: {duration}\n  starting_time:\n    \
-             nanoseconds_since_epoch: {start}\n  message_count: {messages}\n  \
-             topics_with_message_count:\n{topics}  compression_format: \"\"\n  \
-             compression_mode: \"\"\n  relative_file_paths:\n    - {file}\n  files:\n    \
-             - path: {file}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      \
-             duration:\n        nanoseconds: {duration}\n      message_count: {messages}\n  \
-             custom_data: ~\n  ros_distro: jazzy\n",
-            file = self.file
-        );
+        let topics = self
+            .channels
+            .iter()
+            .map(|(name, c)| meta::TopicCount {
+                topic_metadata: meta::Topic {
+                    name: name.clone(),
+                    r#type: c.type_name.clone(),
+                    serialization_format: "cdr",
+                    offered_qos_profiles: c.qos.clone(),
+                    type_description_hash: "",
+                },
+                message_count: c.count,
+            })
+            .collect();
+        let info = meta::Info {
+            version: 9,
+            storage_identifier: "mcap",
+            duration: meta::Duration {
+                nanoseconds: duration,
+            },
+            starting_time: meta::Start {
+                nanoseconds_since_epoch: start,
+            },
+            message_count: messages,
+            topics_with_message_count: topics,
+            compression_format: "",
+            compression_mode: "",
+            relative_file_paths: vec![self.file.clone()],
+            files: vec![meta::File {
+                path: self.file.clone(),
+                starting_time: meta::Start {
+                    nanoseconds_since_epoch: start,
+                },
+                duration: meta::Duration {
+                    nanoseconds: duration,
+                },
+                message_count: messages,
+            }],
+            custom_data: None,
+            ros_distro: "jazzy",
+        };
+        let yaml = serde_yaml_ng::to_string(&meta::Metadata {
+            rosbag2_bagfile_information: info,
+        })
+        .context("writing metadata.yaml")?;
         write_atomic(&self.dir.join("metadata.yaml"), yaml.as_bytes())?;
         Ok(BagInfo {
             path,
@@ -176,14 +200,74 @@ impl BagWriter {
     }
 }
 
+/// `metadata.yaml` as rosbag2 (version 9) writes it.
+mod meta {
+    use serde::Serialize;
+
+    #[derive(Serialize)]
+    pub struct Metadata {
+        pub rosbag2_bagfile_information: Info,
+    }
+
+    #[derive(Serialize)]
+    pub struct Info {
+        pub version: u32,
+        pub storage_identifier: &'static str,
+        pub duration: Duration,
+        pub starting_time: Start,
+        pub message_count: u64,
+        pub topics_with_message_count: Vec<TopicCount>,
+        pub compression_format: &'static str,
+        pub compression_mode: &'static str,
+        pub relative_file_paths: Vec<String>,
+        pub files: Vec<File>,
+        pub custom_data: Option<()>,
+        pub ros_distro: &'static str,
+    }
+
+    #[derive(Serialize)]
+    pub struct Duration {
+        pub nanoseconds: u64,
+    }
+
+    #[derive(Serialize)]
+    pub struct Start {
+        pub nanoseconds_since_epoch: u64,
+    }
+
+    #[derive(Serialize)]
+    pub struct TopicCount {
+        pub topic_metadata: Topic,
+        pub message_count: u64,
+    }
+
+    #[derive(Serialize)]
+    pub struct Topic {
+        pub name: String,
+        pub r#type: String,
+        pub serialization_format: &'static str,
+        /// A YAML list of one QoS profile, as a string.
+        pub offered_qos_profiles: String,
+        pub type_description_hash: &'static str,
+    }
+
+    #[derive(Serialize)]
+    pub struct File {
+        pub path: String,
+        pub starting_time: Start,
+        pub duration: Duration,
+        pub message_count: u64,
+    }
+}
+
 /// A [`BagWriter`] as the sink of a [`crate::ros::wire::Tap`]: the embedded run's messages at
 /// their simulated times. It keeps the first error for [`BagWriter::finish`].
 impl Sink for BagWriter {
-    fn put(&mut self, _cycle: u64, time_ns: u64, wires: Vec<Wire>) {
+    fn put(&mut self, _cycle: u64, time_ns: u64, wires: &[Wire]) {
         if self.error.is_some() {
             return;
         }
-        for w in &wires {
+        for w in wires {
             if let Err(e) = self.write(w, time_ns) {
                 self.error = Some(e);
                 return;

@@ -363,10 +363,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         } => match dir {
             Some(d) => evoswarm::view::cmd::replay_view(&d, &cfg.layers()?, &serve, speed),
             None => {
-                let domain = match domain_id {
-                    Some(d) => d,
-                    None => evoswarm::ros::domain_id_from_env()?,
-                };
+                let domain = evoswarm::ros::domain_id(domain_id)?;
                 evoswarm::ros::init_logging(None);
                 evoswarm::view::cmd::live_view(&cfg.layers()?, domain, &serve)
             }
@@ -376,10 +373,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             cfg,
             domain_id,
         } => {
-            let domain = match domain_id {
-                Some(d) => d,
-                None => evoswarm::ros::domain_id_from_env()?,
-            };
+            let domain = evoswarm::ros::domain_id(domain_id)?;
             evoswarm::ros::init_logging(None);
             let stop = evoswarm::signals::stop_flag()?;
             evoswarm::ros::tools::record(&cfg.layers()?.build()?, domain, &out, &stop).map(|_| ())
@@ -393,14 +387,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             cfg,
         } => {
             if publish {
-                let domain = match domain_id {
-                    Some(d) => d,
-                    None => evoswarm::ros::domain_id_from_env()?,
-                };
+                let domain = evoswarm::ros::domain_id(domain_id)?;
                 evoswarm::ros::init_logging(None);
-                if !(speed.is_finite() && speed >= 0.0) {
-                    anyhow::bail!("--speed {speed} is out of range (allowed: 0 or more)");
-                }
+                evoswarm::view::check_speed(speed).map_err(|e| anyhow::anyhow!("--{e}"))?;
                 let rec = evoswarm::bag::read(&file)?;
                 let layers = cfg.layers()?;
                 let stop = evoswarm::signals::stop_flag()?;

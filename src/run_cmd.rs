@@ -56,12 +56,7 @@ fn watch(cfg: &RunConfig, out: &Path, w: &WatchArgs, resumed: bool) -> Result<Op
     if !(w.view || w.record) {
         return Ok(None);
     }
-    if !(w.speed.is_finite() && (0.0..=10_000.0).contains(&w.speed)) {
-        anyhow::bail!(
-            "--speed {} is out of range (allowed: 0..=10000; 0: as fast as it goes)",
-            w.speed
-        );
-    }
+    crate::view::check_speed(w.speed).map_err(|e| anyhow::anyhow!("--{e}"))?;
     if w.record && resumed {
         anyhow::bail!(
             "--record cannot record a resumed run (its recording would begin at the checkpoint)"
@@ -73,7 +68,7 @@ fn watch(cfg: &RunConfig, out: &Path, w: &WatchArgs, resumed: bool) -> Result<Op
         let shared = Shared::new(Mode::Embedded, title, scene, w.speed);
         let (l, url) = w.serve.listener()?;
         crate::view::server::spawn(l, Arc::clone(&shared))?;
-        println!("evoswarm view of the run: open {url}");
+        crate::view::announce(&url, "the run");
         Some(ViewSink::new(shared, cfg.distributed.period_ms))
     } else {
         None

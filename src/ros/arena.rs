@@ -39,7 +39,7 @@ use crate::config::{self, RunConfig};
 use crate::progress::Progress;
 use crate::record::{Recorder, Summary};
 use crate::ros::roster::{Incoming, Roster};
-use crate::ros::{self, convert, local, markers, topic, wire};
+use crate::ros::{self, convert, local, topic, wire};
 use crate::swarm::Side;
 use crate::swarm::{Arena, Execution, Observer, SwarmView};
 use anyhow::{Result, anyhow, bail};
@@ -418,34 +418,23 @@ impl Topics {
         inbox
     }
 
-    /// /clock every cycle; poses, frames and markers every `viz_interval` cycles; diagnostics
-    /// whenever the robots report (`status_due`).
+    /// The tool topics after a cycle, on their schedule ([`wire::Tools`]).
     fn publish_tools(&self, view: &View, stamp: msg::Time) {
-        let viz_interval = self.viz_interval;
-        let _ = self.clock.publish(std_msg::Clock { clock: stamp });
-        if view.arena.cfg.status_due(view.arena.cycle)
-            && let Err(e) = self.diagnostics.publish(diagnostics(view, stamp))
+        let tools = wire::Tools::of(view, &health(view), self.viz_interval, stamp);
+        let _ = self.clock.publish(tools.clock);
+        if let Some(d) = tools.diagnostics
+            && let Err(e) = self.diagnostics.publish(d)
         {
             log::warn!("publishing diagnostics: {e:?}");
         }
-        if viz_interval > 0 && view.arena.cycle.is_multiple_of(viz_interval) {
-            if let Err(e) = self
-                .tf
-                .publish(markers::transforms(&view.arena.world, stamp))
-            {
+        if let Some((tf, poses, markers)) = tools.frames {
+            if let Err(e) = self.tf.publish(tf) {
                 log::warn!("publishing /tf: {e:?}");
             }
-            if let Err(e) = self
-                .poses
-                .publish(markers::pose_array(&view.arena.world, stamp))
-            {
+            if let Err(e) = self.poses.publish(poses) {
                 log::warn!("publishing poses: {e:?}");
             }
-            if let Err(e) = self.markers.publish(markers::marker_array(
-                &view.arena.world,
-                &fitness(view),
-                stamp,
-            )) {
+            if let Err(e) = self.markers.publish(markers) {
                 log::warn!("publishing markers: {e:?}");
             }
         }
@@ -536,22 +525,13 @@ fn perceptions(
     (0..view.arena.cfg.robots)
         .map(|i| {
             let r = &view.arena.world.reports()[i];
-            msg::Perception {
-                header: std_msg::Header {
-                    stamp,
-                    frame_id: markers::base_link(i),
-                },
-                cycle: t,
-                ir: r.ir,
-                collisions: r.collided as u32,
-                gate_passings: r.passed as u32,
-                neighbours: if epoch { near(i) } else { Vec::new() },
-                heard: if in_range {
-                    near(i)
-                } else {
-                    view.heard[i].clone()
-                },
-            }
+            let neighbours = if epoch { near(i) } else { Vec::new() };
+            let heard = if in_range {
+                near(i)
+            } else {
+                view.heard[i].clone()
+            };
+            convert::perception_msg(i, t, stamp, r, neighbours, heard)
         })
         .collect()
 }
@@ -927,9 +907,9 @@ async fn end_of_run(topics: &Topics) {
 }
 
 /// The run's health for `/diagnostics` ([`wire::diagnostics`]).
-fn diagnostics(view: &View, stamp: msg::Time) -> std_msg::DiagnosticArray {
+fn health(view: &View) -> wire::Health {
     let r = &view.roster;
-    let h = wire::Health {
+    wire::Health {
         cycle: view.arena.cycle,
         robots: view.arena.cfg.robots,
         missing: r.missing(),
@@ -937,15 +917,7 @@ fn diagnostics(view: &View, stamp: msg::Time) -> std_msg::DiagnosticArray {
         resent: r.resent,
         rejoined: r.rejoined(),
         totals: view.arena.totals.clone(),
-    };
-    wire::diagnostics(&h, stamp)
-}
-
-/// Every robot's fitness now, by id.
-fn fitness(v: &View) -> Vec<f64> {
-    (0..v.arena.cfg.robots)
-        .map(|i| v.status(i).fitness)
-        .collect()
+    }
 }
 
 /// Checks a [`RunConfig`] for the arena before anything starts.

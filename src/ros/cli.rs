@@ -75,10 +75,7 @@ fn layers(c: &Common, params: ros::args::Params) -> Result<Layers> {
 }
 
 fn domain(c: &Common) -> Result<u16> {
-    match c.domain_id {
-        Some(d) => Ok(d),
-        None => ros::domain_id_from_env(),
-    }
+    ros::domain_id(c.domain_id)
 }
 
 /// Runs `f` on a single-threaded tokio runtime (the DDS stack has its own threads).

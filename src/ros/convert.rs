@@ -31,6 +31,30 @@ pub fn operation(robot: u32, cycle: u64, op: &BehaviourOp, offered: bool) -> msg
     }
 }
 
+/// Robot `i`'s perception opening cycle `cycle` (stamped `stamp`, in its body frame) from its
+/// world report: what the arena sends, and what an embedded run's tap records.
+pub fn perception_msg(
+    i: usize,
+    cycle: u64,
+    stamp: msg::Time,
+    r: &arena_sim::Report,
+    neighbours: Vec<u32>,
+    heard: Vec<u32>,
+) -> msg::Perception {
+    msg::Perception {
+        header: evoswarm_msgs::standard::Header {
+            stamp,
+            frame_id: crate::ros::markers::base_link(i),
+        },
+        cycle,
+        ir: r.ir,
+        collisions: r.collided as u32,
+        gate_passings: r.passed as u32,
+        neighbours,
+        heard,
+    }
+}
+
 /// The behavioural operation of a message; `None` for an unknown command.
 pub fn behaviour_op(m: &msg::Operation) -> Option<BehaviourOp> {
     let cmd = BehaviourCmd::ALL.iter().find(|c| code(**c) == m.command)?;

@@ -78,7 +78,7 @@ fn view_socket(serve: &crate::view::cmd::ServeArgs) -> Result<i32> {
         return Ok(fd);
     }
     let (l, url) = serve.listener()?;
-    println!("evoswarm view of the swarm: open {url}");
+    crate::view::announce(&url, "the swarm");
     let fd = l.into_raw_fd();
     // Inherited by the re-executed launcher and by the view process.
     // SAFETY: `fd` is the socket just taken out of `l`, open and owned by this process.
@@ -211,10 +211,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     if resume_cycle.is_none() {
         crate::io::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
     }
-    let domain = match opts.domain {
-        Some(d) => d,
-        None => crate::ros::domain_id_from_env()?,
-    };
+    let domain = crate::ros::domain_id(opts.domain)?;
     if let (Some(c), false) = (resume_cycle, opts.quiet) {
         eprintln!("resuming {} after cycle {c}", out.display());
     }

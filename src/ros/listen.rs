@@ -9,8 +9,8 @@
 //! ```
 
 use crate::config::RunConfig;
-use crate::ros::wire::{self, Payload, Wire};
-use crate::ros::{self, Topic, topic};
+use crate::ros;
+use crate::ros::wire::{self, Kind, Payload, Wire};
 use anyhow::Result;
 use evoswarm_msgs as msg;
 use evoswarm_msgs::standard as std_msg;
@@ -49,28 +49,23 @@ impl Listener {
     /// Subscribes `node` to every topic of a swarm of `cfg`.
     pub fn new(mut node: Node, cfg: &RunConfig) -> Result<Listener> {
         let mut subs = Vec::new();
-        for (name, t, robot) in wire::topics(cfg) {
-            let n = &mut node;
-            let s = |t: &Topic| (t.name, wire::ros_type(t));
-            let sub = match s(&t) {
-                x if x == s(&topic::PERCEPTION) => {
-                    Sub::Perception(ros::subscription(n, &t, &name)?)
-                }
-                x if x == s(&topic::OPERATION) => Sub::Operation(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::STATUS) => Sub::Status(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::GENOME_OFFERS) => Sub::Offer(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::CLOCK) => Sub::Clock(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::TF) => Sub::Tf(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::TF_STATIC) => Sub::TfStatic(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::DIAGNOSTICS) => {
-                    Sub::Diagnostics(ros::subscription(n, &t, &name)?)
-                }
-                x if x == s(&topic::POSES) => Sub::Poses(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::MARKERS) => Sub::Markers(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::IR) => Sub::Ir(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::CMD_VEL) => Sub::CmdVel(ros::subscription(n, &t, &name)?),
-                x if x == s(&topic::EVENTS) => Sub::Events(ros::subscription(n, &t, &name)?),
-                _ => Sub::Neighbours(ros::subscription(n, &t, &name)?),
+        for (name, kind, robot) in wire::topics(cfg) {
+            let (n, t) = (&mut node, kind.topic());
+            let sub = match kind {
+                Kind::Perception => Sub::Perception(ros::subscription(n, &t, &name)?),
+                Kind::Operation => Sub::Operation(ros::subscription(n, &t, &name)?),
+                Kind::Status => Sub::Status(ros::subscription(n, &t, &name)?),
+                Kind::Offer => Sub::Offer(ros::subscription(n, &t, &name)?),
+                Kind::Clock => Sub::Clock(ros::subscription(n, &t, &name)?),
+                Kind::Tf => Sub::Tf(ros::subscription(n, &t, &name)?),
+                Kind::TfStatic => Sub::TfStatic(ros::subscription(n, &t, &name)?),
+                Kind::Diagnostics => Sub::Diagnostics(ros::subscription(n, &t, &name)?),
+                Kind::Poses => Sub::Poses(ros::subscription(n, &t, &name)?),
+                Kind::Markers => Sub::Markers(ros::subscription(n, &t, &name)?),
+                Kind::Ir => Sub::Ir(ros::subscription(n, &t, &name)?),
+                Kind::CmdVel => Sub::CmdVel(ros::subscription(n, &t, &name)?),
+                Kind::Events => Sub::Events(ros::subscription(n, &t, &name)?),
+                Kind::Neighbours => Sub::Neighbours(ros::subscription(n, &t, &name)?),
             };
             subs.push((sub, robot, name));
         }

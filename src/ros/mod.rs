@@ -208,6 +208,14 @@ pub fn domain_id_from_env() -> Result<u16> {
     }
 }
 
+/// The DDS domain: `given` (a `--domain-id`), else `ROS_DOMAIN_ID` ([`domain_id_from_env`]).
+pub fn domain_id(given: Option<u16>) -> Result<u16> {
+    match given {
+        Some(d) => Ok(d),
+        None => domain_id_from_env(),
+    }
+}
+
 /// A ROS 2 context on its own DDS participant in `domain` (`d.discovery`): only on 127.0.0.1, or
 /// on this host's interfaces in `d.networks` (every interface when it is empty).
 pub fn context(domain: u16, d: &DistributedConfig) -> Result<Context> {

@@ -4,7 +4,7 @@
 //! Each is one more participant on the swarm's domain, built on [`Listener`] or on plain
 //! publishers; the swarm does not know they are there.
 
-use crate::bag::{BagWriter, Recording};
+use crate::bag::{BagInfo, BagWriter, Recording};
 use crate::config::RunConfig;
 use crate::ros::listen::{Listener, now_ns};
 use crate::ros::wire::{Payload, Wire};
@@ -29,23 +29,14 @@ const LINGER: Duration = Duration::from_secs(2);
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
     let ctx = ros::context(domain, &cfg.distributed)?;
     let node = ros::node(&ctx, "/", name)?;
-    let l = Listener::new(node, cfg)?;
-    // The context lives as long as the process: the listener's node holds it.
-    std::mem::forget(ctx);
-    Ok(l)
-}
-
-/// What a recorder took: messages, and samples that did not decode.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Recorded {
-    pub messages: u64,
-    pub malformed: u64,
+    // The node holds the context, so the participant lives as long as the listener.
+    Listener::new(node, cfg)
 }
 
 /// Records every topic of the swarm of `cfg` on `domain` into a new rosbag2 folder `dir`
 /// until `stop`, or until [`LINGER`] after `/clock` reached the run's last cycle. Prints
 /// `ready` on standard output once it listens (the launcher waits for that line).
-pub fn record(cfg: &RunConfig, domain: u16, dir: &Path, stop: &AtomicBool) -> Result<Recorded> {
+pub fn record(cfg: &RunConfig, domain: u16, dir: &Path, stop: &AtomicBool) -> Result<BagInfo> {
     let mut bag = BagWriter::create(dir)?;
     let l = listener(cfg, domain, RECORDER_NODE)?;
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -57,7 +48,7 @@ pub fn record(cfg: &RunConfig, domain: u16, dir: &Path, stop: &AtomicBool) -> Re
         dir.display()
     );
     let period_ns = (cfg.distributed.period_ms * 1e6) as u64;
-    let mut got = Recorded::default();
+    let mut malformed = 0u64;
     rt.block_on(async {
         let mut s = l.stream();
         let mut tick = tokio::time::interval(Duration::from_millis(100));
@@ -72,10 +63,9 @@ pub fn record(cfg: &RunConfig, domain: u16, dir: &Path, stop: &AtomicBool) -> Re
                             last_cycle_at.get_or_insert_with(tokio::time::Instant::now);
                         }
                         bag.write(&w, now_ns())?;
-                        got.messages += 1;
                     }
                     Some(Err(e)) => {
-                        got.malformed += 1;
+                        malformed += 1;
                         log::warn!("dropped a sample that did not decode: {e}");
                     }
                     None => break,
@@ -98,9 +88,9 @@ pub fn record(cfg: &RunConfig, domain: u16, dir: &Path, stop: &AtomicBool) -> Re
         info.topics,
         info.bytes,
         info.path.display(),
-        got.malformed
+        malformed
     );
-    Ok(got)
+    Ok(info)
 }
 
 /// Feeds a live swarm into the view until the process ends.
@@ -146,7 +136,7 @@ fn publisher<M: serde::Serialize + Clone + 'static>(
 }
 
 fn publisher_of(node: &mut ros2_client::Node, w: &Wire) -> Result<Publish> {
-    let t = *w.payload.topic();
+    let t = w.payload.topic();
     let n = w.topic.as_str();
     use Payload as P;
     Ok(match &w.payload {

@@ -40,8 +40,27 @@ pub enum Payload {
     Neighbours(msg::Neighbours),
 }
 
-/// Which topic a message kind goes on, and whether it is a robot's (in its namespace) or the
-/// arena's tool topic (in [`ARENA_NAMESPACE`]); absolute names are the swarm's.
+/// The kinds of message, one per topic of the protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Perception,
+    Operation,
+    Status,
+    Ir,
+    CmdVel,
+    Events,
+    Neighbours,
+    Offer,
+    Clock,
+    Tf,
+    TfStatic,
+    Diagnostics,
+    Poses,
+    Markers,
+}
+
+/// Whether a topic is a robot's (in its namespace), the arena's tool topic (in
+/// [`ARENA_NAMESPACE`]) or the swarm's (absolute).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Owner {
     Robot,
@@ -49,47 +68,76 @@ enum Owner {
     Swarm,
 }
 
-/// Every kind: its topic and owner, in the order [`topics`] lists them.
-const KINDS: [(Topic, Owner); 14] = [
-    (topic::PERCEPTION, Owner::Robot),
-    (topic::OPERATION, Owner::Robot),
-    (topic::STATUS, Owner::Robot),
-    (topic::IR, Owner::Robot),
-    (topic::CMD_VEL, Owner::Robot),
-    (topic::EVENTS, Owner::Robot),
-    (topic::NEIGHBOURS, Owner::Robot),
-    (topic::GENOME_OFFERS, Owner::Swarm),
-    (topic::CLOCK, Owner::Swarm),
-    (topic::TF, Owner::Swarm),
-    (topic::TF_STATIC, Owner::Swarm),
-    (topic::DIAGNOSTICS, Owner::Swarm),
-    (topic::POSES, Owner::Arena),
-    (topic::MARKERS, Owner::Arena),
+/// Every kind with its topic and owner, in the order of [`Kind`].
+const KINDS: [(Kind, Topic, Owner); 14] = [
+    (Kind::Perception, topic::PERCEPTION, Owner::Robot),
+    (Kind::Operation, topic::OPERATION, Owner::Robot),
+    (Kind::Status, topic::STATUS, Owner::Robot),
+    (Kind::Ir, topic::IR, Owner::Robot),
+    (Kind::CmdVel, topic::CMD_VEL, Owner::Robot),
+    (Kind::Events, topic::EVENTS, Owner::Robot),
+    (Kind::Neighbours, topic::NEIGHBOURS, Owner::Robot),
+    (Kind::Offer, topic::GENOME_OFFERS, Owner::Swarm),
+    (Kind::Clock, topic::CLOCK, Owner::Swarm),
+    (Kind::Tf, topic::TF, Owner::Swarm),
+    (Kind::TfStatic, topic::TF_STATIC, Owner::Swarm),
+    (Kind::Diagnostics, topic::DIAGNOSTICS, Owner::Swarm),
+    (Kind::Poses, topic::POSES, Owner::Arena),
+    (Kind::Markers, topic::MARKERS, Owner::Arena),
 ];
 
+impl Kind {
+    fn spec(self) -> (Topic, Owner) {
+        let (k, t, o) = KINDS[self as usize];
+        debug_assert_eq!(k, self);
+        (t, o)
+    }
+
+    /// The protocol's topic of this kind (name, type, QoS).
+    pub fn topic(self) -> Topic {
+        self.spec().0
+    }
+
+    /// The full name of this kind's topic, robot `robot`'s for a robot's topic (`None` then:
+    /// it has none).
+    pub fn name(self, robot: Option<u32>) -> Option<String> {
+        let (t, owner) = self.spec();
+        match (owner, robot) {
+            (Owner::Robot, Some(i)) => Some(resolve(&robot_namespace(i), t.name)),
+            (Owner::Robot, None) => None,
+            (Owner::Arena, _) => Some(resolve(ARENA_NAMESPACE, t.name)),
+            (Owner::Swarm, _) => Some(t.name.to_string()),
+        }
+    }
+
+    fn is_robots(self) -> bool {
+        self.spec().1 == Owner::Robot
+    }
+}
+
 impl Payload {
-    fn kind(&self) -> usize {
+    pub fn kind(&self) -> Kind {
         match self {
-            Payload::Perception(_) => 0,
-            Payload::Operation(_) => 1,
-            Payload::Status(_) => 2,
-            Payload::Ir(_) => 3,
-            Payload::CmdVel(_) => 4,
-            Payload::Events(_) => 5,
-            Payload::Neighbours(_) => 6,
-            Payload::Offer(_) => 7,
-            Payload::Clock(_) => 8,
-            Payload::Tf(_) => 9,
-            Payload::TfStatic(_) => 10,
-            Payload::Diagnostics(_) => 11,
-            Payload::Poses(_) => 12,
-            Payload::Markers(_) => 13,
+            Payload::Perception(_) => Kind::Perception,
+            Payload::Operation(_) => Kind::Operation,
+            Payload::Status(_) => Kind::Status,
+            Payload::Ir(_) => Kind::Ir,
+            Payload::CmdVel(_) => Kind::CmdVel,
+            Payload::Events(_) => Kind::Events,
+            Payload::Neighbours(_) => Kind::Neighbours,
+            Payload::Offer(_) => Kind::Offer,
+            Payload::Clock(_) => Kind::Clock,
+            Payload::Tf(_) => Kind::Tf,
+            Payload::TfStatic(_) => Kind::TfStatic,
+            Payload::Diagnostics(_) => Kind::Diagnostics,
+            Payload::Poses(_) => Kind::Poses,
+            Payload::Markers(_) => Kind::Markers,
         }
     }
 
     /// The protocol's topic of this message (name, type, QoS).
-    pub fn topic(&self) -> &'static Topic {
-        &KINDS[self.kind()].0
+    pub fn topic(&self) -> Topic {
+        self.kind().topic()
     }
 
     fn encode(&self) -> Vec<u8> {
@@ -110,22 +158,22 @@ impl Payload {
         }
     }
 
-    fn decode(kind: usize, cdr: &[u8]) -> Result<Payload> {
+    fn decode(kind: Kind, cdr: &[u8]) -> Result<Payload> {
         Ok(match kind {
-            0 => Payload::Perception(local::decode(cdr)?),
-            1 => Payload::Operation(local::decode(cdr)?),
-            2 => Payload::Status(Box::new(local::decode(cdr)?)),
-            3 => Payload::Ir(local::decode(cdr)?),
-            4 => Payload::CmdVel(local::decode(cdr)?),
-            5 => Payload::Events(local::decode(cdr)?),
-            6 => Payload::Neighbours(local::decode(cdr)?),
-            7 => Payload::Offer(Box::new(local::decode(cdr)?)),
-            8 => Payload::Clock(local::decode(cdr)?),
-            9 => Payload::Tf(local::decode(cdr)?),
-            10 => Payload::TfStatic(local::decode(cdr)?),
-            11 => Payload::Diagnostics(local::decode(cdr)?),
-            12 => Payload::Poses(local::decode(cdr)?),
-            _ => Payload::Markers(local::decode(cdr)?),
+            Kind::Perception => Payload::Perception(local::decode(cdr)?),
+            Kind::Operation => Payload::Operation(local::decode(cdr)?),
+            Kind::Status => Payload::Status(Box::new(local::decode(cdr)?)),
+            Kind::Ir => Payload::Ir(local::decode(cdr)?),
+            Kind::CmdVel => Payload::CmdVel(local::decode(cdr)?),
+            Kind::Events => Payload::Events(local::decode(cdr)?),
+            Kind::Neighbours => Payload::Neighbours(local::decode(cdr)?),
+            Kind::Offer => Payload::Offer(Box::new(local::decode(cdr)?)),
+            Kind::Clock => Payload::Clock(local::decode(cdr)?),
+            Kind::Tf => Payload::Tf(local::decode(cdr)?),
+            Kind::TfStatic => Payload::TfStatic(local::decode(cdr)?),
+            Kind::Diagnostics => Payload::Diagnostics(local::decode(cdr)?),
+            Kind::Poses => Payload::Poses(local::decode(cdr)?),
+            Kind::Markers => Payload::Markers(local::decode(cdr)?),
         })
     }
 }
@@ -147,22 +195,21 @@ pub struct Wire {
 impl Wire {
     /// `payload` on its topic: robot `robot`'s when the topic is a robot's.
     pub fn new(robot: Option<u32>, payload: Payload) -> Wire {
-        let (t, owner) = KINDS[payload.kind()];
-        let topic = match (owner, robot) {
-            (Owner::Robot, Some(i)) => resolve(&robot_namespace(i), t.name),
-            (Owner::Arena, _) => resolve(ARENA_NAMESPACE, t.name),
-            _ => t.name.to_string(),
-        };
+        let kind = payload.kind();
+        let robot = robot.filter(|_| kind.is_robots());
         Wire {
-            topic,
-            robot: robot.filter(|_| owner == Owner::Robot),
+            // A robot's message without a robot goes on the topic's own (relative) name.
+            topic: kind
+                .name(robot)
+                .unwrap_or_else(|| kind.topic().name.to_string()),
+            robot,
             payload,
         }
     }
 
     /// `pkg/msg/Name`.
     pub fn type_name(&self) -> String {
-        ros_type(self.payload.topic())
+        ros_type(&self.payload.topic())
     }
 
     /// The serialized payload (encapsulation header and CDR body).
@@ -173,26 +220,19 @@ impl Wire {
     /// The message `cdr` of type `type_name` on `topic`; an error names a topic or type that
     /// is not the swarm's, or a payload that does not decode.
     pub fn decode(topic: &str, type_name: &str, cdr: &[u8]) -> Result<Wire> {
-        let (ns, leaf) = topic.rsplit_once('/').unwrap_or(("", topic));
-        let robot = ns
+        let robot = topic
             .strip_prefix("/robot_")
-            .and_then(|i| i.parse::<u32>().ok());
-        let kind = KINDS
+            .and_then(|rest| rest.split_once('/'))
+            .and_then(|(i, _)| i.parse::<u32>().ok());
+        let (kind, ..) = KINDS
             .iter()
-            .position(|(t, owner)| {
-                ros_type(t) == type_name
-                    && match owner {
-                        Owner::Robot => robot.is_some() && leaf == t.name,
-                        Owner::Arena => topic == resolve(ARENA_NAMESPACE, t.name),
-                        Owner::Swarm => topic == t.name,
-                    }
-            })
+            .find(|(k, t, _)| ros_type(t) == type_name && k.name(robot).is_some_and(|n| n == topic))
             .ok_or_else(|| anyhow!("{topic} ({type_name}) is not a topic of the swarm"))?;
         let payload =
-            Payload::decode(kind, cdr).map_err(|e| anyhow!("{topic} ({type_name}): {e:#}"))?;
+            Payload::decode(*kind, cdr).map_err(|e| anyhow!("{topic} ({type_name}): {e:#}"))?;
         Ok(Wire {
             topic: topic.to_string(),
-            robot: robot.filter(|_| KINDS[kind].1 == Owner::Robot),
+            robot: robot.filter(|_| kind.is_robots()),
             payload,
         })
     }
@@ -202,41 +242,39 @@ impl Wire {
 /// subscribes to. Per robot its status and its body's topics (on the same-host link the
 /// perception and operation topics carry only every `viz_interval`-th cycle's, for tools: the
 /// others go as datagrams); the swarm's and the arena's.
-pub fn topics(cfg: &RunConfig) -> Vec<(String, Topic, Option<u32>)> {
-    let body: &[Topic] = match cfg.distributed.link {
-        Link::Dds | Link::Local => &[topic::PERCEPTION, topic::OPERATION],
-        Link::Standard => &[topic::IR, topic::CMD_VEL, topic::EVENTS, topic::NEIGHBOURS],
+pub fn topics(cfg: &RunConfig) -> Vec<(String, Kind, Option<u32>)> {
+    let body: &[Kind] = match cfg.distributed.link {
+        Link::Dds | Link::Local => &[Kind::Perception, Kind::Operation],
+        Link::Standard => &[Kind::Ir, Kind::CmdVel, Kind::Events, Kind::Neighbours],
     };
-    let mut all = Vec::new();
-    for i in 0..cfg.robots as u32 {
-        for t in body.iter().chain([&topic::STATUS]) {
-            all.push((resolve(&robot_namespace(i), t.name), *t, Some(i)));
-        }
-    }
-    for (t, owner) in KINDS {
-        match owner {
-            Owner::Robot => {}
-            Owner::Arena => all.push((resolve(ARENA_NAMESPACE, t.name), t, None)),
-            Owner::Swarm => {
-                if t.name != topic::TF_STATIC.name || cfg.distributed.link == Link::Standard {
-                    all.push((t.name.to_string(), t, None));
-                }
-            }
-        }
-    }
-    all
+    let robots = (0..cfg.robots as u32).flat_map(|i| {
+        body.iter()
+            .chain([&Kind::Status])
+            .map(move |k| (*k, Some(i)))
+    });
+    let shared = KINDS
+        .iter()
+        .filter(|(k, _, owner)| {
+            *owner != Owner::Robot
+                && (*k != Kind::TfStatic || cfg.distributed.link == Link::Standard)
+        })
+        .map(|(k, _, _)| (*k, None));
+    robots
+        .chain(shared)
+        .filter_map(|(k, r)| Some((k.name(r)?, k, r)))
+        .collect()
 }
 
 /// Where the messages of a cycle go: a recording, a view.
 pub trait Sink {
     /// The messages of cycle `cycle` (simulated time `time_ns`), in publishing order.
-    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>);
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: &[Wire]);
     /// After the last cycle.
     fn close(&mut self) {}
 }
 
 impl<S: Sink> Sink for Option<S> {
-    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>) {
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: &[Wire]) {
         if let Some(s) = self {
             s.put(cycle, time_ns, wires);
         }
@@ -245,6 +283,19 @@ impl<S: Sink> Sink for Option<S> {
         if let Some(s) = self {
             s.close();
         }
+    }
+}
+
+/// Both sinks at once (`run --view --record`): the second takes the messages first, so that a
+/// view in the first place (which waits between cycles) never holds a recording back.
+impl<A: Sink, B: Sink> Sink for (A, B) {
+    fn put(&mut self, cycle: u64, time_ns: u64, wires: &[Wire]) {
+        self.1.put(cycle, time_ns, wires);
+        self.0.put(cycle, time_ns, wires);
+    }
+    fn close(&mut self) {
+        self.1.close();
+        self.0.close();
     }
 }
 
@@ -287,38 +338,28 @@ impl<S: Sink> Tap<S> {
                 out.push(Wire::new(None, Payload::Offer(Box::new(m))));
             }
         }
-        out.push(Wire::new(
-            None,
-            Payload::Clock(std_msg::Clock { clock: stamp }),
-        ));
+        let h = Health {
+            cycle: t,
+            robots: n,
+            totals: s.totals().clone(),
+            ..Health::default()
+        };
+        let tools = Tools::of(s, &h, cfg.distributed.viz_interval, stamp);
+        out.push(Wire::new(None, Payload::Clock(tools.clock)));
         if cfg.status_due(t) {
             for i in 0..n {
                 let m =
                     convert::status_msg(i as u32, t, s.fitness_sum(i), &s.status(i), s.genome(i));
                 out.push(Wire::new(Some(i as u32), Payload::Status(Box::new(m))));
             }
-            let h = Health {
-                cycle: t,
-                robots: n,
-                totals: s.totals().clone(),
-                ..Health::default()
-            };
-            let d = diagnostics(&h, stamp);
+        }
+        if let Some(d) = tools.diagnostics {
             out.push(Wire::new(None, Payload::Diagnostics(d)));
         }
-        let viz = cfg.distributed.viz_interval;
-        if viz > 0 && t.is_multiple_of(viz) {
-            let w = s.world();
-            let fitness: Vec<f64> = (0..n).map(|i| s.status(i).fitness).collect();
-            out.push(Wire::new(None, Payload::Tf(markers::transforms(w, stamp))));
-            out.push(Wire::new(
-                None,
-                Payload::Poses(markers::pose_array(w, stamp)),
-            ));
-            out.push(Wire::new(
-                None,
-                Payload::Markers(markers::marker_array(w, &fitness, stamp)),
-            ));
+        if let Some((tf, poses, markers)) = tools.frames {
+            out.push(Wire::new(None, Payload::Tf(tf)));
+            out.push(Wire::new(None, Payload::Poses(poses)));
+            out.push(Wire::new(None, Payload::Markers(markers)));
         }
         // The perceptions that open the next cycle.
         if t < cfg.cycles {
@@ -332,22 +373,12 @@ impl<S: Sink> Tap<S> {
                     (Selection::Encounters, Some(ex)) => ex.heard[i].clone(),
                     _ => Vec::new(),
                 };
-                let p = msg::Perception {
-                    header: std_msg::Header {
-                        stamp: next_stamp,
-                        frame_id: markers::base_link(i),
-                    },
-                    cycle: next,
-                    ir: r.ir,
-                    collisions: r.collided as u32,
-                    gate_passings: r.passed as u32,
-                    neighbours: if epoch {
-                        s.world().neighbours(i, k)
-                    } else {
-                        Vec::new()
-                    },
-                    heard,
+                let near = if epoch {
+                    s.world().neighbours(i, k)
+                } else {
+                    Vec::new()
                 };
+                let p = convert::perception_msg(i, next, next_stamp, r, near, heard);
                 out.push(Wire::new(Some(i as u32), Payload::Perception(p)));
             }
         }
@@ -356,16 +387,48 @@ impl<S: Sink> Tap<S> {
 }
 
 impl<S: Sink> Observer for Tap<S> {
+    /// The start state is published as a cycle's end is.
     fn begin(&mut self, s: &dyn SwarmView) {
-        let w = self.wires(s);
-        self.sink.put(s.cycle(), s.cycle() * self.period_ns, w);
+        self.cycle(s);
     }
     fn cycle(&mut self, s: &dyn SwarmView) {
         let w = self.wires(s);
-        self.sink.put(s.cycle(), s.cycle() * self.period_ns, w);
+        self.sink.put(s.cycle(), s.cycle() * self.period_ns, &w);
     }
     fn end(&mut self, _s: &dyn SwarmView, _e: &crate::swarm::Execution) {
         self.sink.close();
+    }
+}
+
+/// The arena's tool topics after a cycle, on their schedule: `/clock` every cycle,
+/// `/diagnostics` when the robots report (`status_due`), frames, poses and markers every
+/// `viz_interval` cycles. The arena node publishes them; [`Tap`] hands them on.
+pub struct Tools {
+    pub clock: std_msg::Clock,
+    pub diagnostics: Option<std_msg::DiagnosticArray>,
+    pub frames: Option<(std_msg::TFMessage, std_msg::PoseArray, std_msg::MarkerArray)>,
+}
+
+impl Tools {
+    /// Those of the swarm `s` now, whose health is `h`.
+    pub fn of(s: &dyn SwarmView, h: &Health, viz_interval: u64, stamp: msg::Time) -> Tools {
+        let t = s.cycle();
+        let frames = (viz_interval > 0 && t.is_multiple_of(viz_interval)).then(|| {
+            let w = s.world();
+            let fitness: Vec<f64> = (0..s.config().robots)
+                .map(|i| s.status(i).fitness)
+                .collect();
+            (
+                markers::transforms(w, stamp),
+                markers::pose_array(w, stamp),
+                markers::marker_array(w, &fitness, stamp),
+            )
+        });
+        Tools {
+            clock: std_msg::Clock { clock: stamp },
+            diagnostics: s.config().status_due(t).then(|| diagnostics(h, stamp)),
+            frames,
+        }
     }
 }
 
@@ -461,6 +524,9 @@ mod tests {
             Wire::new(Some(0), Payload::Neighbours(msg::Neighbours::default())),
         ];
         assert_eq!(samples.len(), KINDS.len());
+        for (i, (k, _, _)) in KINDS.iter().enumerate() {
+            assert_eq!(*k as usize, i, "KINDS is in the order of Kind");
+        }
         assert_eq!(samples[0].topic, "/robot_3/perception");
         assert_eq!(samples[3].topic, "/genome_offers");
         assert_eq!(samples[7].topic, "/arena/poses");

@@ -2,7 +2,7 @@
 
 use super::player::{Timeline, play};
 use super::scene::Scene;
-use super::{Mode, Shared, server};
+use super::{Mode, Shared, announce, check_speed, server};
 use crate::config::{Layers, RunConfig};
 use anyhow::{Context, Result, bail};
 use std::net::TcpListener;
@@ -64,16 +64,13 @@ fn config_of(path: &Path, layers: &Layers) -> Result<RunConfig> {
     }
 }
 
-fn announce(url: &str, what: &str) {
-    println!("evoswarm view of {what}: open {url}");
-}
-
 /// `evoswarm view DIR` / `evoswarm replay FILE`: a recording or a results folder, with the
 /// time slider, until Ctrl-C.
 pub fn replay_view(path: &Path, layers: &Layers, serve: &ServeArgs, speed: f64) -> Result<()> {
     if !path.exists() {
         bail!("{}: no such file or folder", path.display());
     }
+    check_speed(speed).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let cfg = config_of(path, layers)?;
     let period = cfg.distributed.period_ms;
     let timeline = match crate::bag::mcap_file(path) {

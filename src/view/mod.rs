@@ -107,12 +107,8 @@ impl Shared {
 
     /// Takes a request from the page; an error names the value out of range.
     pub fn request(&self, r: &ControlRequest) -> Result<(), String> {
-        if let Some(s) = r.speed
-            && !(s.is_finite() && (0.0..=10_000.0).contains(&s))
-        {
-            return Err(format!(
-                "speed = {s} is out of range (allowed: 0..=10000; 0: as fast as it goes)"
-            ));
+        if let Some(s) = r.speed {
+            check_speed(s)?;
         }
         if r.seek.is_some() && self.mode != Mode::Replay {
             return Err("seek: only a recording or a results folder has a time slider".into());
@@ -141,6 +137,22 @@ impl Shared {
     }
 }
 
+/// A speed (real time × speed; 0: as fast as it goes), or the error that names the range.
+pub fn check_speed(s: f64) -> Result<(), String> {
+    if s.is_finite() && (0.0..=10_000.0).contains(&s) {
+        Ok(())
+    } else {
+        Err(format!(
+            "speed {s} is out of range (allowed: 0..=10000; 0: as fast as it goes)"
+        ))
+    }
+}
+
+/// Says where the page of `what` is.
+pub fn announce(url: &str, what: &str) {
+    println!("evoswarm view of {what}: open {url}");
+}
+
 /// Paces a source by the page's controls: one cycle per `period / speed`, waiting while
 /// paused unless steps are asked for.
 pub struct Pace {
@@ -157,14 +169,14 @@ impl Pace {
         }
     }
 
-    /// Waits until cycle `cycle` may be shown: returns false when the source should stop
-    /// (a seek in a replay, which the caller handles, interrupts the wait and returns true).
-    pub fn wait(&mut self, shared: &Shared, cycle: u64) -> bool {
+    /// Waits until cycle `cycle` may be shown (a seek in a replay, which the caller handles,
+    /// ends the wait at once).
+    pub fn wait(&mut self, shared: &Shared, cycle: u64) {
         let mut c = shared.control();
         loop {
             if c.seek.is_some() {
                 self.since = None;
-                return true;
+                return;
             }
             if !c.paused {
                 break;
@@ -172,7 +184,7 @@ impl Pace {
             if c.steps > 0 {
                 c.steps -= 1;
                 self.since = None;
-                return true;
+                return;
             }
             self.since = None;
             c = shared
@@ -185,19 +197,18 @@ impl Pace {
         drop(c);
         if speed <= 0.0 {
             self.since = None;
-            return true;
+            return;
         }
         let (c0, t0, s0) = *self.since.get_or_insert((cycle, Instant::now(), speed));
         if s0 != speed {
             self.since = Some((cycle, Instant::now(), speed));
-            return true;
+            return;
         }
-        let due = t0 + self.period.mul_f64((cycle - c0) as f64 / speed);
+        let due = t0 + self.period.mul_f64(cycle.saturating_sub(c0) as f64 / speed);
         let now = Instant::now();
         if due > now {
             std::thread::sleep(due - now);
         }
-        true
     }
 }
 
@@ -218,9 +229,9 @@ impl ViewSink {
 }
 
 impl Sink for ViewSink {
-    fn put(&mut self, cycle: u64, _time_ns: u64, wires: Vec<Wire>) {
+    fn put(&mut self, cycle: u64, _time_ns: u64, wires: &[Wire]) {
         self.shared.update(|s| {
-            for w in &wires {
+            for w in wires {
                 s.apply(w);
             }
             s.set_cycle(cycle);
@@ -230,17 +241,5 @@ impl Sink for ViewSink {
     fn close(&mut self) {
         self.shared.control().finished = true;
         self.shared.version.send_modify(|v| *v += 1);
-    }
-}
-
-/// Both sinks at once (`run --view --record`).
-impl<A: Sink, B: Sink> Sink for (A, B) {
-    fn put(&mut self, cycle: u64, time_ns: u64, wires: Vec<Wire>) {
-        self.1.put(cycle, time_ns, wires.clone());
-        self.0.put(cycle, time_ns, wires);
-    }
-    fn close(&mut self) {
-        self.1.close();
-        self.0.close();
     }
 }

@@ -111,6 +111,11 @@ impl Scene {
         self.cycle
     }
 
+    /// How many robots it shows.
+    pub fn robots(&self) -> usize {
+        self.robots.len()
+    }
+
     pub fn series(&self) -> &[Point] {
         &self.series
     }

@@ -41,7 +41,7 @@ async fn api_robot(State(s): State<Arc<Shared>>, Path(id): Path<String>) -> Resp
             StatusCode::NOT_FOUND,
             format!(
                 "robot {id:?}: no such robot (allowed: 0..{} or best)",
-                scene.frame()["robots"].as_array().map_or(0, |a| a.len())
+                scene.robots()
             ),
         )
             .into_response(),
