@@ -23,7 +23,9 @@ pub const RECORDER_NODE: &str = "evoswarm_recorder";
 pub const VIEW_NODE: &str = "evoswarm_view";
 pub const PLAYER_NODE: &str = "evoswarm_player";
 
-/// How long after the run's last cycle a recorder still listens for late messages.
+/// How long after the run's last cycle a recorder still listens for late messages, and a
+/// player keeps its writers after the last message (a reliable writer re-sends what a reader
+/// missed only on its next heartbeats; the writers end with the process).
 const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
@@ -254,5 +256,6 @@ pub fn publish(
         pubs[&w.topic](&w.payload)?;
         sent += 1;
     }
+    std::thread::sleep(LINGER);
     Ok(sent)
 }

@@ -154,15 +154,21 @@ def main():
                 continue
         if shown is None:
             fail(f"a click on robot {target} did not show it")
-        want = page.js(f"fetch('/api/robot/{target}').then(r => r.json())")
         page.wait("document.getElementById('robot-automaton-text').textContent.length > 0 || "
                   "document.querySelector('#robot-automaton text') !== null", 10, "an automaton shown")
-        text = page.js("document.getElementById('robot-automaton-text').textContent")
-        drawn = page.js("document.querySelectorAll('#robot-automaton .state').length")
-        states = len((want.get("behaviour_graph") or {}).get("states", []))
-        # The server's automaton may have changed since the page asked: compare with a fresh
-        # copy only when the page shows a different one.
-        if text != (want.get("behaviour") or "") and drawn != states:
+        # The page's automaton (text and drawing) is the server's for that robot. A live swarm
+        # evolves under the page: the page asks again and the server's copy is taken right
+        # after, until the two are of one moment.
+        for _ in range(10):
+            page.js("showRobot().then(() => 0)")
+            want = page.js(f"fetch('/api/robot/{target}').then(r => r.json())")
+            text = page.js("document.getElementById('robot-automaton-text').textContent")
+            drawn = page.js("document.querySelectorAll('#robot-automaton .state').length")
+            states = len((want.get("behaviour_graph") or {}).get("states", []))
+            if text == (want.get("behaviour") or "") and drawn == states:
+                break
+            time.sleep(0.1)
+        else:
             fail(f"robot {target}: the page shows {drawn} states / {text!r}, the server {states} / {want.get('behaviour')!r}")
         seeked = None
         if args.seek is not None:
