@@ -73,7 +73,6 @@ impl Timeline {
         let summary = Summary::read(&dir.join("summary.json"))?;
         let mut steps: Vec<(u64, Step)> = Vec::new();
         for r in read_timeseries(&dir.join("timeseries.csv"))? {
-            let n = summary.robots.max(1) as f64;
             steps.push((
                 r.cycle,
                 Step::Point(Point {
@@ -84,7 +83,7 @@ impl Timeline {
                     max_fitness: r.max_fitness,
                     states: r.mean_states,
                     behaviour_gene: r.mean_behaviour_gene,
-                    sensing: (r.sensing_share * n).round() / n,
+                    sensing: r.sensing_share,
                 }),
             ));
         }

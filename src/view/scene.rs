@@ -254,7 +254,11 @@ impl Scene {
             gate_passings: per100(passings, p0),
             collisions: per100(collisions, k0),
             fitness: mean(&|s| s.fitness),
-            max_fitness: known.iter().map(|s| s.fitness).fold(0.0, f64::max),
+            max_fitness: known
+                .iter()
+                .map(|s| s.fitness)
+                .reduce(f64::max)
+                .unwrap_or(0.0),
             states: mean(&|s| s.states as f64),
             behaviour_gene: mean(&|s| s.behaviour_gene.len() as f64),
             sensing: mean(&|s| s.senses as u8 as f64),
@@ -458,6 +462,7 @@ mod tests {
         assert_eq!(series[1].collisions, 0.0);
         assert_eq!(series[1].fitness, 5.5, "the mean of the robots heard of");
         assert_eq!(series[1].sensing, 1.0);
+        assert_eq!(series[1].max_fitness, 8.0);
         let r = s.robot(1).unwrap();
         assert_eq!(
             r["lineage"].as_array().unwrap().len(),
@@ -470,6 +475,28 @@ mod tests {
         // A status of a robot this scene does not have is ignored, not a panic.
         s.apply(&Wire::new(Some(9), Payload::Status(Box::default())));
         assert_eq!(s.ignored, 1);
+    }
+
+    /// The best fitness of a swarm whose robots all stand below 0 is theirs, not 0.
+    #[test]
+    fn the_best_of_negative_fitnesses_is_negative() {
+        let mut s = Scene::new(&ArenaConfig::default(), 2, 11.0);
+        for (i, f) in [(0, -3.0), (1, -1.5)] {
+            let m = msg::RobotStatus {
+                fitness: f,
+                ..Default::default()
+            };
+            s.apply(&Wire::new(Some(i), Payload::Status(Box::new(m))));
+        }
+        let h = Health {
+            cycle: 100,
+            ..Health::default()
+        };
+        s.apply(&Wire::new(
+            None,
+            Payload::Diagnostics(diagnostics(&h, Default::default())),
+        ));
+        assert_eq!(s.series()[0].max_fitness, -1.5);
     }
 
     #[test]
