@@ -420,7 +420,7 @@ impl Topics {
 
     /// The tool topics after a cycle, on their schedule ([`wire::Tools`]).
     fn publish_tools(&self, view: &View, stamp: msg::Time) {
-        let tools = wire::Tools::of(view, &health(view), self.viz_interval, stamp);
+        let tools = wire::Tools::of(view, || health(view), self.viz_interval, stamp);
         let _ = self.clock.publish(tools.clock);
         if let Some(d) = tools.diagnostics
             && let Err(e) = self.diagnostics.publish(d)

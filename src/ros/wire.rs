@@ -338,13 +338,13 @@ impl<S: Sink> Tap<S> {
                 out.push(Wire::new(None, Payload::Offer(Box::new(m))));
             }
         }
-        let h = Health {
+        let health = || Health {
             cycle: t,
             robots: n,
             totals: s.totals().clone(),
             ..Health::default()
         };
-        let tools = Tools::of(s, &h, cfg.distributed.viz_interval, stamp);
+        let tools = Tools::of(s, health, cfg.distributed.viz_interval, stamp);
         out.push(Wire::new(None, Payload::Clock(tools.clock)));
         if cfg.status_due(t) {
             for i in 0..n {
@@ -410,8 +410,13 @@ pub struct Tools {
 }
 
 impl Tools {
-    /// Those of the swarm `s` now, whose health is `h`.
-    pub fn of(s: &dyn SwarmView, h: &Health, viz_interval: u64, stamp: msg::Time) -> Tools {
+    /// Those of the swarm `s` now; `health` is asked only when `/diagnostics` is due.
+    pub fn of(
+        s: &dyn SwarmView,
+        health: impl FnOnce() -> Health,
+        viz_interval: u64,
+        stamp: msg::Time,
+    ) -> Tools {
         let t = s.cycle();
         let frames = (viz_interval > 0 && t.is_multiple_of(viz_interval)).then(|| {
             let w = s.world();
@@ -426,7 +431,10 @@ impl Tools {
         });
         Tools {
             clock: std_msg::Clock { clock: stamp },
-            diagnostics: s.config().status_due(t).then(|| diagnostics(h, stamp)),
+            diagnostics: s
+                .config()
+                .status_due(t)
+                .then(|| diagnostics(&health(), stamp)),
             frames,
         }
     }
