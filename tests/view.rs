@@ -267,18 +267,20 @@ fn an_embedded_recording_has_the_swarm_topics_and_does_not_change_the_run() {
     // Statuses every record.interval (100) cycles and at cycle 0, as a robot node sends them.
     assert_eq!(counts["/robot_2/status"], 11);
     // Recording does not change the run, and the same run records the same bytes.
-    let checksum = |d: &Path| -> Value {
-        let s: Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                .unwrap();
-        s["checksum"].clone()
-    };
     assert_eq!(checksum(&rec), checksum(&plain));
     let bytes = |d: &Path| std::fs::read(d.join("rosbag2/rosbag2_0.mcap")).unwrap();
     assert!(
         bytes(&rec) == bytes(&again),
         "two recordings of one run differ"
     );
+}
+
+/// The state checksum of the finished run in `d`.
+fn checksum(d: &Path) -> Value {
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert!(s["execution"]["interrupted_after"].is_null(), "{s}");
+    s["checksum"].clone()
 }
 
 /// An embedded run of `robots` for `cycles` with `--record`, into `out`.
@@ -359,4 +361,31 @@ fn a_replayed_recording_is_heard_on_its_topics() {
         n(&heard),
         n(&sent)
     );
+}
+
+/// `run --view` is the same run as `run`: the view only reads the swarm between cycles.
+#[test]
+fn watching_an_embedded_run_does_not_change_it() {
+    let watched = tmp("view", "watched");
+    let plain = tmp("view", "unwatched");
+    let (w, p) = (watched.display().to_string(), plain.display().to_string());
+    let common = ["--quiet", "--set", "robots=5", "--set", "cycles=1500"];
+    let mut args = vec!["run", "--view", "--port", "0", "--speed", "0", "--out", &w];
+    args.extend_from_slice(&common);
+    args.extend_from_slice(EVOLVING);
+    let (_run, _url) = serving(&args);
+    let summary = watched.join("summary.json");
+    let t0 = std::time::Instant::now();
+    while !summary.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "the watched run did not end");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let o = Command::new(evoswarm_bin())
+        .args(["run", "--out", &p])
+        .args(common)
+        .args(EVOLVING)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(checksum(&watched), checksum(&plain));
 }
