@@ -17,7 +17,7 @@
 //!   on SIGTERM / SIGINT with an interrupted summary;
 //! - [`stats`] (two-sample statistics) and [`compare`] (`evoswarm compare` on sweep
 //!   aggregates read back as [`sweep::AggregateRow`]s);
-//! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
+//! - [`run_cmd`], [`inspect`], [`automata_cmd`], [`gpm_stats`], [`solo`], [`world_cmd`], [`bench`](mod@bench), [`io`]: the commands;
 //! - [`ros`]: the distributed swarm (ROS 2 nodes, their protocol, and the launcher);
 //! - [`bag`] (rosbag2 MCAP recordings) and [`view`] (the live web view): watching, recording
 //!   and replaying a swarm, embedded or distributed, through its messages
@@ -32,6 +32,7 @@ pub mod checkpoint;
 pub mod compare;
 pub mod config;
 pub mod draw;
+pub mod gpm_stats;
 pub mod inspect;
 pub mod io;
 pub mod persist;
@@ -43,6 +44,7 @@ pub mod ros;
 pub mod run_cmd;
 pub mod runner;
 pub mod signals;
+pub mod solo;
 pub mod stats;
 pub mod swarm;
 pub mod sweep;

@@ -193,6 +193,21 @@ enum Command {
         #[arg(long)]
         scene: PathBuf,
     },
+    /// Run one robot with a behaviour automaton alone in the field and draw its trajectory (SVG
+    /// and PNG, the start marked with an X), as the paper's Fig. 7–9.
+    Solo {
+        /// Behaviour automaton (MARB text form), e.g. a run's best.marb.
+        automaton: PathBuf,
+        #[arg(long, default_value_t = 5000)]
+        cycles: u64,
+        /// Seed of the start pose (drawn as a run places its robots).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Picture path; .svg and .png are written beside each other (default:
+        /// AUTOMATON-solo.svg/.png next to the automaton).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Draw a recorded trajectory file (CSV robot,cycle,x,y,heading) as SVG and PNG.
     DrawTrajectory {
         file: PathBuf,
@@ -209,9 +224,9 @@ enum Command {
         #[arg(long)]
         gene: bool,
     },
-    /// What the condition-finishing rule does to decoded automata: the share of `true` edges and
-    /// of sensing automata among genes as mutation M grows them, under the paper's rule and the
-    /// rule before issue 10.
+    /// What each universal translator makes of the genes mutation M grows (the share of `true`
+    /// edges and of sensing automata, under the paper's finishing rule and the rule before
+    /// issue 10), and how robust its decodings are to one mutation event (byte and gene scope).
     GpmStats {
         /// Genes per length.
         #[arg(long, default_value_t = 2000)]
@@ -221,6 +236,10 @@ enum Command {
         events: Vec<u64>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Gene-changing mutation events per grown gene in the robustness table (100 × as many
+        /// for each hand-written behaviour).
+        #[arg(long, default_value_t = 5)]
+        mutations: usize,
     },
     /// Benchmarks that print their figures.
     Bench {
@@ -454,6 +473,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             reachable,
         } => automata_cmd::draw_cmd(&file, kind, svg.as_ref(), reachable),
         Command::Sense { scene } => world_cmd::sense_cmd(&scene),
+        Command::Solo {
+            automaton,
+            cycles,
+            seed,
+            out,
+        } => evoswarm::solo::solo_cmd(&automaton, cycles, seed, out.as_deref()),
         Command::DrawTrajectory { file, robots, out } => {
             world_cmd::draw_trajectory_cmd(&file, robots.as_deref(), out.as_deref())
         }
@@ -469,7 +494,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             genes,
             events,
             seed,
-        } => evoswarm::automata_cmd::gpm_stats_cmd(genes, &events, seed),
+            mutations,
+        } => evoswarm::gpm_stats::gpm_stats_cmd(genes, &events, seed, mutations),
         Command::Bench { what, seconds } => bench_cmd(what, seconds),
     };
     done.map(|()| ExitCode::SUCCESS)

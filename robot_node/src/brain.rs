@@ -39,13 +39,12 @@
 //! new translator is applied to the behaviour gene at once (see `docs/MODEL.md`).
 
 use crate::automaton::{BehaviourCmd, BehaviourOp, Mapt, Marb};
-use crate::config::{BrainConfig, Mode, Selection};
+use crate::config::{BrainConfig, FreshFitness, Mode, Selection};
 use crate::fitness::Fitness;
 use crate::genome::Genome;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
 use crate::recombination::recombine;
 use crate::translate::dec;
-use crate::universal::{encode_behaviour, encode_translator, universal};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -264,7 +263,7 @@ impl Brain {
         };
         Brain {
             id,
-            genome: Genome::paper_start(config.mode),
+            genome: Genome::paper_start(config.mode, config.universal),
             config,
             stale_behaviour: false,
             state: None,
@@ -282,12 +281,12 @@ impl Brain {
     }
 
     /// Starts this robot from a given behaviour, and optionally a given translator, instead of
-    /// the paper's start (empty behaviour, translator `u`): it carries genes that decode to
-    /// exactly these automata. In the flexible and fixed GPM the translator gene is
-    /// `encode_translator(t)` (so `dec_trans(g_trans, u) = t`; `g₀` for `u`) and the behaviour
-    /// gene is `encode_behaviour(b)`, which `t` must decode to `b` (every translator that reads
-    /// genes as `u` does; `u` itself always); in M_old mode the behaviour automaton is the
-    /// genome and there is no translator.
+    /// the paper's start (empty behaviour, translator `u` = `brain.universal`): it carries genes
+    /// that decode to exactly these automata. In the flexible and fixed GPM the translator gene
+    /// is `u.encode(t)` (so `dec_trans(g_trans, u) = t`; `g₀` for `u`) and the behaviour gene is
+    /// `u.encode(b)`, which `t` must decode to `b` (every translator that reads genes as `u`
+    /// does; `u` itself always); in M_old mode the behaviour automaton is the genome and there
+    /// is no translator.
     pub fn start_from(
         &mut self,
         behaviour: &Marb,
@@ -301,10 +300,11 @@ impl Brain {
                 self.set_behaviour(Arc::new(behaviour.clone()));
             }
             Mode::Flexible | Mode::Fixed => {
-                let t = translator.unwrap_or(universal());
-                let gene = encode_behaviour(behaviour);
+                let u = self.config.universal;
+                let t = translator.unwrap_or(u.translator());
+                let gene = u.encode(behaviour);
                 crate::genome::check_gene("behaviour", &gene)?;
-                let translator_gene = encode_translator(t);
+                let translator_gene = u.encode(t);
                 crate::genome::check_gene("translator", &translator_gene)?;
                 let decoded = dec(&gene, t);
                 if decoded != *behaviour {
@@ -555,7 +555,8 @@ impl Brain {
     ///
     /// The child takes the parent's genes, translator, behaviour and fitness, and restarts its
     /// automaton in the initial state; its counters of events since the last snapshot stay (they
-    /// belong to its body).
+    /// belong to its body). With `fresh_fitness` other than `never`, a child whose genome
+    /// differs from its own starts at fitness 0 instead.
     pub fn select<'a>(&mut self, offers: impl IntoIterator<Item = &'a GenomeOffer>) -> Option<u32> {
         let own = self.fitness.value;
         let mut best: Option<&GenomeOffer> = None;
@@ -573,6 +574,8 @@ impl Brain {
             }
         }
         let parent = best?;
+        let fresh =
+            self.config.fresh_fitness != FreshFitness::Never && parent.genome != self.genome;
         self.genome
             .behaviour_gene
             .clone_from(&parent.genome.behaviour_gene);
@@ -582,7 +585,7 @@ impl Brain {
         self.genome.translator = Arc::clone(&parent.genome.translator);
         self.set_behaviour(Arc::clone(&parent.genome.behaviour));
         self.stale_behaviour = false;
-        self.fitness.value = parent.fitness;
+        self.fitness.value = if fresh { 0.0 } else { parent.fitness };
         self.stats.adoptions += 1;
         Some(parent.robot)
     }
@@ -620,6 +623,7 @@ impl Brain {
                     {
                         self.stats.behaviour_changes += 1;
                         self.set_behaviour(Arc::new(a));
+                        self.mutant_fitness();
                     }
                 }
                 Mode::Flexible | Mode::Fixed => {
@@ -637,10 +641,19 @@ impl Brain {
                         self.stale_behaviour = false;
                         if b != *self.genome.behaviour {
                             self.set_behaviour(Arc::new(b));
+                            self.mutant_fitness();
                         }
                     }
                 }
             }
+        }
+    }
+
+    /// The fitness after a mutation changed the behaviour automaton: kept (the paper), or 0 with
+    /// `fresh_fitness = change`.
+    fn mutant_fitness(&mut self) {
+        if self.config.fresh_fitness == FreshFitness::Change {
+            self.fitness.value = 0.0;
         }
     }
 
@@ -795,7 +808,7 @@ impl Brain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::universal::initial_translator_gene;
+    use crate::universal::{encode_behaviour, initial_translator_gene, universal};
     use proptest::prelude::*;
 
     fn config(mode: Mode) -> Arc<BrainConfig> {

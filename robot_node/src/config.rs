@@ -7,6 +7,7 @@
 //! The same struct is filled from a TOML file, the command line or ROS parameters; it rejects
 //! unknown keys, and [`BrainConfig::validate`] names the offending field and its allowed range.
 
+pub use crate::universal::Universal;
 use serde::{Deserialize, Serialize};
 
 /// Which genotype-phenotype mapping and mutation operator a run uses (paper Sec. 5, the three
@@ -64,6 +65,27 @@ impl LengthFactor {
     }
 }
 
+/// How the sentence of Sec. 4 "by a small probability ε, a value R … is added to every byte of
+/// the gene" is read (docs/MODEL.md, "Sec. 4 — Mutation").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Scope {
+    /// Each byte, independently, with probability ε gets its own `R`.
+    #[default]
+    Byte,
+    /// With probability ε a mutation event happens, and then every byte gets its own `R`.
+    Gene,
+}
+
+impl std::fmt::Display for Scope {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Scope::Byte => "byte",
+            Scope::Gene => "gene",
+        })
+    }
+}
+
 /// Parameters of mutation M on one gene (paper Sec. 4).
 ///
 /// No field defaults on deserialization: the two genes have different defaults, so a partial
@@ -80,6 +102,11 @@ pub struct MutationParams {
     pub grow: LengthFactor,
     /// f⁻(|g|): the delete probability is `ε · f⁻(|g|)`.
     pub shrink: LengthFactor,
+    /// Which bytes a Gaussian change reaches: each with probability ε, or all of them in an
+    /// event of probability ε. Absent from a configuration written before the key existed,
+    /// which meant `byte`.
+    #[serde(default)]
+    pub scope: Scope,
 }
 
 impl MutationParams {
@@ -95,6 +122,7 @@ impl MutationParams {
             base: 1.0,
             per_byte: 1.0 / 30.0,
         },
+        scope: Scope::Byte,
     };
     /// Table 1, translator gene: ε_trans = 1‰ (inside the paper's sweep 0.01‰..2.00‰ and its
     /// best range 0.42‰..1.15‰), d_trans = 1, f⁺_trans = f⁻_trans = 10.
@@ -109,6 +137,7 @@ impl MutationParams {
             base: 10.0,
             per_byte: 0.0,
         },
+        scope: Scope::Byte,
     };
 }
 
@@ -187,11 +216,40 @@ impl std::fmt::Display for Selection {
     }
 }
 
+/// When a robot's fitness starts again from 0 instead of being carried over (Sec. 4 "After
+/// mutation, the fitness is not changed. After reproduction, the fitness of the selected parent
+/// is taken."; the other two values go beyond the paper, docs/MODEL.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum FreshFitness {
+    /// The paper: a child takes its parent's fitness, a mutant keeps its own.
+    #[default]
+    Never,
+    /// A child whose genome differs from the one it had starts at 0: its fitness is measured
+    /// afresh over its own periods instead of inherited. A mutant keeps its fitness.
+    Child,
+    /// As `child`, and a mutation that changes the behaviour automaton starts it at 0 too: a
+    /// robot's fitness always measures the behaviour it runs.
+    Change,
+}
+
+impl std::fmt::Display for FreshFitness {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FreshFitness::Never => "never",
+            FreshFitness::Child => "child",
+            FreshFitness::Change => "change",
+        })
+    }
+}
+
 /// Everything one robot's brain needs to know (Table 1 defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BrainConfig {
     pub mode: Mode,
+    /// The universal translator robots start from (Sec. 3 gives none; docs/MODEL.md).
+    pub universal: Universal,
     /// t^mut: cycles between behavioural mutations (Table 1: 100).
     pub t_mut: u64,
     /// t^mut_trans: cycles between translator mutations (Table 1: 1000; flexible GPM only).
@@ -217,12 +275,15 @@ pub struct BrainConfig {
     /// Probability that a reproduction makes its child by recombining the two best parents'
     /// genes instead of copying the best one (docs/MODEL.md). 0 in the paper's experiments.
     pub recombination: f64,
+    /// When the fitness starts again from 0 (default: never, the paper).
+    pub fresh_fitness: FreshFitness,
 }
 
 impl Default for BrainConfig {
     fn default() -> Self {
         BrainConfig {
             mode: Mode::Flexible,
+            universal: Universal::default(),
             t_mut: 100,
             t_trans: 1000,
             t_fit: 50,
@@ -236,6 +297,7 @@ impl Default for BrainConfig {
             selection: Selection::Epochs,
             memory: false,
             recombination: 0.0,
+            fresh_fitness: FreshFitness::Never,
         }
     }
 }

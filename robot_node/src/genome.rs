@@ -7,13 +7,13 @@
 //! shared (`Arc`): cloning a genome copies the genes and two pointers.
 //!
 //! [`Genome::canonical`] is the genome's one byte encoding for comparing and hashing: the genes
-//! and, for each automaton, the gene that the universal translator `u` decodes to it
+//! and, for each automaton, the gene that the universal translator `triples` decodes to it
 //! ([`crate::universal::encode`]), which is a function of the automaton and tells any two
-//! automata apart (`dec(encode(a), u) = a`).
+//! automata apart (`dec(encode(a), u) = a`), whichever translator the robots started from.
 
 use crate::automaton::{Mapt, Marb};
 use crate::config::Mode;
-use crate::universal::{encode, initial_translator_gene, universal};
+use crate::universal::{Universal, encode};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -65,15 +65,15 @@ pub struct Genome {
 impl Genome {
     /// The paper's start (Sec. 5): empty behaviour gene and automaton, the universal translator
     /// `u` and, in the flexible and fixed GPM, its self-reproducing gene `g₀`.
-    pub fn paper_start(mode: Mode) -> Genome {
+    pub fn paper_start(mode: Mode, u: Universal) -> Genome {
         let translator_gene = match mode {
             Mode::Mold => Vec::new(),
-            Mode::Flexible | Mode::Fixed => initial_translator_gene().to_vec(),
+            Mode::Flexible | Mode::Fixed => u.initial_gene().to_vec(),
         };
         Genome {
             behaviour_gene: Vec::new(),
             translator_gene,
-            translator: Arc::new(universal().clone()),
+            translator: Arc::new(u.translator().clone()),
             behaviour: Arc::new(Marb::new()),
         }
     }
@@ -120,7 +120,7 @@ mod tests {
 
     #[test]
     fn genomes_past_a_bound_are_refused_by_name() {
-        let mut g = Genome::paper_start(Mode::Flexible);
+        let mut g = Genome::paper_start(Mode::Flexible, Universal::Triples);
         assert_eq!(g.check_bounds(), Ok(()));
         g.behaviour_gene = vec![7; MAX_GENE_LEN];
         assert_eq!(g.check_bounds(), Ok(()));
@@ -151,7 +151,7 @@ mod tests {
 
     #[test]
     fn canonical_tells_automata_apart_that_share_genes() {
-        let a = Genome::paper_start(Mode::Mold);
+        let a = Genome::paper_start(Mode::Mold, Universal::Triples);
         let mut b = a.clone();
         let mut m = Marb::new();
         m.insert_state(1, BehaviourOp::new(BehaviourCmd::Move, 3, 0));
@@ -164,7 +164,7 @@ mod tests {
     #[test]
     fn canonical_parts_are_delimited() {
         // Moving a byte from one gene to the other changes the encoding.
-        let mut a = Genome::paper_start(Mode::Mold);
+        let mut a = Genome::paper_start(Mode::Mold, Universal::Triples);
         a.behaviour_gene = vec![1, 2];
         let mut b = a.clone();
         b.behaviour_gene = vec![1];

@@ -13,7 +13,8 @@
 //! - [`analysis`]: exact answers about an automaton from its conditions (does it sense?);
 //! - [`script`]: the script language and its repairing interpreter (builds automata);
 //! - [`translate`]: a MAPT traversing a gene emits a script: `dec(g, t)`, `dec_trans(g, t)`;
-//! - [`universal`]: the universal translator `u`, the encoders, and `g₀` with `dec_trans(g₀, u) = u`;
+//! - [`universal`]: the universal translators (`triples`, `blocks`), their encoders, and `g₀`
+//!   with `dec_trans(g₀, u) = u`;
 //! - [`mutation`]: mutation M on genes, the translator fixpoint, the M_old stand-in;
 //! - [`recombination`]: one-point crossover of two parents' genes, the child's translator;
 //! - [`fitness`]: the onboard fitness snapshot and evaporation;
@@ -44,7 +45,9 @@ pub use brain::{
     Adoption, Brain, BrainState, BrainStats, GenomeOffer, Perception, RestoreError, StartError,
     Status, robot_rng,
 };
-pub use config::{BrainConfig, ConfigError, Mode, MutationParams, Selection};
+pub use config::{
+    BrainConfig, ConfigError, FreshFitness, Mode, MutationParams, Scope, Selection, Universal,
+};
 pub use genome::Genome;
 pub use translate::{dec, dec_trans};
 pub use universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};

@@ -1,7 +1,8 @@
 //! Evolutionary operators on genes and automata (paper Sec. 4, "Mutation").
 //!
 //! - [`mutate_gene`] is mutation M on one byte gene: with probability ε each byte gets
-//!   `round(N(0,1) · d)` added; then with probability `ε · f⁺(|g|)` a byte of value
+//!   `round(N(0,1) · d)` added (scope `byte`; with scope `gene`, with probability ε every byte
+//!   gets its own such value); then with probability `ε · f⁺(|g|)` a byte of value
 //!   `round(N(0,1) · d)` is appended, and with probability `ε · f⁻(|g|)` the rightmost byte is
 //!   deleted (`|g|` is the length before this mutation; both factors from the same length).
 //!   Values are put back into `0..=255` by wrapping modulo 256 (DESIGN.md item 7; see
@@ -20,7 +21,7 @@ use crate::automaton::{
     Automaton, BehaviourCmd, CommandSet, Mapt, Marb, Operation, Space, Transition,
 };
 use crate::condition::{Atom, CmpOp, Condition, Operand, Token};
-use crate::config::{MoldParams, MutationParams};
+use crate::config::{MoldParams, MutationParams, Scope};
 use crate::genome::{MAX_GENE_LEN, MAX_TRANSITIONS};
 use crate::translate::dec_trans;
 use rand::Rng;
@@ -49,7 +50,16 @@ fn wrap_byte(v: i64) -> u8 {
 pub fn mutate_gene(gene: &mut Vec<u8>, p: &MutationParams, rng: &mut impl Rng) -> GeneMutation {
     let mut out = GeneMutation::default();
     let len = gene.len();
-    if p.epsilon >= 1.0 {
+    if p.scope == Scope::Gene {
+        // One event of probability ε reaches every byte. The draw is made on an empty gene too,
+        // so that the stream does not depend on the length.
+        if p.epsilon > 0.0 && rng.random_bool(p.epsilon.min(1.0)) {
+            for b in gene.iter_mut() {
+                *b = wrap_byte(*b as i64 + gaussian_step(p.d, rng));
+                out.changed += 1;
+            }
+        }
+    } else if p.epsilon >= 1.0 {
         for b in gene.iter_mut() {
             *b = wrap_byte(*b as i64 + gaussian_step(p.d, rng));
             out.changed += 1;
@@ -376,6 +386,7 @@ mod tests {
                 base: 0.0,
                 per_byte: 0.0,
             },
+            scope: Scope::Byte,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut g = vec![1u8; MAX_GENE_LEN - 2];

@@ -125,7 +125,7 @@ mod tests {
     #[test]
     fn the_child_decodes_its_gene_with_its_translator() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let start = Genome::paper_start(Mode::Fixed);
+        let start = Genome::paper_start(Mode::Fixed, crate::Universal::Triples);
         let mut wall = crate::text::parse::<crate::automaton::Behaviour>(
             "state 1 Move(4)\nstate 2 TurnLeft(10)\n1 -> 2 : h1 >= 30\n2 -> 1 : h1 < 30\n",
         )

@@ -82,6 +82,31 @@ proptest! {
     }
 
     #[test]
+    fn every_universal_translator_round_trips_both_spaces(
+        b in automaton::<Behaviour>(),
+        t in automaton::<Translation>(),
+    ) {
+        for u in Universal::ALL {
+            prop_assert_eq!(&dec(&u.encode(&b), u.translator()), &b, "{}", u);
+            prop_assert_eq!(&dec_trans(&u.encode(&t), u.translator()), &t, "{}", u);
+        }
+    }
+
+    #[test]
+    fn blocks_reads_any_near_zero_gene_in_blocks_of_seven(
+        gene in proptest::collection::vec(prop_oneof![0..=63u8, 192..=255u8], 1..300),
+    ) {
+        // The positional reading: one instruction per byte after the header except the
+        // block's first (its state name goes to a register), whatever the values; every
+        // complete block adds exactly one transition.
+        let s = script(&gene, Universal::Blocks.translator());
+        let body = gene.len() - 1;
+        prop_assert_eq!(s.len(), body - body.div_ceil(7));
+        let b = dec(&gene, Universal::Blocks.translator());
+        prop_assert_eq!(b.transition_count(), body / 7);
+    }
+
+    #[test]
     fn text_form_round_trips(b in automaton::<Behaviour>(), t in automaton::<Translation>()) {
         prop_assert_eq!(text::parse::<Behaviour>(&text::print(&b)).unwrap(), b);
         prop_assert_eq!(text::parse::<Translation>(&text::print(&t)).unwrap(), t);
@@ -109,23 +134,27 @@ proptest! {
         gene in proptest::collection::vec(any::<u8>(), 0..900),
     ) {
         // Translators as evolution makes them: u's decoding of a random translator gene, then
-        // that translator's decoding of itself.
-        let t1 = dec_trans(&tgene, universal());
-        let t2 = dec_trans(&tgene, &t1);
-        for t in [&t1, &t2] {
-            let b = dec(&gene, t);
-            prop_assert!(size(&b) <= 3 * gene.len() + 1);
+        // that translator's decoding of itself, for both universal translators.
+        for u in Universal::ALL {
+            let t1 = dec_trans(&tgene, u.translator());
+            let t2 = dec_trans(&tgene, &t1);
+            for t in [&t1, &t2] {
+                let b = dec(&gene, t);
+                prop_assert!(size(&b) <= 3 * gene.len() + 1);
+            }
         }
     }
 
     #[test]
     fn conditions_built_by_scripts_are_valid_postfix(gene in proptest::collection::vec(any::<u8>(), 0..1500)) {
-        let b = dec(&gene, universal());
+        for u in Universal::ALL {
+        let b = dec(&gene, u.translator());
         for s in b.states() {
             for t in &s.out {
                 prop_assert!(Condition::try_from(t.cond.tokens().to_vec()).is_ok());
                 prop_assert!(t.cond.tokens().iter().all(|k| !matches!(k, Token::Atom(Atom::Cmp(_, _, Operand::Const(0))))));
             }
+        }
         }
     }
 }

@@ -318,7 +318,7 @@ mod tests {
 
     #[test]
     fn an_offer_goes_through_its_message_unchanged() {
-        let g = Genome::paper_start(robot_node::Mode::Flexible);
+        let g = Genome::paper_start(robot_node::Mode::Flexible, robot_node::Universal::Triples);
         let o = offer(&offer_of(g.clone())).unwrap();
         assert_eq!((o.robot, o.cycle, o.fitness, o.genome), (4, 100, 2.5, g));
     }
@@ -326,13 +326,19 @@ mod tests {
     #[test]
     fn an_offer_past_a_bound_is_refused_naming_the_robot_and_the_gene() {
         // Issue 12: a gene from the network is input from outside; its size is bounded.
-        let mut m = offer_of(Genome::paper_start(robot_node::Mode::Flexible));
+        let mut m = offer_of(Genome::paper_start(
+            robot_node::Mode::Flexible,
+            robot_node::Universal::Triples,
+        ));
         m.behaviour_gene = vec![1; robot_node::genome::MAX_GENE_LEN + 1];
         assert_eq!(
             format!("{:#}", offer(&m).unwrap_err()),
             "offer of robot 4: the behaviour gene has 65537 bytes (allowed: 0..=65536)"
         );
-        let mut m = offer_of(Genome::paper_start(robot_node::Mode::Flexible));
+        let mut m = offer_of(Genome::paper_start(
+            robot_node::Mode::Flexible,
+            robot_node::Universal::Triples,
+        ));
         m.translator = " ".repeat(robot_node::text::MAX_TEXT_LEN + 1);
         assert!(
             format!("{:#}", offer(&m).unwrap_err())

@@ -1,5 +1,5 @@
-//! The universal translator `u` and the encoders that prove it universal (paper Sec. 3;
-//! DESIGN.md item 6).
+//! `triples`: the universal translator that reads a gene as instruction triples (paper Sec. 3;
+//! docs/MODEL.md, "Sec. 3 — The universal translators").
 //!
 //! `u` reads a gene as instruction triples `(c, X, Y)` and emits the script instruction
 //! `A(X, Y)` where the command `A` is chosen by the *class* of the byte `c`. Its 17 states:
@@ -33,17 +33,13 @@
 //! | 9..=127        | 9..=127      | nod     |
 //! | 128..=246      | −128..=−10   | add     |
 //!
-//! [`encode`] turns any automaton of either space into a script that rebuilds it exactly
-//! (`cmd`/`par`/`add` per state in insertion order, then per transition the postfix condition as
-//! `TH`/`TC`/`TO` followed by `edg`) and writes each instruction as a triple; so
-//! `dec(encode_behaviour(b), u) = b` and `dec_trans(encode_translator(t), u) = t` for every `b`,
-//! `t` (property-tested). [`initial_translator_gene`] is `g₀ = encode_translator(u)`, for which
-//! `dec_trans(g₀, u) = u`: the flexible GPM starts at a fixpoint.
+//! The encoder of [`super`] writes any automaton as a script that rebuilds it and each
+//! instruction as a triple with the command byte [`command_byte`]; so `dec(encode(b), u) = b`
+//! and `dec_trans(encode(t), u) = t` for every `b`, `t` (property-tested), and `g₀ = encode(u)`.
 
-use crate::automaton::{Automaton, CommandSet, Mapt, Marb, Operation, Space, TranslatorCmd};
-use crate::condition::{Atom, CmpOp, Condition, Connective, Operand, Token};
-use crate::script::{Instr, ScriptCmd};
-use std::sync::OnceLock;
+use crate::automaton::{Mapt, Operation, TranslatorCmd};
+use crate::condition::{Atom, CmpOp, Condition, Operand};
+use crate::script::ScriptCmd;
 
 /// Command class boundaries in transition order (first true wins): `(comparison, constant,
 /// command)`; the last class takes everything else.
@@ -91,7 +87,8 @@ fn emitter(c: ScriptCmd) -> u8 {
     10 + c as u8
 }
 
-fn build_universal() -> Mapt {
+/// Builds `u` (17 states; [`super::Universal::translator`] keeps the one copy).
+pub(super) fn build() -> Mapt {
     let mut u = Mapt::new();
     u.insert_state(SKIP, Operation::new(TranslatorCmd::NXT, 0, 0));
     for c in ScriptCmd::ALL {
@@ -113,79 +110,12 @@ fn build_universal() -> Mapt {
     u
 }
 
-/// The universal translator `u`.
-pub fn universal() -> &'static Mapt {
-    static U: OnceLock<Mapt> = OnceLock::new();
-    U.get_or_init(build_universal)
-}
-
-/// `g₀`: the translator gene that `u` decodes to `u` itself.
-pub fn initial_translator_gene() -> &'static [u8] {
-    static G: OnceLock<Vec<u8>> = OnceLock::new();
-    G.get_or_init(|| encode(universal()))
-}
-
-/// A script that rebuilds `a` exactly when interpreted from scratch.
-pub fn script_for<S: Space>(a: &Automaton<S>) -> Vec<Instr> {
-    let mut s = Vec::new();
-    for st in a.states() {
-        s.push(Instr::new(ScriptCmd::Cmd, st.name, st.op.cmd.index()));
-        s.push(Instr::new(ScriptCmd::Par, st.name, st.op.x));
-        s.push(Instr::new(ScriptCmd::Add, st.name, st.op.y));
-    }
-    let th = |z: Operand| match z {
-        Operand::Sensor(i) => Instr::new(ScriptCmd::TH, S::SENSOR_FIRST + i, 0),
-        Operand::Const(c) => Instr::new(ScriptCmd::TH, c, 128),
-    };
-    for st in a.states() {
-        for t in &st.out {
-            for tok in t.cond.tokens() {
-                match *tok {
-                    Token::Atom(Atom::True) => s.push(Instr::new(ScriptCmd::TC, 0, 0)),
-                    Token::Atom(Atom::False) => s.push(Instr::new(ScriptCmd::TC, 1, 0)),
-                    Token::Atom(Atom::Cmp(x, op, y)) => {
-                        s.push(th(x));
-                        s.push(th(y));
-                        s.push(Instr::new(ScriptCmd::TO, op.index(), 0));
-                    }
-                    Token::Join(c) => s.push(Instr::new(
-                        ScriptCmd::TO,
-                        Connective::ALL
-                            .iter()
-                            .position(|&k| k == c)
-                            .expect("in ALL") as u8,
-                        0,
-                    )),
-                }
-            }
-            s.push(Instr::new(ScriptCmd::Edg, st.name, t.to));
-        }
-    }
-    s
-}
-
-/// A gene `g` with `decode::<S>(g, u) = a`.
-pub fn encode<S: Space>(a: &Automaton<S>) -> Vec<u8> {
-    script_for(a)
-        .into_iter()
-        .flat_map(|i| [command_byte(i.cmd), i.x, i.y])
-        .collect()
-}
-
-/// A behavioural gene `g` with `dec(g, u) = b`.
-pub fn encode_behaviour(b: &Marb) -> Vec<u8> {
-    encode(b)
-}
-
-/// A translator gene `g` with `dec_trans(g, u) = t`.
-pub fn encode_translator(t: &Mapt) -> Vec<u8> {
-    encode(t)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::script::Instr;
     use crate::translate::{dec, dec_trans, script};
+    use crate::universal::{encode_behaviour, initial_translator_gene, universal};
 
     #[test]
     fn command_bytes_fall_in_their_classes() {
