@@ -12,12 +12,15 @@
     brain:
       mode: flexible          # flexible | fixed | mold
       t_mut: 100
-      t_repr: 100
+      t_repr: 400             # reproduction period (not in the paper; docs/MODEL.md)
       selection: epochs       # epochs | encounters (own timers, hear who is in range)
       memory: false           # the memory genome of the paper's [12]
       recombination: 0.0      # probability of recombining the two best parents
+      behaviour_mutation:
+        scope: gene           # gene | byte: the two readings of mutation M (docs/MODEL.md)
       translator_mutation:
         epsilon: 0.001        # eps_trans = 1 permille
+        scope: gene
     record:
       interval: 100
     distributed:

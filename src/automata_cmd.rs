@@ -5,8 +5,7 @@ use anyhow::{Context, Result};
 use clap::ValueEnum;
 use robot_node::text::{self, print_op};
 use robot_node::translate::decode;
-use robot_node::universal::encode;
-use robot_node::{Automaton, Behaviour, Mapt, Space, Translation, universal};
+use robot_node::{Automaton, Behaviour, Mapt, Space, Translation, Universal};
 use std::path::{Path, PathBuf};
 
 /// Which automaton space a file holds.
@@ -35,10 +34,10 @@ pub fn load<S: Space>(path: &Path) -> Result<Automaton<S>> {
         .with_context(|| format!("{} is not a valid {} file", path.display(), S::KIND))
 }
 
-pub fn encode_cmd(file: &Path, kind: Option<Kind>) -> Result<()> {
+pub fn encode_cmd(file: &Path, kind: Option<Kind>, u: Universal) -> Result<()> {
     let gene = match Kind::resolve(kind, file) {
-        Kind::Marb => encode(&load::<Behaviour>(file)?),
-        Kind::Mapt => encode(&load::<Translation>(file)?),
+        Kind::Marb => u.encode(&load::<Behaviour>(file)?),
+        Kind::Mapt => u.encode(&load::<Translation>(file)?),
     };
     // A gene no robot would carry is refused, not printed (it could not be used anywhere).
     robot_node::genome::check_gene("encoded", &gene)
@@ -47,12 +46,17 @@ pub fn encode_cmd(file: &Path, kind: Option<Kind>) -> Result<()> {
     Ok(())
 }
 
-pub fn decode_cmd(gene: &Path, kind: Kind, translator: Option<&PathBuf>) -> Result<()> {
+pub fn decode_cmd(
+    gene: &Path,
+    kind: Kind,
+    translator: Option<&PathBuf>,
+    u: Universal,
+) -> Result<()> {
     let g = parse_gene(&read_input(gene, Limit::GENE)?, &gene.display().to_string())?;
     robot_node::genome::check_gene("given", &g).with_context(|| gene.display().to_string())?;
     let t: Mapt = match translator {
         Some(p) => load::<Translation>(p)?,
-        None => universal().clone(),
+        None => u.translator().clone(),
     };
     let out = match kind {
         Kind::Marb => text::print(&decode::<Behaviour>(&g, &t)),

@@ -11,7 +11,11 @@
 //! - the best window of [`WINDOW_CYCLES`] cycles by gate passings (the run's best behaviour,
 //!   which may have been lost again; Sec. 5 notes that "good behavior … got lost again later"),
 //!   with the same figures inside that window;
-//! - a [`Class`] of that window's behaviour.
+//! - a [`Class`] of that window's behaviour;
+//! - the *guided window* (issue 27): the best window by gate passings among those with fewer
+//!   than [`COLLISION_RATE`] collisions per robot per 1,000 cycles. A run shows *sensor-guided
+//!   gate passing* ([`Diagnostics::sensor_guided`]) when that window has at least [`GATE_RATE`]
+//!   passings per 100 cycles and the fittest robot's automaton senses at the end.
 //!
 //! The window slides by whole rows: it is the last `⌊WINDOW_CYCLES / record.interval⌋` rows
 //! (the whole run if it is shorter); of equal windows the earliest wins.
@@ -154,6 +158,23 @@ pub struct Diagnostics {
     pub final_sensing_share: f64,
     /// Whether the fittest robot's automaton senses at the end.
     pub best_senses: bool,
+    /// The window of [`WINDOW_CYCLES`] with the most gate passings among those with fewer than
+    /// [`COLLISION_RATE`] collisions per robot per 1,000 cycles (`None`: no such window, or a
+    /// summary written before issue 27).
+    #[serde(default)]
+    pub guided_window: Option<Figures>,
+}
+
+impl Diagnostics {
+    /// Sensor-guided gate passing (issue 27): a guided window with at least [`GATE_RATE`] gate
+    /// passings per 100 cycles, and a fittest robot whose automaton senses at the end.
+    pub fn sensor_guided(&self) -> bool {
+        self.best_senses
+            && self
+                .guided_window
+                .as_ref()
+                .is_some_and(|w| w.gate_passings_per_100_cycles >= GATE_RATE)
+    }
 }
 
 /// One time-series row's worth of counts: the interval `(cycle − cycles, cycle]`.
@@ -222,6 +243,10 @@ pub struct Tracker {
     run: Sum,
     /// The best full window so far: its sum and first and last cycle.
     best: Option<(Sum, u64, u64)>,
+    /// The best full window with fewer than [`COLLISION_RATE`] collisions per robot per 1,000
+    /// cycles.
+    #[serde(default)]
+    guided: Option<(Sum, u64, u64)>,
 }
 
 impl Tracker {
@@ -233,6 +258,7 @@ impl Tracker {
             window: VecDeque::new(),
             run: Sum::default(),
             best: None,
+            guided: None,
         }
     }
 
@@ -247,13 +273,17 @@ impl Tracker {
             // Summed afresh (a few hundred rows) rather than kept by adding and subtracting:
             // float sums that subtract drift, and the best window must not depend on that.
             let now = Sum::of(&self.window);
-            if self
-                .best
-                .as_ref()
-                .is_none_or(|(b, _, _)| now.passings > b.passings)
-            {
-                let from = self.window.front().map_or(1, |f| f.cycle - f.cycles + 1);
+            let from = self.window.front().map_or(1, |f| f.cycle - f.cycles + 1);
+            let better = |b: &Option<(Sum, u64, u64)>| {
+                b.as_ref().is_none_or(|(b, _, _)| now.passings > b.passings)
+            };
+            if better(&self.best) {
                 self.best = Some((now, from, s.cycle));
+            }
+            let calm = (now.collisions as f64) * 1000.0
+                < COLLISION_RATE * now.cycles.max(1) as f64 * self.robots.max(1) as f64;
+            if calm && better(&self.guided) {
+                self.guided = Some((now, from, s.cycle));
             }
         }
     }
@@ -267,12 +297,20 @@ impl Tracker {
             // Shorter than a window: the whole run is the window.
             None => run.clone(),
         };
+        let guided_window = match &self.guided {
+            Some((sum, from, to)) => Some(sum.figures(self.robots, *from, *to)),
+            None if self.best.is_none() && run.collisions_per_robot_per_1000 < COLLISION_RATE => {
+                Some(run.clone())
+            }
+            None => None,
+        };
         Diagnostics {
             class: Class::of(&best_window),
             run,
             best_window,
             final_sensing_share,
             best_senses,
+            guided_window,
         }
     }
 }
@@ -374,5 +412,45 @@ mod tests {
         assert_eq!(d.best_window, d.run);
         assert_eq!(d.run.gate_passings_per_100_cycles, 2.0);
         assert_eq!(d.class, Class::GatePassing);
+    }
+
+    #[test]
+    fn the_guided_window_is_the_best_calm_one() {
+        // Issue 27. 10 robots, a row every 10,000 cycles, windows of 3 rows (30,000 cycles): a
+        // window is calm below 5 × 10 × 30 = 1,500 collisions. Rows 2–4 pass most (900) but
+        // collide (1,600 a row, too many for any window); rows 5–7 are calm with 300 passings (1.0 per 100 cycles).
+        let rows = [
+            (0, 0),
+            (300, 1600),
+            (300, 1600),
+            (300, 1600),
+            (100, 0),
+            (100, 0),
+            (100, 0),
+            (0, 900),
+        ];
+        let mut t = Tracker::new(10, 10_000);
+        for (k, &(p, c)) in rows.iter().enumerate() {
+            t.row(sample((k as u64 + 1) * 10_000, 10_000, p, c, 1.0, 40_000.0));
+        }
+        let d = t.finish(1.0, true);
+        assert_eq!(d.best_window.from_cycle, 10_001);
+        let g = d.guided_window.clone().unwrap();
+        assert_eq!((g.from_cycle, g.to_cycle), (40_001, 70_000));
+        assert!((g.gate_passings_per_100_cycles - 1.0).abs() < 1e-12);
+        assert!(d.sensor_guided());
+        // Not when the fittest robot's automaton is blind, nor below 0.8 per 100 cycles.
+        assert!(!t.finish(1.0, false).sensor_guided());
+        let mut slow = Tracker::new(10, 10_000);
+        for k in 0..3 {
+            slow.row(sample((k + 1) * 10_000, 10_000, 70, 0, 1.0, 40_000.0));
+        }
+        assert!(!slow.finish(1.0, true).sensor_guided());
+        // Exactly 5 collisions per robot per 1,000 cycles is not calm.
+        let mut edge = Tracker::new(10, 10_000);
+        for k in 0..3 {
+            edge.row(sample((k + 1) * 10_000, 10_000, 300, 500, 1.0, 40_000.0));
+        }
+        assert_eq!(edge.finish(1.0, true).guided_window, None);
     }
 }

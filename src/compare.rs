@@ -79,6 +79,8 @@ pub enum Metric {
     #[value(name = "best_window_collisions_per_robot_per_1000")]
     BestWindowCollisionsPerRobotPer1000,
     BestWindowSensingShare,
+    #[value(name = "guided_window_gate_passings_per_100_cycles")]
+    GuidedWindowGatePassingsPer100Cycles,
 }
 
 impl Metric {
@@ -98,6 +100,9 @@ impl Metric {
                 r.best_window_collisions_per_robot_per_1000
             }
             Metric::BestWindowSensingShare => r.best_window_sensing_share,
+            Metric::GuidedWindowGatePassingsPer100Cycles => {
+                r.guided_window_gate_passings_per_100_cycles
+            }
         }
     }
 
@@ -224,6 +229,8 @@ mod tests {
             best_window_gate_passings_per_100_cycles: 1.5,
             best_window_collisions_per_robot_per_1000: 4.0,
             best_window_sensing_share: 0.125,
+            guided_window_gate_passings_per_100_cycles: 1.25,
+            sensor_guided_gate_passing: true,
         }
     }
 

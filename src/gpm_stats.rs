@@ -214,7 +214,10 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
     println!(
         "translator  events  mean |g|  rule                     true edges  sensing automata  states  transitions"
     );
-    let byte = MutationParams::BEHAVIOUR;
+    let byte = MutationParams {
+        scope: Scope::Byte,
+        ..MutationParams::BEHAVIOUR
+    };
     let grown: Vec<(u64, Vec<Vec<u8>>)> = events
         .iter()
         .map(|&e| (e, grown_genes(genes, e, seed, &byte)))
@@ -293,7 +296,11 @@ mod tests {
 
     #[test]
     fn the_papers_finishing_rule_makes_sensing_automata_and_no_true_edges() {
-        let genes = grown_genes(300, 300, 7, &MutationParams::BEHAVIOUR);
+        let byte = MutationParams {
+            scope: Scope::Byte,
+            ..MutationParams::BEHAVIOUR
+        };
+        let genes = grown_genes(300, 300, 7, &byte);
         let paper = gpm_stats(&genes, Universal::Triples, FinishRule::Standard);
         let old = gpm_stats(&genes, Universal::Triples, FinishRule::LegacyTrue);
         // True edges come only from TC now: rare. The old rule made most edges true.
@@ -329,8 +336,12 @@ mod tests {
     #[test]
     fn wide_command_classes_make_the_encoded_wall_follower_more_robust() {
         // `blocks` writes an encoded automaton as triples with command classes 16 wide, `triples`
-        // with classes 3 wide: a ±1..2 step turns fewer of its instructions into others.
-        let p = MutationParams::BEHAVIOUR;
+        // with classes 3 wide: a ±1..2 step turns fewer of its instructions into others
+        // (the byte reading of M, whose events change a few bytes).
+        let p = MutationParams {
+            scope: Scope::Byte,
+            ..MutationParams::BEHAVIOUR
+        };
         let traces = sensor_traces(10, 50, 3);
         let (_, wall) = baselines().remove(0);
         let r = |u: Universal| robustness(&[u.encode(&wall)], u, &p, 400, &traces, 3);

@@ -16,7 +16,8 @@ pub fn describe(s: &Summary) -> String {
          collisions:                   {} ({:.2} per robot per 1,000 cycles)\n\
          sensing share:                {:.0}% of the automata over the run, {:.0}% at the end{}\n\
          best window:                  cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles, {:.0}% sensing, {:.2} mm/cycle\n\
-         behaviour:                    {}\n\
+         calm window (< 5 collisions): {}\n\
+         behaviour:                    {}{}\n\
          best robot at the end:        {} (fitness {:.2}, {} states, {} transitions, {})\n\
          checksum:                     {}\n\
          ran {:.1} s ({:.0} cycles/s, {} runner on {})",
@@ -44,7 +45,22 @@ pub fn describe(s: &Summary) -> String {
         w.collisions_per_robot_per_1000,
         w.sensing_share * 100.0,
         w.speed,
+        match &b.guided_window {
+            Some(g) => format!(
+                "cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles",
+                g.from_cycle,
+                g.to_cycle,
+                g.gate_passings_per_100_cycles,
+                g.collisions_per_robot_per_1000
+            ),
+            None => "none".to_string(),
+        },
         b.class.describe(),
+        if b.sensor_guided() {
+            "; sensor-guided gate passing (issue 27's criterion)"
+        } else {
+            ""
+        },
         s.end.best_robot,
         s.end.best_fitness,
         s.end.best_states,

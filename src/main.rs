@@ -156,6 +156,9 @@ enum Command {
         /// Automaton kind (default: mapt for *.mapt files, else marb).
         #[arg(long, value_enum)]
         kind: Option<Kind>,
+        /// Which universal translator u: triples or blocks (brain.universal).
+        #[arg(long, default_value_t = robot_node::Universal::default())]
+        universal: robot_node::Universal,
     },
     /// Decode a gene (decimal bytes) into an automaton and print it in the text form.
     Decode {
@@ -167,6 +170,9 @@ enum Command {
         /// Translator (MAPT text form) to decode with (default: the universal translator u).
         #[arg(long)]
         translator: Option<PathBuf>,
+        /// Which universal translator u without --translator: triples or blocks.
+        #[arg(long, default_value_t = robot_node::Universal::default(), conflicts_with = "translator")]
+        universal: robot_node::Universal,
     },
     /// Run a behaviour automaton on rows of 7 sensor values and print `<state> <operation>` per row.
     Trace {
@@ -223,6 +229,9 @@ enum Command {
         /// Print g0 instead of u.
         #[arg(long)]
         gene: bool,
+        /// Which one: triples or blocks (brain.universal).
+        #[arg(long, default_value_t = robot_node::Universal::default())]
+        name: robot_node::Universal,
     },
     /// What each universal translator makes of the genes mutation M grows (the share of `true`
     /// edges and of sensing automata, under the paper's finishing rule and the rule before
@@ -459,12 +468,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Inspect { dir } => evoswarm::inspect::inspect_cmd(&dir),
         Command::Compare { a, b, metric } => evoswarm::compare::compare_cmd(&a, &b, metric),
         Command::Sweep { cfg, sweep } => sweep_cmd(cfg, sweep),
-        Command::Encode { file, kind } => automata_cmd::encode_cmd(&file, kind),
+        Command::Encode {
+            file,
+            kind,
+            universal,
+        } => automata_cmd::encode_cmd(&file, kind, universal),
         Command::Decode {
             gene,
             kind,
             translator,
-        } => automata_cmd::decode_cmd(&gene, kind, translator.as_ref()),
+            universal,
+        } => automata_cmd::decode_cmd(&gene, kind, translator.as_ref(), universal),
         Command::Trace { file, sensors } => automata_cmd::trace_cmd(&file, &sensors),
         Command::Draw {
             file,
@@ -482,11 +496,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::DrawTrajectory { file, robots, out } => {
             world_cmd::draw_trajectory_cmd(&file, robots.as_deref(), out.as_deref())
         }
-        Command::Universal { gene } => {
+        Command::Universal { gene, name } => {
             if gene {
-                println!("{}", io::format_gene(robot_node::initial_translator_gene()));
+                println!("{}", io::format_gene(name.initial_gene()));
             } else {
-                print!("{}", robot_node::text::print(robot_node::universal()));
+                print!("{}", robot_node::text::print(name.translator()));
             }
             Ok(())
         }

@@ -256,6 +256,9 @@ mod tests {
         c.brain.t_trans = 200;
         c.brain.t_repr = 50;
         c.brain.translator_mutation.epsilon = 0.01;
+        // The byte reading of M: every mutation event of these short runs changes some bytes.
+        c.brain.behaviour_mutation.scope = robot_node::Scope::Byte;
+        c.brain.translator_mutation.scope = robot_node::Scope::Byte;
         c.validate().unwrap();
         c
     }

@@ -578,6 +578,12 @@ pub struct AggregateRow {
     pub best_window_gate_passings_per_100_cycles: f64,
     pub best_window_collisions_per_robot_per_1000: f64,
     pub best_window_sensing_share: f64,
+    /// The guided window's gate passings per 100 cycles (0 without one; issue 27).
+    #[serde(default)]
+    pub guided_window_gate_passings_per_100_cycles: f64,
+    /// Sensor-guided gate passing ([`crate::behaviour::Diagnostics::sensor_guided`]).
+    #[serde(default)]
+    pub sensor_guided_gate_passing: bool,
 }
 
 impl AggregateRow {
@@ -605,6 +611,11 @@ impl AggregateRow {
             best_window_gate_passings_per_100_cycles: d.best_window.gate_passings_per_100_cycles,
             best_window_collisions_per_robot_per_1000: d.best_window.collisions_per_robot_per_1000,
             best_window_sensing_share: d.best_window.sensing_share,
+            guided_window_gate_passings_per_100_cycles: d
+                .guided_window
+                .as_ref()
+                .map_or(0.0, |w| w.gate_passings_per_100_cycles),
+            sensor_guided_gate_passing: d.sensor_guided(),
         }
     }
 }
@@ -634,6 +645,9 @@ pub struct PointRow {
     pub share_blind_circling: f64,
     pub share_collision_avoidance: f64,
     pub share_gate_passing: f64,
+    /// Share of runs with sensor-guided gate passing (issue 27).
+    #[serde(default)]
+    pub share_sensor_guided_gate_passing: f64,
 }
 
 impl PointRow {
@@ -672,6 +686,7 @@ impl PointRow {
             share_blind_circling: class(Class::BlindCircling),
             share_collision_avoidance: class(Class::CollisionAvoidance),
             share_gate_passing: class(Class::GatePassing),
+            share_sensor_guided_gate_passing: share(&|s| s.behaviour.sensor_guided()),
         }
     }
 }

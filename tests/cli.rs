@@ -20,7 +20,33 @@ fn encode_then_decode_gives_the_automaton_back() {
 }
 
 #[test]
-fn the_universal_translator_decodes_its_own_gene_to_itself() {
+fn each_universal_translator_decodes_its_own_gene_to_itself() {
+    let mut seen = Vec::new();
+    for name in ["triples", "blocks"] {
+        let g0 = stdout(&evoswarm(&["universal", "--gene", "--name", name], None));
+        let u = stdout(&evoswarm(&["universal", "--name", name], None));
+        let dec = evoswarm(
+            &["decode", "-", "--kind", "mapt", "--universal", name],
+            Some(&g0),
+        );
+        assert_eq!(stdout(&dec), u, "{name}");
+        // Each encodes Fig. 5a its own way, and decodes its own gene back.
+        let f = scratch("fig5a-u.marb", FIG5A);
+        let gene = stdout(&evoswarm(
+            &["encode", f.to_str().unwrap(), "--universal", name],
+            None,
+        ));
+        let back = evoswarm(&["decode", "-", "--universal", name], Some(&gene));
+        assert_eq!(stdout(&back), FIG5A.trim_start_matches("# Fig. 5 (a)\n"));
+        seen.push((g0, gene));
+    }
+    assert_ne!(seen[0], seen[1]);
+    let bad = evoswarm(&["universal", "--name", "pairs"], None);
+    assert!(
+        stderr(&bad).contains("expected triples or blocks"),
+        "{}",
+        stderr(&bad)
+    );
     let g0 = stdout(&evoswarm(&["universal", "--gene"], None));
     let u = stdout(&evoswarm(&["universal"], None));
     let dec = evoswarm(&["decode", "-", "--kind", "mapt"], Some(&g0));
@@ -248,4 +274,95 @@ fn draw_trajectory_refuses_a_header_field_past_its_bound() {
         "field header: field.width = 10000000 is out of range (allowed: > 0 and <= 100000 mm",
     );
     assert!(!f.with_extension("png").exists());
+}
+
+/// Issue 27: `evoswarm solo` runs one robot alone and draws its trajectory.
+#[test]
+fn solo_draws_one_robot_alone_and_reports_what_it_did() {
+    let f = scratch(
+        "solo-wall.marb",
+        include_str!("../docs/results/baselines/wall-follower.marb"),
+    );
+    let out = f.with_file_name("solo-pic.svg");
+    let o = evoswarm(
+        &[
+            "solo",
+            f.to_str().unwrap(),
+            "--cycles",
+            "6000",
+            "--seed",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("6000 cycles alone"), "{text}");
+    let passings: u32 = text
+        .split(" gate passings")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(passings >= 2, "{text}");
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("polyline"),
+        "{svg:.200}"
+    );
+    assert!(std::fs::metadata(out.with_extension("png")).unwrap().len() > 1000);
+    // A missing automaton is named.
+    let bad = evoswarm(&["solo", "/nonexistent.marb"], None);
+    assert!(!bad.status.success());
+    assert!(
+        stderr(&bad).contains("/nonexistent.marb"),
+        "{}",
+        stderr(&bad)
+    );
+}
+
+/// Issue 27: `evoswarm gpm-stats` measures both translators and both readings of M.
+#[test]
+fn gpm_stats_prints_robustness_for_both_translators_and_readings() {
+    let o = evoswarm(
+        &[
+            "gpm-stats",
+            "--genes",
+            "30",
+            "--events",
+            "300",
+            "--mutations",
+            "2",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for u in ["triples", "blocks"] {
+        for scope in ["byte", "gene"] {
+            let rows: Vec<&str> = text
+                .lines()
+                .filter(|l| l.starts_with(u) && l.split_whitespace().nth(1) == Some(scope))
+                .collect();
+            // Grown genes, the encoded wall follower and avoider (and blocks' positional one).
+            assert_eq!(
+                rows.len(),
+                if u == "blocks" { 4 } else { 3 },
+                "{u} {scope}: {text}"
+            );
+            for r in rows {
+                let share: f64 = r
+                    .split_whitespace()
+                    .rev()
+                    .nth(1)
+                    .unwrap()
+                    .trim_end_matches('%')
+                    .parse()
+                    .unwrap();
+                assert!((0.0..=100.0).contains(&share), "{r}");
+            }
+        }
+    }
 }

@@ -157,6 +157,53 @@ fn encounters_memory_and_recombination_give_the_embedded_run_in_lockstep() {
     assert!(s["epochs"].as_u64().unwrap() > 200, "{}", s["epochs"]);
 }
 
+/// Issue 27: the `blocks` universal translator is the same run distributed as embedded (its
+/// start genes travel in the first offers, and the flexible GPM evolves it).
+#[test]
+fn the_blocks_translator_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(60, "blocks", "5", &["--set", "brain.universal=blocks"]);
+    let fin = &s["final"];
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+    assert!(fin["translator_changes"].as_u64().unwrap() > 0, "{fin}");
+    // Blocks' 25 states (not triples' 17) at the start, evolved from there.
+    assert!(
+        fin["mean_translator_states"].as_f64().unwrap() > 17.0,
+        "{fin}"
+    );
+}
+
+/// Issue 27: the gene reading of mutation M (one event reaches every byte) is the same run
+/// distributed as embedded.
+#[test]
+fn the_gene_reading_of_mutation_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(
+        61,
+        "gene-scope",
+        "6",
+        &[
+            "--set",
+            "brain.behaviour_mutation.scope=gene",
+            "--set",
+            "brain.translator_mutation.scope=gene",
+            "--set",
+            "brain.behaviour_mutation.epsilon=0.05",
+        ],
+    );
+    let fin = &s["final"];
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+}
+
+/// Issue 27: fitness measured afresh after every change of genome is the same run distributed
+/// as embedded.
+#[test]
+fn fresh_fitness_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(62, "fresh", "7", &["--set", "brain.fresh_fitness=change"]);
+    let fin = &s["final"];
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
+}
+
 /// The child processes of `pid` (from /proc).
 fn children(pid: u32) -> Vec<u32> {
     std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))

@@ -262,12 +262,12 @@ fn sweep_results_do_not_depend_on_jobs() {
         ),
     ] {
         let header = text.lines().next().unwrap().split(',').count();
-        assert_eq!(header, if f == "aggregate.csv" { 21 } else { 20 }, "{f}");
+        assert_eq!(header, if f == "aggregate.csv" { 23 } else { 21 }, "{f}");
         for line in text.lines() {
             assert_eq!(line.split(',').count(), header, "{f}: {line}");
         }
     }
-    assert_eq!(columns, 21);
+    assert_eq!(columns, 23);
     // The behaviour diagnostics are aggregated: a class per run, shares per point.
     assert!(
         agg.lines()

@@ -811,10 +811,21 @@ mod tests {
     use crate::universal::{encode_behaviour, initial_translator_gene, universal};
     use proptest::prelude::*;
 
+    /// The configuration these tests were written for: the paper's periods with reproduction
+    /// every 100 cycles and the byte reading of M, so that every mutation event changes a few
+    /// bytes (the defaults, t_repr = 400 and the gene reading, are tested where they differ).
     fn config(mode: Mode) -> Arc<BrainConfig> {
+        let byte = |p: crate::config::MutationParams| crate::config::MutationParams {
+            scope: crate::config::Scope::Byte,
+            ..p
+        };
+        let d = BrainConfig::default();
         Arc::new(BrainConfig {
             mode,
-            ..BrainConfig::default()
+            t_repr: 100,
+            behaviour_mutation: byte(d.behaviour_mutation),
+            translator_mutation: byte(d.translator_mutation),
+            ..d
         })
     }
 
@@ -1114,6 +1125,61 @@ mod tests {
     }
 
     #[test]
+    fn fresh_fitness_measures_a_changed_genome_from_zero() {
+        // Issue 27 (beyond the paper): `child` starts a child with another genome at 0,
+        // `change` also a mutant whose behaviour changed; `never` is the paper's rule.
+        for fresh in [
+            FreshFitness::Never,
+            FreshFitness::Child,
+            FreshFitness::Change,
+        ] {
+            let cfg = Arc::new(BrainConfig {
+                fresh_fitness: fresh,
+                t_mut: 1,
+                behaviour_mutation: crate::config::MutationParams {
+                    epsilon: 1.0,
+                    ..crate::config::MutationParams::BEHAVIOUR
+                },
+                ..BrainConfig::clone(&config(Mode::Fixed))
+            });
+            let mk = |id: u32, fit: f64, gene: Vec<u8>| {
+                let mut b = Brain::new(id, 9, Arc::clone(&cfg));
+                b.set_behaviour_gene(gene);
+                b.fitness.value = fit;
+                b
+            };
+            let parent = mk(1, 7.0, vec![0, 2, 2, 1, 3, 4, 5]).offer(100);
+            let mut other = mk(0, 2.0, vec![0, 1, 1]);
+            assert_eq!(other.select([&parent]), Some(1));
+            let want = if fresh == FreshFitness::Never {
+                7.0
+            } else {
+                0.0
+            };
+            assert_eq!(
+                other.fitness(),
+                want,
+                "{fresh}: a child with another genome"
+            );
+            // A child that takes the genome it already has keeps the parent's value.
+            let mut same = mk(2, 2.0, vec![0, 2, 2, 1, 3, 4, 5]);
+            assert_eq!(same.select([&parent]), Some(1));
+            assert_eq!(same.fitness(), 7.0, "{fresh}: a child with its own genome");
+            // A mutation (ε = 1: every byte) that changes the behaviour.
+            let mut m = mk(3, 5.0, vec![0, 2, 2, 1, 3, 4, 5, 9, 9, 9, 9, 9, 9, 9]);
+            let before = m.behaviour().clone();
+            m.develop(100);
+            assert_ne!(m.behaviour(), &before);
+            let want = if fresh == FreshFitness::Change {
+                0.0
+            } else {
+                5.0
+            };
+            assert_eq!(m.fitness(), want, "{fresh}: a mutant");
+        }
+    }
+
+    #[test]
     fn the_cycle_driver_offers_and_selects_on_reproduction_cycles_only() {
         let cfg = config(Mode::Fixed);
         let mut rich = Brain::new(1, 9, Arc::clone(&cfg));
@@ -1171,10 +1237,7 @@ mod tests {
     }
 
     fn with(f: impl FnOnce(&mut BrainConfig)) -> Arc<BrainConfig> {
-        let mut c = BrainConfig {
-            mode: Mode::Fixed,
-            ..BrainConfig::default()
-        };
+        let mut c = BrainConfig::clone(&config(Mode::Fixed));
         f(&mut c);
         Arc::new(c)
     }

@@ -103,14 +103,16 @@ pub struct MutationParams {
     /// f⁻(|g|): the delete probability is `ε · f⁻(|g|)`.
     pub shrink: LengthFactor,
     /// Which bytes a Gaussian change reaches: each with probability ε, or all of them in an
-    /// event of probability ε. Absent from a configuration written before the key existed,
-    /// which meant `byte`.
+    /// event of probability ε (default: `gene`). Absent from a configuration written before the
+    /// key existed, which meant `byte`, and is read so.
     #[serde(default)]
     pub scope: Scope,
 }
 
 impl MutationParams {
-    /// Table 1, behavioural gene: ε = 5‰, d = 2, f⁺ = 20 − |g|/30, f⁻ = 1 + |g|/30.
+    /// Table 1, behavioural gene: ε = 5‰, d = 2, f⁺ = 20 − |g|/30, f⁻ = 1 + |g|/30; the gene
+    /// reading of "by a small probability ε, a value R … is added to every byte" (chosen by
+    /// measured evolvability, docs/MODEL.md "Sec. 4 — Mutation").
     pub const BEHAVIOUR: MutationParams = MutationParams {
         epsilon: 0.005,
         d: 2.0,
@@ -122,10 +124,11 @@ impl MutationParams {
             base: 1.0,
             per_byte: 1.0 / 30.0,
         },
-        scope: Scope::Byte,
+        scope: Scope::Gene,
     };
     /// Table 1, translator gene: ε_trans = 1‰ (inside the paper's sweep 0.01‰..2.00‰ and its
-    /// best range 0.42‰..1.15‰), d_trans = 1, f⁺_trans = f⁻_trans = 10.
+    /// best range 0.42‰..1.15‰), d_trans = 1, f⁺_trans = f⁻_trans = 10; the same reading of M
+    /// as the behavioural gene.
     pub const TRANSLATOR: MutationParams = MutationParams {
         epsilon: 0.001,
         d: 1.0,
@@ -137,7 +140,7 @@ impl MutationParams {
             base: 10.0,
             per_byte: 0.0,
         },
-        scope: Scope::Byte,
+        scope: Scope::Gene,
     };
 }
 
@@ -258,7 +261,8 @@ pub struct BrainConfig {
     pub t_fit: u64,
     /// t^evap: cycles between halvings of the fitness (Table 1: 300).
     pub t_evap: u64,
-    /// Cycles between reproduction epochs (not in Table 1; DESIGN.md item 12; default 100).
+    /// Cycles between reproduction epochs (not in Table 1; default 400, chosen by measured
+    /// evolvability: docs/MODEL.md "Sec. 4 — Reproduction and selection").
     pub t_repr: u64,
     /// Upper bound of the translator fixpoint iteration (Sec. 4: 100).
     pub max_retranslations: u32,
@@ -288,7 +292,7 @@ impl Default for BrainConfig {
             t_trans: 1000,
             t_fit: 50,
             t_evap: 300,
-            t_repr: 100,
+            t_repr: 400,
             max_retranslations: 100,
             behaviour_mutation: MutationParams::BEHAVIOUR,
             translator_mutation: MutationParams::TRANSLATOR,

@@ -339,8 +339,11 @@ mod tests {
     #[test]
     fn rates_match_epsilon_and_length_factors() {
         // 300-byte gene, ε = 5‰: change rate per byte ε, append ε·f⁺(300) = ε·10,
-        // delete ε·f⁻(300) = ε·11. 40,000 mutations on a fixed seed.
-        let p = MutationParams::BEHAVIOUR;
+        // delete ε·f⁻(300) = ε·11. 40,000 mutations on a fixed seed, the byte reading.
+        let p = MutationParams {
+            scope: Scope::Byte,
+            ..MutationParams::BEHAVIOUR
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let n = 40_000u32;
         let (mut changed, mut app, mut del) = (0u64, 0u32, 0u32);
@@ -370,6 +373,48 @@ mod tests {
             "delete rate {}",
             del as f64 / n as f64
         );
+    }
+
+    #[test]
+    fn the_gene_reading_changes_every_byte_or_none() {
+        // Issue 27: scope = gene, "a value R … is added to every byte of the gene" in an event
+        // of probability ε; appending and deleting as in the byte reading.
+        let p = MutationParams {
+            epsilon: 0.3,
+            grow: LengthFactor {
+                base: 0.0,
+                per_byte: 0.0,
+            },
+            shrink: LengthFactor {
+                base: 0.0,
+                per_byte: 0.0,
+            },
+            scope: Scope::Gene,
+            ..MutationParams::BEHAVIOUR
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut events = 0;
+        for _ in 0..4000 {
+            let mut g = vec![100u8; 50];
+            let m = mutate_gene(&mut g, &p, &mut rng);
+            assert!(m.changed == 0 || m.changed == 50, "{m:?}");
+            events += (m.changed == 50) as u32;
+            if m.changed == 0 {
+                assert_eq!(g, vec![100u8; 50]);
+            }
+        }
+        let rate = events as f64 / 4000.0;
+        assert!((rate - 0.3).abs() < 0.03, "event rate {rate}");
+        // The byte reading changes about ε · |g| bytes per event instead.
+        let byte = MutationParams {
+            scope: Scope::Byte,
+            ..p
+        };
+        let mut changed = 0;
+        for _ in 0..400 {
+            changed += mutate_gene(&mut vec![100u8; 50], &byte, &mut rng).changed;
+        }
+        assert!((changed as f64 / 400.0 - 15.0).abs() < 1.5, "{changed}");
     }
 
     #[test]
@@ -453,6 +498,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let p = MutationParams {
             epsilon: 0.01,
+            scope: Scope::Byte,
             ..MutationParams::TRANSLATOR
         };
         let (mut stable, mut changed) = (0, 0);

@@ -276,10 +276,13 @@ mod tests {
     /// refused by name; honest ones at the bounds are not.
     #[test]
     fn implausible_offers_are_named_and_honest_ones_pass() {
-        let epochs = robot_node::BrainConfig::default();
+        let epochs = robot_node::BrainConfig {
+            t_repr: 100,
+            ..robot_node::BrainConfig::default()
+        };
         let encounters = robot_node::BrainConfig {
             selection: robot_node::Selection::Encounters,
-            ..robot_node::BrainConfig::default()
+            ..epochs.clone()
         };
         let m = |cycle: u64, fitness: f64| msg::GenomeOffer {
             robot: 3,
