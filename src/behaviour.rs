@@ -1,4 +1,4 @@
-//! What behaviour a run evolved: the diagnostics beside the paper's figures (DESIGN.md item 14,
+//! What behaviour a run evolved: the diagnostics beside the paper's figures (docs/MODEL.md D14,
 //! issue 10), and the behaviour class derived from them.
 //!
 //! Gate passings alone cannot tell a wall follower from a robot bouncing at random (always-Move
@@ -30,7 +30,7 @@ pub const WINDOW_CYCLES: u64 = 30_000;
 pub const SENSING_SHARE: f64 = 0.5;
 
 /// Collisions per robot per 1,000 cycles at and above which robots are bouncing. Measured
-/// baselines (docs/RESULTS.md section 2, medians of 10 hand-written swarms): always-Move 20.9,
+/// baselines (docs/results/before-issue-27.md section 2, medians of 10 hand-written swarms): always-Move 20.9,
 /// the Fig. 5a avoider at full speed 0.79, the wall follower 0.01; the median of the old
 /// model's runs was 12–14.
 pub const COLLISION_RATE: f64 = 5.0;

@@ -155,7 +155,7 @@ pub fn robustness(
     let motions_of =
         |b: &Marb| -> Vec<Vec<Motion>> { traces.iter().map(|tr| motions(b, tr)).collect() };
     for (k, g) in genes.iter().enumerate() {
-        let mut rng = robot_node::robot_rng(seed ^ 0x5eed_0f_4ab5, k as u32);
+        let mut rng = robot_node::robot_rng(seed ^ 0x005e_ed0f_4ab5, k as u32);
         let before = motions_of(&dec(g, t));
         for _ in 0..per_gene {
             // A mutation event that changes nothing cannot change the behaviour: only the

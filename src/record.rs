@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `config.toml` | the effective configuration with its seed (written first: `--config` it to repeat the run) |
 //! | `timeseries.csv` | every `record.interval` cycles ([`Row`]): gate passings, fitness, collisions, automaton and gene sizes, counters, sensing share, speed |
-//! | `summary.json` | the paper's figures (DESIGN.md item 14), the behaviour diagnostics and class ([`crate::behaviour`]), a final-state checksum, and under `execution` everything that describes the execution rather than the run |
+//! | `summary.json` | the paper's figures (docs/MODEL.md D14), the behaviour diagnostics and class ([`crate::behaviour`]), a final-state checksum, and under `execution` everything that describes the execution rather than the run |
 //! | `best.marb`, `best.mapt`, `best.dot` (`best.svg` with Graphviz) | the fittest robot's behaviour and translator at the end |
 //! | `trajectory.csv`, `trajectory.svg`, `trajectory.png` | the fittest robots' paths over the last cycles |
 //! | `timeseries.svg` | fitness and gate passings over time |

@@ -1,7 +1,7 @@
 //! The embedded swarm runner: every robot's [`Brain`] stepped against one [`World`] in a single
 //! process, with the semi-decentralized reproduction of the paper (Sec. 4).
 //!
-//! One cycle `t` (DESIGN.md "One cycle"; the brain's side is written down in
+//! One cycle `t` (the brain's side is written down in
 //! `robot_node::brain`, the world's in `arena_sim::world`):
 //!
 //! ```text

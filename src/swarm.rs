@@ -89,7 +89,7 @@ impl Arena {
         })
     }
 
-    /// Completes the next cycle: the world applies `actions` (DESIGN.md "One cycle", step 3),
+    /// Completes the next cycle: the world applies `actions` (step 3 of the cycle in `crate::runner`),
     /// computing every robot's sensors, or with `needed` only the sensors `needed(i)` of robot
     /// `i` (bit `k` for sensor `k + 1`); the cycle's events are counted (`epoch`: it was a
     /// reproduction cycle).
@@ -319,7 +319,7 @@ impl Totals {
     }
 }
 
-/// The run's mean fitness so far: averaged over robots and cycles (DESIGN.md item 14).
+/// The run's mean fitness so far: averaged over robots and cycles (docs/MODEL.md D14).
 pub fn mean_fitness(s: &dyn SwarmView) -> f64 {
     let n = s.config().robots;
     let sum: f64 = (0..n).map(|i| s.fitness_sum(i)).sum();

@@ -795,3 +795,45 @@ fn a_large_field_runs_and_a_too_large_one_is_refused_by_name() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Issue 27: a swarm of 30 wall followers keeps its behaviour under the defaults (the gene
+/// reading of mutation M, reproduction every 400 cycles) and loses it under the reading and
+/// period used before (each byte with probability ε, every 100 cycles): the erosion benchmark of
+/// docs/RESULTS.md, cut to 30,000 cycles.
+#[test]
+fn the_defaults_keep_a_swarm_of_wall_followers_and_the_byte_reading_erodes_it() {
+    let wall = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/results/baselines/wall-follower.marb"
+    );
+    let start = format!("start.behaviour_file=\"{wall}\"");
+    let gate = |extra: &[&str], name: &str| {
+        let out = tmp(name);
+        let mut set = vec!["cycles=30000", start.as_str()];
+        set.extend_from_slice(extra);
+        let args = run_args("1", &set, &out);
+        ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            s["gate_passings_per_100_cycles"].as_f64().unwrap(),
+            s["behaviour"]["run"]["collisions_per_robot_per_1000"]
+                .as_f64()
+                .unwrap(),
+        )
+    };
+    let (kept, calm) = gate(&[], "erosion-defaults");
+    assert!(
+        kept >= 2.0 && calm < 2.0,
+        "defaults: {kept} passings, {calm} collisions"
+    );
+    let (eroded, bouncing) = gate(
+        &["brain.behaviour_mutation.scope=byte", "brain.t_repr=100"],
+        "erosion-byte",
+    );
+    assert!(
+        eroded < 1.5 && bouncing > 5.0,
+        "byte reading: {eroded} passings, {bouncing} collisions"
+    );
+}

@@ -65,7 +65,7 @@ pub enum CrashHeading {
     Keep,
 }
 
-/// The robot and its world model (Jasmine IIIp, Sec. 1; DESIGN.md items 2, 10, 11).
+/// The robot and its world model (Jasmine IIIp, Sec. 1; docs/MODEL.md D2, D10, D11).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArenaConfig {

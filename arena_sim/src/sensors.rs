@@ -1,4 +1,4 @@
-//! The seven infra-red sensors of the Jasmine IIIp (paper Sec. 1, Fig. 2; DESIGN.md item 10).
+//! The seven infra-red sensors of the Jasmine IIIp (paper Sec. 1, Fig. 2; docs/MODEL.md D10).
 //!
 //! ```text
 //!                    1   (20° cone, B = 0.75: reaches farther)

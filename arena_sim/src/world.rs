@@ -678,7 +678,7 @@ impl World {
         // `lower` is a lower bound of the squared distance of every point of `seg` (its
         // unclipped distance): a cone whose best is already closer, or that cannot see even a
         // wall that far, is skipped without clipping. A robot too far away to be read still
-        // hides a wall behind it (the closest obstacle in the cone decides, DESIGN.md item 10):
+        // hides a wall behind it (the closest obstacle in the cone decides, docs/MODEL.md D10):
         // robots are considered as far as walls are seen, and read 0 beyond their own range.
         let see = |best: &mut [f64; 7],
                    kind: &mut [Obstacle; 7],

@@ -1,4 +1,4 @@
-//! One robot's whole onboard state and its cycle (DESIGN.md "One cycle").
+//! One robot's whole onboard state and its cycle.
 //!
 //! A [`Brain`] holds the genome (behaviour gene + translator gene), the current translator, the
 //! behaviour automaton decoded from the gene, the current automaton state, the fitness and the
@@ -453,7 +453,7 @@ impl Brain {
         self.fitness.value
     }
     /// Σ over the cycles finished so far of the fitness at the end of each: the run's mean
-    /// fitness is the mean of these over robots, divided by the cycles (DESIGN.md item 14).
+    /// fitness is the mean of these over robots, divided by the cycles (docs/MODEL.md D14).
     pub fn fitness_sum(&self) -> f64 {
         self.fitness_sum
     }

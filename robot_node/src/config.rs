@@ -1,7 +1,7 @@
 //! Typed configuration of one robot's brain, with the defaults of the paper's Table 1.
 //!
 //! Table 1 lost its per-mille signs in print; the values are ε = 5‰ = 0.005 and ε_trans from
-//! 0.01‰ to 2.00‰ (DESIGN.md item 1). Probabilities are stored as plain probabilities here
+//! 0.01‰ to 2.00‰ (docs/MODEL.md D1). Probabilities are stored as plain probabilities here
 //! (`epsilon = 0.005`), periods in cycles.
 //!
 //! The same struct is filled from a TOML file, the command line or ROS parameters; it rejects

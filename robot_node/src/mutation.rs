@@ -5,7 +5,7 @@
 //!   gets its own such value); then with probability `ε · f⁺(|g|)` a byte of value
 //!   `round(N(0,1) · d)` is appended, and with probability `ε · f⁻(|g|)` the rightmost byte is
 //!   deleted (`|g|` is the length before this mutation; both factors from the same length).
-//!   Values are put back into `0..=255` by wrapping modulo 256 (DESIGN.md item 7; see
+//!   Values are put back into `0..=255` by wrapping modulo 256 (docs/MODEL.md D7; see
 //!   `docs/MODEL.md` for why wrap and not clamp). No byte is appended to a gene of
 //!   [`MAX_GENE_LEN`] bytes.
 //! - [`mutate_translator`] is M on the translator gene followed by the fixpoint iteration

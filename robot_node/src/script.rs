@@ -14,7 +14,7 @@
 //! - `TH`, `TC`, `TO` add one postfix symbol to the condition memory
 //!   ([`crate::condition::CondBuilder`]) if it is syntactically correct there, else fall back:
 //!   `TH → TO`, `TC → TO`, `TO →` "randomly `TH` or `TC`" (the choice comes from the standard
-//!   value generator, not from an RNG, so that decoding stays a pure function, DESIGN.md item 5);
+//!   value generator, not from an RNG, so that decoding stays a pure function, docs/MODEL.md D5);
 //! - `edg` finishes an unfinished condition with standard values before using it, then
 //!   empties the condition memory ([`FinishRule`]). "If the current condition cond is
 //!   unfinished: finish cond by using standard values": an *empty* memory is unfinished too and
@@ -118,7 +118,7 @@ pub fn state_name(x: u8) -> u8 {
 
 /// The standard value generator: one counter per value space, each stepping through a fixed
 /// permutation `v_k = (offset + k · step) mod n` (step coprime to n) of its range, starting
-/// afresh for every translation (DESIGN.md item 4). Deterministic, but diverse.
+/// afresh for every translation (docs/MODEL.md D4). Deterministic, but diverse.
 #[derive(Clone, Debug, Default)]
 pub struct StandardValues {
     command: u16,

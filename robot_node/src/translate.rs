@@ -12,7 +12,7 @@
 //! and the translator, in the automaton order of [`crate::automaton`], first takes its transition
 //! on these values and then executes the operation `A(X, Y)` of the state entered:
 //! - a script command inserts `A(v[X], v[Y])` into the script, `X` and `Y` read as references to
-//!   the virtual sensors (mapped into `99..=103` by modulo; DESIGN.md item 3);
+//!   the virtual sensors (mapped into `99..=103` by modulo; docs/MODEL.md D3);
 //! - `RC(X, Y)` stores the constant `Y` in register `X`, `RV(X, Y)` the value of sensor `Y`
 //!   (`X` mapped into `101..=103`, `Y` into `99..=103`);
 //! - `NXT` does nothing.

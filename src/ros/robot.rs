@@ -520,7 +520,7 @@ struct Said {
     offer: Option<GenomeOffer>,
 }
 
-/// One new cycle `t` of the brain (DESIGN.md "One cycle", step 2): `Brain::begin`, on
+/// One new cycle `t` of the brain (step 2 of the cycle in `crate::runner`): `Brain::begin`, on
 /// reproduction cycles the trade of offers with the neighbours the arena named, `Brain::finish`,
 /// the robot's files (`crate::persist`), and the status when one is due.
 async fn live_cycle(

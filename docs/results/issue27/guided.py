@@ -8,7 +8,8 @@ least 0.8 gate passings per 100 cycles (swarm total) and the fittest robot's aut
 end senses (summary.json `behaviour.best_senses`, which `evoswarm` decides exactly from
 best.marb's conditions). Standard library only.
 
-usage: guided.py RUN_DIR... | guided.py --sweep SWEEP_DIR   (prints one CSV row per run)
+usage: guided.py RUN_DIR...          one CSV row per run folder
+       guided.py --sweep SWEEP_DIR    one CSV row per run of a sweep (block, point, seed)
 """
 import csv, json, os, sys
 
@@ -44,17 +45,24 @@ def guided(run):
 
 
 def main(argv):
+    sweep = bool(argv) and argv[0] == "--sweep"
     runs = argv
-    if argv and argv[0] == "--sweep":
-        runs = [r for r, _, f in os.walk(argv[1]) if "summary.json" in f]
-        runs.sort()
+    if sweep:
+        runs = [r for r, _, f in os.walk(os.path.join(argv[1], "runs")) if "summary.json" in f]
+        # Definition order is not in the folder names: block, point, then seed number.
+        runs.sort(key=lambda r: (r.split(os.sep)[-3], r.split(os.sep)[-2],
+                                 int(r.split(os.sep)[-1][5:])))
     w = csv.writer(sys.stdout)
-    w.writerow(["run", "guided_gate", "guided_collisions", "guided_from", "best_senses",
-                "sensor_guided_gate_passing", "run_collisions"])
+    head = ["block", "point", "seed"] if sweep else ["run"]
+    w.writerow(head + ["guided_gate", "guided_collisions", "guided_from", "best_senses",
+                       "sensor_guided_gate_passing", "run_collisions"])
     for r in runs:
         best, senses, ok, rc = guided(r)
         b = best or (0.0, float("nan"), 0, 0)
-        w.writerow([r, f"{b[0]:.3f}", f"{b[1]:.2f}", b[2], senses, ok, f"{rc:.2f}"])
+        name = r.split(os.sep)[-3:] if sweep else [r]
+        if sweep:
+            name[2] = name[2][5:]
+        w.writerow(name + [f"{b[0]:.3f}", f"{b[1]:.2f}", b[2], senses, ok, f"{rc:.2f}"])
 
 
 if __name__ == "__main__":
