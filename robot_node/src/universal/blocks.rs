@@ -66,13 +66,8 @@ pub fn command_class(c: u8) -> Option<ScriptCmd> {
         .then(|| ScriptCmd::ALL[((c - TRIPLES_LO) / CLASS_WIDTH) as usize])
 }
 
+/// The triple reader's initial state (`super::triples::triple_reader`).
 const START: u8 = 1;
-fn selector(c: ScriptCmd) -> u8 {
-    2 + c as u8
-}
-fn emitter(c: ScriptCmd) -> u8 {
-    10 + c as u8
-}
 const HEADER: u8 = 20;
 /// The block's states, in the order of the block's bytes, with their operations: the positional
 /// reading's registers are h101 = the block's state `q`, h102 = 0 (never written: an operand
@@ -90,14 +85,7 @@ const BLOCK: [(u8, TranslatorCmd, u8, u8); 7] = [
 
 /// Builds `blocks` ([`super::Universal::translator`] keeps the one copy).
 pub(super) fn build() -> Mapt {
-    let mut u = Mapt::new();
-    u.insert_state(START, Operation::new(TranslatorCmd::NXT, 0, 0));
-    for c in ScriptCmd::ALL {
-        u.insert_state(selector(c), Operation::new(TranslatorCmd::NXT, 0, 0));
-    }
-    for c in ScriptCmd::ALL {
-        u.insert_state(emitter(c), Operation::new(c.translator(), 100, 99));
-    }
+    let mut u = super::triples::triple_reader();
     u.insert_state(HEADER, Operation::new(TranslatorCmd::RC, 103, 128));
     for (q, cmd, x, y) in BLOCK {
         u.insert_state(q, Operation::new(cmd, x, y));
@@ -116,10 +104,7 @@ pub(super) fn build() -> Mapt {
         } else {
             Condition::always()
         };
-        u.insert_transition(START, selector(c), cond);
-    }
-    for c in ScriptCmd::ALL {
-        u.insert_transition(selector(c), emitter(c), Condition::always());
+        super::triples::select(&mut u, c, cond);
     }
     let mut previous = HEADER;
     for (q, ..) in BLOCK {

@@ -87,26 +87,39 @@ fn emitter(c: ScriptCmd) -> u8 {
     10 + c as u8
 }
 
-/// Builds `u` (17 states; [`super::Universal::translator`] keeps the one copy).
-pub(super) fn build() -> Mapt {
+/// The triple reader's 17 states, state 1 initial: 1 (`NXT`, on `c`), the selectors `2 + A`
+/// (`NXT`, on `X`, passing unconditionally to their emitters) and the emitters `10 + A`
+/// (`A(100, 99)` on `X`: the current and the next symbol; no transition, so that `Y` falls back
+/// to state 1). The classes of `c` (state 1's transitions) are each translator's own.
+pub(super) fn triple_reader() -> Mapt {
     let mut u = Mapt::new();
     u.insert_state(SKIP, Operation::new(TranslatorCmd::NXT, 0, 0));
     for c in ScriptCmd::ALL {
         u.insert_state(selector(c), Operation::new(TranslatorCmd::NXT, 0, 0));
     }
     for c in ScriptCmd::ALL {
-        // A(100, 99): parameters are the current and the next symbol.
         u.insert_state(emitter(c), Operation::new(c.translator(), 100, 99));
     }
-    let h100 = Operand::Sensor(1);
-    for (op, k, cmd) in CLASSES {
-        let cond = Condition::atom(Atom::Cmp(h100, op, Operand::Const(k)));
-        u.insert_transition(SKIP, selector(cmd), cond);
-    }
-    u.insert_transition(SKIP, selector(LAST_CLASS), Condition::always());
     for c in ScriptCmd::ALL {
         u.insert_transition(selector(c), emitter(c), Condition::always());
     }
+    u
+}
+
+/// State 1's transition to the selector of `c`.
+pub(super) fn select(u: &mut Mapt, c: ScriptCmd, cond: Condition) {
+    u.insert_transition(SKIP, selector(c), cond);
+}
+
+/// Builds `u` (17 states; [`super::Universal::translator`] keeps the one copy).
+pub(super) fn build() -> Mapt {
+    let mut u = triple_reader();
+    let h100 = Operand::Sensor(1);
+    for (op, k, cmd) in CLASSES {
+        let cond = Condition::atom(Atom::Cmp(h100, op, Operand::Const(k)));
+        select(&mut u, cmd, cond);
+    }
+    select(&mut u, LAST_CLASS, Condition::always());
     u
 }
 
