@@ -234,11 +234,28 @@ def presets():
         print()
 
 
+def variants():
+    rs = runs_of("variants")
+    if not rs:
+        return
+    print("### Beyond the paper on top of the defaults: memory genome and recombination (seeds 1-30 per GPM)")
+    print()
+    print(HEAD.replace("| cell |", "| memory, recombination |"))
+    print(RULE)
+    cells = defaultdict(list)
+    for x in rs:
+        cells[(x[0]["memory"], x[0]["recombination"])].append(x)
+    for key in sorted(cells):
+        print(cell_line(f"{key[0]}, {key[1]}", summary(cells[key])))
+    print()
+
+
 def main():
     factorial()
     benchmarks()
     done_when()
     presets()
+    variants()
 
 
 if __name__ == "__main__":
