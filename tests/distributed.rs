@@ -147,6 +147,12 @@ fn encounters_memory_and_recombination_give_the_embedded_run_in_lockstep() {
             "brain.memory=true",
             "--set",
             "brain.recombination=0.5",
+            // The byte reading of M (issue 27 made `gene` the default): its frequent changes
+            // give the memory genome something to restore in a short run.
+            "--set",
+            "brain.behaviour_mutation.scope=byte",
+            "--set",
+            "brain.translator_mutation.scope=byte",
         ],
     );
     let fin = &s["final"];

@@ -143,6 +143,8 @@ def main():
     common = ["--seed", "5", "--set", "robots=2", "--set", f"cycles={cycles}",
               "--set", f"record.interval={interval}", "--set", "distributed.offer_timeout_s=0.3",
               "--set", f"distributed.viz_interval={viz}", "--set", f"distributed.link={a.link}",
+              # Epochs at cycles 100, 200 and 300 (the default period, 400, has none in 300 cycles).
+              "--set", "brain.t_repr=100",
               "--domain-id", str(a.domain)]
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
