@@ -219,16 +219,19 @@ impl Sum {
         sum
     }
 
+    fn collisions_per_robot_per_1000(&self, robots: usize) -> f64 {
+        self.collisions as f64 * 1000.0 / self.cycles.max(1) as f64 / robots.max(1) as f64
+    }
+
     fn figures(&self, robots: usize, from_cycle: u64, to_cycle: u64) -> Figures {
         let cycles = self.cycles.max(1) as f64;
-        let robots = robots.max(1) as f64;
         Figures {
             from_cycle,
             to_cycle,
             gate_passings_per_100_cycles: self.passings as f64 * 100.0 / cycles,
-            collisions_per_robot_per_1000: self.collisions as f64 * 1000.0 / cycles / robots,
+            collisions_per_robot_per_1000: self.collisions_per_robot_per_1000(robots),
             sensing_share: self.sensing_share / self.rows.max(1) as f64,
-            speed: self.travelled / cycles / robots,
+            speed: self.travelled / cycles / robots.max(1) as f64,
         }
     }
 }
@@ -280,8 +283,8 @@ impl Tracker {
             if better(&self.best) {
                 self.best = Some((now, from, s.cycle));
             }
-            let calm = (now.collisions as f64) * 1000.0
-                < COLLISION_RATE * now.cycles.max(1) as f64 * self.robots.max(1) as f64;
+            // Calm as the window's reported figure says (guided.py reads the same figure).
+            let calm = now.collisions_per_robot_per_1000(self.robots) < COLLISION_RATE;
             if calm && better(&self.guided) {
                 self.guided = Some((now, from, s.cycle));
             }

@@ -173,7 +173,7 @@ fn brain_cycle(budget: Duration) {
 /// mutation M grew (as gpm-stats makes them).
 fn sensing_analysis(budget: Duration) {
     for events in [300, 3000] {
-        let genes = crate::gpm_stats::grown_genes(200, events, 1, &MutationParams::BEHAVIOUR);
+        let genes = crate::gpm_stats::grown_genes(200, events, 1, &crate::gpm_stats::growth());
         let automata: Vec<robot_node::Marb> = genes.iter().map(|g| dec(g, universal())).collect();
         let undecided: u32 = automata
             .iter()

@@ -57,6 +57,17 @@ pub fn gpm_stats(genes: &[Vec<u8>], u: Universal, rule: FinishRule) -> GpmStats 
     }
 }
 
+/// Mutation M as the decoding table grows genes: Table 1's behavioural parameters under the
+/// byte reading (the robustness table grows them under both readings).
+pub fn growth() -> MutationParams {
+    MutationParams::BEHAVIOUR.with_scope(Scope::Byte)
+}
+
+/// The mean length of `genes`, bytes.
+fn mean_len(genes: &[Vec<u8>]) -> f64 {
+    genes.iter().map(Vec::len).sum::<usize>() as f64 / genes.len().max(1) as f64
+}
+
 /// Genes grown from empty by `events` mutations M with parameters `p` (no selection).
 pub fn grown_genes(n: usize, events: u64, seed: u64, p: &MutationParams) -> Vec<Vec<u8>> {
     (0..n)
@@ -82,10 +93,8 @@ pub fn motions(b: &Marb, rows: &[[u8; 7]]) -> Vec<Motion> {
     let mut last: Motion = (BehaviourCmd::Stop, 0);
     rows.iter()
         .map(|row| {
-            q = b.next(q, row);
-            let op = q
-                .and_then(|q| b.op(q))
-                .unwrap_or(robot_node::BehaviourOp::STOP);
+            let op;
+            (q, op) = b.act(q, row);
             last = match op.cmd {
                 BehaviourCmd::Move => (op.cmd, op.x.min(4)),
                 BehaviourCmd::TurnLeft | BehaviourCmd::TurnRight => (op.cmd, op.x.min(10)),
@@ -154,6 +163,7 @@ pub fn robustness(
     let mut r = Robustness::default();
     let motions_of =
         |b: &Marb| -> Vec<Vec<Motion>> { traces.iter().map(|tr| motions(b, tr)).collect() };
+    let rows: usize = traces.iter().map(Vec::len).sum();
     for (k, g) in genes.iter().enumerate() {
         let mut rng = robot_node::robot_rng(seed ^ 0x005e_ed0f_4ab5, k as u32);
         let before = motions_of(&dec(g, t));
@@ -168,13 +178,12 @@ pub fn robustness(
             let Some(m) = changed else { break };
             r.events += 1;
             let after = motions_of(&dec(&m, t));
-            r.unchanged += (after == before) as usize;
-            let rows: usize = before.iter().map(Vec::len).sum();
             let differ: usize = before
                 .iter()
                 .zip(&after)
                 .map(|(a, b)| a.iter().zip(b).filter(|(x, y)| x != y).count())
                 .sum();
+            r.unchanged += (differ == 0) as usize;
             r.rows_changed += differ as f64 / rows.max(1) as f64;
         }
     }
@@ -201,11 +210,6 @@ fn baselines() -> Vec<(&'static str, Marb)> {
     .collect()
 }
 
-/// The Fig. 5a avoider at full speed as a positional gene of `blocks` (header 0, then the
-/// blocks `(1, Move, 4, h1, 30, >, 2)` and `(2, TurnLeft, 10, h1, 30, >, 2)`): the form in
-/// which evolution meets it under `blocks`, rather than the universal encoding.
-pub const AVOIDER_BLOCKS: [u8; 15] = [0, 1, 0, 4, 1, 30, 1, 2, 2, 1, 10, 1, 30, 1, 2];
-
 /// `evoswarm gpm-stats`.
 pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) -> Result<()> {
     println!(
@@ -214,17 +218,22 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
     println!(
         "translator  events  mean |g|  rule                     true edges  sensing automata  states  transitions"
     );
-    let byte = MutationParams {
-        scope: Scope::Byte,
-        ..MutationParams::BEHAVIOUR
+    // Grown once per reading; the byte reading's sets serve both tables.
+    let grown_under = |p: &MutationParams| -> Vec<(u64, Vec<Vec<u8>>)> {
+        events
+            .iter()
+            .map(|&e| (e, grown_genes(genes, e, seed, p)))
+            .collect()
     };
-    let grown: Vec<(u64, Vec<Vec<u8>>)> = events
-        .iter()
-        .map(|&e| (e, grown_genes(genes, e, seed, &byte)))
-        .collect();
+    let byte = growth();
+    let gene = byte.with_scope(Scope::Gene);
+    let grown = [
+        (Scope::Byte, grown_under(&byte)),
+        (Scope::Gene, grown_under(&gene)),
+    ];
     for u in Universal::ALL {
-        for (e, g) in &grown {
-            let len = g.iter().map(Vec::len).sum::<usize>() as f64 / g.len().max(1) as f64;
+        for (e, g) in &grown[0].1 {
+            let len = mean_len(g);
             for (name, rule) in [
                 ("paper (standard values)", FinishRule::Standard),
                 ("before issue 10 (true)", FinishRule::LegacyTrue),
@@ -251,17 +260,11 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
         "translator  scope  genes                          mean |g|  events  unchanged  rows changed"
     );
     for u in Universal::ALL {
-        for scope in [Scope::Byte, Scope::Gene] {
-            let p = MutationParams { scope, ..byte };
-            let mut sets: Vec<(String, Vec<Vec<u8>>, usize)> = events
+        for (scope, grown) in &grown {
+            let p = byte.with_scope(*scope);
+            let mut sets: Vec<(String, Vec<Vec<u8>>, usize)> = grown
                 .iter()
-                .map(|&e| {
-                    (
-                        format!("grown, {e} events"),
-                        grown_genes(genes, e, seed, &p),
-                        mutations,
-                    )
-                })
+                .map(|(e, g)| (format!("grown, {e} events"), g.clone(), mutations))
                 .collect();
             for (name, b) in baselines() {
                 sets.push((name.to_string(), vec![u.encode(&b)], mutations * 100));
@@ -269,12 +272,12 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
             if u == Universal::Blocks {
                 sets.push((
                     "avoider, positional".to_string(),
-                    vec![AVOIDER_BLOCKS.to_vec()],
+                    vec![robot_node::universal::blocks::AVOIDER.to_vec()],
                     mutations * 100,
                 ));
             }
             for (name, g, per) in sets {
-                let len = g.iter().map(Vec::len).sum::<usize>() as f64 / g.len().max(1) as f64;
+                let len = mean_len(&g);
                 let r = robustness(&g, u, &p, per, &traces, seed);
                 println!(
                     "{:<10}  {:<5}  {name:<29}  {len:>8.1}  {:>6}  {:>8.1}%  {:>11.1}%",
@@ -296,11 +299,7 @@ mod tests {
 
     #[test]
     fn the_papers_finishing_rule_makes_sensing_automata_and_no_true_edges() {
-        let byte = MutationParams {
-            scope: Scope::Byte,
-            ..MutationParams::BEHAVIOUR
-        };
-        let genes = grown_genes(300, 300, 7, &byte);
+        let genes = grown_genes(300, 300, 7, &growth());
         let paper = gpm_stats(&genes, Universal::Triples, FinishRule::Standard);
         let old = gpm_stats(&genes, Universal::Triples, FinishRule::LegacyTrue);
         // True edges come only from TC now: rare. The old rule made most edges true.
@@ -338,10 +337,7 @@ mod tests {
         // `blocks` writes an encoded automaton as triples with command classes 16 wide, `triples`
         // with classes 3 wide: a ±1..2 step turns fewer of its instructions into others
         // (the byte reading of M, whose events change a few bytes).
-        let p = MutationParams {
-            scope: Scope::Byte,
-            ..MutationParams::BEHAVIOUR
-        };
+        let p = growth();
         let traces = sensor_traces(10, 50, 3);
         let (_, wall) = baselines().remove(0);
         let r = |u: Universal| robustness(&[u.encode(&wall)], u, &p, 400, &traces, 3);

@@ -11,7 +11,7 @@ use crate::draw::{Track, trajectory_picture};
 use crate::swarm::action_of;
 use anyhow::{Context, Result};
 use arena_sim::{ArenaConfig, Pose, World};
-use robot_node::{Behaviour, BehaviourOp, Marb};
+use robot_node::{Behaviour, Marb};
 use std::path::{Path, PathBuf};
 
 /// What one robot did alone.
@@ -35,8 +35,8 @@ pub fn solo(b: &Marb, cfg: &ArenaConfig, cycles: u64, seed: u64) -> Result<Solo>
     let mut q = None;
     for _ in 0..cycles {
         let ir = w.reports()[0].ir;
-        q = b.next(q, &ir);
-        let op = q.and_then(|q| b.op(q)).unwrap_or(BehaviourOp::STOP);
+        let (next, op) = b.act(q, &ir);
+        q = next;
         let r = w.step(&[action_of(&op)])[0];
         out.collisions += r.collided as u64;
         out.gate_passings += r.passed as u64;

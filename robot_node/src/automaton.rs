@@ -204,6 +204,16 @@ pub type Marb = Automaton<Behaviour>;
 /// A translator automaton.
 pub type Mapt = Automaton<Translation>;
 
+impl Marb {
+    /// One behaviour step (docs/MODEL.md, Sec. 2): the state entered from `current` on the IR
+    /// values `ir` and its operation; `Stop` for the empty automaton.
+    pub fn act(&self, current: Option<u8>, ir: &[u8]) -> (Option<u8>, BehaviourOp) {
+        let q = self.next(current, ir);
+        let op = q.and_then(|q| self.op(q)).unwrap_or(BehaviourOp::STOP);
+        (q, op)
+    }
+}
+
 /// An operation `A(X, Y)`: command, parameter and additional parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(bound = "")]

@@ -511,11 +511,8 @@ impl Brain {
     /// [`Brain::begin`]).
     pub fn act(&mut self, cycle: u64, p: &Perception) -> BehaviourOp {
         self.fitness.observe(p.collisions, p.passings);
-        self.state = self.genome.behaviour.next(self.state, &p.ir);
-        let op = self
-            .state
-            .and_then(|q| self.genome.behaviour.op(q))
-            .unwrap_or(BehaviourOp::STOP);
+        let (state, op) = self.genome.behaviour.act(self.state, &p.ir);
+        self.state = state;
         self.last_op = op;
         if cycle.is_multiple_of(self.config.t_fit) {
             self.fitness
@@ -815,16 +812,13 @@ mod tests {
     /// every 100 cycles and the byte reading of M, so that every mutation event changes a few
     /// bytes (the defaults, t_repr = 400 and the gene reading, are tested where they differ).
     fn config(mode: Mode) -> Arc<BrainConfig> {
-        let byte = |p: crate::config::MutationParams| crate::config::MutationParams {
-            scope: crate::config::Scope::Byte,
-            ..p
-        };
+        let byte = crate::config::Scope::Byte;
         let d = BrainConfig::default();
         Arc::new(BrainConfig {
             mode,
             t_repr: 100,
-            behaviour_mutation: byte(d.behaviour_mutation),
-            translator_mutation: byte(d.translator_mutation),
+            behaviour_mutation: d.behaviour_mutation.with_scope(byte),
+            translator_mutation: d.translator_mutation.with_scope(byte),
             ..d
         })
     }

@@ -110,6 +110,11 @@ pub struct MutationParams {
 }
 
 impl MutationParams {
+    /// These parameters under the other reading of M.
+    pub fn with_scope(self, scope: Scope) -> MutationParams {
+        MutationParams { scope, ..self }
+    }
+
     /// Table 1, behavioural gene: ε = 5‰, d = 2, f⁺ = 20 − |g|/30, f⁻ = 1 + |g|/30; the gene
     /// reading of "by a small probability ε, a value R … is added to every byte" (chosen by
     /// measured evolvability, docs/MODEL.md "Sec. 4 — Mutation").

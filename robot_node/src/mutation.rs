@@ -50,21 +50,19 @@ fn wrap_byte(v: i64) -> u8 {
 pub fn mutate_gene(gene: &mut Vec<u8>, p: &MutationParams, rng: &mut impl Rng) -> GeneMutation {
     let mut out = GeneMutation::default();
     let len = gene.len();
-    if p.scope == Scope::Gene {
-        // One event of probability ε reaches every byte. The draw is made on an empty gene too,
-        // so that the stream does not depend on the length.
-        if p.epsilon > 0.0 && rng.random_bool(p.epsilon.min(1.0)) {
-            for b in gene.iter_mut() {
-                *b = wrap_byte(*b as i64 + gaussian_step(p.d, rng));
-                out.changed += 1;
-            }
-        }
-    } else if p.epsilon >= 1.0 {
+    // Whether every byte gets its change: the gene reading's event of probability ε (drawn on an
+    // empty gene too, so that the stream does not depend on the length), or the byte reading
+    // with ε = 1.
+    let every_byte = match p.scope {
+        Scope::Gene => p.epsilon > 0.0 && rng.random_bool(p.epsilon.min(1.0)),
+        Scope::Byte => p.epsilon >= 1.0,
+    };
+    if every_byte {
         for b in gene.iter_mut() {
             *b = wrap_byte(*b as i64 + gaussian_step(p.d, rng));
             out.changed += 1;
         }
-    } else if p.epsilon > 0.0 && len > 0 {
+    } else if p.scope == Scope::Byte && p.epsilon > 0.0 && len > 0 {
         // Skip to the next changed byte with a geometric draw instead of one Bernoulli draw per
         // byte: the same distribution, ~1/ε fewer draws.
         let skip = Geometric::new(p.epsilon).expect("0 < ε < 1");
@@ -340,10 +338,7 @@ mod tests {
     fn rates_match_epsilon_and_length_factors() {
         // 300-byte gene, ε = 5‰: change rate per byte ε, append ε·f⁺(300) = ε·10,
         // delete ε·f⁻(300) = ε·11. 40,000 mutations on a fixed seed, the byte reading.
-        let p = MutationParams {
-            scope: Scope::Byte,
-            ..MutationParams::BEHAVIOUR
-        };
+        let p = MutationParams::BEHAVIOUR.with_scope(Scope::Byte);
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let n = 40_000u32;
         let (mut changed, mut app, mut del) = (0u64, 0u32, 0u32);
@@ -406,10 +401,7 @@ mod tests {
         let rate = events as f64 / 4000.0;
         assert!((rate - 0.3).abs() < 0.03, "event rate {rate}");
         // The byte reading changes about ε · |g| bytes per event instead.
-        let byte = MutationParams {
-            scope: Scope::Byte,
-            ..p
-        };
+        let byte = p.with_scope(Scope::Byte);
         let mut changed = 0;
         for _ in 0..400 {
             changed += mutate_gene(&mut vec![100u8; 50], &byte, &mut rng).changed;

@@ -108,12 +108,17 @@ HEAD = ("| cell | runs | gate passings / 100 cycles | mean fitness | median coll
 RULE = "|---|---|---|---|---|---|---|---|---|---|"
 
 
+def table(title, first):
+    """The title and head of a table of `cell_line`s whose first column is `first`."""
+    print(f"### {title}")
+    print()
+    print(HEAD.replace("| cell |", f"| {first} |"))
+    print(RULE)
+
+
 def factorial():
     allruns = runs_of("factorial-byte", "byte") + runs_of("factorial-gene", "gene")
-    print("### The factorial, every cell (10 seeds each)")
-    print()
-    print(HEAD)
-    print(RULE)
+    table("The factorial, every cell (10 seeds each)", "cell")
     order = lambda k: (k["scope"], k["universal"], int(k["t_repr"]), k["mode"], k["fresh_fitness"])
     cells = defaultdict(list)
     for run in allruns:
@@ -123,10 +128,8 @@ def factorial():
         label = f"{key[0]}, {key[1]}, t_repr {key[2]}, {key[3]}, fresh {key[4]}"
         print(cell_line(label, summary(cells[key])))
     print()
-    print("### Within the paper (fresh_fitness = never): both GPMs pooled, 20 runs per row")
-    print()
-    print(HEAD.replace("| cell |", "| reading, translator, t_repr |"))
-    print(RULE)
+    table("Within the paper (fresh_fitness = never): both GPMs pooled, 20 runs per row",
+          "reading, translator, t_repr")
     extra = runs_of("trepr-gene", "gene")
     for run in extra:
         run[0]["fresh_fitness"] = "never"
@@ -191,23 +194,27 @@ def done_when():
     rs = runs_of("done-when")
     if not rs:
         return
-    print("### The check of the issue: 10 fixed + 10 flexible runs with the defaults")
-    print()
-    print(HEAD.replace("| cell |", "| GPM |"))
-    print(RULE)
+    table("The check of the issue: 10 fixed + 10 flexible runs with the defaults", "GPM")
     for mode in ["fixed", "flexible"]:
         print(cell_line(mode, summary([x for x in rs if x[1]["mode"] == mode])))
     print(cell_line("both", summary(rs)))
+    print()
+    # The binary's criterion against guided.py's, run by run, and the runs against the
+    # factorial's cell with the same settings (gene, triples, 400, never), by checksum.
+    agree = sum((r["sensor_guided_gate_passing"] == "true") == (g["sensor_guided_gate_passing"] == "True")
+                for _, r, g in rs)
+    cell = {(r["mode"], r["seed"]): r["checksum"] for k, r, _ in runs_of("factorial-gene", "gene")
+            if (k["universal"], k["t_repr"], k["fresh_fitness"]) == ("triples", "400", "never")}
+    same = sum(cell.get((r["mode"], r["seed"])) == r["checksum"] for _, r, _ in rs)
+    print(f"evoswarm and guided.py agree on {agree} of {len(rs)} runs; {same} of {len(rs)} checksums "
+          f"equal the factorial cell's.")
     print()
 
 
 def presets():
     paper = runs_of("paper")
     if paper:
-        print("### The paper's three blocks with the defaults (6 seeds per setting)")
-        print()
-        print(HEAD.replace("| cell |", "| block |"))
-        print(RULE)
+        table("The paper's three blocks with the defaults (6 seeds per setting)", "block")
         for b in ["flexible", "fixed", "mold"]:
             sel = [x for x in paper if x[1]["block"] == b]
             if sel:
@@ -221,12 +228,15 @@ def presets():
         print(f"Runs with M in the paper's gate-passing groups (> 0.8 passings per 100 cycles over the "
               f"whole run): {pct(group, len(sel))} of {len(sel)} (paper: 45 %).")
         print()
+        fixed = sorted((x for x in paper if x[1]["block"] == "fixed"), key=lambda x: int(x[1]["seed"]))
+        ok = [g["sensor_guided_gate_passing"] == "True" for _, _, g in fixed]
+        blocks = [sum(ok[i:i + 30]) for i in range(0, len(ok), 30)]
+        print(f"Fixed GPM, sensor-guided runs by blocks of 30 seeds: {blocks} "
+              f"(seeds 1-10: {sum(ok[:10])} of 10).")
+        print()
     q = runs_of("question")
     if q:
-        print("### The open question with the defaults: flexible (0.42‰–1.15‰) against fixed")
-        print()
-        print(HEAD.replace("| cell |", "| block |"))
-        print(RULE)
+        table("The open question with the defaults: flexible (0.42‰–1.15‰) against fixed", "block")
         flex = [x for x in q if x[1]["block"].startswith("flexible")]
         fixed = [x for x in q if x[1]["block"] == "fixed"]
         print(cell_line("flexible, 18 settings", summary(flex)))
@@ -238,10 +248,8 @@ def variants():
     rs = runs_of("variants")
     if not rs:
         return
-    print("### Beyond the paper on top of the defaults: memory genome and recombination (seeds 1-30 per GPM)")
-    print()
-    print(HEAD.replace("| cell |", "| memory, recombination |"))
-    print(RULE)
+    table("Beyond the paper on top of the defaults: memory genome and recombination (seeds 1-30 per GPM)",
+          "memory, recombination")
     cells = defaultdict(list)
     for x in rs:
         cells[(x[0]["memory"], x[0]["recombination"])].append(x)

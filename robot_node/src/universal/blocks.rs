@@ -83,6 +83,12 @@ const BLOCK: [(u8, TranslatorCmd, u8, u8); 7] = [
     (27, TranslatorCmd::Edg, 101, 100),
 ];
 
+/// The Fig. 5a avoider at full speed as a positional gene (header 0, then the blocks
+/// `(1, Move, 4, h1, 30, >, 2)` and `(2, TurnLeft, 10, h1, 30, >, 2)`): the form in which
+/// evolution meets it under `blocks`, rather than the universal encoding (`evoswarm gpm-stats`
+/// measures both).
+pub const AVOIDER: [u8; 15] = [0, 1, 0, 4, 1, 30, 1, 2, 2, 1, 10, 1, 30, 1, 2];
+
 /// Builds `blocks` ([`super::Universal::translator`] keeps the one copy).
 pub(super) fn build() -> Mapt {
     let mut u = super::triples::triple_reader();
@@ -155,7 +161,7 @@ mod tests {
     fn a_positional_gene_decodes_block_by_block() {
         // Header 0; block (1, Move, 4, h1, 30, >, 2); block (2, TurnLeft, 10, h1, 30, >, 2):
         // Fig. 5a's avoider at full speed (state 2's additional parameter is a standard value).
-        let g = [0, 1, 0, 4, 1, 30, 1, 2, 2, 1, 10, 1, 30, 1, 2];
+        let g = AVOIDER;
         let s = script(&g, blocks());
         assert_eq!(
             s,
