@@ -35,6 +35,7 @@ pub mod draw;
 pub mod gpm_stats;
 pub mod inspect;
 pub mod io;
+pub mod keystore;
 pub mod persist;
 pub mod pictures;
 pub mod plot;

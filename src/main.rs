@@ -76,6 +76,15 @@ enum Command {
         /// Record every topic into <out>/rosbag2 (rosbag2 MCAP: `ros2 bag info/play`, Foxglove).
         #[arg(long)]
         record: bool,
+        /// DDS Security (SROS2): every process authenticated with its own enclave of
+        /// --keystore (default: a new keystore in <out>/keystore), unauthenticated participants
+        /// shut out, and each robot speaking only for itself (docs/SECURITY.md).
+        #[arg(long)]
+        secure: bool,
+        /// The keystore of --secure (`evoswarm keystore create`): an enclave per robot and the
+        /// arena's, /arena.
+        #[arg(long, value_name = "DIR", requires = "secure")]
+        keystore: Option<PathBuf>,
         #[command(flatten)]
         serve: evoswarm::view::cmd::ServeArgs,
     },
@@ -250,6 +259,41 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         mutations: usize,
     },
+    /// DDS Security keystores in the SROS2 layout (docs/SECURITY.md).
+    Keystore {
+        #[command(subcommand)]
+        what: KeystoreWhat,
+    },
+    /// Speak in other robots' names on a swarm's DDS domain (the attacker of the security
+    /// tests): genome offers with a plausible fitness and operations. Its credentials are
+    /// whatever ROS_SECURITY_* give it.
+    Forge {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain_id: Option<u16>,
+        /// The robots to speak for (comma separated; default: every robot of the configuration).
+        #[arg(long = "as", value_name = "IDS", value_delimiter = ',')]
+        targets: Vec<u32>,
+        /// Leave these robots out of the default --as (comma separated).
+        #[arg(
+            long,
+            value_name = "IDS",
+            value_delimiter = ',',
+            conflicts_with = "targets"
+        )]
+        except: Vec<u32>,
+        /// The fitness claimed (default: 90 % of the highest plausible fitness).
+        #[arg(long)]
+        fitness: Option<f64>,
+        /// How long to forge, in seconds.
+        #[arg(long, default_value_t = 30.0)]
+        seconds: f64,
+        /// The DDS Security enclave (as --ros-args --enclave).
+        #[arg(long)]
+        enclave: Option<String>,
+    },
     /// Benchmarks that print their figures.
     Bench {
         #[command(subcommand)]
@@ -298,6 +342,36 @@ struct SweepArgs {
 }
 
 #[derive(Subcommand)]
+enum KeystoreWhat {
+    /// A new keystore in DIR: one CA, the governance, and the enclaves /robot_0 … /robot_<N-1>,
+    /// /arena and /tools, each with the permissions of its role.
+    Create {
+        dir: PathBuf,
+        /// Robots in the swarm (an enclave each).
+        #[arg(long)]
+        robots: usize,
+        /// sign: authenticated and tamper-proof; encrypt: also confidential.
+        #[arg(long, value_enum, default_value = "sign")]
+        protection: evoswarm::keystore::Protection,
+        /// Validity of the certificates and permissions, in days.
+        #[arg(long, default_value_t = 3650, value_parser = clap::value_parser!(u32).range(1..=36500))]
+        days: u32,
+    },
+    /// Add (or renew) enclave NAME (/robot_<i>, /arena, or a tools name) to the keystore in
+    /// DIR, signed by its CA.
+    Enclave {
+        dir: PathBuf,
+        name: String,
+        /// Validity of the certificate and permissions, in days.
+        #[arg(long, default_value_t = 3650, value_parser = clap::value_parser!(u32).range(1..=36500))]
+        days: u32,
+        /// Credentials that expired yesterday (to test that a swarm refuses them).
+        #[arg(long)]
+        expired: bool,
+    },
+}
+
+#[derive(Subcommand)]
 enum BenchWhat {
     /// Decode throughput for genes of 300 and 3,000 bytes, the translator fixpoint, a brain cycle.
     Brain,
@@ -329,7 +403,52 @@ enum BenchWhat {
         /// separated); `--loss` drops only UDP datagrams, so only DDS's.
         #[arg(long, value_enum, value_delimiter = ',', default_value = "dds,local")]
         link: Vec<evoswarm::config::Link>,
+        /// Also measure each swarm with DDS Security (a new keystore per swarm), with each
+        /// protection of --protection, beside the swarm without.
+        #[arg(long)]
+        secure: bool,
+        /// The protections that --secure measures (comma separated).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "sign,encrypt",
+            requires = "secure"
+        )]
+        protection: Vec<evoswarm::keystore::Protection>,
     },
+}
+
+fn keystore_cmd(what: KeystoreWhat) -> anyhow::Result<()> {
+    use evoswarm::keystore::{self, Validity};
+    match what {
+        KeystoreWhat::Create {
+            dir,
+            robots,
+            protection,
+            days,
+        } => {
+            let v = Validity {
+                days,
+                expired: false,
+            };
+            keystore::create(&dir, robots, protection, v)?;
+            println!(
+                "keystore for {robots} robots ({protection:?} protection) in {}",
+                dir.display()
+            );
+        }
+        KeystoreWhat::Enclave {
+            dir,
+            name,
+            days,
+            expired,
+        } => {
+            let e = keystore::enclave(&dir, &name, Validity { days, expired })?;
+            println!("enclave {name} in {}", e.display());
+        }
+    }
+    Ok(())
 }
 
 fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
@@ -352,14 +471,25 @@ fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
             bin_dir,
             loss,
             link,
-        } => evoswarm::ros::bench::distributed(
-            &robots,
-            &link,
-            cycles,
-            bin_dir.as_deref(),
-            netns,
-            loss,
-        ),
+            secure,
+            protection,
+        } => {
+            let mut security = vec![None];
+            if secure {
+                security.extend(protection.into_iter().map(Some));
+            }
+            evoswarm::ros::bench::distributed(
+                &robots,
+                &evoswarm::ros::bench::DistributedBench {
+                    links: link,
+                    cycles,
+                    bin_dir,
+                    netns,
+                    loss,
+                    security,
+                },
+            )
+        }
     }
 }
 
@@ -442,6 +572,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             view,
             record,
             serve,
+            secure,
+            keystore,
         } => {
             if resume.is_some() {
                 cfg.refuse_with("--resume")?;
@@ -462,6 +594,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 arena: !no_arena,
                 view: view.then_some(serve),
                 record,
+                secure: secure.then_some(keystore),
             })?;
             return Ok(code);
         }
@@ -511,6 +644,39 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             mutations,
         } => evoswarm::gpm_stats::gpm_stats_cmd(genes, &events, seed, mutations),
         Command::Bench { what, seconds } => bench_cmd(what, seconds),
+        Command::Keystore { what } => keystore_cmd(what),
+        Command::Forge {
+            cfg,
+            domain_id,
+            targets,
+            except,
+            fitness,
+            seconds,
+            enclave,
+        } => {
+            let cfg = cfg.layers()?.build()?;
+            let domain = evoswarm::ros::domain_id(domain_id)?;
+            evoswarm::ros::init_logging(None);
+            let fitness = fitness.unwrap_or(0.9 * cfg.brain.fitness_bounds().1);
+            let targets = match targets.is_empty() {
+                true => evoswarm::ros::forge::ForgeOptions::all_but(&cfg, &except),
+                false => targets,
+            };
+            anyhow::ensure!(
+                seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0,
+                "--seconds = {seconds} is out of range (allowed: > 0 and <= 86400)"
+            );
+            let stop = evoswarm::signals::stop_flag()?;
+            let opts = evoswarm::ros::forge::ForgeOptions {
+                targets,
+                fitness,
+                seconds,
+                enclave,
+            };
+            let f = evoswarm::ros::forge::forge(&cfg, domain, &opts, &stop)?;
+            println!("{}", evoswarm::ros::forge::report(&f));
+            Ok(())
+        }
     };
     done.map(|()| ExitCode::SUCCESS)
 }

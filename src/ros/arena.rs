@@ -365,7 +365,10 @@ impl Topics {
 
     /// The robots' operations (from their topics, or from `local`: the local link's receivers,
     /// by robot) and statuses as they arrive; undecodable ones as `Malformed`.
-    fn inbox(&self, local: Vec<local::Receiver>) -> Inbox<'_> {
+    /// Every robot's operations and statuses as one stream. In a secure swarm (`binding`) only
+    /// robot `i`'s certificate speaks on robot `i`'s topics: anything else is counted and
+    /// dropped as malformed.
+    fn inbox(&self, local: Vec<local::Receiver>, binding: &ros::security::Binding) -> Inbox<'_> {
         let mut inbox: Inbox<'_> = SelectAll::new();
         for (i, rx) in local.into_iter().enumerate() {
             inbox.push(
@@ -379,11 +382,21 @@ impl Topics {
         }
         let period_s = self.period_s;
         for (i, l) in self.links.iter().enumerate() {
+            let own = binding.of(i as u32);
+            let forged = move |what: &str| {
+                Incoming::Malformed(
+                    i,
+                    format!("{what} on robot {i}'s topic from a writer without its certificate"),
+                )
+            };
             match &l.body {
                 Body::Topics { operation, .. } => inbox.push(
                     operation
                         .async_stream()
                         .map(move |r| match r {
+                            Ok((_, info)) if !own.allows(&info.publisher_gid()) => {
+                                forged("an operation")
+                            }
                             Ok((m, _)) => Incoming::Op(i, m),
                             Err(e) => Incoming::Malformed(i, format!("operation: {e:?}")),
                         })
@@ -393,7 +406,10 @@ impl Topics {
                     cmd_vel
                         .async_stream()
                         .map(move |r| {
-                            let op = r.map_err(|e| anyhow!("cmd_vel: {e:?}")).and_then(|(t, _)| {
+                            let op = r.map_err(|e| anyhow!("cmd_vel: {e:?}")).and_then(|(t, info)| {
+                                if !own.allows(&info.publisher_gid()) {
+                                    bail!("a twist on robot {i}'s cmd_vel from a writer without its certificate");
+                                }
                                 ros::standard::operation_of_twist(i as u32, &t, period_s)
                             });
                             match op {
@@ -409,6 +425,7 @@ impl Topics {
                 l.status
                     .async_stream()
                     .map(move |r| match r {
+                        Ok((_, info)) if !own.allows(&info.publisher_gid()) => forged("a status"),
                         Ok((m, _)) => Incoming::Status(i, Box::new(m)),
                         Err(e) => Incoming::Malformed(i, format!("status: {e:?}")),
                     })
@@ -722,10 +739,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         true => Some(Checkpoint::newest(&opts.out, &cfg)?),
         false => None,
     };
-    let ctx = ros::context(opts.domain, &d)?;
+    let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
+    let ctx = ros::context(opts.domain, &d, secure.as_ref())?;
+    let binding = ros::security::Binding::new(secure.is_some(), n)?;
     let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
     let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;
-    let mut inbox = topics.inbox(local_ops);
+    let mut inbox = topics.inbox(local_ops, &binding);
 
     let start = crate::swarm::new_brains(&cfg, 0..n as u32)?
         .iter()

@@ -42,6 +42,8 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `--log-level LEVEL` (or `--log-level logger:=LEVEL`, kept whole).
     pub log_level: Option<String>,
+    /// `-e/--enclave NAME`: the DDS Security enclave (`crate::ros::security`).
+    pub enclave: Option<String>,
 }
 
 /// Splits `args` (without the program name) into the plain arguments and the ROS arguments.
@@ -85,9 +87,7 @@ pub fn split(args: impl IntoIterator<Item = String>) -> Result<(Vec<String>, Ros
                 }
                 "--params-file" => ros.params_files.push(PathBuf::from(value(&r)?)),
                 "--log-level" => ros.log_level = Some(value(&r)?),
-                "-e" | "--enclave" => {
-                    value(&r)?;
-                }
+                "-e" | "--enclave" => ros.enclave = Some(value(&r)?),
                 "--disable-rosout-logs"
                 | "--enable-rosout-logs"
                 | "--disable-stdout-logs"

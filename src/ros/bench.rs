@@ -4,6 +4,7 @@
 //! like `evoswarm launch`.
 
 use crate::config::{Link, RunConfig};
+use crate::keystore::Protection;
 use crate::record::Summary;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
@@ -66,49 +67,67 @@ struct Measure {
     robots: Usage,
 }
 
-fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Measure> {
+/// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection.
+fn measure(
+    cfg: &RunConfig,
+    bins: &Path,
+    dir: &Path,
+    domain: u16,
+    secure: Option<Protection>,
+) -> Result<Measure> {
     std::fs::create_dir_all(dir)?;
+    let keystore = match secure {
+        Some(p) => {
+            let k = dir.join("keystore");
+            crate::keystore::create(&k, cfg.robots, p, crate::keystore::Validity::default())?;
+            Some(k)
+        }
+        None => None,
+    };
+    let enclave = |e: String| -> Vec<String> {
+        match keystore {
+            Some(_) => vec!["--ros-args".into(), "--enclave".into(), e],
+            None => Vec::new(),
+        }
+    };
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
     let datagrams_before = udp_datagrams_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
-        let c = crate::ros::launch::node_command(&bins.join(bin), args, domain)
-            .stdout(f.try_clone()?)
-            .stderr(f)
-            .spawn()
-            .with_context(|| format!("starting {bin}"))?;
+        let c =
+            crate::ros::launch::node_command(&bins.join(bin), args, domain, keystore.as_deref())
+                .stdout(f.try_clone()?)
+                .stderr(f)
+                .spawn()
+                .with_context(|| format!("starting {bin}"))?;
         Ok(c.id())
     };
     let c = cfg_file.display().to_string();
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
-        robots.push(spawn(
-            "robot_node",
-            &[
-                "--robot".into(),
-                i.to_string(),
-                "--config".into(),
-                c.clone(),
-                // As `evoswarm launch` runs them: state file and journal included.
-                "--state-dir".into(),
-                dir.join("state").display().to_string(),
-            ],
-            &format!("robot_{i}.log"),
-        )?);
+        let mut args: Vec<String> = vec![
+            "--robot".into(),
+            i.to_string(),
+            "--config".into(),
+            c.clone(),
+            // As `evoswarm launch` runs them: state file and journal included.
+            "--state-dir".into(),
+            dir.join("state").display().to_string(),
+        ];
+        args.extend(enclave(crate::ros::robot_namespace(i as u32)));
+        robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
     let out = dir.join("run");
-    let arena = spawn(
-        "arena_node",
-        &[
-            "--config".into(),
-            c,
-            "--quiet".into(),
-            "--out".into(),
-            out.display().to_string(),
-        ],
-        "arena.log",
-    )?;
+    let mut args: Vec<String> = vec![
+        "--config".into(),
+        c,
+        "--quiet".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE.into()));
+    let arena = spawn("arena_node", &args, "arena.log")?;
     let (ok, arena_usage) = wait_usage(arena)?;
     let mut robots_usage = Usage::default();
     for pid in robots {
@@ -131,9 +150,10 @@ fn measure(cfg: &RunConfig, bins: &Path, dir: &Path, domain: u16) -> Result<Meas
 /// The table's two header lines.
 fn print_header() {
     println!(
-        "{:>6} {:>5} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>8} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "robots",
         "link",
+        "security",
         "start-up",
         "cycles/s",
         "× real",
@@ -145,7 +165,8 @@ fn print_header() {
         "datagrams"
     );
     println!(
-        "{:>6} {:>5} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>8} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "",
         "",
         "",
         "s",
@@ -161,12 +182,20 @@ fn print_header() {
 }
 
 /// One swarm size's line of the table.
-fn print_row(n: usize, link: Link, cycles: u64, m: &Measure, embedded: f64, count: bool) {
+fn print_row(
+    n: usize,
+    (link, secure): (Link, Option<Protection>),
+    cycles: u64,
+    m: &Measure,
+    embedded: f64,
+    count: bool,
+) {
+    let security = secure.map_or("none".into(), |p| format!("{p:?}").to_lowercase());
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
     println!(
-        "{n:>6} {link:>5} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
+        "{n:>6} {link:>5} {security:>8} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
         e.startup_s.unwrap_or(f64::NAN),
         e.cycles_per_s,
         e.cycles_per_s * 0.011,
@@ -202,17 +231,26 @@ fn drop_datagrams(percent: u32) -> Result<()> {
     Ok(())
 }
 
-/// Runs the benchmark for each swarm size in `sizes` and each link in `links`, `cycles`
-/// lockstep cycles each, with `loss` % of the UDP datagrams dropped in the swarm's private
-/// namespace.
-pub fn distributed(
-    sizes: &[usize],
-    links: &[Link],
-    cycles: u64,
-    bin_dir: Option<&Path>,
-    netns: crate::ros::launch::NetNs,
-    loss: u32,
-) -> Result<()> {
+/// What `bench distributed` measures besides the sizes.
+#[derive(Clone, Debug)]
+pub struct DistributedBench {
+    /// Each link measured (`distributed.link`).
+    pub links: Vec<Link>,
+    /// Lockstep cycles per swarm.
+    pub cycles: u64,
+    pub bin_dir: Option<std::path::PathBuf>,
+    pub netns: crate::ros::launch::NetNs,
+    /// Percentage of the UDP datagrams dropped in the swarm's private namespace.
+    pub loss: u32,
+    /// The DDS Security settings measured, each beside the others (`None`: no security).
+    pub security: Vec<Option<Protection>>,
+}
+
+/// Runs the benchmark for each swarm size in `sizes` and each link and security setting of
+/// `b`.
+pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
+    let (links, cycles, netns, loss) = (&b.links, b.cycles, b.netns, b.loss);
+    let bin_dir = b.bin_dir.as_deref();
     let bins = crate::ros::launch::bin_dir(bin_dir)?;
     if loss > 0 && netns != crate::ros::launch::NetNs::Private {
         bail!(
@@ -253,12 +291,15 @@ pub fn distributed(
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        for &link in links {
+        for (&link, &secure) in links
+            .iter()
+            .flat_map(|l| b.security.iter().map(move |s| (l, s)))
+        {
             cfg.distributed.link = link;
-            let dir = base.join(format!("n{n}-{link}"));
-            let m = measure(&cfg, &bins, &dir, domain)?;
+            let dir = base.join(format!("n{n}-{link}-{secure:?}"));
+            let m = measure(&cfg, &bins, &dir, domain, secure)?;
             domain += 1;
-            print_row(n, link, cycles, &m, embedded, count_datagrams);
+            print_row(n, (link, secure), cycles, &m, embedded, count_datagrams);
             if m.summary.checksum != swarm.checksum() {
                 return Err(anyhow!(
                     "N = {n}, link {link}: the distributed run differs from the embedded one \

@@ -64,6 +64,9 @@ pub struct LaunchOptions {
     pub view: Option<crate::view::cmd::ServeArgs>,
     /// `--record`: every topic into `<out>/rosbag2`.
     pub record: bool,
+    /// `--secure`: DDS Security with this keystore's enclaves; `Some(None)`: a new keystore
+    /// in `<out>/keystore`.
+    pub secure: Option<Option<PathBuf>>,
 }
 
 /// Set in the environment of the launcher inside its namespace: the descriptor of the view's
@@ -212,6 +215,17 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         crate::io::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
     }
     let domain = crate::ros::domain_id(opts.domain)?;
+    let keystore = match &opts.secure {
+        None => None,
+        Some(k) => Some(secure_keystore(
+            k.as_deref(),
+            &out,
+            &cfg,
+            &ids,
+            opts.arena,
+            opts.quiet,
+        )?),
+    };
     if let (Some(c), false) = (resume_cycle, opts.quiet) {
         eprintln!("resuming {} after cycle {c}", out.display());
     }
@@ -240,10 +254,62 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         resume_cycle,
         view_fd,
         record: opts.record,
+        keystore,
     };
     rt.block_on(supervise(
         &cfg, &bins, &cfg_file, &out, domain, opts.quiet, &part,
     ))
+}
+
+/// The keystore of a `--secure` launch: `given`, which must hold an enclave for every robot
+/// started here and for the arena (when it runs here), or a new one in `<out>/keystore` for
+/// the swarm (signed protection, `crate::keystore`), made once and kept with the results.
+fn secure_keystore(
+    given: Option<&Path>,
+    out: &Path,
+    cfg: &RunConfig,
+    ids: &[u32],
+    arena: bool,
+    quiet: bool,
+) -> Result<PathBuf> {
+    let k = match given {
+        Some(k) => k.to_path_buf(),
+        None => {
+            let k = out.join("keystore");
+            if !k.exists() {
+                if !quiet {
+                    eprintln!(
+                        "making a keystore for {} robots in {}",
+                        cfg.robots,
+                        k.display()
+                    );
+                }
+                let v = crate::keystore::Validity::default();
+                crate::keystore::create(&k, cfg.robots, crate::keystore::Protection::Sign, v)?;
+            }
+            k
+        }
+    };
+    let mut need: Vec<String> = ids
+        .iter()
+        .map(|&i| crate::ros::robot_namespace(i))
+        .collect();
+    if arena {
+        need.push(ARENA_ENCLAVE.into());
+    }
+    for e in need {
+        let dir = crate::keystore::enclave_dir(&k, &e);
+        if !dir.join("cert.pem").is_file() {
+            bail!(
+                "--keystore {}: no enclave {e} ({} has no cert.pem; make it with `evoswarm                  keystore enclave {} {e}`)",
+                k.display(),
+                dir.display(),
+                k.display()
+            );
+        }
+    }
+    // The nodes run elsewhere than this process's folder: an absolute path.
+    std::path::absolute(&k).with_context(|| format!("locating {}", k.display()))
 }
 
 /// What of the swarm this launch runs on this host, and from where.
@@ -258,7 +324,12 @@ struct Part {
     view_fd: Option<i32>,
     /// `--record`.
     record: bool,
+    /// `--secure`: the keystore whose enclaves the processes use.
+    keystore: Option<PathBuf>,
 }
+
+/// The arena's DDS Security enclave (a keystore's `/arena`, `crate::keystore`).
+pub const ARENA_ENCLAVE: &str = "/arena";
 
 /// The watching tools of a launch (`--view`, `--record`): `evoswarm view` and `evoswarm
 /// record` processes on the swarm's domain, started before the swarm so that they hear it
@@ -277,7 +348,7 @@ async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Res
             cfg_arg.into(),
         ];
         let log = logs.join("record.log");
-        let (child, _) = spawn(&me, &args, &log, domain, false)?;
+        let (child, _) = spawn(&me, &args, &log, domain, part.keystore.as_deref(), false)?;
         // Its subscriptions exist once it says so.
         let t0 = std::time::Instant::now();
         while !std::fs::read_to_string(&log)
@@ -299,7 +370,8 @@ async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Res
             "--config".into(),
             cfg_arg.into(),
         ];
-        let (child, _) = spawn(&me, &args, &logs.join("view.log"), domain, false)?;
+        let log = logs.join("view.log");
+        let (child, _) = spawn(&me, &args, &log, domain, part.keystore.as_deref(), false)?;
         tools.push(child);
     }
     Ok(tools)
@@ -321,9 +393,22 @@ async fn stop_tools(tools: &mut [Child]) {
 /// The command that starts a node process `bin` with `args` in DDS domain `domain`, with no
 /// standard input, that the kernel stops (SIGTERM) when the process that started it dies, so
 /// that no node outlives its launcher: shared by `evoswarm launch` and `bench distributed`.
-pub fn node_command(bin: &Path, args: &[String], domain: u16) -> std::process::Command {
+/// With a `keystore`, DDS Security is enforced with its enclaves, as rcl reads the
+/// environment (`crate::ros::security`); the caller names the enclave (`--enclave`).
+pub fn node_command(
+    bin: &Path,
+    args: &[String],
+    domain: u16,
+    keystore: Option<&Path>,
+) -> std::process::Command {
     use std::os::unix::process::CommandExt;
     let mut cmd = std::process::Command::new(bin);
+    if let Some(k) = keystore {
+        cmd.env("ROS_SECURITY_ENABLE", "true")
+            .env("ROS_SECURITY_STRATEGY", "Enforce")
+            .env("ROS_SECURITY_KEYSTORE", k)
+            .env_remove("ROS_SECURITY_ENCLAVE_OVERRIDE");
+    }
     cmd.args(args)
         .env("ROS_DOMAIN_ID", domain.to_string())
         .stdin(std::process::Stdio::null())
@@ -349,6 +434,7 @@ fn spawn(
     args: &[String],
     log: &Path,
     domain: u16,
+    keystore: Option<&Path>,
     tee: bool,
 ) -> Result<(Child, Vec<tokio::task::JoinHandle<()>>)> {
     let file = std::fs::File::options()
@@ -356,7 +442,7 @@ fn spawn(
         .append(true)
         .open(log)
         .with_context(|| format!("opening {}", log.display()))?;
-    let mut cmd = tokio::process::Command::from(node_command(bin, args, domain));
+    let mut cmd = tokio::process::Command::from(node_command(bin, args, domain, keystore));
     cmd.kill_on_drop(true);
     if tee {
         cmd.stdout(std::process::Stdio::piped())
@@ -444,21 +530,23 @@ struct Robots {
     state: PathBuf,
     domain: u16,
     limit: u32,
+    /// `--secure`: the keystore (each robot its own enclave, `/robot_<i>`).
+    keystore: Option<PathBuf>,
 }
 
 impl Robots {
-    /// Starts robots `ids`; with `resume_cycle`, each from its state of that checkpoint cycle
-    /// when it has one (a robot that was missing then has none: it continues from its newest
+    /// Starts the robots of `part`; resumed, each from its state of the checkpoint cycle when
+    /// it has one (a robot that was missing then has none: it continues from its newest
     /// state).
     fn start(
         cfg: &RunConfig,
-        ids: &[u32],
+        part: &Part,
         bins: &Path,
         cfg_arg: &str,
         out: &Path,
         domain: u16,
-        resume_cycle: Option<u64>,
     ) -> Result<Robots> {
+        let (ids, resume_cycle) = (&part.robots, part.resume_cycle);
         let mut r = Robots {
             ids: ids.to_vec(),
             children: Vec::with_capacity(ids.len()),
@@ -470,8 +558,9 @@ impl Robots {
             state: out.join("state"),
             domain,
             limit: cfg.distributed.respawn,
+            keystore: part.keystore.clone(),
         };
-        for &i in ids {
+        for &i in ids.iter() {
             let at = resume_cycle
                 .filter(|&c| crate::persist::StateDir::checkpoint_file(&r.state, i, c).exists());
             let child = r.spawn(i, at)?;
@@ -493,13 +582,14 @@ impl Robots {
         if let Some(c) = resume_cycle {
             args.extend(["--resume-cycle".into(), c.to_string()]);
         }
-        args.extend([
-            "--ros-args".into(),
-            "-r".into(),
-            format!("__ns:={}", crate::ros::robot_namespace(i)),
-        ]);
+        let ns = crate::ros::robot_namespace(i);
+        args.extend(["--ros-args".into(), "-r".into(), format!("__ns:={ns}")]);
+        if self.keystore.is_some() {
+            args.extend(["--enclave".into(), ns]);
+        }
         let log = self.logs.join(format!("robot_{i}.log"));
-        Ok(spawn(&self.bin, &args, &log, self.domain, false)?.0)
+        let keystore = self.keystore.as_deref();
+        Ok(spawn(&self.bin, &args, &log, self.domain, keystore, false)?.0)
     }
 
     /// Starts again every robot that has died, within its limit; says so on the terminal.
@@ -586,7 +676,7 @@ async fn supervise(
     let cfg_arg = cfg_file.display().to_string();
     let ids = &part.robots;
     let mut tools = start_tools(part, &cfg_arg, out, domain).await?;
-    let mut robots = Robots::start(cfg, ids, bins, &cfg_arg, out, domain, resume_cycle)?;
+    let mut robots = Robots::start(cfg, part, bins, &cfg_arg, out, domain)?;
     if !part.arena {
         // A part of a swarm whose arena runs on another host: until its robots have ended.
         let mut watch = tokio::time::interval(Duration::from_millis(100));
@@ -626,12 +716,16 @@ async fn supervise(
     if resume_cycle.is_some() {
         arena_args.push("--resume".into());
     }
+    if part.keystore.is_some() {
+        arena_args.extend(["--ros-args", "--enclave", ARENA_ENCLAVE].map(String::from));
+    }
     let arena_log = logs.join("arena.log");
     let (mut arena, copies) = spawn(
         &bins.join("arena_node"),
         &arena_args,
         &arena_log,
         domain,
+        part.keystore.as_deref(),
         !quiet,
     )?;
     // The arena's exit status, or the signal that came first (its name, our exit code).

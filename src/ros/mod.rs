@@ -32,12 +32,14 @@ pub mod args;
 pub mod bench;
 pub mod cli;
 pub mod convert;
+pub mod forge;
 pub mod launch;
 pub mod listen;
 pub mod local;
 pub mod markers;
 pub mod robot;
 pub mod roster;
+pub mod security;
 pub mod standard;
 pub mod tools;
 pub mod wire;
@@ -217,8 +219,13 @@ pub fn domain_id(given: Option<u16>) -> Result<u16> {
 }
 
 /// A ROS 2 context on its own DDS participant in `domain` (`d.discovery`): only on 127.0.0.1, or
-/// on this host's interfaces in `d.networks` (every interface when it is empty).
-pub fn context(domain: u16, d: &DistributedConfig) -> Result<Context> {
+/// on this host's interfaces in `d.networks` (every interface when it is empty); with DDS
+/// Security when `secure` says so ([`security::from_env`]).
+pub fn context(
+    domain: u16,
+    d: &DistributedConfig,
+    secure: Option<&security::Secure>,
+) -> Result<Context> {
     let mut b = rustdds::DomainParticipantBuilder::new(domain);
     match d.discovery {
         Discovery::Localhost => {
@@ -231,9 +238,16 @@ pub fn context(domain: u16, d: &DistributedConfig) -> Result<Context> {
             }
         }
     }
-    let dp = b
-        .build()
-        .map_err(|e| anyhow!("creating the DDS participant in domain {domain}: {e:?}"))?;
+    if let Some(s) = secure {
+        b = security::builder(b, s);
+    }
+    let dp = b.build().map_err(|e| {
+        let how = match secure {
+            Some(s) => format!(" with enclave {} ({})", s.enclave, s.dir.display()),
+            None => String::new(),
+        };
+        anyhow!("creating the DDS participant in domain {domain}{how}: {e:?}")
+    })?;
     Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
 }
 

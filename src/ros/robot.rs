@@ -225,11 +225,22 @@ struct Inbox {
     /// Lockstep: the cycle this robot is in (set by `live_cycle` before it takes offers);
     /// realtime: `None` (see [`convert::implausible`]).
     now: Option<u64>,
+    /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only.
+    binding: ros::security::Binding,
 }
 
 impl Inbox {
-    /// Keeps `m` if it is plausible; else counts and drops it.
-    fn keep(&mut self, m: msg::GenomeOffer) {
+    /// Keeps `m` if its writer may speak for its robot and it is plausible; else counts and
+    /// drops it.
+    fn keep(&mut self, m: msg::GenomeOffer, info: &ros2_client::MessageInfo) {
+        if !self.binding.speaks_for(&info.publisher_gid(), m.robot) {
+            self.dropped += 1;
+            log::warn!(
+                "dropped a genome offer in robot {}'s name from a writer without its certificate",
+                m.robot
+            );
+            return;
+        }
         if let Some(why) = convert::implausible(&m, self.now, &self.brain) {
             self.dropped += 1;
             log::warn!("dropped an implausible genome offer: {why}");
@@ -247,7 +258,7 @@ impl Inbox {
     fn drain(&mut self) {
         loop {
             match self.sub.take() {
-                Ok(Some((m, _))) => self.keep(m),
+                Ok(Some((m, info))) => self.keep(m, &info),
                 Ok(None) => return,
                 Err(e) => self.undecodable(e),
             }
@@ -263,7 +274,7 @@ impl Inbox {
                 return;
             }
             match tokio::time::timeout_at(deadline, self.sub.async_take()).await {
-                Ok(Ok((m, _))) => self.keep(m),
+                Ok(Ok((m, info))) => self.keep(m, &info),
                 Ok(Err(e)) => self.undecodable(e),
                 Err(_) => return,
             }
@@ -495,6 +506,7 @@ impl Topics {
         node: &mut ros2_client::Node,
         names: &ros::args::RosArgs,
         brain: &robot_node::BrainConfig,
+        binding: ros::security::Binding,
     ) -> Result<Topics> {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
         Ok(Topics {
@@ -507,6 +519,7 @@ impl Topics {
                 dropped: 0,
                 brain: brain.clone(),
                 now: None,
+                binding,
             },
         })
     }
@@ -706,21 +719,23 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let (robot, last) = start(&opts)?;
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
-    let ctx = ros::context(opts.domain, &cfg.distributed)?;
+    let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
+    let ctx = ros::context(opts.domain, &cfg.distributed, secure.as_ref())?;
+    let secure = secure.is_some();
     let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
     match cfg.distributed.link {
         Link::Dds => {
             let body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
         }
         Link::Local => {
             let viz = cfg.distributed.viz_interval;
             let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
         }
         Link::Standard => {
             let body = ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts).await
+            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
         }
     }
 }
@@ -735,9 +750,11 @@ async fn live(
     mut last: Option<Said>,
     mut sigterm: tokio::signal::unix::Signal,
     opts: &RobotOptions,
+    secure: bool,
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
-    let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain)?;
+    let binding = ros::security::Binding::new(secure, cfg.robots)?;
+    let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain, binding)?;
     // No spinner: the handshake counts peers from the discovery database
     // (`ros::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
     let after = last.as_ref().map_or(0, |s| s.cycle);

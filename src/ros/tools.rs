@@ -22,6 +22,9 @@ use std::time::Duration;
 pub const RECORDER_NODE: &str = "evoswarm_recorder";
 pub const VIEW_NODE: &str = "evoswarm_view";
 pub const PLAYER_NODE: &str = "evoswarm_player";
+/// The DDS Security enclave of the watching tools (`ROS_SECURITY_ENCLAVE_OVERRIDE` names
+/// another): a keystore's tools enclave reads every topic (`crate::keystore`).
+pub const TOOLS_ENCLAVE: &str = "/tools";
 
 /// How long after the run's last cycle a recorder still listens for late messages, and a
 /// player keeps its writers after the last message (a reliable writer re-sends what a reader
@@ -29,7 +32,8 @@ pub const PLAYER_NODE: &str = "evoswarm_player";
 const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
-    let ctx = ros::context(domain, &cfg.distributed)?;
+    let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
+    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
     let node = ros::node(&ctx, "/", name)?;
     // The node holds the context, so the participant lives as long as the listener.
     Listener::new(node, cfg)
@@ -211,7 +215,8 @@ pub fn publish(
     speed: f64,
     stop: &AtomicBool,
 ) -> Result<u64> {
-    let ctx = ros::context(domain, &cfg.distributed)?;
+    let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
+    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
     let mut node = ros::node(&ctx, "/", PLAYER_NODE)?;
     let mut pubs: std::collections::BTreeMap<String, Publish> = Default::default();
     for (_, w) in &rec.messages {

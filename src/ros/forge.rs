@@ -1,0 +1,175 @@
+//! `evoswarm forge`: the attacker of the security tests (docs/SECURITY.md). A participant on
+//! the swarm's domain that speaks in other robots' names: genome offers with a plausible
+//! fitness for the coming reproduction epochs on `/genome_offers`, and operations on the
+//! robots' `operation` topics. It takes whatever credentials the environment gives it
+//! (`ROS_SECURITY_*`, as any node: none, another CA's, expired ones, or a real robot's).
+//!
+//! What it knows of the swarm it learns from `/clock`: hearing it, it forges the next epoch's
+//! offers and the next cycles' operations; not hearing it (a secure swarm it cannot join), it
+//! sprays every epoch of the run and a sliding window of cycles. A topic it may not write (its
+//! own participant's permissions refuse the writer) is left out and said.
+
+use crate::config::RunConfig;
+use crate::ros::{self, topic};
+use anyhow::Result;
+use evoswarm_msgs as msg;
+use std::time::{Duration, Instant};
+
+/// What to forge.
+#[derive(Clone, Debug)]
+pub struct ForgeOptions {
+    /// The robots spoken for.
+    pub targets: Vec<u32>,
+    /// The fitness claimed (must be plausible to matter: within the brains' bounds).
+    pub fitness: f64,
+    /// How long to forge.
+    pub seconds: f64,
+    /// `--enclave` (as `--ros-args --enclave`; `ROS_SECURITY_ENCLAVE_OVERRIDE` wins).
+    pub enclave: Option<String>,
+}
+
+/// What was sent.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Forged {
+    pub offers: u64,
+    pub operations: u64,
+    /// The newest `/clock` cycle heard (`None`: nothing).
+    pub clock: Option<u64>,
+}
+
+/// Forges for `opts.seconds` (or until `stop`), on `domain`, against the swarm of `cfg`.
+pub fn forge(
+    cfg: &RunConfig,
+    domain: u16,
+    opts: &ForgeOptions,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Forged> {
+    let secure = ros::security::from_env(opts.enclave.as_deref())?;
+    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
+    let mut node = ros::node(&ctx, "/", "evoswarm_forge")?;
+    let offers: Option<ros2_client::Publisher<msg::GenomeOffer>> = allowed(ros::publisher(
+        &mut node,
+        &topic::GENOME_OFFERS,
+        topic::GENOME_OFFERS.name,
+    ));
+    let mut ops = Vec::new();
+    for &j in &opts.targets {
+        let name = format!("{}/{}", ros::robot_namespace(j), topic::OPERATION.name);
+        if let Some(p) = allowed(ros::publisher::<msg::Operation>(
+            &mut node,
+            &topic::OPERATION,
+            &name,
+        )) {
+            ops.push((j, p));
+        }
+    }
+    let clock: Option<ros2_client::Subscription<evoswarm_msgs::standard::Clock>> = allowed(
+        ros::subscription(&mut node, &topic::CLOCK, topic::CLOCK.name),
+    );
+    // The offer every target makes: the swarm's start genome (an attacker resetting it).
+    let genome = crate::swarm::new_brains(cfg, 0..1)?
+        .remove(0)
+        .genome()
+        .clone();
+    let t_repr = cfg.brain.t_repr.max(1);
+    let period_ns = ((cfg.distributed.period_ms * 1e6) as u64).max(1);
+    let mut sent = Forged::default();
+    let t0 = Instant::now();
+    let mut tick = 0u64;
+    while t0.elapsed().as_secs_f64() < opts.seconds
+        && !stop.load(std::sync::atomic::Ordering::Relaxed)
+    {
+        if let Some(c) = &clock {
+            while let Ok(Some((m, _))) = c.take() {
+                let cycle = m.clock.cycle(period_ns);
+                sent.clock = Some(sent.clock.map_or(cycle, |k: u64| k.max(cycle)));
+            }
+        }
+        // Epochs and cycles to forge: the next ones when the clock is heard, else everything
+        // (epochs) and a window that sweeps the run (cycles).
+        let (epochs, cycles): (Vec<u64>, Vec<u64>) = match sent.clock {
+            Some(now) => (
+                vec![now.div_ceil(t_repr).max(1) * t_repr],
+                (now + 1..=now + 3).collect(),
+            ),
+            None => {
+                let w = 10 * (tick % cfg.cycles.div_ceil(10).max(1));
+                (
+                    (1..=cfg.cycles / t_repr)
+                        .map(|k| k * t_repr)
+                        .take(100)
+                        .collect(),
+                    (w + 1..=w + 10).collect(),
+                )
+            }
+        };
+        if let Some(p) = &offers {
+            for &j in &opts.targets {
+                for &c in &epochs {
+                    let o = robot_node::GenomeOffer {
+                        robot: j,
+                        cycle: c,
+                        fitness: opts.fitness,
+                        genome: genome.clone(),
+                    };
+                    if p.publish(ros::convert::offer_msg(&o)).is_ok() {
+                        sent.offers += 1;
+                    }
+                }
+            }
+        }
+        for (j, p) in &ops {
+            for &c in &cycles {
+                let m = msg::Operation {
+                    robot: *j,
+                    cycle: c,
+                    command: msg::Operation::TURN_LEFT,
+                    parameter: 10,
+                    additional: 0,
+                    offered: false,
+                };
+                if p.publish(m).is_ok() {
+                    sent.operations += 1;
+                }
+            }
+        }
+        tick += 1;
+        std::thread::sleep(Duration::from_millis(match sent.clock {
+            Some(_) => 5,
+            None => 50,
+        }));
+    }
+    drop(node);
+    drop(ctx);
+    Ok(sent)
+}
+
+/// A writer or reader, or `None` where this participant's permissions refuse it (said once).
+fn allowed<T>(r: Result<T>) -> Option<T> {
+    match r {
+        Ok(x) => Some(x),
+        Err(e) => {
+            eprintln!("forge: left out: {e:#}");
+            None
+        }
+    }
+}
+
+/// `evoswarm forge`'s report line.
+pub fn report(f: &Forged) -> String {
+    format!(
+        "forged {} offers and {} operations (clock heard: {})",
+        f.offers,
+        f.operations,
+        f.clock.map_or("no".into(), |c| format!("up to cycle {c}"))
+    )
+}
+
+impl ForgeOptions {
+    /// Every robot of `cfg` but `except`.
+    pub fn all_but(cfg: &RunConfig, except: &[u32]) -> Vec<u32> {
+        (0..cfg.robots as u32)
+            .filter(|j| !except.contains(j))
+            .collect()
+    }
+}
