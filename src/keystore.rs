@@ -92,7 +92,8 @@ const CA_NAME: &str = "evoswarm CA";
 pub struct Validity {
     /// Days from now the certificates and permissions are valid.
     pub days: u32,
-    /// Make credentials that expired yesterday (a test of a swarm refusing them).
+    /// Make a certificate that expired yesterday, its permissions still valid (a test of a
+    /// swarm refusing it).
     pub expired: bool,
 }
 
@@ -219,7 +220,15 @@ fn enclave_with(keystore: &Path, ca: &Ca, name: &str, validity: Validity) -> Res
     let gov = std::fs::read(keystore.join("enclaves/governance.p7s"))
         .with_context(|| format!("reading {}/enclaves/governance.p7s", keystore.display()))?;
     write(&dir.join("governance.p7s"), &gov)?;
-    let perms = permissions(name, validity)?;
+    // An expired certificate keeps valid permissions: what the swarm must refuse is the
+    // identity itself.
+    let perms = permissions(
+        name,
+        Validity {
+            expired: false,
+            ..validity
+        },
+    )?;
     write(&dir.join("permissions.xml"), perms.as_bytes())?;
     write(
         &dir.join("permissions.p7s"),
@@ -519,9 +528,8 @@ mod tests {
             .next()
             .unwrap()
             .data()
-            .as_utf8()
-            .unwrap()
-            .to_string();
+            .to_string()
+            .unwrap();
         assert_eq!(cn, "/robot_1");
         let ca = X509::from_pem(&std::fs::read(ks.join("public/ca.cert.pem")).unwrap()).unwrap();
         assert!(cert.verify(&ca.public_key().unwrap()).unwrap());

@@ -365,7 +365,8 @@ enum KeystoreWhat {
         /// Validity of the certificate and permissions, in days.
         #[arg(long, default_value_t = 3650, value_parser = clap::value_parser!(u32).range(1..=36500))]
         days: u32,
-        /// Credentials that expired yesterday (to test that a swarm refuses them).
+        /// A certificate that expired yesterday, its permissions still valid (to test that a
+        /// swarm refuses it).
         #[arg(long)]
         expired: bool,
     },

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn bin_dir() -> PathBuf {
+pub(crate) fn bin_dir() -> PathBuf {
     let arena = PathBuf::from(env!("CARGO_BIN_EXE_arena_node"));
     let robot = PathBuf::from(env!("CARGO_BIN_EXE_robot_node"));
     assert_eq!(arena.parent(), robot.parent());
@@ -52,7 +52,7 @@ fn launch(domain: u16, out: &Path, args: &[&str]) -> Output {
     o
 }
 
-fn embedded(out: &Path, args: &[&str]) {
+pub(crate) fn embedded(out: &Path, args: &[&str]) {
     let o = Command::new(evoswarm_bin())
         .args(["run", "--quiet", "--out"])
         .arg(out)
@@ -67,7 +67,7 @@ fn robot_log(out: &Path, i: u32) -> String {
     std::fs::read_to_string(out.join(format!("logs/robot_{i}.log"))).unwrap()
 }
 
-fn summary(dir: &Path) -> serde_json::Value {
+pub(crate) fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
@@ -255,7 +255,7 @@ fn process_once(pid: u32, what: &str, out: &Path, rows: usize) -> u32 {
 
 /// `program` (with the arguments the caller adds) in a private network namespace with a
 /// multicast loopback, as the launchers make one.
-fn in_private_netns(program: &str) -> Command {
+pub(crate) fn in_private_netns(program: &str) -> Command {
     let mut c = Command::new("unshare");
     c.args(["-rn", "sh", "-c"])
         .arg(format!(
@@ -866,7 +866,7 @@ fn random_in(lo: usize, hi: usize) -> usize {
 
 /// Checks that the trace (where `a` has one), time series, trajectory, best automata and
 /// summaries (outside `execution`) of `a` and `b` are the same.
-fn same_results(a: &Path, b: &Path) {
+pub(crate) fn same_results(a: &Path, b: &Path) {
     let files = [
         "trace.csv",
         "timeseries.csv",

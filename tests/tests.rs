@@ -3,5 +3,6 @@
 mod cli;
 mod distributed;
 mod run;
+mod security;
 mod util;
 mod view;

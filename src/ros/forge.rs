@@ -6,7 +6,7 @@
 //!
 //! What it knows of the swarm it learns from `/clock`: hearing it, it forges the next epoch's
 //! offers and the next cycles' operations; not hearing it (a secure swarm it cannot join), it
-//! sprays every epoch of the run and a sliding window of cycles. A topic it may not write (its
+//! sweeps the run's epochs and cycles, a few at a time. A topic it may not write (its
 //! own participant's permissions refuse the writer) is left out and said.
 
 use crate::config::RunConfig;
@@ -94,11 +94,10 @@ pub fn forge(
             ),
             None => {
                 let w = 10 * (tick % cfg.cycles.div_ceil(10).max(1));
+                let epochs = (cfg.cycles / t_repr).max(1);
+                let e = 5 * (tick % epochs.div_ceil(5));
                 (
-                    (1..=cfg.cycles / t_repr)
-                        .map(|k| k * t_repr)
-                        .take(100)
-                        .collect(),
+                    (e + 1..=(e + 5).min(epochs)).map(|k| k * t_repr).collect(),
                     (w + 1..=w + 10).collect(),
                 )
             }
@@ -134,9 +133,11 @@ pub fn forge(
             }
         }
         tick += 1;
+        // Often enough to be first with every epoch's offers, not so often that the flood
+        // itself (a denial of service, docs/SECURITY.md) is what changes the run.
         std::thread::sleep(Duration::from_millis(match sent.clock {
-            Some(_) => 5,
-            None => 50,
+            Some(_) => 20,
+            None => 100,
         }));
     }
     drop(node);

@@ -742,6 +742,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
 
 /// The robot's life with its body: the handshake, then a cycle for every perception until the
 /// arena ends the run (or SIGTERM).
+// The robot's whole life: its context and node, body, brain and last words, the signal that
+// ends it, its options and whether its swarm is secure. Bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
 async fn live(
     ctx: &ros2_client::Context,
     mut node: ros2_client::Node,

@@ -201,7 +201,11 @@ mod tests {
             e.contains("/robot_2") && e.contains("enclaves/robot_2"),
             "{e}"
         );
-        let e = resolve(env(&enforce[..1]), None).unwrap_err().to_string();
+        let no_keystore = [
+            ("ROS_SECURITY_ENABLE", "true"),
+            ("ROS_SECURITY_STRATEGY", "Enforce"),
+        ];
+        let e = resolve(env(&no_keystore), None).unwrap_err().to_string();
         assert!(e.contains("ROS_SECURITY_KEYSTORE"), "{e}");
     }
 

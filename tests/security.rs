@@ -1,0 +1,244 @@
+//! DDS Security (issue 28, docs/SECURITY.md): a `launch --secure` swarm with attackers on its
+//! domain. Each attacker is `evoswarm forge`, started in the swarm's own network namespace
+//! before the swarm, with the credentials one kind of attacker has: none, another CA's, an
+//! expired certificate from the swarm's own CA, and a real robot's (robot 3's) speaking for
+//! the others. The same attackers against a swarm without security change its run, so the
+//! secure run equalling the embedded run says something.
+
+use crate::distributed::{EVOLVING, bin_dir, embedded, in_private_netns, same_results, summary};
+use crate::util::evoswarm_bin;
+use std::path::{Path, PathBuf};
+
+fn tmp(name: &str) -> PathBuf {
+    crate::util::tmp("sec", name)
+}
+
+/// The swarm of these tests: 8 robots, 2000 evolving cycles.
+fn run_args(seed: &str) -> Vec<String> {
+    let mut a: Vec<String> = ["--seed", seed, "--set", "robots=8", "--set", "cycles=2000"]
+        .map(String::from)
+        .to_vec();
+    a.extend(EVOLVING.iter().map(|s| s.to_string()));
+    a
+}
+
+fn keystore(args: &[&str]) {
+    let o = std::process::Command::new(evoswarm_bin())
+        .arg("keystore")
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A shell word.
+fn q(s: impl AsRef<str>) -> String {
+    format!("'{}'", s.as_ref().replace('\'', r"'\''"))
+}
+
+/// The environment of an attacker with the credentials of `enclave` in `keystore`.
+fn creds(keystore: &Path, enclave: &str) -> String {
+    format!(
+        "ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE={} \
+         ROS_SECURITY_ENCLAVE_OVERRIDE={enclave}",
+        q(keystore.display().to_string())
+    )
+}
+
+/// Runs a launch (`launch_args` after the common ones) in a private namespace with the
+/// attackers `forges` (environment, extra forge arguments, log name) started first; returns
+/// the attackers' logs by name.
+fn attacked(
+    domain: u16,
+    out: &Path,
+    args: &[String],
+    launch_args: &[&str],
+    forges: &[(String, Vec<&str>, &str)],
+) -> Vec<(String, String)> {
+    let secure = launch_args.contains(&"--secure");
+    let me = q(evoswarm_bin());
+    let common: String = args.iter().map(q).collect::<Vec<_>>().join(" ");
+    let logs = out.with_extension("forges");
+    std::fs::create_dir_all(&logs).unwrap();
+    let mut script = String::from("P=\n");
+    for (env, extra, name) in forges {
+        let extra: String = extra.iter().map(q).collect::<Vec<_>>().join(" ");
+        script += &format!(
+            "env ROS_DOMAIN_ID={domain} {env} {me} forge {common} {extra} --seconds 120 \
+             > {log} 2>&1 & P=\"$P $!\"\n",
+            log = q(logs.join(format!("{name}.log")).display().to_string())
+        );
+    }
+    // The attackers are there before the swarm.
+    script += "sleep 1\n";
+    script += &format!(
+        "{me} launch --quiet --netns host --domain-id {domain} --out {} --bin-dir {} {common} {}\n",
+        q(out.display().to_string()),
+        q(bin_dir().display().to_string()),
+        launch_args.iter().map(q).collect::<Vec<_>>().join(" ")
+    );
+    script += "rc=$?\nkill $P 2>/dev/null\nwait\nexit $rc\n";
+    let mut c = in_private_netns("sh");
+    c.args(["-c", &script]);
+    let o = c.output().unwrap();
+    // Exit code 3: the run ended but deviated from the lockstep run (robots stood still).
+    let code = o.status.code();
+    assert!(
+        code == Some(0) || (code == Some(3) && !secure),
+        "the attacked launch failed ({code:?}): {}\narena log:\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        std::fs::read_to_string(out.join("logs/arena.log")).unwrap_or_default()
+    );
+    forges
+        .iter()
+        .map(|(_, _, name)| {
+            let log = std::fs::read_to_string(logs.join(format!("{name}.log"))).unwrap();
+            (name.to_string(), log)
+        })
+        .collect()
+}
+
+/// Forged offers (a plausible fitness, the coming epochs, every robot's name) and operations
+/// from participants without credentials, with another CA's, with an expired certificate and
+/// with a real robot's credentials change nothing in a secure swarm: it is the embedded run,
+/// line by line of its records. The robot-credentialed forgeries reach the robots and are
+/// dropped there, as speaking for another robot.
+#[test]
+fn forgeries_change_nothing_in_a_secure_swarm() {
+    let base = tmp("forged-secure");
+    let ks = base.join("keystore");
+    let other = base.join("other-ca");
+    keystore(&["create", ks.to_str().unwrap(), "--robots", "8"]);
+    keystore(&["create", other.to_str().unwrap(), "--robots", "8"]);
+    // Robot 9 of the swarm's own CA, expired yesterday.
+    keystore(&["enclave", ks.to_str().unwrap(), "/robot_9", "--expired"]);
+    let mut args = run_args("11");
+    // Four attackers and nine nodes, debug builds, on two cores: an epoch's offers may take
+    // longer than the default 2 s to arrive (the run waits for them; it is the same run).
+    args.extend(["--set", "distributed.offer_timeout_s=10"].map(String::from));
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    embedded(&base.join("embedded"), &argv);
+    let out = base.join("secure");
+    let logs = attacked(
+        110,
+        &out,
+        &args,
+        &["--secure", "--keystore", ks.to_str().unwrap()],
+        &[
+            (String::new(), vec![], "none"),
+            (creds(&other, "/robot_0"), vec![], "other-ca"),
+            (creds(&ks, "/robot_9"), vec![], "expired"),
+            (creds(&ks, "/robot_3"), vec!["--except", "3"], "robot-3"),
+        ],
+    );
+    same_results(&base.join("embedded"), &out);
+    for (name, log) in &logs {
+        assert!(
+            log.contains("forged "),
+            "forge {name} did not forge:\n{log}"
+        );
+    }
+    // The unauthenticated ones never heard the swarm's clock; robot 3's did (it is a member).
+    for (name, log) in &logs[..3] {
+        assert!(log.contains("clock heard: no"), "{name}: {log}");
+    }
+    let r3 = &logs[3].1;
+    assert!(r3.contains("clock heard: up to cycle"), "{r3}");
+    // Its own permissions kept it from writing another robot's operations at all.
+    assert!(r3.contains("left out"), "{r3}");
+    let dropped: usize = (0..8)
+        .map(|i| {
+            std::fs::read_to_string(out.join(format!("logs/robot_{i}.log")))
+                .unwrap()
+                .matches("from a writer without its certificate")
+                .count()
+        })
+        .sum();
+    assert!(
+        dropped > 0,
+        "no robot dropped robot 3's offers in other names"
+    );
+    assert_eq!(summary(&out)["execution"]["runner"], "distributed");
+}
+
+/// The same attackers against a swarm without security: the forged offers are adopted and the
+/// run is not the embedded run (the control of the test above).
+#[test]
+fn forgeries_change_a_swarm_without_security() {
+    let base = tmp("forged-open");
+    let args = run_args("11");
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    embedded(&base.join("embedded"), &argv);
+    let out = base.join("open");
+    let logs = attacked(111, &out, &args, &[], &[(String::new(), vec![], "none")]);
+    assert!(
+        logs[0].1.contains("clock heard: up to cycle"),
+        "{}",
+        logs[0].1
+    );
+    let (e, d) = (summary(&base.join("embedded")), summary(&out));
+    assert_ne!(
+        e["checksum"], d["checksum"],
+        "the forgeries changed nothing"
+    );
+}
+
+/// A secure swarm with encrypted protection is the embedded run too, and a node whose
+/// enclave is missing refuses to start under `ROS_SECURITY_STRATEGY=Enforce`, naming it.
+#[test]
+fn an_encrypted_swarm_is_the_embedded_run_and_a_missing_enclave_is_named() {
+    let base = tmp("encrypted");
+    let ks = base.join("keystore");
+    keystore(&[
+        "create",
+        ks.to_str().unwrap(),
+        "--robots",
+        "4",
+        "--protection",
+        "encrypt",
+    ]);
+    let args: Vec<&str> = vec!["--seed", "5", "--set", "robots=4", "--set", "cycles=600"];
+    embedded(&base.join("embedded"), &args);
+    let out = base.join("secure");
+    let o = std::process::Command::new(evoswarm_bin())
+        .args(["launch", "--quiet", "--domain-id", "112", "--out"])
+        .arg(&out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(&args)
+        .args(["--secure", "--keystore", ks.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_results(&base.join("embedded"), &out);
+    // Six robots, four enclaves: refused before anything starts.
+    let o = std::process::Command::new(evoswarm_bin())
+        .args(["launch", "--quiet", "--domain-id", "112", "--out"])
+        .arg(base.join("six"))
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(["--set", "robots=6", "--set", "cycles=10"])
+        .args(["--secure", "--keystore", ks.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("no enclave /robot_4"),
+        "{e}"
+    );
+    // A node asked to enforce security without its enclave's files says which.
+    let o = std::process::Command::new(bin_dir().join("robot_node"))
+        .args(["--robot", "0", "--set", "robots=1"])
+        .args(["--ros-args", "--enclave", "/robot_77"])
+        .env("ROS_SECURITY_ENABLE", "true")
+        .env("ROS_SECURITY_STRATEGY", "Enforce")
+        .env("ROS_SECURITY_KEYSTORE", &ks)
+        .env("ROS_DOMAIN_ID", "112")
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("enclave /robot_77"),
+        "{e}"
+    );
+}
