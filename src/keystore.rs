@@ -82,8 +82,11 @@ impl Role {
 
 /// The largest swarm a keystore is made for (each robot is an enclave and a key pair).
 pub const MAX_ROBOTS: usize = 10_000;
-/// The DDS domains a keystore's documents cover: all of ROS 2's (`ROS_DOMAIN_ID` 0..=232).
-const DOMAINS: (u16, u16) = (0, 232);
+/// The DDS domains a keystore's documents cover: 0..=230, the most the DDS Security schemas
+/// allow (`DomainId` is `maxInclusive 230` in omg_shared_ca_*.xsd; Cyclone DDS refuses a
+/// document that names 231 or 232, rustdds does not check). ROS 2 domains 231 and 232 cannot
+/// be secured with these documents.
+const DOMAINS: (u16, u16) = (0, 230);
 /// The CA's subject.
 const CA_NAME: &str = "evoswarm CA";
 

@@ -242,3 +242,77 @@ fn an_encrypted_swarm_is_the_embedded_run_and_a_missing_enclave_is_named() {
         "{e}"
     );
 }
+
+/// Issue 28: an independent secure peer. Debian's Cyclone DDS 0.10 (its security plugins,
+/// `apt-get install cyclonedds-dev cyclonedds-tools`) reads a secure swarm's genome offers
+/// with the keystore's tools enclave, and reads nothing without credentials
+/// (`tests/interop/cyclone_secure/reader.c`).
+///
+/// Ignored: blocked. The credentialed Cyclone participant's handshakes with the rustdds
+/// participants do not complete (its endpoints stay "waiting for approval by security"), and it
+/// logs rustdds's protected submessages as malformed (docs/SECURITY.md, "What remains open").
+/// Run it with `cargo nextest run --run-ignored only -E 'test(cyclone_dds_with)'`.
+#[test]
+#[ignore = "blocked: Cyclone DDS 0.10's handshake with rustdds does not complete (docs/SECURITY.md)"]
+fn cyclone_dds_with_the_swarms_credentials_reads_a_secure_swarm() {
+    let base = tmp("cyclone-secure");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/cyclone_secure");
+    let build = base.join("build");
+    std::fs::create_dir_all(&build).unwrap();
+    let ran = |c: &mut std::process::Command| {
+        let o = c.output().unwrap();
+        assert!(
+            o.status.success(),
+            "{c:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    ran(std::process::Command::new("idlc")
+        .current_dir(&build)
+        .arg(src.join("offer.idl")));
+    ran(std::process::Command::new("cc")
+        .current_dir(&build)
+        .args(["-O1", "-o", "reader", "offer.c", "-I."])
+        .arg(src.join("reader.c"))
+        .arg("-lddsc"));
+    let ks = base.join("keystore");
+    keystore(&["create", ks.to_str().unwrap(), "--robots", "4"]);
+    let reader = q(build.join("reader").display().to_string());
+    let tools = q(ks.join("enclaves/tools").display().to_string());
+    let (creds, none) = (base.join("creds.txt"), base.join("none.txt"));
+    let script = format!(
+        "export CYCLONEDDS_URI='<CycloneDDS><Domain><General><Interfaces><NetworkInterface \
+         name=\"lo\"/></Interfaces><AllowMulticast>true</AllowMulticast></General></Domain></CycloneDDS>'\n\
+         {reader} 113 25 {tools} > {c} 2>&1 & A=$!\n{reader} 113 25 > {n} 2>&1 & B=$!\nsleep 1\n\
+         {me} launch --quiet --netns host --secure --keystore {k} --out {o} --bin-dir {b} \
+         --set robots=4 --set cycles=3000 --set brain.t_repr=50 --domain-id 113\nrc=$?\n\
+         wait $A $B\nexit $rc\n",
+        c = q(creds.display().to_string()),
+        n = q(none.display().to_string()),
+        me = q(evoswarm_bin()),
+        k = q(ks.display().to_string()),
+        o = q(base.join("run").display().to_string()),
+        b = q(bin_dir().display().to_string()),
+    );
+    let mut c = in_private_netns("sh");
+    c.args(["-c", &script]);
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let count = |f: &Path| -> u64 {
+        let t = std::fs::read_to_string(f).unwrap();
+        let line = t
+            .lines()
+            .find(|l| l.starts_with("offers "))
+            .unwrap_or_else(|| panic!("{t}"));
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    assert!(
+        count(&creds) > 0,
+        "the credentialed Cyclone participant read no offers"
+    );
+    assert_eq!(
+        count(&none),
+        0,
+        "an unauthenticated Cyclone participant read offers"
+    );
+}
