@@ -115,7 +115,17 @@ fn forgeries_change_nothing_in_a_secure_swarm() {
     let mut args = run_args("11");
     // Four attackers and nine nodes, debug builds, on two cores: an epoch's offers may take
     // longer than the default 2 s to arrive (the run waits for them; it is the same run).
-    args.extend(["--set", "distributed.offer_timeout_s=10"].map(String::from));
+    // Likewise a perception to a robot whose keys the arena does not hold yet in the first
+    // cycles (docs/SECURITY.md, "What remains open"): the arena waits for its answer.
+    args.extend(
+        [
+            "--set",
+            "distributed.offer_timeout_s=10",
+            "--set",
+            "distributed.timeout_s=30",
+        ]
+        .map(String::from),
+    );
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     embedded(&base.join("embedded"), &argv);
     let out = base.join("secure");
@@ -248,12 +258,12 @@ fn an_encrypted_swarm_is_the_embedded_run_and_a_missing_enclave_is_named() {
 /// with the keystore's tools enclave, and reads nothing without credentials
 /// (`tests/interop/cyclone_secure/reader.c`).
 ///
-/// Ignored: blocked. The credentialed Cyclone participant's handshakes with the rustdds
-/// participants do not complete (its endpoints stay "waiting for approval by security"), and it
-/// logs rustdds's protected submessages as malformed (docs/SECURITY.md, "What remains open").
+/// Ignored: blocked. The handshakes now complete (vendor/README.md, patch 10), but Cyclone
+/// refuses rustdds's data-writer crypto tokens ("Invalid Crypto token", code 115), so it reads
+/// nothing (docs/SECURITY.md, "What remains open").
 /// Run it with `cargo nextest run --run-ignored only -E 'test(cyclone_dds_with)'`.
 #[test]
-#[ignore = "blocked: Cyclone DDS 0.10's handshake with rustdds does not complete (docs/SECURITY.md)"]
+#[ignore = "blocked: Cyclone DDS 0.10 refuses rustdds's data-writer crypto tokens (docs/SECURITY.md)"]
 fn cyclone_dds_with_the_swarms_credentials_reads_a_secure_swarm() {
     let base = tmp("cyclone-secure");
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/cyclone_secure");
