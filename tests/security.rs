@@ -193,6 +193,27 @@ fn forgeries_change_a_swarm_without_security() {
     );
 }
 
+/// `evoswarm launch --secure --keystore ks` of `args` into `out` on `domain`, waited for.
+fn launch_secure(domain: u16, out: &Path, ks: &Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(evoswarm_bin())
+        .args([
+            "launch",
+            "--quiet",
+            "--domain-id",
+            &domain.to_string(),
+            "--out",
+        ])
+        .arg(out)
+        .arg("--bin-dir")
+        .arg(bin_dir())
+        .args(args)
+        .arg("--secure")
+        .arg("--keystore")
+        .arg(ks)
+        .output()
+        .unwrap()
+}
+
 /// A secure swarm with encrypted protection is the embedded run too, and a node whose
 /// enclave is missing refuses to start under `ROS_SECURITY_STRATEGY=Enforce`, naming it.
 #[test]
@@ -210,27 +231,12 @@ fn an_encrypted_swarm_is_the_embedded_run_and_a_missing_enclave_is_named() {
     let args: Vec<&str> = vec!["--seed", "5", "--set", "robots=4", "--set", "cycles=600"];
     embedded(&base.join("embedded"), &args);
     let out = base.join("secure");
-    let o = std::process::Command::new(evoswarm_bin())
-        .args(["launch", "--quiet", "--domain-id", "112", "--out"])
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .args(&args)
-        .args(["--secure", "--keystore", ks.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = launch_secure(112, &out, &ks, &args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     same_results(&base.join("embedded"), &out);
     // Six robots, four enclaves: refused before anything starts.
-    let o = std::process::Command::new(evoswarm_bin())
-        .args(["launch", "--quiet", "--domain-id", "112", "--out"])
-        .arg(base.join("six"))
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .args(["--set", "robots=6", "--set", "cycles=10"])
-        .args(["--secure", "--keystore", ks.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let six = ["--set", "robots=6", "--set", "cycles=10"];
+    let o = launch_secure(112, &base.join("six"), &ks, &six);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && e.contains("no enclave /robot_4"),

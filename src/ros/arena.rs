@@ -364,10 +364,9 @@ impl Topics {
     }
 
     /// The robots' operations (from their topics, or from `local`: the local link's receivers,
-    /// by robot) and statuses as they arrive; undecodable ones as `Malformed`.
-    /// Every robot's operations and statuses as one stream. In a secure swarm (`binding`) only
-    /// robot `i`'s certificate speaks on robot `i`'s topics: anything else is counted and
-    /// dropped as malformed.
+    /// by robot) and statuses as they arrive; undecodable ones as `Malformed`, and so, in a
+    /// secure swarm (`binding`), is whatever robot `i`'s certificate did not write on robot
+    /// `i`'s topics.
     fn inbox(&self, local: Vec<local::Receiver>, binding: &ros::security::Binding) -> Inbox<'_> {
         let mut inbox: Inbox<'_> = SelectAll::new();
         for (i, rx) in local.into_iter().enumerate() {

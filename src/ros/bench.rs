@@ -84,11 +84,9 @@ fn measure(
         }
         None => None,
     };
-    let enclave = |e: String| -> Vec<String> {
-        match keystore {
-            Some(_) => vec!["--ros-args".into(), "--enclave".into(), e],
-            None => Vec::new(),
-        }
+    let enclave = |e: &str| match keystore {
+        Some(_) => crate::ros::security::enclave_args(e).to_vec(),
+        None => Vec::new(),
     };
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
@@ -115,7 +113,7 @@ fn measure(
             "--state-dir".into(),
             dir.join("state").display().to_string(),
         ];
-        args.extend(enclave(crate::ros::robot_namespace(i as u32)));
+        args.extend(enclave(&crate::ros::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
     let out = dir.join("run");
@@ -126,7 +124,7 @@ fn measure(
         "--out".into(),
         out.display().to_string(),
     ];
-    args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE.into()));
+    args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE));
     let arena = spawn("arena_node", &args, "arena.log")?;
     let (ok, arena_usage) = wait_usage(arena)?;
     let mut robots_usage = Usage::default();

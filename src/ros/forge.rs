@@ -66,11 +66,18 @@ pub fn forge(
     let clock: Option<ros2_client::Subscription<evoswarm_msgs::standard::Clock>> = allowed(
         ros::subscription(&mut node, &topic::CLOCK, topic::CLOCK.name),
     );
-    // The offer every target makes: the swarm's start genome (an attacker resetting it).
+    // The offer every target makes: the swarm's start genome (an attacker resetting it), as a
+    // message once; each forgery sets its robot and cycle.
     let genome = crate::swarm::new_brains(cfg, 0..1)?
         .remove(0)
         .genome()
         .clone();
+    let forged = ros::convert::offer_msg(&robot_node::GenomeOffer {
+        robot: 0,
+        cycle: 0,
+        fitness: opts.fitness,
+        genome,
+    });
     let t_repr = cfg.brain.t_repr.max(1);
     let period_ns = ((cfg.distributed.period_ms * 1e6) as u64).max(1);
     let mut sent = Forged::default();
@@ -105,13 +112,12 @@ pub fn forge(
         if let Some(p) = &offers {
             for &j in &opts.targets {
                 for &c in &epochs {
-                    let o = robot_node::GenomeOffer {
+                    let o = msg::GenomeOffer {
                         robot: j,
                         cycle: c,
-                        fitness: opts.fitness,
-                        genome: genome.clone(),
+                        ..forged.clone()
                     };
-                    if p.publish(ros::convert::offer_msg(&o)).is_ok() {
+                    if p.publish(o).is_ok() {
                         sent.offers += 1;
                     }
                 }
@@ -140,8 +146,6 @@ pub fn forge(
             None => 100,
         }));
     }
-    drop(node);
-    drop(ctx);
     Ok(sent)
 }
 

@@ -301,7 +301,8 @@ fn secure_keystore(
         let dir = crate::keystore::enclave_dir(&k, &e);
         if !dir.join("cert.pem").is_file() {
             bail!(
-                "--keystore {}: no enclave {e} ({} has no cert.pem; make it with `evoswarm                  keystore enclave {} {e}`)",
+                "--keystore {}: no enclave {e} ({} has no cert.pem; make it with `evoswarm \
+                 keystore enclave {} {e}`)",
                 k.display(),
                 dir.display(),
                 k.display()
@@ -560,7 +561,7 @@ impl Robots {
             limit: cfg.distributed.respawn,
             keystore: part.keystore.clone(),
         };
-        for &i in ids.iter() {
+        for &i in ids {
             let at = resume_cycle
                 .filter(|&c| crate::persist::StateDir::checkpoint_file(&r.state, i, c).exists());
             let child = r.spawn(i, at)?;
@@ -585,6 +586,7 @@ impl Robots {
         let ns = crate::ros::robot_namespace(i);
         args.extend(["--ros-args".into(), "-r".into(), format!("__ns:={ns}")]);
         if self.keystore.is_some() {
+            // In the same `--ros-args` section as the namespace.
             args.extend(["--enclave".into(), ns]);
         }
         let log = self.logs.join(format!("robot_{i}.log"));
@@ -717,7 +719,7 @@ async fn supervise(
         arena_args.push("--resume".into());
     }
     if part.keystore.is_some() {
-        arena_args.extend(["--ros-args", "--enclave", ARENA_ENCLAVE].map(String::from));
+        arena_args.extend(crate::ros::security::enclave_args(ARENA_ENCLAVE));
     }
     let arena_log = logs.join("arena.log");
     let (mut arena, copies) = spawn(

@@ -73,6 +73,12 @@ pub fn resolve(
     }
 }
 
+/// The ROS arguments that give a node its enclave, as a `--ros-args` section of their own
+/// (at the end of a command line that has no other).
+pub fn enclave_args(enclave: &str) -> [String; 3] {
+    ["--ros-args".into(), "--enclave".into(), enclave.into()]
+}
+
 /// `b` with the DDS Security plugins on, configured from `s`'s enclave files (rmw's names:
 /// `cert.pem`, `key.pem`, `governance.p7s`, `permissions.p7s`, the two CA certificates).
 pub fn builder(
