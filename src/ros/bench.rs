@@ -27,15 +27,34 @@ impl std::ops::AddAssign for Usage {
     }
 }
 
+/// How long a robot may take to end after the arena ended before the bench kills it: a robot
+/// hears the arena's end, or misses its perceptions for `distributed.start_timeout_s`, well
+/// within this; one that hangs would otherwise hang the bench.
+const ROBOT_END_GRACE: std::time::Duration = std::time::Duration::from_secs(90);
+
 /// Waits for child `pid` and returns its exit success and resource usage. Raw `wait4(2)`:
 /// `nix` has no call that returns one child's `rusage` (its `getrusage` sums all children).
-fn wait_usage(pid: u32) -> Result<(bool, Usage)> {
+/// A child still running at `deadline` is killed (SIGKILL) and then reaped.
+fn wait_usage(pid: u32, deadline: Option<Instant>) -> Result<(bool, Usage)> {
     let mut status = 0;
     // SAFETY: an all-zero rusage is valid; wait4 fills it for our own child.
     let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
-    let r = unsafe { libc::wait4(pid as i32, &mut status, 0, &mut ru) };
-    if r < 0 {
-        bail!("wait4({pid}): {}", std::io::Error::last_os_error());
+    loop {
+        let options = if deadline.is_some() { libc::WNOHANG } else { 0 };
+        let r = unsafe { libc::wait4(pid as i32, &mut status, options, &mut ru) };
+        if r < 0 {
+            bail!("wait4({pid}): {}", std::io::Error::last_os_error());
+        }
+        if r > 0 {
+            break;
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            eprintln!("bench: process {pid} still running after the arena ended; killing it");
+            // SAFETY: `pid` is our own child, not yet reaped, so the number is still its.
+            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+            return wait_usage(pid, None);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
     }
     let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
     Ok((
@@ -126,10 +145,11 @@ fn measure(
     ];
     args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE));
     let arena = spawn("arena_node", &args, "arena.log")?;
-    let (ok, arena_usage) = wait_usage(arena)?;
+    let (ok, arena_usage) = wait_usage(arena, None)?;
+    let deadline = Instant::now() + ROBOT_END_GRACE;
     let mut robots_usage = Usage::default();
     for pid in robots {
-        robots_usage += wait_usage(pid)?.1;
+        robots_usage += wait_usage(pid, Some(deadline))?.1;
     }
     if !ok {
         let log = std::fs::read_to_string(dir.join("arena.log")).unwrap_or_default();
@@ -188,7 +208,7 @@ fn print_row(
     embedded: f64,
     count: bool,
 ) {
-    let security = secure.map_or("none".into(), |p| format!("{p:?}").to_lowercase());
+    let security = security_label(secure);
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
@@ -276,7 +296,8 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
     );
     print_header();
     let mut domain = 40;
-    for &n in sizes {
+    let mut failed = 0;
+    for (k, &n) in sizes.iter().enumerate() {
         let mut cfg = RunConfig {
             robots: n,
             cycles,
@@ -294,9 +315,26 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
             .flat_map(|l| b.security.iter().map(move |s| (l, s)))
         {
             cfg.distributed.link = link;
-            let dir = base.join(format!("n{n}-{link}-{secure:?}"));
-            let m = measure(&cfg, &bins, &dir, domain, secure)?;
+            // One folder per measurement: a size given twice starts afresh, not from the
+            // state files of the first.
+            let dir = base.join(format!("{k}-n{n}-{link}-{}", security_label(secure)));
+            let m = measure(&cfg, &bins, &dir, domain, secure);
             domain += 1;
+            let m = match m {
+                Ok(m) => m,
+                Err(e) => {
+                    // A failed start is a result too (how reliable starts are is part of what
+                    // this measures): its row says why, and the other rows are still measured.
+                    failed += 1;
+                    let why = format!("{e:#}");
+                    let why = why.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                    println!(
+                        "{n:>6} {link:>5} {:>8}     failed: {why}",
+                        security_label(secure)
+                    );
+                    continue;
+                }
+            };
             print_row(n, (link, secure), cycles, &m, embedded, count_datagrams);
             if m.summary.checksum != swarm.checksum() {
                 return Err(anyhow!(
@@ -312,5 +350,14 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         "(each distributed run checked equal to the embedded run of the same seed; datagrams:\n \
          every UDP datagram received in the swarm's namespace during the run, discovery included)"
     );
+    if failed > 0 {
+        let kept = scratch.keep();
+        bail!("{failed} of the swarms above failed; their logs are kept in {}", kept.display());
+    }
     Ok(())
+}
+
+/// The security column's word for a protection: `none`, `sign` or `encrypt`.
+fn security_label(secure: Option<Protection>) -> String {
+    secure.map_or("none".into(), |p| format!("{p:?}").to_lowercase())
 }
