@@ -327,7 +327,11 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
                     // this measures): its row says why, and the other rows are still measured.
                     failed += 1;
                     let why = format!("{e:#}");
-                    let why = why.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                    let why = why
+                        .lines()
+                        .rev()
+                        .find(|l| !l.trim().is_empty())
+                        .unwrap_or("");
                     println!(
                         "{n:>6} {link:>5} {:>8}     failed: {why}",
                         security_label(secure)
@@ -352,7 +356,10 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
     );
     if failed > 0 {
         let kept = scratch.keep();
-        bail!("{failed} of the swarms above failed; their logs are kept in {}", kept.display());
+        bail!(
+            "{failed} of the swarms above failed; their logs are kept in {}",
+            kept.display()
+        );
     }
     Ok(())
 }
