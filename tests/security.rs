@@ -2,8 +2,9 @@
 //! domain. Each attacker is `evoswarm forge`, started in the swarm's own network namespace
 //! before the swarm, with the credentials one kind of attacker has: none, another CA's, an
 //! expired certificate from the swarm's own CA, and a real robot's (robot 3's) speaking for
-//! the others. The same attackers against a swarm without security change its run, so the
-//! secure run equalling the embedded run says something.
+//! the others; and one from another DDS implementation, Cyclone DDS without credentials
+//! (`tests/interop/cyclone_forge.py`). The same attackers against a swarm without security
+//! change its run, so the secure run equalling the embedded run says something.
 
 use crate::distributed::{EVOLVING, bin_dir, embedded, in_private_netns, same_results, summary};
 use crate::util::evoswarm_bin;
@@ -45,15 +46,43 @@ fn creds(keystore: &Path, enclave: &str) -> String {
     )
 }
 
+/// One attacker of [`attacked`].
+enum Attacker<'a> {
+    /// `evoswarm forge` with this environment (credentials) and these extra arguments.
+    Forge(String, Vec<&'a str>),
+    /// `tests/interop/cyclone_forge.py`: Cyclone DDS, no credentials, forging this offer (JSON).
+    Cyclone(PathBuf),
+}
+
+/// The offer an attacker forges, as JSON for `cyclone_forge.py`: the swarm's start genome, as
+/// `evoswarm forge` sends it, written to `file`.
+fn offer_template(file: &Path) -> PathBuf {
+    let cfg = evoswarm::config::RunConfig::default();
+    let genome = evoswarm::swarm::new_brains(&cfg, 0..1)
+        .unwrap()
+        .remove(0)
+        .genome()
+        .clone();
+    let offer = evoswarm::ros::convert::offer_msg(&robot_node::GenomeOffer {
+        robot: 0,
+        cycle: 0,
+        // As `evoswarm forge` claims by default: 90 % of the highest plausible fitness.
+        fitness: 0.9 * cfg.brain.fitness_bounds().1,
+        genome,
+    });
+    std::fs::write(file, serde_json::to_string(&offer).unwrap()).unwrap();
+    file.to_path_buf()
+}
+
 /// Runs a launch (`launch_args` after the common ones) in a private namespace with the
-/// attackers `forges` (environment, extra forge arguments, log name) started first; returns
-/// the attackers' logs by name.
+/// attackers `forges` (each with its log name) started first; returns the attackers' logs by
+/// name.
 fn attacked(
     domain: u16,
     out: &Path,
     args: &[String],
     launch_args: &[&str],
-    forges: &[(String, Vec<&str>, &str)],
+    forges: &[(Attacker, &str)],
 ) -> Vec<(String, String)> {
     let secure = launch_args.contains(&"--secure");
     let me = q(evoswarm_bin());
@@ -61,11 +90,28 @@ fn attacked(
     let logs = out.with_extension("forges");
     std::fs::create_dir_all(&logs).unwrap();
     let mut script = String::from("P=\n");
-    for (env, extra, name) in forges {
-        let extra: String = extra.iter().map(q).collect::<Vec<_>>().join(" ");
+    for (attacker, name) in forges {
+        let command = match attacker {
+            Attacker::Forge(env, extra) => {
+                let extra: String = extra.iter().map(q).collect::<Vec<_>>().join(" ");
+                format!(
+                    "env ROS_DOMAIN_ID={domain} {env} {me} forge {common} {extra} --seconds 120"
+                )
+            }
+            // The swarm of `run_args`: 8 robots, 2000 cycles, t_repr 50 (EVOLVING), the
+            // default clock period of 11 ms.
+            Attacker::Cyclone(offer) => format!(
+                "python3 {} --domain {domain} --offer {} --robots 8 --t-repr 50 --cycles 2000 \
+                 --period-ns 11000000 --seconds 120",
+                q(Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("tests/interop/cyclone_forge.py")
+                    .display()
+                    .to_string()),
+                q(offer.display().to_string())
+            ),
+        };
         script += &format!(
-            "env ROS_DOMAIN_ID={domain} {env} {me} forge {common} {extra} --seconds 120 \
-             > {log} 2>&1 & P=\"$P $!\"\n",
+            "{command} > {log} 2>&1 & P=\"$P $!\"\n",
             log = q(logs.join(format!("{name}.log")).display().to_string())
         );
     }
@@ -91,7 +137,7 @@ fn attacked(
     );
     forges
         .iter()
-        .map(|(_, _, name)| {
+        .map(|(_, name)| {
             let log = std::fs::read_to_string(logs.join(format!("{name}.log"))).unwrap();
             (name.to_string(), log)
         })
@@ -135,10 +181,16 @@ fn forgeries_change_nothing_in_a_secure_swarm() {
         &args,
         &["--secure", "--keystore", ks.to_str().unwrap()],
         &[
-            (String::new(), vec![], "none"),
-            (creds(&other, "/robot_0"), vec![], "other-ca"),
-            (creds(&ks, "/robot_9"), vec![], "expired"),
-            (creds(&ks, "/robot_3"), vec!["--except", "3"], "robot-3"),
+            (Attacker::Forge(String::new(), vec![]), "none"),
+            (
+                Attacker::Forge(creds(&other, "/robot_0"), vec![]),
+                "other-ca",
+            ),
+            (Attacker::Forge(creds(&ks, "/robot_9"), vec![]), "expired"),
+            (
+                Attacker::Forge(creds(&ks, "/robot_3"), vec!["--except", "3"]),
+                "robot-3",
+            ),
         ],
     );
     same_results(&base.join("embedded"), &out);
@@ -180,12 +232,82 @@ fn forgeries_change_a_swarm_without_security() {
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     embedded(&base.join("embedded"), &argv);
     let out = base.join("open");
-    let logs = attacked(111, &out, &args, &[], &[(String::new(), vec![], "none")]);
+    let logs = attacked(
+        111,
+        &out,
+        &args,
+        &[],
+        &[(Attacker::Forge(String::new(), vec![]), "none")],
+    );
     assert!(
         logs[0].1.contains("clock heard: up to cycle"),
         "{}",
         logs[0].1
     );
+    let (e, d) = (summary(&base.join("embedded")), summary(&out));
+    assert_ne!(
+        e["checksum"], d["checksum"],
+        "the forgeries changed nothing"
+    );
+}
+
+/// The attacker from another DDS implementation: Cyclone DDS without credentials forging
+/// offers and operations in every robot's name changes nothing in a secure swarm, which is the
+/// embedded run, and never hears its clock.
+#[test]
+fn a_cyclone_dds_participant_without_credentials_changes_nothing_in_a_secure_swarm() {
+    let base = tmp("cyclone-forged-secure");
+    std::fs::create_dir_all(&base).unwrap();
+    let ks = base.join("keystore");
+    keystore(&["create", ks.to_str().unwrap(), "--robots", "8"]);
+    let mut args = run_args("11");
+    // As in the test above: nine nodes and an attacker, debug builds, two cores.
+    args.extend(
+        [
+            "--set",
+            "distributed.offer_timeout_s=10",
+            "--set",
+            "distributed.timeout_s=30",
+        ]
+        .map(String::from),
+    );
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    embedded(&base.join("embedded"), &argv);
+    let out = base.join("secure");
+    let offer = offer_template(&base.join("offer.json"));
+    let logs = attacked(
+        113,
+        &out,
+        &args,
+        &["--secure", "--keystore", ks.to_str().unwrap()],
+        &[(Attacker::Cyclone(offer), "cyclone")],
+    );
+    let log = &logs[0].1;
+    assert!(log.contains("cyclone_forge: ok: forged "), "{log}");
+    assert!(log.contains("clock heard: no"), "{log}");
+    same_results(&base.join("embedded"), &out);
+}
+
+/// The control of the test above: the same Cyclone DDS attacker changes a swarm without
+/// security (it hears the clock and its offers are adopted).
+#[test]
+fn a_cyclone_dds_participant_changes_a_swarm_without_security() {
+    let base = tmp("cyclone-forged-open");
+    std::fs::create_dir_all(&base).unwrap();
+    let args = run_args("11");
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    embedded(&base.join("embedded"), &argv);
+    let out = base.join("open");
+    let offer = offer_template(&base.join("offer.json"));
+    let logs = attacked(
+        114,
+        &out,
+        &args,
+        &[],
+        &[(Attacker::Cyclone(offer), "cyclone")],
+    );
+    let log = &logs[0].1;
+    assert!(log.contains("clock heard: up to cycle"), "{log}");
     let (e, d) = (summary(&base.join("embedded")), summary(&out));
     assert_ne!(
         e["checksum"], d["checksum"],
