@@ -23,6 +23,46 @@ fn run_args(seed: &str) -> Vec<String> {
     a
 }
 
+/// [`run_args`] for a secure swarm under attack. Attackers and nine nodes, debug builds, on
+/// two cores: an epoch's offers may take longer than the default 2 s to arrive (the run waits
+/// for them; it is the same run). Likewise a perception to a robot whose keys the arena does
+/// not hold yet in the first cycles (docs/SECURITY.md, "What remains open"): the arena waits
+/// for its answer.
+fn secure_run_args(seed: &str) -> Vec<String> {
+    let mut a = run_args(seed);
+    a.extend(
+        [
+            "--set",
+            "distributed.offer_timeout_s=10",
+            "--set",
+            "distributed.timeout_s=30",
+        ]
+        .map(String::from),
+    );
+    a
+}
+
+/// The configuration that `args` (a list of `--set key=value` and others) give a node.
+fn config_of(args: &[String]) -> evoswarm::config::RunConfig {
+    let set = args
+        .windows(2)
+        .filter(|w| w[0] == "--set")
+        .map(|w| w[1].clone())
+        .collect();
+    evoswarm::config::Layers {
+        set,
+        ..Default::default()
+    }
+    .build()
+    .unwrap()
+}
+
+/// The embedded run of `args` in `base/embedded`.
+fn embedded_of(base: &Path, args: &[String]) {
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    embedded(&base.join("embedded"), &argv);
+}
+
 fn keystore(args: &[&str]) {
     let o = std::process::Command::new(evoswarm_bin())
         .arg("keystore")
@@ -50,28 +90,37 @@ fn creds(keystore: &Path, enclave: &str) -> String {
 enum Attacker<'a> {
     /// `evoswarm forge` with this environment (credentials) and these extra arguments.
     Forge(String, Vec<&'a str>),
-    /// `tests/interop/cyclone_forge.py`: Cyclone DDS, no credentials, forging this offer (JSON).
-    Cyclone(PathBuf),
+    /// `tests/interop/cyclone_forge.py`: Cyclone DDS, no credentials.
+    Cyclone,
 }
 
-/// The offer an attacker forges, as JSON for `cyclone_forge.py`: the swarm's start genome, as
-/// `evoswarm forge` sends it, written to `file`.
-fn offer_template(file: &Path) -> PathBuf {
-    let cfg = evoswarm::config::RunConfig::default();
-    let genome = evoswarm::swarm::new_brains(&cfg, 0..1)
+/// The command line of `tests/interop/cyclone_forge.py` against the swarm of `cfg` on
+/// `domain`, with the offer it forges written to `offer`: the swarm's start genome at 90 % of
+/// the highest plausible fitness, as `evoswarm forge` sends it by default.
+fn cyclone_forge(cfg: &evoswarm::config::RunConfig, domain: u16, offer: &Path) -> String {
+    let genome = evoswarm::swarm::new_brains(cfg, 0..1)
         .unwrap()
         .remove(0)
         .genome()
         .clone();
-    let offer = evoswarm::ros::convert::offer_msg(&robot_node::GenomeOffer {
+    let forged = evoswarm::ros::convert::offer_msg(&robot_node::GenomeOffer {
         robot: 0,
         cycle: 0,
-        // As `evoswarm forge` claims by default: 90 % of the highest plausible fitness.
         fitness: 0.9 * cfg.brain.fitness_bounds().1,
         genome,
     });
-    std::fs::write(file, serde_json::to_string(&offer).unwrap()).unwrap();
-    file.to_path_buf()
+    std::fs::write(offer, serde_json::to_string(&forged).unwrap()).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/cyclone_forge.py");
+    format!(
+        "python3 {} --domain {domain} --offer {} --robots {} --t-repr {} --cycles {} \
+         --period-ns {} --seconds 120",
+        q(script.display().to_string()),
+        q(offer.display().to_string()),
+        cfg.robots,
+        cfg.brain.t_repr,
+        cfg.cycles,
+        (cfg.distributed.period_ms * 1e6) as u64
+    )
 }
 
 /// Runs a launch (`launch_args` after the common ones) in a private namespace with the
@@ -98,16 +147,10 @@ fn attacked(
                     "env ROS_DOMAIN_ID={domain} {env} {me} forge {common} {extra} --seconds 120"
                 )
             }
-            // The swarm of `run_args`: 8 robots, 2000 cycles, t_repr 50 (EVOLVING), the
-            // default clock period of 11 ms.
-            Attacker::Cyclone(offer) => format!(
-                "python3 {} --domain {domain} --offer {} --robots 8 --t-repr 50 --cycles 2000 \
-                 --period-ns 11000000 --seconds 120",
-                q(Path::new(env!("CARGO_MANIFEST_DIR"))
-                    .join("tests/interop/cyclone_forge.py")
-                    .display()
-                    .to_string()),
-                q(offer.display().to_string())
+            Attacker::Cyclone => cyclone_forge(
+                &config_of(args),
+                domain,
+                &logs.join(format!("{name}.offer.json")),
             ),
         };
         script += &format!(
@@ -158,22 +201,8 @@ fn forgeries_change_nothing_in_a_secure_swarm() {
     keystore(&["create", other.to_str().unwrap(), "--robots", "8"]);
     // Robot 9 of the swarm's own CA, expired yesterday.
     keystore(&["enclave", ks.to_str().unwrap(), "/robot_9", "--expired"]);
-    let mut args = run_args("11");
-    // Four attackers and nine nodes, debug builds, on two cores: an epoch's offers may take
-    // longer than the default 2 s to arrive (the run waits for them; it is the same run).
-    // Likewise a perception to a robot whose keys the arena does not hold yet in the first
-    // cycles (docs/SECURITY.md, "What remains open"): the arena waits for its answer.
-    args.extend(
-        [
-            "--set",
-            "distributed.offer_timeout_s=10",
-            "--set",
-            "distributed.timeout_s=30",
-        ]
-        .map(String::from),
-    );
-    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    embedded(&base.join("embedded"), &argv);
+    let args = secure_run_args("11");
+    embedded_of(&base, &args);
     let out = base.join("secure");
     let logs = attacked(
         110,
@@ -223,32 +252,28 @@ fn forgeries_change_nothing_in_a_secure_swarm() {
     assert_eq!(summary(&out)["execution"]["runner"], "distributed");
 }
 
-/// The same attackers against a swarm without security: the forged offers are adopted and the
-/// run is not the embedded run (the control of the test above).
-#[test]
-fn forgeries_change_a_swarm_without_security() {
-    let base = tmp("forged-open");
+/// Runs `attacker` against a swarm without security in `tmp(name)` on `domain` and checks
+/// that it changed the run (it heard the clock; the checksum is not the embedded run's).
+fn changes_a_swarm_without_security(name: &str, domain: u16, attacker: Attacker) {
+    let base = tmp(name);
     let args = run_args("11");
-    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    embedded(&base.join("embedded"), &argv);
+    embedded_of(&base, &args);
     let out = base.join("open");
-    let logs = attacked(
-        111,
-        &out,
-        &args,
-        &[],
-        &[(Attacker::Forge(String::new(), vec![]), "none")],
-    );
-    assert!(
-        logs[0].1.contains("clock heard: up to cycle"),
-        "{}",
-        logs[0].1
-    );
+    let logs = attacked(domain, &out, &args, &[], &[(attacker, "attacker")]);
+    let log = &logs[0].1;
+    assert!(log.contains("clock heard: up to cycle"), "{log}");
     let (e, d) = (summary(&base.join("embedded")), summary(&out));
     assert_ne!(
         e["checksum"], d["checksum"],
         "the forgeries changed nothing"
     );
+}
+
+/// The same attackers against a swarm without security: the forged offers are adopted and the
+/// run is not the embedded run (the control of the test above).
+#[test]
+fn forgeries_change_a_swarm_without_security() {
+    changes_a_swarm_without_security("forged-open", 111, Attacker::Forge(String::new(), vec![]));
 }
 
 /// The attacker from another DDS implementation: Cyclone DDS without credentials forging
@@ -257,30 +282,17 @@ fn forgeries_change_a_swarm_without_security() {
 #[test]
 fn a_cyclone_dds_participant_without_credentials_changes_nothing_in_a_secure_swarm() {
     let base = tmp("cyclone-forged-secure");
-    std::fs::create_dir_all(&base).unwrap();
     let ks = base.join("keystore");
     keystore(&["create", ks.to_str().unwrap(), "--robots", "8"]);
-    let mut args = run_args("11");
-    // As in the test above: nine nodes and an attacker, debug builds, two cores.
-    args.extend(
-        [
-            "--set",
-            "distributed.offer_timeout_s=10",
-            "--set",
-            "distributed.timeout_s=30",
-        ]
-        .map(String::from),
-    );
-    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    embedded(&base.join("embedded"), &argv);
+    let args = secure_run_args("11");
+    embedded_of(&base, &args);
     let out = base.join("secure");
-    let offer = offer_template(&base.join("offer.json"));
     let logs = attacked(
         113,
         &out,
         &args,
         &["--secure", "--keystore", ks.to_str().unwrap()],
-        &[(Attacker::Cyclone(offer), "cyclone")],
+        &[(Attacker::Cyclone, "cyclone")],
     );
     let log = &logs[0].1;
     assert!(log.contains("cyclone_forge: ok: forged "), "{log}");
@@ -292,27 +304,7 @@ fn a_cyclone_dds_participant_without_credentials_changes_nothing_in_a_secure_swa
 /// security (it hears the clock and its offers are adopted).
 #[test]
 fn a_cyclone_dds_participant_changes_a_swarm_without_security() {
-    let base = tmp("cyclone-forged-open");
-    std::fs::create_dir_all(&base).unwrap();
-    let args = run_args("11");
-    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
-    embedded(&base.join("embedded"), &argv);
-    let out = base.join("open");
-    let offer = offer_template(&base.join("offer.json"));
-    let logs = attacked(
-        114,
-        &out,
-        &args,
-        &[],
-        &[(Attacker::Cyclone(offer), "cyclone")],
-    );
-    let log = &logs[0].1;
-    assert!(log.contains("clock heard: up to cycle"), "{log}");
-    let (e, d) = (summary(&base.join("embedded")), summary(&out));
-    assert_ne!(
-        e["checksum"], d["checksum"],
-        "the forgeries changed nothing"
-    );
+    changes_a_swarm_without_security("cyclone-forged-open", 114, Attacker::Cyclone);
 }
 
 /// `evoswarm launch --secure --keystore ks` of `args` into `out` on `domain`, waited for.
