@@ -345,7 +345,9 @@ fn an_interrupted_sweep_resumes_to_the_same_aggregate() {
     assert!(!o.status.success());
     let done = walk(&cut.join("runs"))
         .into_iter()
-        .filter(|p| p.ends_with("summary.json") && evoswarm::record::finished(p.parent().unwrap()))
+        .filter(|p| {
+            p.ends_with("summary.json") && evoswarm::results::record::finished(p.parent().unwrap())
+        })
         .count();
     assert!((2..8).contains(&done), "stopped after {done} of 8 runs");
     assert_eq!(summaries(&cut), done + 1, "one interrupted summary");

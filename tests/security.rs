@@ -43,13 +43,13 @@ fn secure_run_args(seed: &str) -> Vec<String> {
 }
 
 /// The configuration that `args` (a list of `--set key=value` and others) give a node.
-fn config_of(args: &[String]) -> evoswarm::config::RunConfig {
+fn config_of(args: &[String]) -> evoswarm::swarm::config::RunConfig {
     let set = args
         .windows(2)
         .filter(|w| w[0] == "--set")
         .map(|w| w[1].clone())
         .collect();
-    evoswarm::config::Layers {
+    evoswarm::swarm::config::Layers {
         set,
         ..Default::default()
     }
@@ -97,13 +97,13 @@ enum Attacker<'a> {
 /// The command line of `tests/interop/cyclone_forge.py` against the swarm of `cfg` on
 /// `domain`, with the offer it forges written to `offer`: the swarm's start genome at 90 % of
 /// the highest plausible fitness, as `evoswarm forge` sends it by default.
-fn cyclone_forge(cfg: &evoswarm::config::RunConfig, domain: u16, offer: &Path) -> String {
-    let genome = evoswarm::swarm::new_brains(cfg, 0..1)
+fn cyclone_forge(cfg: &evoswarm::swarm::config::RunConfig, domain: u16, offer: &Path) -> String {
+    let genome = evoswarm::swarm::contract::new_brains(cfg, 0..1)
         .unwrap()
         .remove(0)
         .genome()
         .clone();
-    let forged = evoswarm::ros::convert::offer_msg(&robot_node::GenomeOffer {
+    let forged = evoswarm::protocol::convert::offer_msg(&robot_node::GenomeOffer {
         robot: 0,
         cycle: 0,
         fitness: 0.9 * cfg.brain.fitness_bounds().1,

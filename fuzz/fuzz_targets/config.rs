@@ -4,7 +4,7 @@
 //! fuzzer's paths (standard input among them) is not the parser's business.
 #![no_main]
 
-use evoswarm::config::Layers;
+use evoswarm::swarm::config::Layers;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|text: &str| {

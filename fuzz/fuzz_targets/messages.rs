@@ -6,7 +6,7 @@
 #![no_main]
 
 use byteorder::LittleEndian;
-use evoswarm::ros::convert;
+use evoswarm::protocol::convert;
 use evoswarm_msgs as msg;
 use libfuzzer_sys::fuzz_target;
 use serde::{Serialize, de::DeserializeOwned};

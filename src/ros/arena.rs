@@ -21,7 +21,7 @@
 //!
 //! Encounter selection: after the operations are in, the robots whose operation says they
 //! offered are passed on to the robots that have them among their k nearest, in the next
-//! perception (`heard`; [`crate::swarm::listen`], as the embedded runner does).
+//! perception (`heard`; [`crate::swarm::contract::listen`], as the embedded runner does).
 //!
 //! Start: the arena waits (start_timeout_s) until every robot has reported status 0 (its genome
 //! topic matched with all others); with fewer than `ready_share` of them ready it ends the robots
@@ -34,14 +34,23 @@
 //! roster of per-robot slots ([`crate::ros::roster`]) that the view owns and the recorder
 //! reads. `run` puts them together in the order above.
 
-use crate::checkpoint::Checkpoint;
-use crate::config::{self, RunConfig};
-use crate::progress::Progress;
-use crate::record::{Recorder, Summary};
+use crate::protocol::convert;
+use crate::protocol::topics::topic;
+use crate::protocol::wire;
+use crate::results::progress::Progress;
+use crate::results::record::Recorder;
+use crate::results::record::Summary;
+use crate::ros;
+use crate::ros::local;
 use crate::ros::roster::{Incoming, Roster};
-use crate::ros::{self, convert, local, topic, wire};
-use crate::swarm::Side;
-use crate::swarm::{Arena, Execution, Observer, SwarmView};
+use crate::swarm::checkpoint::Checkpoint;
+use crate::swarm::config;
+use crate::swarm::config::RunConfig;
+use crate::swarm::contract::Arena;
+use crate::swarm::contract::Execution;
+use crate::swarm::contract::Observer;
+use crate::swarm::contract::Side;
+use crate::swarm::contract::SwarmView;
 use anyhow::{Result, anyhow, bail};
 use arena_sim::Action;
 use evoswarm_msgs::{self as msg, standard as std_msg};
@@ -127,7 +136,7 @@ struct View {
     /// counts): what the records show of a robot that never reported.
     start: Vec<(Genome, Status)>,
     /// Encounter selection: by robot, the robots in range whose offers of the last cycle it
-    /// hears (sent in its next perception; [`crate::swarm::listen`]).
+    /// hears (sent in its next perception; [`crate::swarm::contract::listen`]).
     heard: Vec<Vec<u32>>,
 }
 
@@ -138,7 +147,7 @@ impl View {
     fn listen(&mut self) -> bool {
         let offered = self.roster.take_offered();
         let k = self.arena.cfg.arena.neighbours;
-        crate::swarm::listen(&self.arena.world, k, &offered, &mut self.heard);
+        crate::swarm::contract::listen(&self.arena.world, k, &offered, &mut self.heard);
         offered.contains(&true)
     }
 }
@@ -243,35 +252,40 @@ impl Topics {
         let mut links = Vec::with_capacity(cfg.robots);
         let mut receivers = Vec::new();
         for i in 0..cfg.robots as u32 {
-            let name = |t: &ros::Topic| ros::resolve(&ros::robot_namespace(i), t.name);
+            let name = |t: &crate::protocol::topics::Topic| {
+                crate::protocol::topics::resolve(
+                    &crate::protocol::topics::robot_namespace(i),
+                    t.name,
+                )
+            };
             let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
             let body = match d.link {
                 config::Link::Dds => Body::Topics {
-                    perception: ros::publisher(node, p, &name(p))?,
-                    operation: ros::subscription(node, o, &name(o))?,
+                    perception: crate::ros::node::publisher(node, p, &name(p))?,
+                    operation: crate::ros::node::subscription(node, o, &name(o))?,
                 },
                 config::Link::Local => {
                     let at = local::address(domain, i, local::End::Operation);
                     receivers.push(local::Receiver::bind(&at, domain, i)?);
                     Body::Local {
                         to: local::address(domain, i, local::End::Perception),
-                        perception: ros::publisher(node, p, &name(p))?,
+                        perception: crate::ros::node::publisher(node, p, &name(p))?,
                     }
                 }
                 config::Link::Standard => {
                     let (ir, ev) = (&topic::IR, &topic::EVENTS);
                     let (nb, cv) = (&topic::NEIGHBOURS, &topic::CMD_VEL);
                     Body::Standard {
-                        ir: ros::publisher(node, ir, &name(ir))?,
-                        events: ros::publisher(node, ev, &name(ev))?,
-                        neighbours: ros::publisher(node, nb, &name(nb))?,
-                        cmd_vel: ros::subscription(node, cv, &name(cv))?,
+                        ir: crate::ros::node::publisher(node, ir, &name(ir))?,
+                        events: crate::ros::node::publisher(node, ev, &name(ev))?,
+                        neighbours: crate::ros::node::publisher(node, nb, &name(nb))?,
+                        cmd_vel: crate::ros::node::subscription(node, cv, &name(cv))?,
                     }
                 }
             };
             links.push(Link {
                 body,
-                status: ros::subscription(node, s, &name(s))?,
+                status: crate::ros::node::subscription(node, s, &name(s))?,
             });
         }
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
@@ -280,7 +294,7 @@ impl Topics {
         let tf_static = match d.link {
             config::Link::Standard => {
                 let ts = &topic::TF_STATIC;
-                let p = ros::publisher(node, ts, names.remap(ts.name))?;
+                let p = crate::ros::node::publisher(node, ts, names.remap(ts.name))?;
                 if let Err(e) = p.publish(ros::standard::ir_frames(cfg.robots)) {
                     log::warn!("publishing /tf_static: {e:?}");
                 }
@@ -297,11 +311,11 @@ impl Topics {
             period_s: d.period_ms / 1000.0,
             sensor_radius: cfg.arena.sensor_radius,
             viz_interval: d.viz_interval,
-            clock: ros::publisher(node, c, names.remap(c.name))?,
-            poses: ros::publisher(node, p, names.remap(p.name))?,
-            markers: ros::publisher(node, m, names.remap(m.name))?,
-            tf: ros::publisher(node, tf, names.remap(tf.name))?,
-            diagnostics: ros::publisher(node, diag, names.remap(diag.name))?,
+            clock: crate::ros::node::publisher(node, c, names.remap(c.name))?,
+            poses: crate::ros::node::publisher(node, p, names.remap(p.name))?,
+            markers: crate::ros::node::publisher(node, m, names.remap(m.name))?,
+            tf: crate::ros::node::publisher(node, tf, names.remap(tf.name))?,
+            diagnostics: crate::ros::node::publisher(node, diag, names.remap(diag.name))?,
         };
         Ok((topics, receivers))
     }
@@ -582,7 +596,7 @@ enum ClockMode {
 }
 
 impl Clock {
-    fn new(d: &crate::config::DistributedConfig, quiet: bool) -> Clock {
+    fn new(d: &crate::swarm::config::DistributedConfig, quiet: bool) -> Clock {
         let period = Duration::from_secs_f64(d.period_ms / 1000.0);
         let mode = match d.clock {
             config::ClockMode::Lockstep => ClockMode::Lockstep {
@@ -739,13 +753,14 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         false => None,
     };
     let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = ros::context(opts.domain, &d, secure.as_ref())?;
+    let ctx = crate::ros::node::context(opts.domain, &d, secure.as_ref())?;
     let binding = ros::security::Binding::new(secure.is_some(), n)?;
-    let mut node = ros::node(&ctx, &opts.namespace, ros::ARENA_NODE)?;
+    let mut node =
+        crate::ros::node::node(&ctx, &opts.namespace, crate::protocol::topics::ARENA_NODE)?;
     let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;
     let mut inbox = topics.inbox(local_ops, &binding);
 
-    let start = crate::swarm::new_brains(&cfg, 0..n as u32)?
+    let start = crate::swarm::contract::new_brains(&cfg, 0..n as u32)?
         .iter()
         .map(|b| (b.genome().clone(), b.status()))
         .collect();
@@ -789,7 +804,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let encounters = cfg.brain.selection == robot_node::Selection::Encounters;
     let in_range = encounters && d.link == config::Link::Standard;
     // SIGTERM / SIGINT end the run after the cycle under way, with an interrupted summary.
-    let stop = crate::signals::stop_flag()?;
+    let stop = crate::util::signals::stop_flag()?;
     for t in after + 1..=cfg.cycles {
         if stop.load(std::sync::atomic::Ordering::Relaxed) {
             break;
@@ -814,7 +829,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let exec = execution(&view, wall, after, startup_s);
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
-    crate::record::refuse_interrupted(&summary, &cfg, &opts.out, "evoswarm launch")?;
+    crate::results::record::refuse_interrupted(&summary, &cfg, &opts.out, "evoswarm launch")?;
     let missing = &summary.execution.missing_robots;
     if missing.len() == n {
         bail!(

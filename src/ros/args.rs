@@ -123,7 +123,7 @@ impl RosArgs {
             );
         }
         for (k, v) in &self.params {
-            all.push((k.clone(), crate::config::parse_value(v)));
+            all.push((k.clone(), crate::swarm::config::parse_value(v)));
         }
         let mut apart = BTreeMap::new();
         let mut layers = Vec::new();
@@ -317,14 +317,14 @@ arena_node:
         ] {
             let params = yaml_parameters(&text, node, fqn).unwrap();
             assert!(params.len() > 10, "{node}: {params:?}");
-            let cfg = crate::config::Layers {
+            let cfg = crate::swarm::config::Layers {
                 params,
                 ..Default::default()
             }
             .build()
             .unwrap();
             // The file restates the defaults.
-            assert_eq!(cfg, crate::config::RunConfig::default(), "{node}");
+            assert_eq!(cfg, crate::swarm::config::RunConfig::default(), "{node}");
         }
     }
 
@@ -347,7 +347,7 @@ arena_node:
             .parameters("robot_node", "/robot_2/robot_node", &["robot"])
             .unwrap();
         assert_eq!(apart["robot"], toml::Value::Integer(2));
-        let cfg = crate::config::Layers {
+        let cfg = crate::swarm::config::Layers {
             params: layers,
             ..Default::default()
         }

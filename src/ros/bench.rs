@@ -3,9 +3,10 @@
 //! `wait4`'s resource usage) to show where the time goes. Runs in a private network namespace
 //! like `evoswarm launch`.
 
-use crate::config::{Link, RunConfig};
-use crate::keystore::Protection;
-use crate::record::Summary;
+use crate::results::record::Summary;
+use crate::ros::keystore::Protection;
+use crate::swarm::config::Link;
+use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
 
@@ -98,7 +99,12 @@ fn measure(
     let keystore = match secure {
         Some(p) => {
             let k = dir.join("keystore");
-            crate::keystore::create(&k, cfg.robots, p, crate::keystore::Validity::default())?;
+            crate::ros::keystore::create(
+                &k,
+                cfg.robots,
+                p,
+                crate::ros::keystore::Validity::default(),
+            )?;
             Some(k)
         }
         None => None,
@@ -132,7 +138,7 @@ fn measure(
             "--state-dir".into(),
             dir.join("state").display().to_string(),
         ];
-        args.extend(enclave(&crate::ros::robot_namespace(i as u32)));
+        args.extend(enclave(&crate::protocol::topics::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
     let out = dir.join("run");
@@ -306,7 +312,7 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         cfg.validate()?;
         crate::ros::arena::check(&cfg)?;
         // The same run embedded, for scale and as the reference.
-        let mut swarm = crate::runner::Swarm::new(&cfg)?;
+        let mut swarm = crate::swarm::runner::Swarm::new(&cfg)?;
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();

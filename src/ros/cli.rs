@@ -6,9 +6,11 @@
 //! defaults → --config FILE → --params-file YAML → -p key:=value → --set key=value → --seed/--mode
 //! ```
 
-use crate::args::{ConfigArgs, OutputArgs};
-use crate::config::{Layers, RunConfig};
 use crate::ros::{self, args::RosArgs};
+use crate::swarm::args::ConfigArgs;
+use crate::swarm::args::OutputArgs;
+use crate::swarm::config::Layers;
+use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 use std::process::ExitCode;
@@ -75,7 +77,7 @@ fn layers(c: &Common, params: ros::args::Params) -> Result<Layers> {
 }
 
 fn domain(c: &Common) -> Result<u16> {
-    ros::domain_id(c.domain_id)
+    crate::ros::node::domain_id(c.domain_id)
 }
 
 /// Runs `f` on a single-threaded tokio runtime (the DDS stack has its own threads).
@@ -115,11 +117,11 @@ fn robot() -> Result<()> {
     let (plain, ros_args) = split_args()?;
     let cli = RobotCli::try_parse_from(std::iter::once("robot_node".to_string()).chain(plain))
         .unwrap_or_else(|e| e.exit());
-    ros::init_logging(ros_args.log_level.as_deref());
+    crate::ros::node::init_logging(ros_args.log_level.as_deref());
     let node_name = ros_args
         .node_name
         .clone()
-        .unwrap_or_else(|| ros::ROBOT_NODE.to_string());
+        .unwrap_or_else(|| crate::protocol::topics::ROBOT_NODE.to_string());
     // The id decides the default namespace, and the namespace may decide the id.
     let ns_given = ros_args.namespace.clone();
     let (params, apart) = ros_args.parameters(
@@ -144,7 +146,7 @@ fn robot() -> Result<()> {
         .ok_or_else(|| {
             anyhow!("which robot is this? give --robot N, -p robot:=N or a namespace like /robot_3")
         })?;
-    let namespace = ns_given.unwrap_or_else(|| ros::robot_namespace(robot));
+    let namespace = ns_given.unwrap_or_else(|| crate::protocol::topics::robot_namespace(robot));
     let config: RunConfig = layers(&cli.common, params)?.build()?;
     let opts = ros::robot::RobotOptions {
         robot,
@@ -180,17 +182,17 @@ fn arena() -> Result<()> {
     let (plain, ros_args) = split_args()?;
     let cli = ArenaCli::try_parse_from(std::iter::once("arena_node".to_string()).chain(plain))
         .unwrap_or_else(|e| e.exit());
-    ros::init_logging(ros_args.log_level.as_deref());
+    crate::ros::node::init_logging(ros_args.log_level.as_deref());
     // Its tool topics (poses, markers) live under its own namespace; the robots' topics are
     // named absolutely and /clock, /tf, /diagnostics are global (issue 15).
     let namespace = ros_args
         .namespace
         .clone()
-        .unwrap_or_else(|| ros::ARENA_NAMESPACE.to_string());
+        .unwrap_or_else(|| crate::protocol::topics::ARENA_NAMESPACE.to_string());
     let node_name = ros_args
         .node_name
         .clone()
-        .unwrap_or_else(|| ros::ARENA_NODE.to_string());
+        .unwrap_or_else(|| crate::protocol::topics::ARENA_NODE.to_string());
     let (params, _) = ros_args.parameters(
         &node_name,
         &format!("{}/{node_name}", namespace.trim_end_matches('/')),
@@ -201,7 +203,7 @@ fn arena() -> Result<()> {
     let out = cli
         .output
         .out
-        .unwrap_or_else(|| crate::record::default_out(&config));
+        .unwrap_or_else(|| crate::results::record::default_out(&config));
     let opts = ros::arena::ArenaOptions {
         config,
         out: out.clone(),
@@ -213,7 +215,7 @@ fn arena() -> Result<()> {
     };
     let summary = block_on(ros::arena::run(opts))?;
     if !cli.output.quiet {
-        println!("{}", crate::inspect::describe(&summary));
+        println!("{}", crate::results::inspect::describe(&summary));
         println!(
             "{:.0} cycles/s, start-up {:.2} s; results in {}",
             summary.execution.cycles_per_s,

@@ -9,8 +9,9 @@
 //! sweeps the run's epochs and cycles, a few at a time. A topic it may not write (its
 //! own participant's permissions refuse the writer) is left out and said.
 
-use crate::config::RunConfig;
-use crate::ros::{self, topic};
+use crate::protocol::topics::topic;
+use crate::ros;
+use crate::swarm::config::RunConfig;
 use anyhow::Result;
 use evoswarm_msgs as msg;
 use std::time::{Duration, Instant};
@@ -45,17 +46,19 @@ pub fn forge(
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Forged> {
     let secure = ros::security::from_env(opts.enclave.as_deref())?;
-    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
-    let mut node = ros::node(&ctx, "/", "evoswarm_forge")?;
-    let offers: Option<ros2_client::Publisher<msg::GenomeOffer>> = allowed(ros::publisher(
-        &mut node,
-        &topic::GENOME_OFFERS,
-        topic::GENOME_OFFERS.name,
-    ));
+    let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
+    let mut node = crate::ros::node::node(&ctx, "/", "evoswarm_forge")?;
+    let offers: Option<ros2_client::Publisher<msg::GenomeOffer>> = allowed(
+        crate::ros::node::publisher(&mut node, &topic::GENOME_OFFERS, topic::GENOME_OFFERS.name),
+    );
     let mut ops = Vec::new();
     for &j in &opts.targets {
-        let name = format!("{}/{}", ros::robot_namespace(j), topic::OPERATION.name);
-        if let Some(p) = allowed(ros::publisher::<msg::Operation>(
+        let name = format!(
+            "{}/{}",
+            crate::protocol::topics::robot_namespace(j),
+            topic::OPERATION.name
+        );
+        if let Some(p) = allowed(crate::ros::node::publisher::<msg::Operation>(
             &mut node,
             &topic::OPERATION,
             &name,
@@ -64,15 +67,15 @@ pub fn forge(
         }
     }
     let clock: Option<ros2_client::Subscription<evoswarm_msgs::standard::Clock>> = allowed(
-        ros::subscription(&mut node, &topic::CLOCK, topic::CLOCK.name),
+        crate::ros::node::subscription(&mut node, &topic::CLOCK, topic::CLOCK.name),
     );
     // The offer every target makes: the swarm's start genome (an attacker resetting it), as a
     // message once; each forgery sets its robot and cycle.
-    let genome = crate::swarm::new_brains(cfg, 0..1)?
+    let genome = crate::swarm::contract::new_brains(cfg, 0..1)?
         .remove(0)
         .genome()
         .clone();
-    let forged = ros::convert::offer_msg(&robot_node::GenomeOffer {
+    let forged = crate::protocol::convert::offer_msg(&robot_node::GenomeOffer {
         robot: 0,
         cycle: 0,
         fitness: opts.fitness,

@@ -21,7 +21,8 @@
 //!       └ robot_node --robot i --config <out>/logs/launch.toml --ros-args -r __ns:=/robot_i
 //! ```
 
-use crate::config::{Layers, RunConfig};
+use crate::swarm::config::Layers;
+use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
@@ -61,7 +62,7 @@ pub struct LaunchOptions {
     /// Whether the arena runs here (a part of a swarm on another host: `false`).
     pub arena: bool,
     /// `--view`: where the web view's page is served (on the host, whatever `netns`).
-    pub view: Option<crate::view::cmd::ServeArgs>,
+    pub view: Option<crate::view::serve::ServeArgs>,
     /// `--record`: every topic into `<out>/rosbag2`.
     pub record: bool,
     /// `--secure`: DDS Security with this keystore's enclaves; `Some(None)`: a new keystore
@@ -75,13 +76,13 @@ const VIEW_FD: &str = "EVOSWARM_VIEW_FD";
 
 /// The view's listening socket as a descriptor that child processes inherit: bound here (and
 /// its URL printed), or the one the launcher bound before it entered its namespace.
-fn view_socket(serve: &crate::view::cmd::ServeArgs) -> Result<i32> {
+fn view_socket(serve: &crate::view::serve::ServeArgs) -> Result<i32> {
     use std::os::fd::IntoRawFd;
     if let Some(fd) = std::env::var(VIEW_FD).ok().and_then(|v| v.parse().ok()) {
         return Ok(fd);
     }
     let (l, url) = serve.listener()?;
-    crate::view::announce(&url, "the swarm");
+    crate::view::shared::announce(&url, "the swarm");
     let fd = l.into_raw_fd();
     // Inherited by the re-executed launcher and by the view process.
     // SAFETY: `fd` is the socket just taken out of `l`, open and owned by this process.
@@ -172,27 +173,19 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
             let out = opts
                 .out
                 .clone()
-                .unwrap_or_else(|| crate::record::default_out(&cfg));
-            crate::record::refuse_used(&out, "evoswarm launch")?;
+                .unwrap_or_else(|| crate::results::record::default_out(&cfg));
+            crate::results::record::refuse_used(&out, "evoswarm launch")?;
             (cfg, out, None)
         }
         Some(dir) => {
-            crate::record::refuse_finished(dir)?;
+            crate::results::record::refuse_finished(dir)?;
             let cfg = RunConfig::read(&dir.join("logs/launch.toml"))?;
-            let c = crate::checkpoint::Checkpoint::newest(dir, &cfg)?.cycle;
+            let c = crate::swarm::checkpoint::Checkpoint::newest(dir, &cfg)?.cycle;
             (cfg, dir.clone(), Some(c))
         }
     };
     crate::ros::arena::check(&cfg)?;
-    let ids: Vec<u32> = match opts.robot_ids {
-        None => (0..cfg.robots as u32).collect(),
-        Some((a, b)) if (b as usize) < cfg.robots => (a..=b).collect(),
-        Some((a, b)) => bail!(
-            "--robot-ids {a}..{b} is out of range (allowed: within 0..{} for robots = {})",
-            cfg.robots - 1,
-            cfg.robots
-        ),
-    };
+    let ids = robot_ids(opts, &cfg)?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.record && opts.resume.is_some() {
         bail!("--record cannot record a resumed run (its recording would begin at the checkpoint)");
@@ -212,9 +205,9 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let cfg_file = logs.join("launch.toml");
     if resume_cycle.is_none() {
-        crate::io::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
+        crate::util::io::write_atomic(&cfg_file, cfg.to_toml().as_bytes())?;
     }
-    let domain = crate::ros::domain_id(opts.domain)?;
+    let domain = crate::ros::node::domain_id(opts.domain)?;
     let keystore = match &opts.secure {
         None => None,
         Some(k) => Some(secure_keystore(
@@ -229,21 +222,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     if let (Some(c), false) = (resume_cycle, opts.quiet) {
         eprintln!("resuming {} after cycle {c}", out.display());
     }
-    if !opts.quiet {
-        eprintln!(
-            "launching {}{} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
-            if opts.arena { "an arena and " } else { "" },
-            ids.len(),
-            cfg.cycles,
-            cfg.brain.mode,
-            cfg.seed,
-            match opts.netns {
-                NetNs::Private => "private network namespace",
-                NetNs::Host => "host network",
-            },
-            out.display()
-        );
-    }
+    say_launching(opts, &cfg, ids.len(), domain, &out);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -256,14 +235,52 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         record: opts.record,
         keystore,
     };
-    rt.block_on(supervise(
-        &cfg, &bins, &cfg_file, &out, domain, opts.quiet, &part,
-    ))
+    let run = Supervised {
+        cfg: &cfg,
+        bins: &bins,
+        cfg_file: &cfg_file,
+        out: &out,
+        domain,
+        quiet: opts.quiet,
+    };
+    rt.block_on(supervise(&run, &part))
+}
+
+/// The robots this host starts: all, or `--robot-ids FIRST..LAST` within the swarm.
+fn robot_ids(opts: &LaunchOptions, cfg: &RunConfig) -> Result<Vec<u32>> {
+    Ok(match opts.robot_ids {
+        None => (0..cfg.robots as u32).collect(),
+        Some((a, b)) if (b as usize) < cfg.robots => (a..=b).collect(),
+        Some((a, b)) => bail!(
+            "--robot-ids {a}..{b} is out of range (allowed: within 0..{} for robots = {})",
+            cfg.robots - 1,
+            cfg.robots
+        ),
+    })
+}
+
+/// Says what is launched where (unless `--quiet`).
+fn say_launching(opts: &LaunchOptions, cfg: &RunConfig, robots: usize, domain: u16, out: &Path) {
+    if opts.quiet {
+        return;
+    }
+    eprintln!(
+        "launching {}{robots} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
+        if opts.arena { "an arena and " } else { "" },
+        cfg.cycles,
+        cfg.brain.mode,
+        cfg.seed,
+        match opts.netns {
+            NetNs::Private => "private network namespace",
+            NetNs::Host => "host network",
+        },
+        out.display()
+    );
 }
 
 /// The keystore of a `--secure` launch: `given`, which must hold an enclave for every robot
 /// started here and for the arena (when it runs here), or a new one in `<out>/keystore` for
-/// the swarm (signed protection, `crate::keystore`), made once and kept with the results.
+/// the swarm (signed protection, `crate::ros::keystore`), made once and kept with the results.
 fn secure_keystore(
     given: Option<&Path>,
     out: &Path,
@@ -284,21 +301,26 @@ fn secure_keystore(
                         k.display()
                     );
                 }
-                let v = crate::keystore::Validity::default();
-                crate::keystore::create(&k, cfg.robots, crate::keystore::Protection::Sign, v)?;
+                let v = crate::ros::keystore::Validity::default();
+                crate::ros::keystore::create(
+                    &k,
+                    cfg.robots,
+                    crate::ros::keystore::Protection::Sign,
+                    v,
+                )?;
             }
             k
         }
     };
     let mut need: Vec<String> = ids
         .iter()
-        .map(|&i| crate::ros::robot_namespace(i))
+        .map(|&i| crate::protocol::topics::robot_namespace(i))
         .collect();
     if arena {
         need.push(ARENA_ENCLAVE.into());
     }
     for e in need {
-        let dir = crate::keystore::enclave_dir(&k, &e);
+        let dir = crate::ros::keystore::enclave_dir(&k, &e);
         if !dir.join("cert.pem").is_file() {
             bail!(
                 "--keystore {}: no enclave {e} ({} has no cert.pem; make it with `evoswarm \
@@ -329,7 +351,7 @@ struct Part {
     keystore: Option<PathBuf>,
 }
 
-/// The arena's DDS Security enclave (a keystore's `/arena`, `crate::keystore`).
+/// The arena's DDS Security enclave (a keystore's `/arena`, `crate::ros::keystore`).
 pub const ARENA_ENCLAVE: &str = "/arena";
 
 /// The watching tools of a launch (`--view`, `--record`): `evoswarm view` and `evoswarm
@@ -340,7 +362,7 @@ async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Res
     let logs = out.join("logs");
     let mut tools = Vec::new();
     if part.record {
-        let bag = out.join(crate::bag::BAG_DIR);
+        let bag = out.join(crate::results::bag::BAG_DIR);
         let args: Vec<String> = vec![
             "record".into(),
             "--out".into(),
@@ -562,8 +584,9 @@ impl Robots {
             keystore: part.keystore.clone(),
         };
         for &i in ids {
-            let at = resume_cycle
-                .filter(|&c| crate::persist::StateDir::checkpoint_file(&r.state, i, c).exists());
+            let at = resume_cycle.filter(|&c| {
+                crate::swarm::persist::StateDir::checkpoint_file(&r.state, i, c).exists()
+            });
             let child = r.spawn(i, at)?;
             r.children.push(child);
         }
@@ -583,7 +606,7 @@ impl Robots {
         if let Some(c) = resume_cycle {
             args.extend(["--resume-cycle".into(), c.to_string()]);
         }
-        let ns = crate::ros::robot_namespace(i);
+        let ns = crate::protocol::topics::robot_namespace(i);
         args.extend(["--ros-args".into(), "-r".into(), format!("__ns:={ns}")]);
         if self.keystore.is_some() {
             // In the same `--ros-args` section as the namespace.
@@ -658,152 +681,193 @@ async fn reap(ids: &[u32], robots: &mut [Child], grace: Duration) -> Vec<String>
 /// How a launch ended, for its exit code.
 const EXIT_DEVIATED: u8 = 3;
 
+/// What ended a launch.
+enum End {
+    /// The arena exited with this status; `None`: there is no arena here and this host's
+    /// robots have all ended.
+    Finished(Option<std::process::ExitStatus>),
+    /// A signal came first: its name and this launch's exit code (128 + the signal).
+    Signal(&'static str, u8),
+}
+
+/// This host's arena process and the tasks copying its output.
+struct Arena {
+    child: Child,
+    copies: Vec<tokio::task::JoinHandle<()>>,
+    log: PathBuf,
+}
+
 /// Runs this host's part of the swarm (`part`) until the arena exits (or, without an arena
-/// here, until its robots have ended) or a signal comes, starting robots that die again; stops
-/// them all.
-async fn supervise(
-    cfg: &RunConfig,
-    bins: &Path,
-    cfg_file: &Path,
-    out: &Path,
-    domain: u16,
-    quiet: bool,
-    part: &Part,
-) -> Result<ExitCode> {
-    let resume_cycle = part.resume_cycle;
+/// here, until its robots have ended) or a signal comes, starting robots that die again; then
+/// stops everything on one path: the arena first on a signal (it ends the cycle under way and
+/// writes the summary so far), its output, the robots, the tools.
+async fn supervise(run: &Supervised<'_>, part: &Part) -> Result<ExitCode> {
     use tokio::signal::unix::{SignalKind, signal};
     let mut sigint = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
     let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
-    let logs = out.join("logs");
-    let cfg_arg = cfg_file.display().to_string();
-    let ids = &part.robots;
-    let mut tools = start_tools(part, &cfg_arg, out, domain).await?;
-    let mut robots = Robots::start(cfg, part, bins, &cfg_arg, out, domain)?;
-    if !part.arena {
-        // A part of a swarm whose arena runs on another host: until its robots have ended.
-        let mut watch = tokio::time::interval(Duration::from_millis(100));
-        let code = loop {
-            tokio::select! {
-                _ = sigint.recv() => break 130,
-                _ = sigterm.recv() => break 143,
-                _ = watch.tick() => {
-                    robots.respawn_dead(quiet)?;
-                    if robots.all_ended() {
-                        break 0;
-                    }
-                }
-            }
-        };
-        let failed = reap(ids, &mut robots.children, Duration::ZERO).await;
-        stop_all(&mut robots.children).await;
-        stop_tools(&mut tools).await;
-        if !failed.is_empty() {
-            eprintln!("launch: robot processes that failed: {}", failed.join(", "));
-        }
-        return Ok(match (code, failed.is_empty()) {
-            (0, true) => ExitCode::SUCCESS,
-            (0, false) => ExitCode::FAILURE,
-            (c, _) => ExitCode::from(c),
-        });
-    }
-    let mut arena_args = vec![
-        "--config".into(),
-        cfg_arg,
-        "--out".into(),
-        out.display().to_string(),
-    ];
-    if quiet {
-        arena_args.push("--quiet".into());
-    }
-    if resume_cycle.is_some() {
-        arena_args.push("--resume".into());
-    }
-    if part.keystore.is_some() {
-        arena_args.extend(crate::ros::security::enclave_args(ARENA_ENCLAVE));
-    }
-    let arena_log = logs.join("arena.log");
-    let (mut arena, copies) = spawn(
-        &bins.join("arena_node"),
-        &arena_args,
-        &arena_log,
-        domain,
-        part.keystore.as_deref(),
-        !quiet,
-    )?;
-    // The arena's exit status, or the signal that came first (its name, our exit code).
+    let cfg_arg = run.cfg_file.display().to_string();
+    let mut tools = start_tools(part, &cfg_arg, run.out, run.domain).await?;
+    let mut robots = Robots::start(run.cfg, part, run.bins, &cfg_arg, run.out, run.domain)?;
+    let mut arena = match part.arena {
+        true => Some(start_arena(run, part, cfg_arg)?),
+        false => None,
+    };
     let mut watch = tokio::time::interval(Duration::from_millis(100));
     let end = loop {
         tokio::select! {
-            s = arena.wait() => break Ok(s.context("waiting for the arena")?),
-            _ = sigint.recv() => break Err(("interrupted", 130)),
-            _ = sigterm.recv() => break Err(("terminated", 143)),
+            s = wait_arena(&mut arena) => break End::Finished(Some(s.context("waiting for the arena")?)),
+            _ = sigint.recv() => break End::Signal("interrupted", 130),
+            _ = sigterm.recv() => break End::Signal("terminated", 143),
+            _ = watch.tick() => {
+                robots.respawn_dead(run.quiet)?;
+                if arena.is_none() && robots.all_ended() {
+                    break End::Finished(None);
+                }
+            }
+        }
+    };
+    if let (End::Signal(what, _), Some(a)) = (&end, arena.as_mut()) {
+        eprintln!("launch: {what}; stopping the arena, then the robots");
+        stop_arena(a, run.cfg, &mut robots, run.quiet).await?;
+    }
+    // The arena's output is complete once the copies reach its end.
+    for c in arena.iter_mut().flat_map(|a| a.copies.drain(..)) {
+        let _ = c.await;
+    }
+    let grace = match end {
+        End::Finished(Some(_)) => Duration::from_secs(5),
+        _ => Duration::ZERO,
+    };
+    let failed = reap(&part.robots, &mut robots.children, grace).await;
+    stop_all(&mut robots.children).await;
+    stop_tools(&mut tools).await;
+    if !run.quiet && !failed.is_empty() {
+        eprintln!(
+            "launch: robot processes that failed: {} (their logs are in {})",
+            failed.join(", "),
+            run.out.join("logs").display()
+        );
+    }
+    verdict(run, part, &end, arena.as_ref(), failed.is_empty())
+}
+
+/// What `supervise` needs besides this host's part.
+struct Supervised<'a> {
+    cfg: &'a RunConfig,
+    bins: &'a Path,
+    cfg_file: &'a Path,
+    out: &'a Path,
+    domain: u16,
+    quiet: bool,
+}
+
+/// Starts the arena process, logging to `logs/arena.log`.
+fn start_arena(run: &Supervised<'_>, part: &Part, cfg_arg: String) -> Result<Arena> {
+    let mut args = vec![
+        "--config".into(),
+        cfg_arg,
+        "--out".into(),
+        run.out.display().to_string(),
+    ];
+    if run.quiet {
+        args.push("--quiet".into());
+    }
+    if part.resume_cycle.is_some() {
+        args.push("--resume".into());
+    }
+    if part.keystore.is_some() {
+        args.extend(crate::ros::security::enclave_args(ARENA_ENCLAVE));
+    }
+    let log = run.out.join("logs").join("arena.log");
+    let (child, copies) = spawn(
+        &run.bins.join("arena_node"),
+        &args,
+        &log,
+        run.domain,
+        part.keystore.as_deref(),
+        !run.quiet,
+    )?;
+    Ok(Arena { child, copies, log })
+}
+
+/// The arena's exit, or never when there is no arena here.
+async fn wait_arena(arena: &mut Option<Arena>) -> std::io::Result<std::process::ExitStatus> {
+    match arena {
+        Some(a) => a.child.wait().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// Asks the arena to stop (SIGTERM) and waits for it up to a cycle's timeout + 10 s, starting
+/// robots that die meanwhile (the arena still needs their answers to end its cycle); then kills it.
+async fn stop_arena(
+    a: &mut Arena,
+    cfg: &RunConfig,
+    robots: &mut Robots,
+    quiet: bool,
+) -> Result<()> {
+    let _ = send(&a.child, nix::sys::signal::Signal::SIGTERM);
+    let grace = tokio::time::sleep(Duration::from_secs_f64(cfg.distributed.timeout_s + 10.0));
+    tokio::pin!(grace);
+    let mut watch = tokio::time::interval(Duration::from_millis(100));
+    let ended = loop {
+        tokio::select! {
+            s = a.child.wait() => break s.ok(),
+            _ = &mut grace => break None,
             _ = watch.tick() => robots.respawn_dead(quiet)?,
         }
     };
-    let status = match end {
-        Ok(status) => status,
-        Err((what, code)) => {
-            // The arena first: it ends the cycle under way (the robots still answer), writes
-            // the summary of the cycles so far and tells the robots the run is over.
-            eprintln!("launch: {what}; stopping the arena, then the robots");
-            let _ = send(&arena, nix::sys::signal::Signal::SIGTERM);
-            let grace =
-                tokio::time::sleep(Duration::from_secs_f64(cfg.distributed.timeout_s + 10.0));
-            tokio::pin!(grace);
-            let arena_end = loop {
-                tokio::select! {
-                    s = arena.wait() => break s.ok(),
-                    _ = &mut grace => break None,
-                    _ = watch.tick() => robots.respawn_dead(quiet)?,
-                }
-            };
-            if arena_end.is_none() {
-                let _ = arena.kill().await;
-            }
-            for c in copies {
-                let _ = c.await;
-            }
-            let mut robots = robots.children;
-            stop_all(&mut robots).await;
-            stop_tools(&mut tools).await;
-            let summary = crate::record::Summary::read(&out.join("summary.json"));
+    if ended.is_none() {
+        let _ = a.child.kill().await;
+    }
+    Ok(())
+}
+
+/// The launch's exit code, and what it tells the user about how the run ended.
+fn verdict(
+    run: &Supervised<'_>,
+    part: &Part,
+    end: &End,
+    arena: Option<&Arena>,
+    robots_ok: bool,
+) -> Result<ExitCode> {
+    let out = run.out;
+    let status = match (end, arena) {
+        (End::Signal(_, code), None) => return Ok(ExitCode::from(*code)),
+        (End::Signal(_, code), Some(_)) => {
+            let summary = crate::results::record::Summary::read(&out.join("summary.json"));
             match summary.ok().and_then(|s| s.execution.interrupted_after) {
                 Some(c) => eprintln!(
                     "launch: the run stopped after cycle {c} of {}; its summary so far is in {}; \
                      continue it with `evoswarm launch --resume {}`",
-                    cfg.cycles,
+                    run.cfg.cycles,
                     out.display(),
                     out.display()
                 ),
                 None => eprintln!("launch: the arena wrote no interrupted summary"),
             }
-            return Ok(ExitCode::from(code));
+            return Ok(ExitCode::from(*code));
         }
+        (End::Finished(None), _) => {
+            return Ok(match robots_ok {
+                true => ExitCode::SUCCESS,
+                false => ExitCode::FAILURE,
+            });
+        }
+        (End::Finished(Some(status)), _) => status,
     };
-    let mut robots = robots.children;
-    // The arena has exited: its output is complete once the copies reach its end.
-    for c in copies {
-        let _ = c.await;
-    }
-    let failed = reap(ids, &mut robots, Duration::from_secs(5)).await;
-    stop_all(&mut robots).await;
-    stop_tools(&mut tools).await;
-    if !quiet && !failed.is_empty() {
-        eprintln!(
-            "launch: robot processes that failed: {} (their logs are in {})",
-            failed.join(", "),
-            logs.display()
-        );
-    }
     if !status.success() {
-        let tail = std::fs::read_to_string(&arena_log).unwrap_or_default();
+        let log = arena.map(|a| a.log.clone()).unwrap_or_default();
+        let tail = std::fs::read_to_string(&log).unwrap_or_default();
         let last: Vec<&str> = tail.lines().rev().take(5).collect();
         eprintln!(
             "launch: the arena failed ({status}); last lines of {}:\n{}",
-            arena_log.display(),
+            log.display(),
             last.into_iter().rev().collect::<Vec<_>>().join("\n")
         );
-        if resume_cycle.is_none() && crate::checkpoint::cycles(out).is_ok_and(|c| !c.is_empty()) {
+        if part.resume_cycle.is_none()
+            && crate::swarm::checkpoint::cycles(out).is_ok_and(|c| !c.is_empty())
+        {
             eprintln!(
                 "launch: the run can go on from its newest checkpoint: evoswarm launch --resume {}",
                 out.display()
@@ -812,8 +876,8 @@ async fn supervise(
         return Ok(ExitCode::FAILURE);
     }
     // A lockstep run is meant to be the embedded run: say so when it is not.
-    if cfg.distributed.clock == crate::config::ClockMode::Lockstep {
-        let summary = crate::record::Summary::read(&out.join("summary.json"))?;
+    if run.cfg.distributed.clock == crate::swarm::config::ClockMode::Lockstep {
+        let summary = crate::results::record::Summary::read(&out.join("summary.json"))?;
         if let Some(why) = summary.execution.deviation {
             eprintln!("launch: the lockstep run is not the embedded run: {why}");
             return Ok(ExitCode::from(EXIT_DEVIATED));

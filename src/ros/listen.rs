@@ -8,9 +8,12 @@
 //! arena_node, robot_node ×N ──DDS──▶ Listener ──Wire──▶ BagWriter (record) | Scene (view)
 //! ```
 
-use crate::config::RunConfig;
-use crate::ros;
-use crate::ros::wire::{self, Kind, Payload, Wire};
+use crate::swarm::config::RunConfig;
+
+use crate::protocol::wire;
+use crate::protocol::wire::Kind;
+use crate::protocol::wire::Payload;
+use crate::protocol::wire::Wire;
 use anyhow::Result;
 use evoswarm_msgs as msg;
 use evoswarm_msgs::standard as std_msg;
@@ -52,20 +55,22 @@ impl Listener {
         for (name, kind, robot) in wire::topics(cfg) {
             let (n, t) = (&mut node, kind.topic());
             let sub = match kind {
-                Kind::Perception => Sub::Perception(ros::subscription(n, &t, &name)?),
-                Kind::Operation => Sub::Operation(ros::subscription(n, &t, &name)?),
-                Kind::Status => Sub::Status(ros::subscription(n, &t, &name)?),
-                Kind::Offer => Sub::Offer(ros::subscription(n, &t, &name)?),
-                Kind::Clock => Sub::Clock(ros::subscription(n, &t, &name)?),
-                Kind::Tf => Sub::Tf(ros::subscription(n, &t, &name)?),
-                Kind::TfStatic => Sub::TfStatic(ros::subscription(n, &t, &name)?),
-                Kind::Diagnostics => Sub::Diagnostics(ros::subscription(n, &t, &name)?),
-                Kind::Poses => Sub::Poses(ros::subscription(n, &t, &name)?),
-                Kind::Markers => Sub::Markers(ros::subscription(n, &t, &name)?),
-                Kind::Ir => Sub::Ir(ros::subscription(n, &t, &name)?),
-                Kind::CmdVel => Sub::CmdVel(ros::subscription(n, &t, &name)?),
-                Kind::Events => Sub::Events(ros::subscription(n, &t, &name)?),
-                Kind::Neighbours => Sub::Neighbours(ros::subscription(n, &t, &name)?),
+                Kind::Perception => Sub::Perception(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Operation => Sub::Operation(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Status => Sub::Status(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Offer => Sub::Offer(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Clock => Sub::Clock(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Tf => Sub::Tf(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::TfStatic => Sub::TfStatic(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Diagnostics => {
+                    Sub::Diagnostics(crate::ros::node::subscription(n, &t, &name)?)
+                }
+                Kind::Poses => Sub::Poses(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Markers => Sub::Markers(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Ir => Sub::Ir(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::CmdVel => Sub::CmdVel(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Events => Sub::Events(crate::ros::node::subscription(n, &t, &name)?),
+                Kind::Neighbours => Sub::Neighbours(crate::ros::node::subscription(n, &t, &name)?),
             };
             subs.push((sub, robot, name));
         }

@@ -23,14 +23,11 @@
 //! arena gone) or to a full queue is lost, and the lockstep's re-send covers it as it covers a
 //! lost DDS sample.
 
+use crate::protocol::cdr::{decode, encode};
 use anyhow::{Context, Result, anyhow};
-use byteorder::LittleEndian;
 use serde::{Serialize, de::DeserializeOwned};
 use std::os::linux::net::SocketAddrExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
-
-/// The encapsulation header of a CDR little-endian payload (RTPS 9.4.2.12 `CDR_LE`, no options).
-const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 /// The largest datagram read (a longer one arrives cut and does not decode).
 pub const MAX_DATAGRAM: usize = 65_536;
@@ -52,26 +49,6 @@ pub fn address(domain: u16, robot: u32, end: End) -> SocketAddr {
     };
     let name = format!("evoswarm/{domain}/robot_{robot}/{end}");
     SocketAddr::from_abstract_name(name).expect("an abstract name of under 108 bytes")
-}
-
-/// The datagram of `m`: its serialized payload as a DDS topic carries it (CDR aligns relative
-/// to the body, so the body is written straight after the header).
-pub fn encode<M: Serialize>(m: &M) -> Vec<u8> {
-    let mut bytes = Vec::with_capacity(64);
-    bytes.extend_from_slice(&CDR_LE);
-    cdr_encoding::to_writer::<M, LittleEndian, _>(&mut bytes, m)
-        .expect("a message always serializes as CDR");
-    bytes
-}
-
-/// The message in `datagram`; an error says what was wrong.
-pub fn decode<M: DeserializeOwned>(datagram: &[u8]) -> Result<M> {
-    let body = datagram
-        .strip_prefix(&CDR_LE)
-        .ok_or_else(|| anyhow!("not a CDR little-endian payload ({} bytes)", datagram.len()))?;
-    let (m, _) = cdr_encoding::from_bytes::<M, LittleEndian>(body)
-        .map_err(|e| anyhow!("undecodable ({} bytes): {e}", datagram.len()))?;
-    Ok(m)
 }
 
 /// A bound receiving address.
@@ -150,39 +127,8 @@ impl Sender {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::protocol::cdr::tests::perception;
     use evoswarm_msgs as msg;
-
-    fn perception() -> msg::Perception {
-        msg::Perception {
-            // A frame name whose length makes the body's next field need padding.
-            header: evoswarm_msgs::standard::Header {
-                frame_id: "robot_0/base_link".into(),
-                ..Default::default()
-            },
-            cycle: 7,
-            ir: [1, 2, 3, 4, 5, 6, 255],
-            collisions: 1,
-            neighbours: vec![3, 1, 4],
-            heard: vec![9],
-            ..msg::Perception::default()
-        }
-    }
-
-    #[test]
-    fn a_datagram_is_the_topics_serialized_payload() {
-        let p = perception();
-        let d = encode(&p);
-        assert_eq!(&d[..4], &CDR_LE);
-        // The body is what rustdds's serializer writes for the topic.
-        let body = cdr_encoding::to_vec::<msg::Perception, LittleEndian>(&p).unwrap();
-        assert_eq!(&d[4..], &body[..]);
-        assert_eq!(decode::<msg::Perception>(&d).unwrap(), p);
-        // Cut, or without the header: refused, not misread.
-        assert!(decode::<msg::Perception>(&d[..d.len() - 3]).is_err());
-        assert!(decode::<msg::Perception>(&d[4..]).is_err());
-        let e = decode::<msg::Operation>(&[0, 1, 0, 0, 9]).unwrap_err();
-        assert!(format!("{e:#}").contains("undecodable (5 bytes)"), "{e:#}");
-    }
 
     #[tokio::test(flavor = "current_thread")]
     async fn messages_arrive_and_losses_are_not_errors() {

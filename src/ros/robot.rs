@@ -20,43 +20,18 @@
 //! A perception for a cycle already answered (the arena's retry) gets the same operation and
 //! status again; a perception with cycle 0 ends the run.
 
-use crate::config::{ClockMode, Link, RunConfig};
-use crate::ros::{self, convert, topic};
+use crate::protocol::convert;
+use crate::protocol::topics::topic;
+use crate::ros;
+use crate::ros::body::{Body, Sensed};
+use crate::swarm::config::ClockMode;
+use crate::swarm::config::Link;
+use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use evoswarm_msgs as msg;
-use robot_node::{BehaviourOp, Brain, GenomeOffer, Perception, Selection};
+use robot_node::{BehaviourOp, Brain, GenomeOffer, Selection};
 use std::collections::BTreeMap;
-use std::future::Future;
 use std::time::Duration;
-
-/// One cycle's perception, as a body senses it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Sensed {
-    /// The cycle this perception opens (from 1).
-    pub cycle: u64,
-    pub perception: Perception,
-    /// Epoch selection, on reproduction cycles: the robots within communication range,
-    /// nearest first.
-    pub neighbours: Vec<u32>,
-    /// Encounter selection: the robots in range that broadcast an offer in the previous cycle.
-    pub heard: Vec<u32>,
-}
-
-/// A robot's body as its brain sees it: perceptions in, operations out. Three implementations:
-/// the simulated arena's topics ([`TopicBody`], `distributed.link = "dds"`), the same-host link
-/// ([`LocalBody`], `"local"`), and standard ROS 2 interfaces
-/// ([`ros::standard::StandardBody`], `"standard"`: `sensor_msgs/Range` in, `geometry_msgs/Twist`
-/// out, the robot's own clock), which a real robot's driver or a simulator speaks.
-pub trait Body {
-    /// The next perception; `None` when the run is over.
-    fn sense(&mut self) -> impl Future<Output = Result<Option<Sensed>>>;
-    /// Carries out the operation of `cycle`. `offered`: the robot broadcast a genome offer in
-    /// this cycle (a simulated body tells the arena, which models who is in range; a real
-    /// robot's radio range is physical and its body may ignore it).
-    fn act(&mut self, cycle: u64, op: &BehaviourOp, offered: bool) -> Result<()>;
-    /// Perceptions that did not decode, dropped so far.
-    fn dropped(&self) -> u64;
-}
 
 /// What a body senses after waiting: `first`, the perception that ended the wait, or of those
 /// that arrived with it (`rest`: re-sends that queued up while the robot was busy) the last, so
@@ -109,8 +84,8 @@ impl TopicBody {
         let (p, o) = (&topic::PERCEPTION, &topic::OPERATION);
         Ok(TopicBody {
             robot,
-            perception: ros::subscription(node, p, names.remap(p.name))?,
-            operation: ros::publisher(node, o, names.remap(o.name))?,
+            perception: crate::ros::node::subscription(node, p, names.remap(p.name))?,
+            operation: crate::ros::node::publisher(node, o, names.remap(o.name))?,
             dropped: 0,
         })
     }
@@ -174,7 +149,7 @@ impl LocalBody {
             )?,
             sender: ros::local::Sender::new()?,
             arena: address(domain, robot, End::Operation),
-            operation: ros::publisher(node, o, names.remap(o.name))?,
+            operation: crate::ros::node::publisher(node, o, names.remap(o.name))?,
             viz_interval,
             dropped: 0,
         })
@@ -328,7 +303,7 @@ pub struct RobotOptions {
     pub config: RunConfig,
     pub domain: u16,
     pub names: ros::args::RosArgs,
-    /// The robot's state folder (`crate::persist`): where it keeps its state and journal, and
+    /// The robot's state folder (`crate::swarm::persist`): where it keeps its state and journal, and
     /// from where a restarted process continues. `None`: nothing is kept.
     pub state_dir: Option<std::path::PathBuf>,
     /// Resume from the state of this checkpoint cycle (a run resumed from the arena's
@@ -347,7 +322,7 @@ pub struct RobotReport {
 
 /// How long a robot waits for its neighbours' offers in an epoch: `offer_timeout_s`, and in
 /// realtime at most two cycle periods (nobody waits longer than the world does).
-fn offer_timeout(d: &crate::config::DistributedConfig) -> Duration {
+fn offer_timeout(d: &crate::swarm::config::DistributedConfig) -> Duration {
     match d.clock {
         ClockMode::Lockstep => Duration::from_secs_f64(d.offer_timeout_s),
         ClockMode::Realtime => {
@@ -450,7 +425,7 @@ async fn handshake(
     let waiting = tokio::time::Instant::now();
     let mut newest: Option<Option<Sensed>> = None;
     loop {
-        let peers = ros::discovered_peers(ctx, &topics.offers_dds);
+        let peers = crate::ros::node::discovered_peers(ctx, &topics.offers_dds);
         log::debug!(
             "robot {}: start after {:.2} s: {peers} of {others} peers known, perception {}",
             opts.robot,
@@ -496,7 +471,7 @@ async fn handshake(
 struct Topics {
     status: ros2_client::Publisher<msg::RobotStatus>,
     offers: ros2_client::Publisher<msg::GenomeOffer>,
-    /// The DDS name of the offers' topic (for [`ros::discovered_peers`]).
+    /// The DDS name of the offers' topic (for [`crate::ros::node::discovered_peers`]).
     offers_dds: String,
     inbox: Inbox,
 }
@@ -510,11 +485,11 @@ impl Topics {
     ) -> Result<Topics> {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
         Ok(Topics {
-            status: ros::publisher(node, st, names.remap(st.name))?,
-            offers: ros::publisher(node, go, names.remap(go.name))?,
-            offers_dds: ros::dds_name(node.namespace(), names.remap(go.name)),
+            status: crate::ros::node::publisher(node, st, names.remap(st.name))?,
+            offers: crate::ros::node::publisher(node, go, names.remap(go.name))?,
+            offers_dds: crate::ros::node::dds_name(node.namespace(), names.remap(go.name)),
             inbox: Inbox {
-                sub: ros::subscription(node, go, names.remap(go.name))?,
+                sub: crate::ros::node::subscription(node, go, names.remap(go.name))?,
                 offers: BTreeMap::new(),
                 dropped: 0,
                 brain: brain.clone(),
@@ -533,9 +508,9 @@ struct Said {
     offer: Option<GenomeOffer>,
 }
 
-/// One new cycle `t` of the brain (step 2 of the cycle in `crate::runner`): `Brain::begin`, on
+/// One new cycle `t` of the brain (step 2 of the cycle in `crate::swarm::runner`): `Brain::begin`, on
 /// reproduction cycles the trade of offers with the neighbours the arena named, `Brain::finish`,
-/// the robot's files (`crate::persist`), and the status when one is due.
+/// the robot's files (`crate::swarm::persist`), and the status when one is due.
 async fn live_cycle(
     robot: &mut Robot,
     sensed: &Sensed,
@@ -585,7 +560,7 @@ async fn live_cycle(
     robot.report.offers_missed += missed;
     brain.finish(t, &heard);
     if let Some(dir) = &mut robot.files {
-        let entry = crate::persist::Entry {
+        let entry = crate::swarm::persist::Entry {
             cycle: t,
             perception: Some(sensed.perception),
             offers: heard,
@@ -620,7 +595,7 @@ async fn live_cycle(
 fn missed_cycle(robot: &mut Robot, t: u64, cfg: &RunConfig) -> Result<()> {
     robot.brain.stand_still(t);
     if let Some(dir) = &mut robot.files {
-        let entry = crate::persist::Entry {
+        let entry = crate::swarm::persist::Entry {
             cycle: t,
             perception: None,
             offers: Vec::new(),
@@ -635,7 +610,7 @@ fn missed_cycle(robot: &mut Robot, t: u64, cfg: &RunConfig) -> Result<()> {
 /// The robot process's own state: its brain, its files and what it counted.
 struct Robot {
     brain: Brain,
-    files: Option<crate::persist::StateDir>,
+    files: Option<crate::swarm::persist::StateDir>,
     restarts: u32,
     report: RobotReport,
 }
@@ -645,7 +620,7 @@ struct Robot {
 fn start(opts: &RobotOptions) -> Result<(Robot, Option<Said>)> {
     let cfg = &opts.config;
     let mut files = match &opts.state_dir {
-        Some(d) => Some(crate::persist::StateDir::open(d, opts.robot, cfg)?),
+        Some(d) => Some(crate::swarm::persist::StateDir::open(d, opts.robot, cfg)?),
         None => None,
     };
     let restored = match (&mut files, opts.resume_cycle) {
@@ -664,7 +639,7 @@ fn start(opts: &RobotOptions) -> Result<(Robot, Option<Said>)> {
                 d.display()
             );
         }
-        let brain = crate::swarm::new_brains(cfg, [opts.robot])?.remove(0);
+        let brain = crate::swarm::contract::new_brains(cfg, [opts.robot])?.remove(0);
         let robot = Robot {
             brain,
             files,
@@ -720,9 +695,9 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
     let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = ros::context(opts.domain, &cfg.distributed, secure.as_ref())?;
+    let ctx = crate::ros::node::context(opts.domain, &cfg.distributed, secure.as_ref())?;
     let secure = secure.is_some();
-    let mut node = ros::node(&ctx, &opts.namespace, &opts.node_name)?;
+    let mut node = crate::ros::node::node(&ctx, &opts.namespace, &opts.node_name)?;
     match cfg.distributed.link {
         Link::Dds => {
             let body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
@@ -759,7 +734,7 @@ async fn live(
     let binding = ros::security::Binding::new(secure, cfg.robots)?;
     let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain, binding)?;
     // No spinner: the handshake counts peers from the discovery database
-    // (`ros::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
+    // (`crate::ros::node::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
     let after = last.as_ref().map_or(0, |s| s.cycle);
     let mut next = handshake(
         ctx,

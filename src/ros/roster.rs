@@ -2,10 +2,11 @@
 //! status report, typed and parsed once on arrival) and whether the arena still waits for it.
 //! Only the arena node writes it; the recorder reads the reports through the arena's view.
 
-use crate::ros::convert::{self, Report};
-use crate::ros::msg;
-use crate::swarm::Absence;
-use crate::swarm::RosterState;
+use crate::protocol::convert;
+use crate::protocol::convert::Report;
+use crate::swarm::contract::Absence;
+use crate::swarm::contract::RosterState;
+use evoswarm_msgs as msg;
 
 /// What came in from the robots.
 pub enum Incoming {

@@ -6,7 +6,7 @@
 //!   (the default).
 //! - `ROS_SECURITY_STRATEGY`: `Enforce` refuses to start without the enclave's files;
 //!   anything else (rcl's `Permissive`) starts without security when they are missing.
-//! - `ROS_SECURITY_KEYSTORE`: the keystore (`crate::keystore`'s layout).
+//! - `ROS_SECURITY_KEYSTORE`: the keystore (`crate::ros::keystore`'s layout).
 //! - The enclave: `ROS_SECURITY_ENCLAVE_OVERRIDE` if set, else `--ros-args --enclave NAME`,
 //!   else `/`; its files are in `<keystore>/enclaves/<enclave>`.
 //!
@@ -50,7 +50,8 @@ pub fn resolve(
         .or_else(|| enclave_arg.map(String::from))
         .unwrap_or_else(|| "/".into());
     let keystore = var("ROS_SECURITY_KEYSTORE").filter(|k| !k.is_empty());
-    let dir = keystore.map(|k| crate::keystore::enclave_dir(std::path::Path::new(&k), &enclave));
+    let dir =
+        keystore.map(|k| crate::ros::keystore::enclave_dir(std::path::Path::new(&k), &enclave));
     match dir {
         Some(dir) if dir.is_dir() => Ok(Some(Secure { enclave, dir })),
         _ if !enforce => {
@@ -97,7 +98,7 @@ pub fn builder(
 /// (DDS Security 1.1, Table 52: bit 47 set, then the first 47 bits of SHA-256 of the subject's
 /// DER).
 pub fn guid_start(cn: &str) -> Result<[u8; 6]> {
-    let der = crate::keystore::name(cn)?.to_der()?;
+    let der = crate::ros::keystore::name(cn)?.to_der()?;
     let h = openssl::sha::sha256(&der);
     let x = (u64::from_be_bytes(h[..8].try_into().expect("8 bytes")) >> 1) | (1 << 63);
     let mut out = [0; 6];

@@ -24,9 +24,11 @@
 //! clock (the arena's simulated time, or synchronised robot clocks) agree on the epochs; when no
 //! newer reading came it counts on by itself. It ends after cycle `cycles`.
 
-use crate::ros::{self, msg, topic};
+use crate::protocol::topics::topic;
+use crate::ros;
 use anyhow::{Result, anyhow};
 use arena_sim::sensors::{SENSOR_COUNT, SENSORS, ir_value, max_range, wall_distance};
+use evoswarm_msgs as msg;
 use evoswarm_msgs::standard::{Header, Range, Twist, Vector3};
 use robot_node::{BehaviourCmd, BehaviourOp, Perception};
 use ros2_client::{MessageInfo, error::ReadResult};
@@ -47,7 +49,7 @@ pub fn ir_frames(n: usize) -> evoswarm_msgs::standard::TFMessage {
             (0..SENSOR_COUNT).map(move |k| TransformStamped {
                 header: Header {
                     stamp: msg::Time::default(),
-                    frame_id: crate::ros::markers::base_link(i),
+                    frame_id: crate::protocol::markers::base_link(i),
                 },
                 child_frame_id: ir_frame(i, k + 1),
                 transform: Transform {
@@ -295,7 +297,7 @@ impl StandardBody {
         node: &mut ros2_client::Node,
         robot: u32,
         names: &ros::args::RosArgs,
-        cfg: &crate::config::RunConfig,
+        cfg: &crate::swarm::config::RunConfig,
     ) -> Result<Self> {
         let (i, e, n, c) = (
             &topic::IR,
@@ -307,13 +309,13 @@ impl StandardBody {
         Ok(StandardBody {
             driver: Driver {
                 robot,
-                ir: ros::subscription(node, i, names.remap(i.name))?,
-                events: ros::subscription(node, e, names.remap(e.name))?,
-                neighbours: ros::subscription(node, n, names.remap(n.name))?,
+                ir: crate::ros::node::subscription(node, i, names.remap(i.name))?,
+                events: crate::ros::node::subscription(node, e, names.remap(e.name))?,
+                neighbours: crate::ros::node::subscription(node, n, names.remap(n.name))?,
                 period_ns: period.as_nanos() as u64,
                 sensor_radius: cfg.arena.sensor_radius,
             },
-            cmd_vel: ros::publisher(node, c, names.remap(c.name))?,
+            cmd_vel: crate::ros::node::publisher(node, c, names.remap(c.name))?,
             heard: Heard::default(),
             clock: None,
             period,
@@ -327,7 +329,7 @@ impl StandardBody {
     }
 
     /// The perception of the cycle after `self.last`, from what has been heard.
-    fn compose(&mut self) -> super::robot::Sensed {
+    fn compose(&mut self) -> crate::ros::body::Sensed {
         let newest = self.heard.complete().unwrap_or(0);
         let t = newest.max(self.last + 1).min(self.cycles);
         self.last = t;
@@ -345,7 +347,7 @@ impl StandardBody {
             false => (near, Vec::new()),
             true => (Vec::new(), near),
         };
-        super::robot::Sensed {
+        crate::ros::body::Sensed {
             cycle: t,
             perception,
             neighbours,
@@ -354,10 +356,10 @@ impl StandardBody {
     }
 }
 
-impl super::robot::Body for StandardBody {
+impl crate::ros::body::Body for StandardBody {
     /// The first complete reading starts the robot's clock; from then on, every tick. `None`
     /// after cycle `cycles`.
-    async fn sense(&mut self) -> Result<Option<super::robot::Sensed>> {
+    async fn sense(&mut self) -> Result<Option<crate::ros::body::Sensed>> {
         if self.last >= self.cycles {
             return Ok(None);
         }

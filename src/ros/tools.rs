@@ -4,12 +4,17 @@
 //! Each is one more participant on the swarm's domain, built on [`Listener`] or on plain
 //! publishers; the swarm does not know they are there.
 
-use crate::bag::{BagInfo, BagWriter, Recording};
-use crate::config::RunConfig;
+use crate::protocol::topics::Topic;
+use crate::protocol::topics::topic;
+use crate::protocol::wire::Payload;
+use crate::protocol::wire::Wire;
+use crate::results::bag::BagInfo;
+use crate::results::bag::BagWriter;
+use crate::results::bag::Recording;
+use crate::ros;
 use crate::ros::listen::{Listener, now_ns};
-use crate::ros::wire::{Payload, Wire};
-use crate::ros::{self, Topic, topic};
-use crate::view::Shared;
+use crate::swarm::config::RunConfig;
+use crate::view::shared::Shared;
 use anyhow::{Context, Result};
 use evoswarm_msgs::standard as std_msg;
 use futures::StreamExt;
@@ -23,7 +28,7 @@ pub const RECORDER_NODE: &str = "evoswarm_recorder";
 pub const VIEW_NODE: &str = "evoswarm_view";
 pub const PLAYER_NODE: &str = "evoswarm_player";
 /// The DDS Security enclave of the watching tools (`ROS_SECURITY_ENCLAVE_OVERRIDE` names
-/// another): a keystore's tools enclave reads every topic (`crate::keystore`).
+/// another): a keystore's tools enclave reads every topic (`crate::ros::keystore`).
 pub const TOOLS_ENCLAVE: &str = "/tools";
 
 /// How long after the run's last cycle a recorder still listens for late messages, and a
@@ -33,8 +38,8 @@ const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
     let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
-    let node = ros::node(&ctx, "/", name)?;
+    let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
+    let node = crate::ros::node::node(&ctx, "/", name)?;
     // The node holds the context, so the participant lives as long as the listener.
     Listener::new(node, cfg)
 }
@@ -130,7 +135,7 @@ fn publisher<M: serde::Serialize + Clone + 'static>(
     name: &str,
     pick: fn(&Payload) -> Option<&M>,
 ) -> Result<Publish> {
-    let p = ros::publisher::<M>(node, t, name)?;
+    let p = crate::ros::node::publisher::<M>(node, t, name)?;
     let name = name.to_string();
     Ok(Box::new(move |m: &Payload| {
         if let Some(m) = pick(m) {
@@ -216,8 +221,8 @@ pub fn publish(
     stop: &AtomicBool,
 ) -> Result<u64> {
     let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = ros::context(domain, &cfg.distributed, secure.as_ref())?;
-    let mut node = ros::node(&ctx, "/", PLAYER_NODE)?;
+    let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
+    let mut node = crate::ros::node::node(&ctx, "/", PLAYER_NODE)?;
     let mut pubs: std::collections::BTreeMap<String, Publish> = Default::default();
     for (_, w) in &rec.messages {
         if !pubs.contains_key(&w.topic) {
@@ -230,7 +235,7 @@ pub fn publish(
     let clock = if has_clock {
         None
     } else {
-        Some(ros::publisher::<std_msg::Clock>(
+        Some(crate::ros::node::publisher::<std_msg::Clock>(
             &mut node,
             &topic::CLOCK,
             topic::CLOCK.name,
@@ -263,4 +268,19 @@ pub fn publish(
     }
     std::thread::sleep(LINGER);
     Ok(sent)
+}
+/// `evoswarm view` without a folder: a live distributed swarm of `layers` on `domain`.
+pub fn live_view(
+    layers: &crate::swarm::config::Layers,
+    domain: u16,
+    serve: &crate::view::serve::ServeArgs,
+) -> Result<()> {
+    let cfg = layers.build()?;
+    let scene = crate::view::scene::Scene::new(&cfg.arena, cfg.robots, cfg.distributed.period_ms);
+    let title = format!("{} robots, DDS domain {domain}", cfg.robots);
+    let shared = Shared::new(crate::view::shared::Mode::Live, title, scene, 1.0);
+    let (l, url) = serve.listener()?;
+    crate::view::server::spawn(l, Arc::clone(&shared))?;
+    crate::view::shared::announce(&url, &format!("the swarm on DDS domain {domain}"));
+    watch(&cfg, domain, shared)
 }

@@ -5,12 +5,13 @@
 //! seek, builds the scene again from the start up to the cycle asked for.
 
 use super::scene::{Point, Scene};
-use super::{Pace, Shared};
-use crate::bag::Recording;
-use crate::record::Summary;
-use crate::ros::wire::{Payload, Wire};
-use crate::timeseries::read_timeseries;
-use crate::trajectory::TrajectoryRow;
+use super::shared::{Pace, Shared};
+use crate::protocol::wire::Payload;
+use crate::protocol::wire::Wire;
+use crate::results::bag::Recording;
+use crate::results::record::Summary;
+use crate::results::timeseries::read_timeseries;
+use crate::results::trajectory::TrajectoryRow;
 use anyhow::{Context, Result};
 use evoswarm_msgs as msg;
 use std::path::Path;
@@ -89,7 +90,7 @@ impl Timeline {
         }
         let traj = dir.join("trajectory.csv");
         if traj.exists() {
-            let text = crate::io::read_input(&traj, crate::io::Limit::TRAJECTORY)?;
+            let text = crate::util::io::read_input(&traj, crate::util::io::Limit::TRAJECTORY)?;
             let mut r = csv::ReaderBuilder::new()
                 .comment(Some(b'#'))
                 .trim(csv::Trim::All)
@@ -109,7 +110,8 @@ impl Timeline {
         }
         let best = summary.end.best_robot;
         let text = |f: &str| {
-            crate::io::read_input(&dir.join(f), crate::io::Limit::AUTOMATON).unwrap_or_default()
+            crate::util::io::read_input(&dir.join(f), crate::util::io::Limit::AUTOMATON)
+                .unwrap_or_default()
         };
         let status = msg::RobotStatus {
             robot: best,

@@ -11,7 +11,10 @@
 //! | `robot_<i>/status` | fitness, automata, genes, counters, the newest adoption (lineage) |
 //! | `/diagnostics` | the swarm's totals of gate passings and collisions: a time-series point |
 
-use crate::ros::wire::{COLLISIONS, GATE_PASSINGS, Payload, Wire};
+use crate::protocol::wire::COLLISIONS;
+use crate::protocol::wire::GATE_PASSINGS;
+use crate::protocol::wire::Payload;
+use crate::protocol::wire::Wire;
 use arena_sim::ArenaConfig;
 use evoswarm_msgs as msg;
 use serde::Serialize;
@@ -382,7 +385,8 @@ pub fn graph(text: &str) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::wire::{Health, diagnostics};
+    use crate::protocol::wire::Health;
+    use crate::protocol::wire::diagnostics;
     use evoswarm_msgs::standard as std_msg;
 
     #[test]
@@ -391,7 +395,7 @@ mod tests {
         let poses = std_msg::PoseArray {
             poses: (0..3)
                 .map(|i| {
-                    crate::ros::markers::pose_of(&arena_sim::Pose {
+                    crate::protocol::markers::pose_of(&arena_sim::Pose {
                         x: 100.0 * (i + 1) as f64,
                         y: 50.0,
                         heading: 90.0,
@@ -433,7 +437,7 @@ mod tests {
         for (c, p) in [(100, 2), (200, 6)] {
             let h = Health {
                 cycle: c,
-                totals: crate::swarm::Totals {
+                totals: crate::swarm::contract::Totals {
                     passings: p,
                     collisions: 1,
                     epochs: 0,

@@ -2,7 +2,7 @@
 //! controls, and the WebSocket push channel. It runs on a tokio runtime of its own in a
 //! background thread, so any source (a blocking embedded run, a ROS node, a player) can feed it.
 
-use super::{ControlRequest, FRAMES_PER_S, Shared};
+use super::shared::{ControlRequest, FRAMES_PER_S, Shared};
 use axum::Router;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, State};

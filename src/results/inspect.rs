@@ -1,0 +1,91 @@
+//! `evoswarm inspect DIR`: an earlier run's summary, and its pictures drawn again from the files.
+
+use crate::results::pictures::draw_pictures;
+use crate::results::record::Summary;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// A short human summary of a run.
+pub fn describe(s: &Summary) -> String {
+    let b = &s.behaviour;
+    let w = &b.best_window;
+    format!(
+        "{} robots, {} cycles, seed {}, {} GPM (eps_trans = {}‰)\n\
+         gate passings per 100 cycles: {:.3}  ({} passings; paper's gate-passing groups: {})\n\
+         mean fitness:                 {:.3}\n\
+         collisions:                   {} ({:.2} per robot per 1,000 cycles)\n\
+         sensing share:                {:.0}% of the automata over the run, {:.0}% at the end{}\n\
+         best window:                  cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles, {:.0}% sensing, {:.2} mm/cycle\n\
+         calm window (< 5 collisions): {}\n\
+         behaviour:                    {}{}\n\
+         best robot at the end:        {} (fitness {:.2}, {} states, {} transitions, {})\n\
+         checksum:                     {}\n\
+         ran {:.1} s ({:.0} cycles/s, {} runner on {})",
+        s.robots,
+        s.cycles,
+        s.seed,
+        s.mode,
+        s.epsilon_trans * 1000.0,
+        s.gate_passings_per_100_cycles,
+        s.gate_passings,
+        if s.gate_passing_group { "yes" } else { "no" },
+        s.mean_fitness,
+        s.collisions,
+        b.run.collisions_per_robot_per_1000,
+        b.run.sensing_share * 100.0,
+        b.final_sensing_share * 100.0,
+        if b.best_senses {
+            ""
+        } else {
+            " (the best robot's does not sense)"
+        },
+        w.from_cycle,
+        w.to_cycle,
+        w.gate_passings_per_100_cycles,
+        w.collisions_per_robot_per_1000,
+        w.sensing_share * 100.0,
+        w.speed,
+        match &b.guided_window {
+            Some(g) => format!(
+                "cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles",
+                g.from_cycle,
+                g.to_cycle,
+                g.gate_passings_per_100_cycles,
+                g.collisions_per_robot_per_1000
+            ),
+            None => "none".to_string(),
+        },
+        b.class.describe(),
+        if b.sensor_guided() {
+            "; sensor-guided gate passing (issue 27's criterion)"
+        } else {
+            ""
+        },
+        s.end.best_robot,
+        s.end.best_fitness,
+        s.end.best_states,
+        s.end.best_transitions,
+        if b.best_senses { "senses" } else { "blind" },
+        s.checksum,
+        s.execution.wall_time_s,
+        s.execution.cycles_per_s,
+        s.execution.runner,
+        s.execution.host
+    ) + &match s.execution.interrupted_after {
+        Some(c) => format!(
+            "\nINTERRUPTED after cycle {c}: these are the figures of the cycles so far \
+             (`--resume` continues the run)"
+        ),
+        None => String::new(),
+    }
+}
+
+pub fn inspect_cmd(dir: &Path) -> Result<()> {
+    let s = Summary::read(&dir.join("summary.json"))
+        .with_context(|| format!("{} is not a run folder with a summary", dir.display()))?;
+    println!("{}", describe(&s));
+    for p in draw_pictures(dir)? {
+        println!("drew {p}");
+    }
+    Ok(())
+}
