@@ -366,3 +366,61 @@ fn gpm_stats_prints_robustness_for_both_translators_and_readings() {
         }
     }
 }
+
+/// The architecture stays as docs/ARCHITECTURE.md draws it (issue 29): no import circle
+/// between the files or the folders of any crate, no folder importing one its `mod.rs` does
+/// not allow, and no function over 80 lines without a reason beside it. The reader is
+/// `scripts/architecture.py`.
+#[test]
+fn the_crates_have_no_import_circle_and_no_unexplained_long_function() {
+    let o = std::process::Command::new("python3")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/architecture.py"
+        ))
+        .arg("--check")
+        .output()
+        .expect("python3 runs");
+    assert!(
+        o.status.success(),
+        "scripts/architecture.py --check:\n{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// The architecture reader finds what it is there to find: a circle through a `use` and an
+/// inline path, a folder importing what its `mod.rs` does not allow, and a long function.
+#[test]
+fn the_architecture_reader_finds_a_circle_a_forbidden_import_and_a_long_function() {
+    let src = crate::util::tmp("architecture", "src");
+    std::fs::create_dir_all(src.join("low")).unwrap();
+    let w = |p: &str, t: &str| std::fs::write(src.join(p), t).unwrap();
+    w("lib.rs", "pub mod a;\npub mod b;\npub mod low;\n");
+    w("a.rs", "use crate::b::B;\npub struct A;\n");
+    let body = "    let x = 1;\n".repeat(81);
+    w(
+        "b.rs",
+        &format!("pub struct B;\nfn f() {{\n{body}    crate::a::A;\n}}\n"),
+    );
+    w(
+        "low/mod.rs",
+        "//! Low.\n//!\n//! May import: nothing of this crate.\n\npub mod c;\n",
+    );
+    w("low/c.rs", "use crate::a::A;\n");
+    let o = std::process::Command::new("python3")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/architecture.py"
+        ))
+        .arg("--check")
+        .arg("--src")
+        .arg(&src)
+        .output()
+        .expect("python3 runs");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!o.status.success(), "{out}");
+    assert!(out.contains("circle: a.rs -> b.rs -> a.rs"), "{out}");
+    assert!(out.contains("low/c.rs imports a.rs"), "{out}");
+    assert!(out.contains("long function: b.rs f (84 lines)"), "{out}");
+}

@@ -5,15 +5,16 @@
 //!
 //! - [`config`]: the field (1440 × 980 mm, a middle wall with a 190 mm gate) and the robot model;
 //! - [`geometry`]: vectors, wall segments, square bodies, sensor cones;
-//! - [`sensors`]: the seven IR sensors and `d(x)`;
-//! - [`world`]: the world and its `step` (motion, collisions, gate passings, sensing).
+//! - [`kinematics`]: commands, motions and the poses they lead to;
+//! - [`sensors`]: the seven IR sensors, `d(x)`, and the cone search that reads them;
+//! - [`world`]: the world and its `step` (bodies, collisions, gate passings, the neighbour grid).
 
 pub mod config;
 pub mod geometry;
+pub mod kinematics;
 pub mod sensors;
 pub mod world;
 
 pub use config::{ArenaConfig, CrashHeading, FieldConfig};
-pub use world::{
-    ALL_SENSORS, Action, Body, Command, Pose, Report, SceneError, World, WorldState, arena_rng,
-};
+pub use kinematics::{Action, Command, Pose};
+pub use world::{ALL_SENSORS, Body, Report, SceneError, World, WorldState, arena_rng};

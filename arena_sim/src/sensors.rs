@@ -19,6 +19,8 @@
 //! closest obstacle's; at equal distance a wall counts. A robot too far away to give a nonzero
 //! reading is still the closest obstacle: it reads 0 and hides the wall behind it.
 
+use crate::geometry::{Cone, Segment, Square, Vec2};
+
 /// The number of IR sensors.
 pub const SENSOR_COUNT: usize = 7;
 
@@ -78,6 +80,159 @@ pub fn wall_distance(value: u8, b: f64, r: f64) -> Option<f64> {
         // d(x) = 255 · 51^((r − x·b)/150) = value + ½  ⇔  x = (r − 150 · log₅₁((value + ½)/255)) / b
         (r - 150.0 * ((f64::from(value) + 0.5) / 255.0).ln() / 51f64.ln()) / b
     })
+}
+
+/// The indices of the set bits of `mask`, lowest first: a loop over the sensors of a mask that
+/// runs once per sensor in it (its branches are then as predictable as the mask).
+#[inline]
+pub(crate) fn bits(mask: u8) -> impl Iterator<Item = usize> {
+    let mut m = mask;
+    std::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            k
+        })
+    })
+}
+
+/// The cone search of one robot's sensors in a mask (bit `k` for sensor `k + 1`): the squared
+/// distance and kind of the closest obstacle per sensor, offered walls first
+/// ([`ConeSearch::walls`]), then the robots near enough ([`ConeSearch::robot`]), each only to the
+/// cones it could still change; then the readings ([`ConeSearch::readings`]).
+///
+/// A robot is first bounded by its circumscribed circle (radius `rho` about its centre): a cone
+/// whose best so far is nearer than the circle, or that the circle lies wholly outside of
+/// (beyond one of its boundary lines, or behind its apex), cannot be changed by it, and a robot
+/// no cone can use is passed over without building its edges. These are only shortcuts (each
+/// skipped test would have found nothing nearer, with a margin far above rounding), so the
+/// readings are the exhaustive search's, bit for bit (the reference in `crate::world`'s tests).
+pub(crate) struct ConeSearch<'a> {
+    /// The cones of the sensors in `mask`, turned to the robot's pose (apex at its centre).
+    cones: [Cone; SENSOR_COUNT],
+    /// Per sensor, the squared distance at which a wall still gives a nonzero reading.
+    ranges2: &'a [f64; SENSOR_COUNT],
+    centre: Vec2,
+    mask: u8,
+    best: [f64; SENSOR_COUNT],
+    kind: [Obstacle; SENSOR_COUNT],
+}
+
+impl<'a> ConeSearch<'a> {
+    /// The search for a robot at `centre` with heading cos, sin; `cones` are the sensor cones
+    /// for heading 0 at the origin, `ranges2` each sensor's squared wall range.
+    #[inline]
+    pub(crate) fn new(
+        cones: &[Cone; SENSOR_COUNT],
+        ranges2: &'a [f64; SENSOR_COUNT],
+        centre: Vec2,
+        cos: f64,
+        sin: f64,
+        mask: u8,
+    ) -> Self {
+        let mut turned = *cones;
+        for k in bits(mask) {
+            turned[k] = cones[k].turned(centre, cos, sin);
+        }
+        ConeSearch {
+            cones: turned,
+            ranges2,
+            centre,
+            mask,
+            best: [f64::INFINITY; SENSOR_COUNT],
+            kind: [Obstacle::Wall; SENSOR_COUNT],
+        }
+    }
+
+    /// Offers `seg` to the cones of `mask`. `lower` is a lower bound of the squared distance
+    /// of every point of `seg` (its unclipped distance): a cone whose best is already closer,
+    /// or that cannot see even a wall that far, is skipped without clipping. A robot too far
+    /// away to be read still hides a wall behind it (the closest obstacle in the cone decides,
+    /// docs/MODEL.md D10): robots are considered as far as walls are seen, and read 0 beyond
+    /// their own range.
+    #[inline]
+    fn see(&mut self, seg: &Segment, lower: f64, what: Obstacle, mask: u8) {
+        for k in bits(mask) {
+            if lower < self.best[k]
+                && lower <= self.ranges2[k]
+                && let Some(d) = self.cones[k].distance2_to(seg)
+                && d < self.best[k]
+            {
+                self.best[k] = d;
+                self.kind[k] = what;
+            }
+        }
+    }
+
+    /// Offers the wall segments within `range2` (squared: the farthest any sensor sees a wall).
+    #[inline]
+    pub(crate) fn walls(&mut self, walls: &[Segment], range2: f64) {
+        for seg in walls {
+            let lower = seg.distance2(self.centre);
+            if lower <= range2 {
+                self.see(seg, lower, Obstacle::Wall, self.mask);
+            }
+        }
+    }
+
+    /// The squared distance from the centre beyond which nothing changes a reading any more.
+    #[inline]
+    pub(crate) fn limit2(&self) -> f64 {
+        let mut limit2 = 0.0f64;
+        for k in bits(self.mask) {
+            limit2 = limit2.max(self.best[k].min(self.ranges2[k]));
+        }
+        limit2
+    }
+
+    /// Offers another robot: its centre `p` relative to this robot's (squared length `dist2`),
+    /// its circumscribed radius `rho` (with a margin), and its body, built only when a cone
+    /// can use it.
+    #[inline]
+    pub(crate) fn robot(&mut self, p: Vec2, dist2: f64, rho: f64, body: impl FnOnce() -> Square) {
+        // No point of the robot is nearer than `near` (squared: `near2`).
+        let near = dist2.sqrt() - rho;
+        let near2 = if near > 0.0 { near * near } else { 0.0 };
+        let mut cand = 0u8;
+        for k in bits(self.mask) {
+            let cone = &self.cones[k];
+            if near2 < self.best[k]
+                && near2 <= self.ranges2[k]
+                && cone.axis.dot(p) > -rho
+                && cone.right.cross(p) > -rho
+                && p.cross(cone.left) > -rho
+            {
+                cand |= 1 << k;
+            }
+        }
+        if cand == 0 {
+            return;
+        }
+        // Only the edges that face this robot can hold the closest point inside a cone.
+        for e in body().edges() {
+            if Square::faces(&e, self.centre) {
+                self.see(&e, e.distance2(self.centre), Obstacle::Robot, cand);
+            }
+        }
+    }
+
+    /// The readings: `d(x)` of the closest obstacle per sensor of the mask (sensors at `r` mm
+    /// from the centre), 0 where a cone holds nothing and for the sensors outside the mask.
+    #[inline]
+    pub(crate) fn readings(&self, r: f64) -> [u8; SENSOR_COUNT] {
+        let mut out = [0u8; SENSOR_COUNT];
+        for k in bits(self.mask) {
+            if self.best[k].is_finite() {
+                out[k] = ir_value(
+                    self.best[k].sqrt(),
+                    self.kind[k].reflectivity(),
+                    SENSORS[k].2,
+                    r,
+                );
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]

@@ -23,12 +23,16 @@
 //! (`robot_size · (|cos| + |sin|) ≥ 26 mm`) to pass, and circling on the wall line is not a
 //! stream of passings.
 //!
+//! How a command becomes a motion and a motion a pose is `crate::kinematics`; the cone search
+//! that turns the world into readings is `crate::sensors`.
+//!
 //! A uniform grid over the field (cells wider than any robot-robot interaction) keeps the cost of
 //! a step linear in the number of robots at fixed density.
 
 use crate::config::{ArenaConfig, FieldConfig};
 use crate::geometry::{Cone, Segment, Square, Vec2};
-use crate::sensors::{Obstacle, SENSOR_COUNT, SENSORS, ir_value, max_range};
+use crate::kinematics::{Action, Motion, Pose};
+use crate::sensors::{ConeSearch, SENSOR_COUNT, SENSORS, max_range};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -51,85 +55,8 @@ const SCAN_MAX: usize = 64;
 /// of positions of at most a few metres (about 1e-12 mm), far below anything a reading resolves.
 const MARGIN: f64 = 1e-6;
 
-/// The indices of the set bits of `mask`, lowest first: a loop over the sensors of a mask that
-/// runs once per sensor in it (its branches are then as predictable as the mask).
-#[inline]
-fn bits(mask: u8) -> impl Iterator<Item = usize> {
-    let mut m = mask;
-    std::iter::from_fn(move || {
-        (m != 0).then(|| {
-            let k = m.trailing_zeros() as usize;
-            m &= m - 1;
-            k
-        })
-    })
-}
-
 /// The mask of all seven sensors for [`World::sense_masked`].
 pub const ALL_SENSORS: u8 = 0x7f;
-
-/// Motion commands as the arena understands them (the behavioural commands of the paper).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Command {
-    Move,
-    TurnLeft,
-    TurnRight,
-    Stop,
-    Idle,
-}
-
-/// One robot's operation for one cycle: a command and its parameter X.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct Action {
-    pub command: Command,
-    pub amount: u8,
-}
-
-impl Action {
-    pub const STOP: Action = Action {
-        command: Command::Stop,
-        amount: 0,
-    };
-    pub fn new(command: Command, amount: u8) -> Self {
-        Action { command, amount }
-    }
-
-    /// A random action like an evolving swarm's, for tests and benchmarks (feature `workload`):
-    /// forward with probability 0.6 (so that robots meet walls and each other), else any
-    /// command; a random parameter.
-    #[cfg(feature = "workload")]
-    pub fn random(rng: &mut impl Rng) -> Action {
-        const ALL: [Command; 5] = [
-            Command::Move,
-            Command::TurnLeft,
-            Command::TurnRight,
-            Command::Stop,
-            Command::Idle,
-        ];
-        let command = if rng.random_bool(0.6) {
-            Command::Move
-        } else {
-            ALL[rng.random_range(0..5)]
-        };
-        Action::new(command, rng.random())
-    }
-}
-
-/// Where a robot is: centre in mm, heading in degrees counter-clockwise from +x.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Pose {
-    pub x: f64,
-    pub y: f64,
-    pub heading: f64,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-enum Motion {
-    None,
-    Forward(f64),
-    Turn(f64),
-}
 
 /// A robot's body and its counters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -661,58 +588,19 @@ impl World {
     /// nothing nearer, with a margin far above rounding), so the readings are the exhaustive
     /// search's, bit for bit (the reference in the tests).
     pub fn sense_masked(&self, i: usize, mask: u8) -> [u8; 7] {
-        let mut out = [0u8; 7];
         let mask = mask & ALL_SENSORS;
         if mask == 0 {
-            return out;
+            return [0; 7];
         }
         let b = &self.bodies[i];
         let c = Vec2::new(b.pose.x, b.pose.y);
-        let mut cones = self.cones;
-        for k in bits(mask) {
-            cones[k] = cones[k].turned(c, b.cos, b.sin);
-        }
-        // Squared distances and kinds of the closest obstacle per sensor.
-        let mut best = [f64::INFINITY; 7];
-        let mut kind = [Obstacle::Wall; 7];
-        // `lower` is a lower bound of the squared distance of every point of `seg` (its
-        // unclipped distance): a cone whose best is already closer, or that cannot see even a
-        // wall that far, is skipped without clipping. A robot too far away to be read still
-        // hides a wall behind it (the closest obstacle in the cone decides, docs/MODEL.md D10):
-        // robots are considered as far as walls are seen, and read 0 beyond their own range.
-        let see = |best: &mut [f64; 7],
-                   kind: &mut [Obstacle; 7],
-                   seg: &Segment,
-                   lower: f64,
-                   what: Obstacle,
-                   mask: u8| {
-            for k in bits(mask) {
-                if lower < best[k]
-                    && lower <= self.wall_ranges2[k]
-                    && let Some(d) = cones[k].distance2_to(seg)
-                    && d < best[k]
-                {
-                    best[k] = d;
-                    kind[k] = what;
-                }
-            }
-        };
-        let wall_range2 = self.wall_range * self.wall_range;
-        for seg in &self.sensed_walls {
-            let lower = seg.distance2(c);
-            if lower <= wall_range2 {
-                see(&mut best, &mut kind, seg, lower, Obstacle::Wall, mask);
-            }
-        }
-        // Beyond this distance from the centre nothing changes any reading of `mask`.
-        let mut limit2 = 0.0f64;
-        for k in bits(mask) {
-            limit2 = limit2.max(best[k].min(self.wall_ranges2[k]));
-        }
+        let mut search = ConeSearch::new(&self.cones, &self.wall_ranges2, c, b.cos, b.sin, mask);
+        search.walls(&self.sensed_walls, self.wall_range * self.wall_range);
         let diag = self.half * std::f64::consts::SQRT_2;
         // The circumscribed circle with a margin far above the rounding of any distance here.
         let rho = diag + MARGIN;
-        let reach = (self.wall_range + diag).min(limit2.sqrt() + rho);
+        // Beyond this distance from the centre nothing changes any reading of `mask`.
+        let reach = (self.wall_range + diag).min(search.limit2().sqrt() + rho);
         self.near(c, reach, |j| {
             if j == i {
                 return;
@@ -720,48 +608,11 @@ impl World {
             let o = &self.bodies[j];
             let p = Vec2::new(o.pose.x, o.pose.y) - c;
             let dist2 = p.len2();
-            if dist2 > reach * reach {
-                return;
-            }
-            // No point of robot j is nearer than `near` (squared: `near2`).
-            let near = dist2.sqrt() - rho;
-            let near2 = if near > 0.0 { near * near } else { 0.0 };
-            let mut cand = 0u8;
-            for k in bits(mask) {
-                let cone = &cones[k];
-                if near2 < best[k]
-                    && near2 <= self.wall_ranges2[k]
-                    && cone.axis.dot(p) > -rho
-                    && cone.right.cross(p) > -rho
-                    && p.cross(cone.left) > -rho
-                {
-                    cand |= 1 << k;
-                }
-            }
-            if cand == 0 {
-                return;
-            }
-            // Only the edges that face this robot can hold the closest point inside a cone.
-            for e in self.body_square(j).edges() {
-                if Square::faces(&e, c) {
-                    see(
-                        &mut best,
-                        &mut kind,
-                        &e,
-                        e.distance2(c),
-                        Obstacle::Robot,
-                        cand,
-                    );
-                }
+            if dist2 <= reach * reach {
+                search.robot(p, dist2, rho, || self.body_square(j));
             }
         });
-        let r = self.cfg.sensor_radius;
-        for k in bits(mask) {
-            if best[k].is_finite() {
-                out[k] = ir_value(best[k].sqrt(), kind[k].reflectivity(), SENSORS[k].2, r);
-            }
-        }
-        out
+        search.readings(self.cfg.sensor_radius)
     }
 
     /// The ids of the `k` robots nearest to robot `i` by centre distance (ties: lower id first),
@@ -806,41 +657,11 @@ impl World {
         let (max_move, max_turn) = (self.cfg.max_move, self.cfg.max_turn);
         for i in 0..self.bodies.len() {
             let a = actions.get(i).copied().unwrap_or(Action::STOP);
-            let motion = match a.command {
-                Command::Move => Motion::Forward((a.amount as f64).min(max_move)),
-                Command::TurnLeft => Motion::Turn((a.amount as f64).min(max_turn)),
-                Command::TurnRight => Motion::Turn(-(a.amount as f64).min(max_turn)),
-                Command::Stop => Motion::None,
-                Command::Idle => self.bodies[i].motion,
-            };
+            let motion = Motion::of(a, self.bodies[i].motion, max_move, max_turn);
             self.bodies[i].motion = motion;
             let old = self.bodies[i].pose;
             let (cos, sin) = (self.bodies[i].cos, self.bodies[i].sin);
-            let target = match motion {
-                Motion::None => None,
-                Motion::Forward(d) | Motion::Turn(d) if d == 0.0 => None,
-                Motion::Forward(d) => {
-                    let pose = Pose {
-                        x: old.x + cos * d,
-                        y: old.y + sin * d,
-                        heading: old.heading,
-                    };
-                    let sq = Square {
-                        centre: Vec2::new(pose.x, pose.y),
-                        cos,
-                        sin,
-                        half: self.half,
-                    };
-                    Some((pose, sq))
-                }
-                Motion::Turn(t) => {
-                    let pose = Pose {
-                        heading: (old.heading + t).rem_euclid(360.0),
-                        ..old
-                    };
-                    Some((pose, self.square(&pose)))
-                }
-            };
+            let target = motion.target(old, cos, sin, self.half);
             let mut report = Report::default();
             if let Some((target, sq)) = target {
                 // The body takes the heading's cos and sin from the square that was checked.
@@ -922,6 +743,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sensors::{Obstacle, ir_value};
     use proptest::prelude::*;
     use rand::Rng;
 

@@ -44,6 +44,7 @@ use crate::fitness::Fitness;
 use crate::genome::Genome;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
 use crate::recombination::recombine;
+use crate::selection::{self, Adoption, GenomeOffer};
 use crate::translate::dec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -68,21 +69,6 @@ pub struct Perception {
     pub collisions: u32,
     /// Gate passings since the last cycle.
     pub passings: u32,
-}
-
-/// A robot's genome as it offers it to its neighbours at a reproduction epoch.
-///
-/// The whole [`Genome`] travels, automata included: in the flexible GPM the translator is state,
-/// and the child clones the parent's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GenomeOffer {
-    pub robot: u32,
-    /// The sender's own cycle in which it made the offer (its reproduction cycle). With
-    /// epoch selection every robot offers at the same cycles, so the cycle names the epoch.
-    pub cycle: u64,
-    pub fitness: f64,
-    pub genome: Genome,
 }
 
 /// Counters of what happened inside a brain (for monitoring and tests).
@@ -115,13 +101,6 @@ pub struct BrainStats {
     /// The newest adoption (the lineage a viewer follows); `None` before the first.
     #[serde(default)]
     pub last_adoption: Option<Adoption>,
-}
-
-/// An adoption: in reproduction cycle `cycle` this robot took robot `from`'s genome.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Adoption {
-    pub cycle: u64,
-    pub from: u32,
 }
 
 /// What a robot reports of itself for monitoring and recording: plain numbers, cheap to copy
@@ -159,13 +138,6 @@ pub enum StartError {
     TranslatorInMold,
     #[error("the start genome: {0}")]
     Bound(#[from] crate::genome::BoundError),
-}
-
-/// Selection's order between two candidates (fitness, robot id; `None` for the own genome):
-/// whether `a` ranks above `b`. The higher fitness first; at equal fitness the own genome, then
-/// the lower robot id. (NaN fitness is left out by the callers.)
-fn ranks_above(a: (f64, Option<u32>), b: (f64, Option<u32>)) -> bool {
-    a.0 > b.0 || (a.0 == b.0 && matches!((a.1, b.1), (Some(x), Some(y)) if x < y))
 }
 
 /// Everything a [`Brain`] carries from one cycle to the next, as plain data: what a robot
@@ -555,22 +527,7 @@ impl Brain {
     /// belong to its body). With `fresh_fitness` other than `never`, a child whose genome
     /// differs from its own starts at fitness 0 instead.
     pub fn select<'a>(&mut self, offers: impl IntoIterator<Item = &'a GenomeOffer>) -> Option<u32> {
-        let own = self.fitness.value;
-        let mut best: Option<&GenomeOffer> = None;
-        let mut best_fit = if own.is_nan() { f64::NEG_INFINITY } else { own };
-        for o in offers {
-            if o.robot == self.id || o.fitness.is_nan() {
-                continue;
-            }
-            if ranks_above(
-                (o.fitness, Some(o.robot)),
-                (best_fit, best.map(|b| b.robot)),
-            ) {
-                best_fit = o.fitness;
-                best = Some(o);
-            }
-        }
-        let parent = best?;
+        let parent = selection::best(self.id, self.fitness.value, offers)?;
         let fresh =
             self.config.fresh_fitness != FreshFitness::Never && parent.genome != self.genome;
         self.genome
@@ -680,14 +637,7 @@ impl Brain {
     /// Encounter selection: keeps `offer` (heard from a robot in range) until the next
     /// reproduction; a newer offer of the same sender replaces an older one.
     fn hear(&mut self, offer: &GenomeOffer) {
-        if offer.robot == self.id {
-            return;
-        }
-        match self.heard.iter_mut().find(|o| o.robot == offer.robot) {
-            Some(o) if offer.cycle >= o.cycle => *o = offer.clone(),
-            Some(_) => {}
-            None => self.heard.push(offer.clone()),
-        }
+        selection::hear(&mut self.heard, self.id, offer);
     }
 
     /// Step 6 at a reproduction: (a) the memory genome takes the own genome if its fitness is
@@ -710,22 +660,9 @@ impl Brain {
         if let Some((own_genome, own_fitness)) = own
             && self.rng.random_bool(c.recombination)
         {
-            // The best candidate other than the one chosen: ties go to the own genome, then
-            // to the lower robot id, as in selection.
-            let mut second: Option<(&Genome, f64, Option<u32>)> = parent
-                .is_some()
-                .then_some((&own_genome, own_fitness, None))
-                .filter(|(_, f, _)| !f.is_nan());
-            for o in offers {
-                if Some(o.robot) == parent || o.robot == self.id || o.fitness.is_nan() {
-                    continue;
-                }
-                if second.is_none_or(|(_, f, id)| ranks_above((o.fitness, Some(o.robot)), (f, id)))
-                {
-                    second = Some((&o.genome, o.fitness, Some(o.robot)));
-                }
-            }
-            if let Some((other, _, _)) = second {
+            if let Some(other) =
+                selection::runner_up(self.id, parent, (&own_genome, own_fitness), offers)
+            {
                 let (child, r) = recombine(
                     &self.genome,
                     other,

@@ -16,9 +16,11 @@
 //! - [`universal`]: the universal translators (`triples`, `blocks`), their encoders, and `g₀`
 //!   with `dec_trans(g₀, u) = u`;
 //! - [`mutation`]: mutation M on genes, the translator fixpoint, the M_old stand-in;
-//! - [`recombination`]: one-point crossover of two parents' genes, the child's translator;
+//! - [`recombination`]: the aligned two-point crossover of two parents' genes, the child's
+//!   translator;
 //! - [`fitness`]: the onboard fitness snapshot and evaporation;
 //! - [`genome`]: both genes and both automata as one value, with its canonical encoding;
+//! - [`selection`]: genome offers, their ranking, the parent and runner-up, encounters;
 //! - [`brain`]: one robot: genome, translator, behaviour, fitness, RNG, and its cycle;
 //! - [`config`]: the typed configuration with the paper's Table 1 defaults;
 //! - [`text`]: the text form (parse and print) and Graphviz drawing of automata.
@@ -33,6 +35,7 @@ pub mod genome;
 pub mod mutation;
 pub mod recombination;
 pub mod script;
+pub mod selection;
 pub mod text;
 pub mod translate;
 pub mod universal;
@@ -42,12 +45,12 @@ pub use automaton::{
     TranslatorCmd,
 };
 pub use brain::{
-    Adoption, Brain, BrainState, BrainStats, GenomeOffer, Perception, RestoreError, StartError,
-    Status, robot_rng,
+    Brain, BrainState, BrainStats, Perception, RestoreError, StartError, Status, robot_rng,
 };
 pub use config::{
     BrainConfig, ConfigError, FreshFitness, Mode, MutationParams, Scope, Selection, Universal,
 };
 pub use genome::Genome;
+pub use selection::{Adoption, GenomeOffer};
 pub use translate::{dec, dec_trans};
 pub use universal::{encode_behaviour, encode_translator, initial_translator_gene, universal};

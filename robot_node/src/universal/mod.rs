@@ -22,6 +22,8 @@
 //!
 //! The free functions [`universal`], [`encode`], [`initial_translator_gene`] are the `triples`
 //! ones; [`encode`] is also the canonical encoding of automata in [`crate::genome`].
+//!
+//! May import: `automaton`, `condition`, `script`, `text`, `translate`.
 
 pub mod blocks;
 pub mod triples;
