@@ -118,8 +118,7 @@ pub struct ConfigError {
 
 impl ArenaConfig {
     /// Checks every field against its allowed range; the error names the first that is not.
-    /// (One flat list of independent checks, longer than 80 lines on purpose: each field's
-    /// rule reads in one place.)
+    // Long: one flat list of independent field checks, each field's rule in one place.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = &self.field;
         let check = |ok: bool, field: &'static str, value: f64, allowed: String| {

@@ -659,21 +659,19 @@ impl Brain {
         let parent = self.select(offers.iter().copied());
         if let Some((own_genome, own_fitness)) = own
             && self.rng.random_bool(c.recombination)
-        {
-            if let Some(other) =
+            && let Some(other) =
                 selection::runner_up(self.id, parent, (&own_genome, own_fitness), offers)
-            {
-                let (child, r) = recombine(
-                    &self.genome,
-                    other,
-                    c.mode,
-                    c.max_retranslations,
-                    &mut self.rng,
-                );
-                self.stats.recombinations += 1;
-                self.stats.translator_decodings += r.decodings as u64;
-                self.take_genome(child);
-            }
+        {
+            let (child, r) = recombine(
+                &self.genome,
+                other,
+                c.mode,
+                c.max_retranslations,
+                &mut self.rng,
+            );
+            self.stats.recombinations += 1;
+            self.stats.translator_decodings += r.decodings as u64;
+            self.take_genome(child);
         }
         if self
             .memory

@@ -378,6 +378,39 @@ pub fn parse_condition<S: Space>(s: &str, line: usize) -> Result<Condition, Pars
     })
 }
 
+/// The state declared by `state <rest>` on `line`: its name and operation; `declared` holds
+/// the line each state was declared on (0: not yet), and a second declaration is refused.
+fn parse_state<S: Space>(
+    rest: &str,
+    line: usize,
+    declared: &mut [usize; 256],
+) -> Result<State<S>, ParseError> {
+    let rest = rest.trim_start();
+    let (name, op) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
+    let name = parse_name(name, line)?;
+    if declared[name as usize] != 0 {
+        return err(
+            line,
+            format!(
+                "state {name} is already declared on line {}",
+                declared[name as usize]
+            ),
+        );
+    }
+    if op.trim().is_empty() {
+        return err(
+            line,
+            format!("state {name} needs an operation, e.g. `state {name} Stop`"),
+        );
+    }
+    declared[name as usize] = line;
+    Ok(State {
+        name,
+        op: parse_op::<S>(op, line)?,
+        out: Vec::new(),
+    })
+}
+
 /// Parses an automaton of space `S` from the text form.
 pub fn parse<S: Space>(text: &str) -> Result<Automaton<S>, ParseError> {
     use crate::genome::MAX_TRANSITIONS;
@@ -403,30 +436,7 @@ pub fn parse<S: Space>(text: &str) -> Result<Automaton<S>, ParseError> {
             .strip_prefix("state ")
             .or_else(|| content.strip_prefix("state\t"))
         {
-            let rest = rest.trim_start();
-            let (name, op) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
-            let name = parse_name(name, line)?;
-            if declared[name as usize] != 0 {
-                return err(
-                    line,
-                    format!(
-                        "state {name} is already declared on line {}",
-                        declared[name as usize]
-                    ),
-                );
-            }
-            if op.trim().is_empty() {
-                return err(
-                    line,
-                    format!("state {name} needs an operation, e.g. `state {name} Stop`"),
-                );
-            }
-            declared[name as usize] = line;
-            states.push(State {
-                name,
-                op: parse_op::<S>(op, line)?,
-                out: Vec::new(),
-            });
+            states.push(parse_state::<S>(rest, line, &mut declared)?);
         } else if let Some((head, cond)) = content.split_once(':') {
             let Some((from, to)) = head.split_once("->") else {
                 return err(line, "expected `<from> -> <to> : <condition>`");

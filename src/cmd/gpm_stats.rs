@@ -215,9 +215,6 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
     println!(
         "decoding: {genes} genes per row grown by mutation M from empty (Table 1, scope byte, no selection); seed {seed}"
     );
-    println!(
-        "translator  events  mean |g|  rule                     true edges  sensing automata  states  transitions"
-    );
     // Grown once per reading; the byte reading's sets serve both tables.
     let grown_under = |p: &MutationParams| -> Vec<(u64, Vec<Vec<u8>>)> {
         events
@@ -231,8 +228,22 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
         (Scope::Byte, grown_under(&byte)),
         (Scope::Gene, grown_under(&gene)),
     ];
+    decoding_table(&grown[0].1);
+    robustness_table(&grown, &byte, mutations, seed);
+    Ok(())
+}
+
+/// Genes grown by mutation M: per number of events, the genes.
+type Grown = Vec<(u64, Vec<Vec<u8>>)>;
+
+/// What each universal translator makes of the genes grown under the byte reading, under the
+/// paper's finishing rule and the rule before issue 10.
+fn decoding_table(grown: &Grown) {
+    println!(
+        "translator  events  mean |g|  rule                     true edges  sensing automata  states  transitions"
+    );
     for u in Universal::ALL {
-        for (e, g) in &grown[0].1 {
+        for (e, g) in grown {
             let len = mean_len(g);
             for (name, rule) in [
                 ("paper (standard values)", FinishRule::Standard),
@@ -250,6 +261,11 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
             }
         }
     }
+}
+
+/// How robust each translator's decodings are to one mutation event, per reading of M, for the
+/// grown genes and the hand-written behaviours.
+fn robustness_table(grown: &[(Scope, Grown)], byte: &MutationParams, mutations: usize, seed: u64) {
     let traces = sensor_traces(10, 50, seed);
     println!();
     println!(
@@ -260,7 +276,7 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
         "translator  scope  genes                          mean |g|  events  unchanged  rows changed"
     );
     for u in Universal::ALL {
-        for (scope, grown) in &grown {
+        for (scope, grown) in grown {
             let p = byte.with_scope(*scope);
             let mut sets: Vec<(String, Vec<Vec<u8>>, usize)> = grown
                 .iter()
@@ -290,7 +306,6 @@ pub fn gpm_stats_cmd(genes: usize, events: &[u64], seed: u64, mutations: usize) 
             }
         }
     }
-    Ok(())
 }
 
 /// `evoswarm gpm-stats`.

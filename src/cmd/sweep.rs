@@ -405,6 +405,7 @@ pub fn run_sweep(
         .iter()
         .filter(|j| !crate::results::record::finished(&j.dir))
         .collect();
+    let todo_len = todo.len();
     if !quiet {
         eprintln!(
             "sweep: {} runs, {} done already, {} to run on {jobs} threads → {}",
@@ -414,49 +415,23 @@ pub fn run_sweep(
             out.display()
         );
     }
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(all.len() - todo.len());
-    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let start = Instant::now();
+    let queue = Queue {
+        sweep,
+        todo,
+        total: all.len(),
+        next: AtomicUsize::new(0),
+        done: AtomicUsize::new(all.len() - todo_len),
+        failure: Mutex::new(None),
+        stop,
+        quiet,
+        start: Instant::now(),
+    };
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
-            scope.spawn(|| {
-                loop {
-                    if failure.lock().expect("not poisoned").is_some() || stop.load(Ordering::Relaxed)
-                    {
-                        return;
-                    }
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = todo.get(k) else { return };
-                    match run_to(&job.cfg, &job.dir, true, stop) {
-                        Ok(s) if s.execution.interrupted_after.is_some() => return,
-                        Ok(s) => {
-                            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                            if !quiet {
-                                let b = &sweep.blocks[job.block];
-                                eprintln!(
-                                    "[{n}/{}] {} {} seed {}: {:.3} passings/100 cycles, fitness {:.2} ({:.1} s; {:.0} s elapsed)",
-                                    all.len(),
-                                    b.name,
-                                    b.points[job.point].label,
-                                    job.seed,
-                                    s.gate_passings_per_100_cycles,
-                                    s.mean_fitness,
-                                    s.execution.wall_time_s,
-                                    start.elapsed().as_secs_f64()
-                                );
-                            }
-                        }
-                        Err(e) => {
-                            let e = e.context(format!("run {}", job.dir.display()));
-                            failure.lock().expect("not poisoned").get_or_insert(e);
-                            return;
-                        }
-                    }
-                }
-            });
+            scope.spawn(|| queue.work());
         }
     });
+    let Queue { failure, done, .. } = queue;
     if let Some(e) = failure.into_inner().expect("not poisoned") {
         return Err(e);
     }
@@ -473,6 +448,67 @@ pub fn run_sweep(
         write_aggregate(sweep, &all, &summaries, out)?;
     }
     Ok(summaries)
+}
+
+/// The runs a sweep's worker threads take, one at a time, until none is left, one failed, or
+/// the sweep is stopped.
+struct Queue<'a> {
+    sweep: &'a Sweep,
+    todo: Vec<&'a Job>,
+    /// Runs in the sweep (or its shard), finished or not.
+    total: usize,
+    next: AtomicUsize,
+    done: AtomicUsize,
+    /// The first failure; the workers stop at it.
+    failure: Mutex<Option<anyhow::Error>>,
+    stop: &'a AtomicBool,
+    quiet: bool,
+    start: Instant,
+}
+
+impl Queue<'_> {
+    /// One worker: runs the next job until there is none (or a failure or a stop).
+    fn work(&self) {
+        loop {
+            if self.failure.lock().expect("not poisoned").is_some()
+                || self.stop.load(Ordering::Relaxed)
+            {
+                return;
+            }
+            let k = self.next.fetch_add(1, Ordering::Relaxed);
+            let Some(job) = self.todo.get(k) else { return };
+            match run_to(&job.cfg, &job.dir, true, self.stop) {
+                Ok(s) if s.execution.interrupted_after.is_some() => return,
+                Ok(s) => {
+                    let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+                    if !self.quiet {
+                        self.report(n, job, &s);
+                    }
+                }
+                Err(e) => {
+                    let e = e.context(format!("run {}", job.dir.display()));
+                    self.failure.lock().expect("not poisoned").get_or_insert(e);
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Prints the figures of the `n`-th finished run.
+    fn report(&self, n: usize, job: &Job, s: &Summary) {
+        let b = &self.sweep.blocks[job.block];
+        eprintln!(
+            "[{n}/{}] {} {} seed {}: {:.3} passings/100 cycles, fitness {:.2} ({:.1} s; {:.0} s elapsed)",
+            self.total,
+            b.name,
+            b.points[job.point].label,
+            job.seed,
+            s.gate_passings_per_100_cycles,
+            s.mean_fitness,
+            s.execution.wall_time_s,
+            self.start.elapsed().as_secs_f64()
+        );
+    }
 }
 
 /// Joins the run folders of `shards` (folders of this sweep, run anywhere with `--shard`) into

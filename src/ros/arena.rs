@@ -624,97 +624,26 @@ impl Clock {
         sent: &[msg::Perception],
         actions: &mut [Action],
     ) {
-        let timeout_s = view.arena.cfg.distributed.timeout_s;
-        let quiet = self.quiet;
+        let c = Round {
+            t,
+            view,
+            inbox,
+            topics,
+            sent,
+            actions,
+            quiet: self.quiet,
+        };
         match &mut self.mode {
             ClockMode::Lockstep {
                 timeout,
                 rto,
                 measured,
-            } => {
-                let status_due = view.arena.cfg.status_due(t);
-                let sent_at = tokio::time::Instant::now();
-                let deadline = sent_at + *timeout;
-                let mut resends = 0;
-                let mut retry = sent_at + rto.timeout(0);
-                measured.clear();
-                measured.resize(sent.len(), false);
-                while !view.roster.complete(t, status_due) {
-                    match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
-                        Ok(Some(m)) => {
-                            let i = m.robot();
-                            view.roster.take(m, t);
-                            // Karn: only answers to a perception sent once are measured.
-                            if !measured[i] && view.roster.answered(i, t, status_due) {
-                                measured[i] = true;
-                                rto.sample(sent_at.elapsed());
-                            }
-                        }
-                        Ok(None) => break,
-                        Err(_) => {
-                            let late = tokio::time::Instant::now() >= deadline;
-                            for i in 0..sent.len() {
-                                let r = &mut view.roster;
-                                if r.slots[i].missing || r.answered(i, t, status_due) {
-                                    continue;
-                                }
-                                if late {
-                                    let why =
-                                        format!("no answer for cycle {t} within {timeout_s} s");
-                                    r.mark_missing(i, t, &why, quiet);
-                                } else {
-                                    topics.send(i, &sent[i]);
-                                    r.resent += 1;
-                                    measured[i] = true;
-                                }
-                            }
-                            resends += 1;
-                            retry = tokio::time::Instant::now() + rto.timeout(resends);
-                        }
-                    }
-                }
-                log::debug!(
-                    "cycle {t}: {resends} re-sends, {:.3} ms, timeout {:.3} ms",
-                    sent_at.elapsed().as_secs_f64() * 1e3,
-                    rto.timeout(0).as_secs_f64() * 1e3
-                );
-                // Take what else has arrived (a missing robot may be back).
-                while let Some(Some(m)) = inbox.next().now_or_never() {
-                    view.roster.take(m, t);
-                }
-                for (a, slot) in actions.iter_mut().zip(&view.roster.slots) {
-                    *a = match &slot.op {
-                        Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
-                        _ => Action::STOP,
-                    };
-                }
-            }
+            } => lockstep(c, *timeout, rto, measured).await,
             ClockMode::Realtime {
                 period,
                 next_tick,
                 patience,
-            } => {
-                while let Ok(Some(m)) = tokio::time::timeout_at(*next_tick, inbox.next()).await {
-                    view.roster.take(m, t);
-                }
-                *next_tick += *period;
-                // Silent for timeout_s: missing (reported; nobody waits for it anyway).
-                for i in 0..sent.len() {
-                    let slot = &view.roster.slots[i];
-                    if !slot.missing && t.saturating_sub(slot.heard) > *patience {
-                        let why = format!("no operation for {timeout_s} s");
-                        let from = slot.heard + 1;
-                        view.roster.mark_missing(i, from, &why, quiet);
-                    }
-                }
-                for (a, slot) in actions.iter_mut().zip(&mut view.roster.slots) {
-                    // The newest operation that has not been applied yet.
-                    *a = match slot.op.take() {
-                        Some(op) => convert::action(&op).unwrap_or(Action::STOP),
-                        None => Action::STOP,
-                    };
-                }
-            }
+            } => realtime(c, *period, next_tick, *patience).await,
         }
     }
 
@@ -740,6 +669,113 @@ impl Clock {
     }
 }
 
+/// One cycle's gathering: what both clocks read and write.
+struct Round<'r, 'i> {
+    t: u64,
+    view: &'r mut View,
+    inbox: &'r mut Inbox<'i>,
+    topics: &'r Topics,
+    /// The perceptions of cycle `t`, per robot (re-sent as they are).
+    sent: &'r [msg::Perception],
+    actions: &'r mut [Action],
+    quiet: bool,
+}
+
+/// The lockstep clock's cycle: waits for every robot's operation of cycle `t` (up to
+/// `timeout`, re-sending to the silent ones after the adaptive [`Rto`]; Karn's rule for its
+/// samples), then takes the operations as the cycle's actions (Stop for a robot without one).
+async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: &mut Vec<bool>) {
+    let (t, view, inbox, sent) = (c.t, c.view, c.inbox, c.sent);
+    let timeout_s = view.arena.cfg.distributed.timeout_s;
+    let status_due = view.arena.cfg.status_due(t);
+    let sent_at = tokio::time::Instant::now();
+    let deadline = sent_at + timeout;
+    let mut resends = 0;
+    let mut retry = sent_at + rto.timeout(0);
+    measured.clear();
+    measured.resize(sent.len(), false);
+    while !view.roster.complete(t, status_due) {
+        match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
+            Ok(Some(m)) => {
+                let i = m.robot();
+                view.roster.take(m, t);
+                // Karn: only answers to a perception sent once are measured.
+                if !measured[i] && view.roster.answered(i, t, status_due) {
+                    measured[i] = true;
+                    rto.sample(sent_at.elapsed());
+                }
+            }
+            Ok(None) => break,
+            Err(_) => {
+                let late = tokio::time::Instant::now() >= deadline;
+                for i in 0..sent.len() {
+                    let r = &mut view.roster;
+                    if r.slots[i].missing || r.answered(i, t, status_due) {
+                        continue;
+                    }
+                    if late {
+                        let why = format!("no answer for cycle {t} within {timeout_s} s");
+                        r.mark_missing(i, t, &why, c.quiet);
+                    } else {
+                        c.topics.send(i, &sent[i]);
+                        r.resent += 1;
+                        measured[i] = true;
+                    }
+                }
+                resends += 1;
+                retry = tokio::time::Instant::now() + rto.timeout(resends);
+            }
+        }
+    }
+    log::debug!(
+        "cycle {t}: {resends} re-sends, {:.3} ms, timeout {:.3} ms",
+        sent_at.elapsed().as_secs_f64() * 1e3,
+        rto.timeout(0).as_secs_f64() * 1e3
+    );
+    // Take what else has arrived (a missing robot may be back).
+    while let Some(Some(m)) = inbox.next().now_or_never() {
+        view.roster.take(m, t);
+    }
+    for (a, slot) in c.actions.iter_mut().zip(&view.roster.slots) {
+        *a = match &slot.op {
+            Some(op) if op.cycle == t => convert::action(op).unwrap_or(Action::STOP),
+            _ => Action::STOP,
+        };
+    }
+}
+
+/// The realtime clock's cycle: takes what arrives until the tick, reports a robot silent for
+/// `patience` cycles missing, and applies each robot's newest operation not applied yet.
+async fn realtime(
+    c: Round<'_, '_>,
+    period: Duration,
+    next_tick: &mut tokio::time::Instant,
+    patience: u64,
+) {
+    let (t, view) = (c.t, c.view);
+    let timeout_s = view.arena.cfg.distributed.timeout_s;
+    while let Ok(Some(m)) = tokio::time::timeout_at(*next_tick, c.inbox.next()).await {
+        view.roster.take(m, t);
+    }
+    *next_tick += period;
+    // Silent for timeout_s: missing (reported; nobody waits for it anyway).
+    for i in 0..c.sent.len() {
+        let slot = &view.roster.slots[i];
+        if !slot.missing && t.saturating_sub(slot.heard) > patience {
+            let why = format!("no operation for {timeout_s} s");
+            let from = slot.heard + 1;
+            view.roster.mark_missing(i, from, &why, c.quiet);
+        }
+    }
+    for (a, slot) in c.actions.iter_mut().zip(&mut view.roster.slots) {
+        // The newest operation that has not been applied yet.
+        *a = match slot.op.take() {
+            Some(op) => convert::action(&op).unwrap_or(Action::STOP),
+            None => Action::STOP,
+        };
+    }
+}
+
 /// Runs the arena for the whole run (or, with `resume`, from the newest checkpoint in its
 /// results folder to the end), writes the results folder and returns its summary (the
 /// execution's figures, missing robots and dropped messages under `execution`). The order of a
@@ -760,29 +796,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;
     let mut inbox = topics.inbox(local_ops, &binding);
 
-    let start = crate::swarm::contract::new_brains(&cfg, 0..n as u32)?
-        .iter()
-        .map(|b| (b.genome().clone(), b.status()))
-        .collect();
-    let mut view = match &ckpt {
-        None => View {
-            arena: Arena::new(&cfg)?,
-            roster: Roster::new(n),
-            start,
-            heard: vec![Vec::new(); n],
-        },
-        Some(c) => {
-            let Side::Distributed { roster, heard } = c.side.clone() else {
-                bail!("the checkpoint of cycle {} is an embedded run's", c.cycle);
-            };
-            View {
-                arena: Arena::restore(&cfg, c.arena.clone())?,
-                roster: Roster::restore(roster),
-                start,
-                heard,
-            }
-        }
-    };
+    let mut view = View::start(&cfg, ckpt.as_ref())?;
     let after = view.arena.cycle;
     let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
     let startup_s = wait_ready(&mut inbox, &mut view, after, start_timeout, opts.quiet).await;
@@ -830,12 +844,19 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     (&mut recorder, &mut progress).end(&view, &exec);
     let summary = recorder.into_summary()?;
     crate::results::record::refuse_interrupted(&summary, &cfg, &opts.out, "evoswarm launch")?;
+    report_end(&summary, &cfg, &opts)?;
+    Ok(summary)
+}
+
+/// Refuses a run in which every robot went missing; tells (unless quiet) which robots were
+/// missing at the end and why the run is not the embedded run, if it is not.
+fn report_end(summary: &Summary, cfg: &RunConfig, opts: &ArenaOptions) -> Result<()> {
     let missing = &summary.execution.missing_robots;
-    if missing.len() == n {
+    if missing.len() == cfg.robots {
         bail!(
             "every robot went missing by the end (timeouts: distributed.timeout_s = {} s): the \
              results in {} record a run of nobody",
-            d.timeout_s,
+            cfg.distributed.timeout_s,
             opts.out.display()
         );
     }
@@ -847,7 +868,37 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
             eprintln!("arena: this run is not the embedded run: {why}");
         }
     }
-    Ok(summary)
+    Ok(())
+}
+
+impl View {
+    /// The arena's view of the swarm of `cfg` at its start, or as checkpoint `ckpt` left it.
+    fn start(cfg: &RunConfig, ckpt: Option<&Checkpoint>) -> Result<View> {
+        let n = cfg.robots;
+        let start = crate::swarm::contract::new_brains(cfg, 0..n as u32)?
+            .iter()
+            .map(|b| (b.genome().clone(), b.status()))
+            .collect();
+        Ok(match ckpt {
+            None => View {
+                arena: Arena::new(cfg)?,
+                roster: Roster::new(n),
+                start,
+                heard: vec![Vec::new(); n],
+            },
+            Some(c) => {
+                let Side::Distributed { roster, heard } = c.side.clone() else {
+                    bail!("the checkpoint of cycle {} is an embedded run's", c.cycle);
+                };
+                View {
+                    arena: Arena::restore(cfg, c.arena.clone())?,
+                    roster: Roster::restore(roster),
+                    start,
+                    heard,
+                }
+            }
+        })
+    }
 }
 
 /// What describes the execution of the cycles after `after` (the arena's side of the protocol,

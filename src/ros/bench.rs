@@ -96,19 +96,12 @@ fn measure(
     secure: Option<Protection>,
 ) -> Result<Measure> {
     std::fs::create_dir_all(dir)?;
-    let keystore = match secure {
-        Some(p) => {
+    let keystore = secure
+        .map(|p| {
             let k = dir.join("keystore");
-            crate::ros::keystore::create(
-                &k,
-                cfg.robots,
-                p,
-                crate::ros::keystore::Validity::default(),
-            )?;
-            Some(k)
-        }
-        None => None,
-    };
+            crate::ros::keystore::create(&k, cfg.robots, p, Default::default()).map(|()| k)
+        })
+        .transpose()?;
     let enclave = |e: &str| match keystore {
         Some(_) => crate::ros::security::enclave_args(e).to_vec(),
         None => Vec::new(),
@@ -127,17 +120,20 @@ fn measure(
         Ok(c.id())
     };
     let c = cfg_file.display().to_string();
+    let state = dir.join("state").display().to_string();
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
-        let mut args: Vec<String> = vec![
-            "--robot".into(),
-            i.to_string(),
-            "--config".into(),
-            c.clone(),
-            // As `evoswarm launch` runs them: state file and journal included.
-            "--state-dir".into(),
-            dir.join("state").display().to_string(),
-        ];
+        // As `evoswarm launch` runs them: state file and journal included.
+        let mut args: Vec<String> = [
+            "--robot",
+            &i.to_string(),
+            "--config",
+            &c,
+            "--state-dir",
+            &state,
+        ]
+        .map(String::from)
+        .to_vec();
         args.extend(enclave(&crate::protocol::topics::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
@@ -273,23 +269,9 @@ pub struct DistributedBench {
 /// Runs the benchmark for each swarm size in `sizes` and each link and security setting of
 /// `b`.
 pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
-    let (links, cycles, netns, loss) = (&b.links, b.cycles, b.netns, b.loss);
-    let bin_dir = b.bin_dir.as_deref();
-    let bins = crate::ros::launch::bin_dir(bin_dir)?;
-    if loss > 0 && netns != crate::ros::launch::NetNs::Private {
-        bail!(
-            "--loss {loss} drops datagrams in the swarm's private namespace: it needs --netns \
-             private"
-        );
-    }
-    if netns == crate::ros::launch::NetNs::Private {
-        crate::ros::launch::enter_private_netns_if_needed(&[])?;
-    }
-    if loss > 0 {
-        drop_datagrams(loss)?;
-    }
-    // Datagram counts are the swarm's own only inside its private namespace.
-    let count_datagrams = netns == crate::ros::launch::NetNs::Private;
+    let (links, cycles, loss) = (&b.links, b.cycles, b.loss);
+    let bins = crate::ros::launch::bin_dir(b.bin_dir.as_deref())?;
+    let count_datagrams = prepare_network(b)?;
     let scratch = tempfile::Builder::new()
         .prefix("evoswarm-bench-")
         .tempdir()
@@ -332,16 +314,7 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
                     // A failed start is a result too (how reliable starts are is part of what
                     // this measures): its row says why, and the other rows are still measured.
                     failed += 1;
-                    let why = format!("{e:#}");
-                    let why = why
-                        .lines()
-                        .rev()
-                        .find(|l| !l.trim().is_empty())
-                        .unwrap_or("");
-                    println!(
-                        "{n:>6} {link:>5} {:>8}     failed: {why}",
-                        security_label(secure)
-                    );
+                    print_failure(n, (link, secure), &e);
                     continue;
                 }
             };
@@ -368,6 +341,40 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Enters the swarm's private network namespace (`--netns private`) and sets up `--loss`;
+/// whether the datagrams counted are the swarm's own (only inside its private namespace).
+fn prepare_network(b: &DistributedBench) -> Result<bool> {
+    let private = b.netns == crate::ros::launch::NetNs::Private;
+    if b.loss > 0 && !private {
+        bail!(
+            "--loss {} drops datagrams in the swarm's private namespace: it needs --netns \
+             private",
+            b.loss
+        );
+    }
+    if private {
+        crate::ros::launch::enter_private_netns_if_needed(&[])?;
+    }
+    if b.loss > 0 {
+        drop_datagrams(b.loss)?;
+    }
+    Ok(private)
+}
+
+/// The row of a swarm that failed: why, in the last line of the error.
+fn print_failure(n: usize, (link, secure): (Link, Option<Protection>), e: &anyhow::Error) {
+    let why = format!("{e:#}");
+    let why = why
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("");
+    println!(
+        "{n:>6} {link:>5} {:>8}     failed: {why}",
+        security_label(secure)
+    );
 }
 
 /// The security column's word for a protection: `none`, `sign` or `encrypt`.

@@ -48,40 +48,7 @@ pub fn forge(
     let secure = ros::security::from_env(opts.enclave.as_deref())?;
     let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
     let mut node = crate::ros::node::node(&ctx, "/", "evoswarm_forge")?;
-    let offers: Option<ros2_client::Publisher<msg::GenomeOffer>> = allowed(
-        crate::ros::node::publisher(&mut node, &topic::GENOME_OFFERS, topic::GENOME_OFFERS.name),
-    );
-    let mut ops = Vec::new();
-    for &j in &opts.targets {
-        let name = format!(
-            "{}/{}",
-            crate::protocol::topics::robot_namespace(j),
-            topic::OPERATION.name
-        );
-        if let Some(p) = allowed(crate::ros::node::publisher::<msg::Operation>(
-            &mut node,
-            &topic::OPERATION,
-            &name,
-        )) {
-            ops.push((j, p));
-        }
-    }
-    let clock: Option<ros2_client::Subscription<evoswarm_msgs::standard::Clock>> = allowed(
-        crate::ros::node::subscription(&mut node, &topic::CLOCK, topic::CLOCK.name),
-    );
-    // The offer every target makes: the swarm's start genome (an attacker resetting it), as a
-    // message once; each forgery sets its robot and cycle.
-    let genome = crate::swarm::contract::new_brains(cfg, 0..1)?
-        .remove(0)
-        .genome()
-        .clone();
-    let forged = crate::protocol::convert::offer_msg(&robot_node::GenomeOffer {
-        robot: 0,
-        cycle: 0,
-        fitness: opts.fitness,
-        genome,
-    });
-    let t_repr = cfg.brain.t_repr.max(1);
+    let f = Forger::open(&mut node, cfg, opts)?;
     let period_ns = ((cfg.distributed.period_ms * 1e6) as u64).max(1);
     let mut sent = Forged::default();
     let t0 = Instant::now();
@@ -89,36 +56,84 @@ pub fn forge(
     while t0.elapsed().as_secs_f64() < opts.seconds
         && !stop.load(std::sync::atomic::Ordering::Relaxed)
     {
-        if let Some(c) = &clock {
+        if let Some(c) = &f.clock {
             while let Ok(Some((m, _))) = c.take() {
                 let cycle = m.clock.cycle(period_ns);
                 sent.clock = Some(sent.clock.map_or(cycle, |k: u64| k.max(cycle)));
             }
         }
-        // Epochs and cycles to forge: the next ones when the clock is heard, else everything
-        // (epochs) and a window that sweeps the run (cycles).
-        let (epochs, cycles): (Vec<u64>, Vec<u64>) = match sent.clock {
-            Some(now) => (
-                vec![now.div_ceil(t_repr).max(1) * t_repr],
-                (now + 1..=now + 3).collect(),
-            ),
-            None => {
-                let w = 10 * (tick % cfg.cycles.div_ceil(10).max(1));
-                let epochs = (cfg.cycles / t_repr).max(1);
-                let e = 5 * (tick % epochs.div_ceil(5));
-                (
-                    (e + 1..=(e + 5).min(epochs)).map(|k| k * t_repr).collect(),
-                    (w + 1..=w + 10).collect(),
-                )
+        let (epochs, cycles) = aims(cfg, sent.clock, tick);
+        f.send(&opts.targets, &epochs, &cycles, &mut sent);
+        tick += 1;
+        // Often enough to be first with every epoch's offers, not so often that the flood
+        // itself (a denial of service, docs/SECURITY.md) is what changes the run.
+        std::thread::sleep(Duration::from_millis(match sent.clock {
+            Some(_) => 20,
+            None => 100,
+        }));
+    }
+    Ok(sent)
+}
+
+/// The forger's writers (those its permissions allow), the clock it listens to, and the offer
+/// it forges.
+struct Forger {
+    offers: Option<ros2_client::Publisher<msg::GenomeOffer>>,
+    ops: Vec<(u32, ros2_client::Publisher<msg::Operation>)>,
+    clock: Option<ros2_client::Subscription<evoswarm_msgs::standard::Clock>>,
+    /// The offer every target makes: the swarm's start genome (an attacker resetting it), as
+    /// a message once; each forgery sets its robot and cycle.
+    forged: msg::GenomeOffer,
+}
+
+impl Forger {
+    fn open(node: &mut ros2_client::Node, cfg: &RunConfig, opts: &ForgeOptions) -> Result<Forger> {
+        let offers = allowed(crate::ros::node::publisher(
+            node,
+            &topic::GENOME_OFFERS,
+            topic::GENOME_OFFERS.name,
+        ));
+        let mut ops = Vec::new();
+        for &j in &opts.targets {
+            let ns = crate::protocol::topics::robot_namespace(j);
+            let name = format!("{ns}/{}", topic::OPERATION.name);
+            if let Some(p) = allowed(crate::ros::node::publisher(node, &topic::OPERATION, &name)) {
+                ops.push((j, p));
             }
-        };
-        if let Some(p) = &offers {
-            for &j in &opts.targets {
-                for &c in &epochs {
+        }
+        let clock = allowed(crate::ros::node::subscription(
+            node,
+            &topic::CLOCK,
+            topic::CLOCK.name,
+        ));
+        let genome = crate::swarm::contract::new_brains(cfg, 0..1)?
+            .remove(0)
+            .genome()
+            .clone();
+        let forged = crate::protocol::convert::offer_msg(&robot_node::GenomeOffer {
+            robot: 0,
+            cycle: 0,
+            fitness: opts.fitness,
+            genome,
+        });
+        Ok(Forger {
+            offers,
+            ops,
+            clock,
+            forged,
+        })
+    }
+
+    /// An offer in each target's name for each of `epochs`, and an operation for each of
+    /// `cycles`; counted in `sent` when published.
+    fn send(&self, targets: &[u32], epochs: &[u64], cycles: &[u64], sent: &mut Forged) {
+        if let Some(p) = &self.offers {
+            for &j in targets {
+                for &c in epochs {
                     let o = msg::GenomeOffer {
                         robot: j,
                         cycle: c,
-                        ..forged.clone()
+                        ..self.forged.clone()
                     };
                     if p.publish(o).is_ok() {
                         sent.offers += 1;
@@ -126,8 +141,8 @@ pub fn forge(
                 }
             }
         }
-        for (j, p) in &ops {
-            for &c in &cycles {
+        for (j, p) in &self.ops {
+            for &c in cycles {
                 let m = msg::Operation {
                     robot: *j,
                     cycle: c,
@@ -141,15 +156,28 @@ pub fn forge(
                 }
             }
         }
-        tick += 1;
-        // Often enough to be first with every epoch's offers, not so often that the flood
-        // itself (a denial of service, docs/SECURITY.md) is what changes the run.
-        std::thread::sleep(Duration::from_millis(match sent.clock {
-            Some(_) => 20,
-            None => 100,
-        }));
     }
-    Ok(sent)
+}
+
+/// The epochs and cycles to forge at `tick`: the next ones when the clock is heard (`now`),
+/// else every epoch in turn and a window of cycles that sweeps the run.
+fn aims(cfg: &RunConfig, now: Option<u64>, tick: u64) -> (Vec<u64>, Vec<u64>) {
+    let t_repr = cfg.brain.t_repr.max(1);
+    match now {
+        Some(now) => (
+            vec![now.div_ceil(t_repr).max(1) * t_repr],
+            (now + 1..=now + 3).collect(),
+        ),
+        None => {
+            let w = 10 * (tick % cfg.cycles.div_ceil(10).max(1));
+            let epochs = (cfg.cycles / t_repr).max(1);
+            let e = 5 * (tick % epochs.div_ceil(5));
+            (
+                (e + 1..=(e + 5).min(epochs)).map(|k| k * t_repr).collect(),
+                (w + 1..=w + 10).collect(),
+            )
+        }
+    }
 }
 
 /// A writer or reader, or `None` where this participant's permissions refuse it (said once).

@@ -167,23 +167,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
              cycle from the other host"
         );
     }
-    let (cfg, out, resume_cycle) = match &opts.resume {
-        None => {
-            let cfg = opts.layers.build()?;
-            let out = opts
-                .out
-                .clone()
-                .unwrap_or_else(|| crate::results::record::default_out(&cfg));
-            crate::results::record::refuse_used(&out, "evoswarm launch")?;
-            (cfg, out, None)
-        }
-        Some(dir) => {
-            crate::results::record::refuse_finished(dir)?;
-            let cfg = RunConfig::read(&dir.join("logs/launch.toml"))?;
-            let c = crate::swarm::checkpoint::Checkpoint::newest(dir, &cfg)?.cycle;
-            (cfg, dir.clone(), Some(c))
-        }
-    };
+    let (cfg, out, resume_cycle) = run_of(opts)?;
     crate::ros::arena::check(&cfg)?;
     let ids = robot_ids(opts, &cfg)?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
@@ -244,6 +228,29 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         quiet: opts.quiet,
     };
     rt.block_on(supervise(&run, &part))
+}
+
+/// The run a launch starts: a new one of its configuration in its results folder (which must
+/// not hold another run), or the interrupted run of `--resume DIR` with the cycle of its newest
+/// checkpoint.
+fn run_of(opts: &LaunchOptions) -> Result<(RunConfig, PathBuf, Option<u64>)> {
+    Ok(match &opts.resume {
+        None => {
+            let cfg = opts.layers.build()?;
+            let out = opts
+                .out
+                .clone()
+                .unwrap_or_else(|| crate::results::record::default_out(&cfg));
+            crate::results::record::refuse_used(&out, "evoswarm launch")?;
+            (cfg, out, None)
+        }
+        Some(dir) => {
+            crate::results::record::refuse_finished(dir)?;
+            let cfg = RunConfig::read(&dir.join("logs/launch.toml"))?;
+            let c = crate::swarm::checkpoint::Checkpoint::newest(dir, &cfg)?.cycle;
+            (cfg, dir.clone(), Some(c))
+        }
+    })
 }
 
 /// The robots this host starts: all, or `--robot-ids FIRST..LAST` within the swarm.

@@ -715,6 +715,66 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     }
 }
 
+/// Answers perception `sensed`: a re-sent one of the cycle answered last with the same
+/// answer again; a new one after the cycles it missed (`missed_cycle`) with this cycle
+/// (`live_cycle`). `last` is then this cycle's answer, `recent_offer` the offer of the cycle
+/// answered before it.
+async fn answer(
+    sensed: &Sensed,
+    last: &mut Option<Said>,
+    recent_offer: &mut Option<GenomeOffer>,
+    robot: &mut Robot,
+    body: &mut impl Body,
+    topics: &mut Topics,
+    opts: &RobotOptions,
+) -> Result<()> {
+    let t = sensed.cycle;
+    match &last {
+        Some(said) if t <= said.cycle => {
+            // The arena asks again (a lost sample): answer again, the same.
+            if t == said.cycle {
+                if let Some(st) = &said.status {
+                    let _ = topics.status.publish(st.clone());
+                }
+                body.act(t, &said.op, said.offer.is_some())?;
+            }
+        }
+        _ => {
+            let first = last.as_ref().map_or(1, |s| s.cycle + 1);
+            for missed in first..t {
+                missed_cycle(robot, missed, &opts.config)?;
+            }
+            let said = live_cycle(robot, sensed, topics, opts, body.dropped()).await?;
+            body.act(t, &said.op, said.offer.is_some())?;
+            if let Some(previous) = last.take().and_then(|s| s.offer) {
+                *recent_offer = Some(previous);
+            }
+            *last = Some(said);
+        }
+    }
+    Ok(())
+}
+
+/// On SIGTERM: the robot's state as of its last answer, saved for its restart.
+fn save_on_term(robot: &mut Robot, last: Option<&Said>, opts: &RobotOptions) -> Result<()> {
+    if let (Some(files), Some(said)) = (&mut robot.files, last) {
+        let missed = robot.report.offers_missed;
+        files.save(
+            &robot.brain,
+            said.cycle,
+            said.op,
+            said.offer.as_ref(),
+            missed,
+        )?;
+    }
+    log::warn!(
+        "robot {}: terminated after cycle {}; state saved",
+        opts.robot,
+        last.map_or(0, |s| s.cycle)
+    );
+    Ok(())
+}
+
 /// The robot's life with its body: the handshake, then a cycle for every perception until the
 /// arena ends the run (or SIGTERM).
 // The robot's whole life: its context and node, body, brain and last words, the signal that
@@ -756,30 +816,16 @@ async fn live(
     let mut recent_offer: Option<GenomeOffer> = None;
     while let Some(sensed) = next {
         let t = sensed.cycle;
-        match &last {
-            Some(said) if t <= said.cycle => {
-                // The arena asks again (a lost sample): answer again, the same.
-                if t == said.cycle {
-                    if let Some(st) = &said.status {
-                        let _ = topics.status.publish(st.clone());
-                    }
-                    body.act(t, &said.op, said.offer.is_some())?;
-                }
-            }
-            _ => {
-                let first = last.as_ref().map_or(1, |s| s.cycle + 1);
-                for missed in first..t {
-                    missed_cycle(&mut robot, missed, cfg)?;
-                }
-                let said =
-                    live_cycle(&mut robot, &sensed, &mut topics, opts, body.dropped()).await?;
-                body.act(t, &said.op, said.offer.is_some())?;
-                if let Some(previous) = last.take().and_then(|s| s.offer) {
-                    recent_offer = Some(previous);
-                }
-                last = Some(said);
-            }
-        }
+        answer(
+            &sensed,
+            &mut last,
+            &mut recent_offer,
+            &mut robot,
+            &mut body,
+            &mut topics,
+            opts,
+        )
+        .await?;
         // The own offer that a neighbour may be waiting for now, sent again while the next
         // perception does not come (under datagram loss): epochs, the offer of the cycle just
         // answered (the neighbours select in it); encounters, that of the cycle before (heard
@@ -791,11 +837,7 @@ async fn live(
         next = tokio::select! {
             s = wait_offering(&mut body, &topics, recent, silence) => s.map_err(|_| no_arena(opts))??,
             _ = sigterm.recv() => {
-                if let (Some(files), Some(said)) = (&mut robot.files, &last) {
-                    let missed = robot.report.offers_missed;
-                    files.save(&robot.brain, said.cycle, said.op, said.offer.as_ref(), missed)?;
-                }
-                log::warn!("robot {}: terminated after cycle {}; state saved", opts.robot, last.as_ref().map_or(0, |s| s.cycle));
+                save_on_term(&mut robot, last.as_ref(), opts)?;
                 None
             }
         };

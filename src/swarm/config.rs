@@ -298,15 +298,6 @@ impl Default for RunConfig {
 impl RunConfig {
     /// Checks every field against its allowed range.
     pub fn validate(&self) -> Result<()> {
-        let range = |ok: bool, field: &str, value: String, allowed: &str| {
-            if ok {
-                Ok(())
-            } else {
-                Err(anyhow!(
-                    "{field} = {value} is out of range (allowed: {allowed})"
-                ))
-            }
-        };
         range(
             (1..=100_000).contains(&self.robots),
             "robots",
@@ -343,6 +334,12 @@ impl RunConfig {
                 .start_from(&b, t.as_ref())
                 .map_err(|e| anyhow!("start: {e}"))?;
         }
+        self.validate_record()?;
+        self.distributed.validate()
+    }
+
+    /// Checks `record.*`, with the limits that depend on the run's length and size.
+    fn validate_record(&self) -> Result<()> {
         let r = &self.record;
         range(
             r.interval >= 1,
@@ -379,7 +376,44 @@ impl RunConfig {
                 MAX_POSES / tracked.max(1)
             ),
         )?;
-        let d = &self.distributed;
+        Ok(())
+    }
+
+    /// Whether the run writes a checkpoint after cycle `t` (every
+    /// `distributed.checkpoint_interval`, never after the last cycle), and robot processes keep
+    /// their state of that cycle.
+    pub fn checkpoint_due(&self, t: u64) -> bool {
+        let every = self.distributed.checkpoint_interval;
+        every > 0 && t.is_multiple_of(every) && t < self.cycles
+    }
+
+    /// Whether a robot reports its status at the end of cycle `t`: every record interval, at
+    /// the last cycle, and every cycle with tracing on. The one rule that the robot node (when
+    /// to publish) and the arena (when to wait for it) share.
+    pub fn status_due(&self, t: u64) -> bool {
+        t.is_multiple_of(self.record.interval) || t == self.cycles || self.record.trace
+    }
+
+    /// The effective configuration as TOML (what a results folder stores as `config.toml`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a RunConfig always serializes")
+    }
+
+    /// The configuration in the TOML file `path` (a results folder's `config.toml`), validated.
+    pub fn read(path: &std::path::Path) -> Result<RunConfig> {
+        let text = crate::util::io::read_input(path, crate::util::io::Limit::CONFIG)?;
+        Layers {
+            file: Some((path.display().to_string(), text)),
+            ..Layers::default()
+        }
+        .build()
+    }
+}
+
+impl DistributedConfig {
+    /// Checks `distributed.*`.
+    fn validate(&self) -> Result<()> {
+        let d = self;
         let secs = |v: f64, field: &str, lo: f64| {
             range(
                 v.is_finite() && v >= lo && v <= 3600.0,
@@ -415,35 +449,16 @@ impl RunConfig {
         }
         Ok(())
     }
+}
 
-    /// Whether the run writes a checkpoint after cycle `t` (every
-    /// `distributed.checkpoint_interval`, never after the last cycle), and robot processes keep
-    /// their state of that cycle.
-    pub fn checkpoint_due(&self, t: u64) -> bool {
-        let every = self.distributed.checkpoint_interval;
-        every > 0 && t.is_multiple_of(every) && t < self.cycles
-    }
-
-    /// Whether a robot reports its status at the end of cycle `t`: every record interval, at
-    /// the last cycle, and every cycle with tracing on. The one rule that the robot node (when
-    /// to publish) and the arena (when to wait for it) share.
-    pub fn status_due(&self, t: u64) -> bool {
-        t.is_multiple_of(self.record.interval) || t == self.cycles || self.record.trace
-    }
-
-    /// The effective configuration as TOML (what a results folder stores as `config.toml`).
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a RunConfig always serializes")
-    }
-
-    /// The configuration in the TOML file `path` (a results folder's `config.toml`), validated.
-    pub fn read(path: &std::path::Path) -> Result<RunConfig> {
-        let text = crate::util::io::read_input(path, crate::util::io::Limit::CONFIG)?;
-        Layers {
-            file: Some((path.display().to_string(), text)),
-            ..Layers::default()
-        }
-        .build()
+/// `Ok` when `ok`, else the error that `field = value` is out of range, naming what is allowed.
+fn range(ok: bool, field: &str, value: String, allowed: &str) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!(
+            "{field} = {value} is out of range (allowed: {allowed})"
+        ))
     }
 }
 

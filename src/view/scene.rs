@@ -170,50 +170,11 @@ impl Scene {
                 self.applied += 1;
             }
             Payload::Perception(p) => {
-                let Some(i) = w.robot else {
-                    self.ignored += 1;
-                    return;
-                };
-                let at = self
-                    .robots
-                    .get(i as usize)
-                    .and_then(|r| r.pose)
-                    .unwrap_or([0.0; 3]);
-                let cycle = p.cycle.saturating_sub(1);
-                let mut add = |kind, n: u32| {
-                    for _ in 0..n {
-                        self.events.push_back(Event {
-                            cycle,
-                            robot: i,
-                            kind,
-                            x: at[0],
-                            y: at[1],
-                        });
-                        self.events_total += 1;
-                    }
-                };
-                add("crash", p.collisions.min(4));
-                add("gate", p.gate_passings.min(4));
-                while self.events.len() > EVENTS {
-                    self.events.pop_front();
-                }
-                self.cycle = self.cycle.max(cycle);
-                self.applied += 1;
-            }
-            Payload::Status(s) => {
-                if let Some(r) = self.robot_mut(w.robot) {
-                    if s.adopted_cycle > 0
-                        && r.lineage.back() != Some(&(s.adopted_cycle, s.adopted_from))
-                    {
-                        r.lineage.push_back((s.adopted_cycle, s.adopted_from));
-                        if r.lineage.len() > LINEAGE {
-                            r.lineage.pop_front();
-                        }
-                    }
-                    r.status = Some(s.clone());
-                    self.applied += 1;
+                if let Some(i) = w.robot {
+                    self.perception(i, p);
                 }
             }
+            Payload::Status(s) => self.status(w.robot, s),
             Payload::Diagnostics(d) => {
                 let get = |key: &str| -> Option<u64> {
                     d.status
@@ -233,6 +194,50 @@ impl Scene {
         }
         if self.applied == before {
             self.ignored += 1;
+        }
+    }
+
+    /// Robot `i`'s perception of cycle `t + 1`: the crashes and gate passings of cycle `t`,
+    /// drawn where the robot is.
+    fn perception(&mut self, i: u32, p: &msg::Perception) {
+        let at = self
+            .robots
+            .get(i as usize)
+            .and_then(|r| r.pose)
+            .unwrap_or([0.0; 3]);
+        let cycle = p.cycle.saturating_sub(1);
+        let mut add = |kind, n: u32| {
+            for _ in 0..n {
+                self.events.push_back(Event {
+                    cycle,
+                    robot: i,
+                    kind,
+                    x: at[0],
+                    y: at[1],
+                });
+                self.events_total += 1;
+            }
+        };
+        add("crash", p.collisions.min(4));
+        add("gate", p.gate_passings.min(4));
+        while self.events.len() > EVENTS {
+            self.events.pop_front();
+        }
+        self.cycle = self.cycle.max(cycle);
+        self.applied += 1;
+    }
+
+    /// A robot's status: its figures, and its lineage when it adopted a genome.
+    fn status(&mut self, robot: Option<u32>, s: &msg::RobotStatus) {
+        if let Some(r) = self.robot_mut(robot) {
+            if s.adopted_cycle > 0 && r.lineage.back() != Some(&(s.adopted_cycle, s.adopted_from)) {
+                r.lineage.push_back((s.adopted_cycle, s.adopted_from));
+                if r.lineage.len() > LINEAGE {
+                    r.lineage.pop_front();
+                }
+            }
+            r.status = Some(Box::new(s.clone()));
+            self.applied += 1;
         }
     }
 
