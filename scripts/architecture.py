@@ -12,7 +12,9 @@ longest module prefix it names, so `crate::wire::topics::Qos` is an edge to `wir
 A declaration `mod x;` is not an import. Code inside `#[cfg(test)]` items counts only with
 `--tests`.
 
-`--check` fails (exit 1) when the graph has a circle (between files, or between the crate's
+`--check` fails (exit 1) when docs/ARCHITECTURE.md's import tables (between
+`<!-- imports: DIR -->` and `<!-- /imports -->`) are not the measured ones (`--write-doc`
+rewrites them), when the graph has a circle (between files, or between the crate's
 top-level folders), when a folder imports one that its `mod.rs` does not list on its
 `//! May import:` line, or when a non-test function is longer
 than 80 lines without a reason written in a `// Long: ...` comment in the lines just above it
@@ -119,6 +121,21 @@ def test_spans(code):
     return spans
 
 
+def inline_spans(code):
+    """Offsets of the inline modules (`mod x { ... }`) of a file."""
+    spans = []
+    for m in re.finditer(r"\bmod\s+\w+\s*\{", code):
+        spans.append((m.end() - 1, matching(code, m.end() - 1)))
+    return spans
+
+
+def inline_here(mod, inline, at):
+    """The module path at offset `at` of file `mod`: one level deeper per inline module around
+    it (so that `super::` inside `mod topic { }` names the file's own module)."""
+    depth = sum(1 for a, b in inline if a <= at < b)
+    return mod + ("<inline>",) * depth
+
+
 def inside(spans, at):
     return any(a <= at < b for a, b in spans)
 
@@ -195,12 +212,13 @@ def analyse(src, with_tests):
         text = path.read_text()
         code = strip(text)
         tests = test_spans(code)
+        inline = inline_spans(code)
         aliases = {}  # a name a `use` brought into scope -> the module it names
         for m in re.finditer(r"\buse\s+([^;]+);", code):
             if inside(tests, m.start()) and not with_tests:
                 continue
             for item in expand(m.group(1)):
-                target = resolve(mods, mod, item)
+                target = resolve(mods, inline_here(mod, inline, m.start()), item)
                 if target is not None and target != mod:
                     edges[mod].add(target)
                 last = item.rsplit("::", 1)[-1]
@@ -211,7 +229,7 @@ def analyse(src, with_tests):
         for m in re.finditer(r"\b((?:crate|super|self)(?:::\w+)+)", code):
             if inside(tests, m.start()) and not with_tests:
                 continue
-            target = resolve(mods, mod, m.group(1))
+            target = resolve(mods, inline_here(mod, inline, m.start()), m.group(1))
             if target is not None and target != mod:
                 edges[mod].add(target)
         for m in re.finditer(r"(?<![:\w])(\w+)((?:::\w+)+)", code):
@@ -254,6 +272,49 @@ def circles(edges):
         if v not in index:
             visit(v)
     return out
+
+
+def summary_of(path):
+    """The first sentence of a file's module doc (`//!`), for the table."""
+    para = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("//!"):
+            break
+        text = line[3:].strip()
+        if not text:
+            if para:
+                break
+            continue
+        para.append(text)
+    doc = " ".join(para)
+    m = re.search(r"(?<!e\.g)(?<!i\.e)(?<!etc)(?<!Sec)(?<!Fig)(?<!cf)\.(\s|$)", doc)
+    doc = doc[: m.start() + 1] if m else doc
+    return doc.replace("|", "\\|")
+
+
+def table(mods, edges, src):
+    """The rows of docs/ARCHITECTURE.md's file table: each file, what its module doc says it
+    is, and the files it imports."""
+    rel = lambda m: name(m, mods, src)  # noqa: E731
+    rows = ["| file | what it is (its module doc) | imports |", "|---|---|---|"]
+    for mod in sorted(mods, key=rel):
+        deps = ", ".join(f"`{rel(d)}`" for d in sorted(edges[mod], key=rel) if d != ())
+        rows.append(f"| `{rel(mod)}` | {summary_of(mods[mod])} | {deps or '—'} |")
+    return "\n".join(rows)
+
+
+def doc_tables(doc, srcs, root, with_tests):
+    """The blocks of `doc` between `<!-- imports: DIR -->` and `<!-- /imports -->` that differ
+    from the table measured for DIR now: (DIR, measured table) for each stale one."""
+    stale = []
+    text = doc.read_text()
+    for m in re.finditer(r"<!-- imports: (\S+) -->\n(.*?)<!-- /imports -->", text, re.S):
+        src = root / m.group(1)
+        mods, edges, _ = analyse(src, with_tests)
+        want = table(mods, edges, src)
+        if m.group(2).strip() != want:
+            stale.append((m.group(1), want))
+    return stale
 
 
 def name(mod, mods, src):
@@ -371,6 +432,10 @@ def main():
     ap.add_argument("--tests", action="store_true", help="count imports made by test code too")
     ap.add_argument("--table", action="store_true", help="the import table of the first --src")
     ap.add_argument("--dot", action="store_true", help="the import graph of the first --src")
+    ap.add_argument("--doc", type=Path, default=root / "docs" / "ARCHITECTURE.md",
+                    help="the page whose `<!-- imports: DIR -->` tables --check compares and "
+                         "--write-doc rewrites")
+    ap.add_argument("--write-doc", action="store_true", help="rewrite those tables as measured")
     args = ap.parse_args()
     srcs = args.src or [root / c for c in CRATES]
     failed = False
@@ -378,11 +443,7 @@ def main():
         mods, edges, _ = analyse(src, args.tests)
         rel = lambda m: name(m, mods, src)  # noqa: E731
         if args.table:
-            print("| file | imports (within the crate) |")
-            print("|---|---|")
-            for mod in sorted(mods, key=rel):
-                deps = ", ".join(f"`{rel(d)}`" for d in sorted(edges[mod], key=rel))
-                print(f"| `{rel(mod)}` | {deps or '—'} |")
+            print(table(mods, edges, src))
         if args.dot:
             print("digraph imports {")
             for mod in sorted(mods, key=rel):
@@ -411,6 +472,17 @@ def main():
             print(f"  long function: {path.relative_to(src)} {fn} ({lines} lines)"
                   + (", reason written" if reason else ""))
         failed = failed or bool(found or top_found or bad or layers)
+    if args.write_doc:
+        text = args.doc.read_text()
+        for d, want in doc_tables(args.doc, srcs, root, args.tests):
+            text = re.sub(r"(<!-- imports: " + re.escape(d) + r" -->\n).*?(<!-- /imports -->)",
+                          lambda m: m.group(1) + want + "\n" + m.group(2), text, flags=re.S)
+        args.doc.write_text(text)
+    elif args.check and args.doc.exists():
+        for d, _ in doc_tables(args.doc, srcs, root, args.tests):
+            print(f"{args.doc.name}: the import table of {d} is not the measured one "
+                  f"(scripts/architecture.py --write-doc)")
+            failed = True
     if args.check and failed:
         sys.exit(1)
 

@@ -72,7 +72,7 @@ fn watch(cfg: &RunConfig, out: &Path, w: &WatchArgs, resumed: bool) -> Result<Op
     let view = if w.view {
         let scene = Scene::new(&cfg.arena, cfg.robots, cfg.distributed.period_ms);
         let title = format!("embedded run, {} robots, seed {}", cfg.robots, cfg.seed);
-        let shared = Shared::new(Mode::Embedded, title, scene, w.speed);
+        let shared = Shared::new(Mode::Embedded, title, String::new(), scene, w.speed);
         let (l, url) = w.serve.listener()?;
         crate::view::server::spawn(l, Arc::clone(&shared))?;
         crate::view::shared::announce(&url, "the run");

@@ -40,7 +40,7 @@ use crate::protocol::wire;
 use crate::results::progress::Progress;
 use crate::results::record::Recorder;
 use crate::results::record::Summary;
-use crate::ros;
+
 use crate::ros::local;
 use crate::ros::roster::{Incoming, Roster};
 use crate::swarm::checkpoint::Checkpoint;
@@ -122,7 +122,7 @@ pub struct ArenaOptions {
     pub quiet: bool,
     pub domain: u16,
     pub namespace: String,
-    pub names: ros::args::RosArgs,
+    pub names: crate::ros::args::RosArgs,
     /// Continue the run in `out` from its newest checkpoint.
     pub resume: bool,
 }
@@ -200,7 +200,7 @@ enum Body {
         to: std::os::unix::net::SocketAddr,
         perception: ros2_client::Publisher<msg::Perception>,
     },
-    /// `"standard"`: what a robot driver speaks ([`ros::standard`]).
+    /// `"standard"`: what a robot driver speaks ([`crate::ros::standard`]).
     Standard {
         ir: ros2_client::Publisher<std_msg::Range>,
         events: ros2_client::Publisher<msg::BodyEvents>,
@@ -245,7 +245,7 @@ impl Topics {
     fn open(
         node: &mut ros2_client::Node,
         cfg: &RunConfig,
-        names: &ros::args::RosArgs,
+        names: &crate::ros::args::RosArgs,
         domain: u16,
     ) -> Result<(Topics, Vec<local::Receiver>)> {
         let d = &cfg.distributed;
@@ -295,7 +295,7 @@ impl Topics {
             config::Link::Standard => {
                 let ts = &topic::TF_STATIC;
                 let p = crate::ros::node::publisher(node, ts, names.remap(ts.name))?;
-                if let Err(e) = p.publish(ros::standard::ir_frames(cfg.robots)) {
+                if let Err(e) = p.publish(crate::ros::standard::ir_frames(cfg.robots)) {
                     log::warn!("publishing /tf_static: {e:?}");
                 }
                 Some(p)
@@ -346,7 +346,7 @@ impl Topics {
                 ..
             } if p.cycle > 0 => {
                 let stamp = p.header.stamp;
-                for r in ros::standard::ranges(i, &p.ir, stamp, self.sensor_radius) {
+                for r in crate::ros::standard::ranges(i, &p.ir, stamp, self.sensor_radius) {
                     let _ = ir.publish(r);
                 }
                 let header = p.header.clone();
@@ -381,7 +381,11 @@ impl Topics {
     /// by robot) and statuses as they arrive; undecodable ones as `Malformed`, and so, in a
     /// secure swarm (`binding`), is whatever robot `i`'s certificate did not write on robot
     /// `i`'s topics.
-    fn inbox(&self, local: Vec<local::Receiver>, binding: &ros::security::Binding) -> Inbox<'_> {
+    fn inbox(
+        &self,
+        local: Vec<local::Receiver>,
+        binding: &crate::ros::security::Binding,
+    ) -> Inbox<'_> {
         let mut inbox: Inbox<'_> = SelectAll::new();
         for (i, rx) in local.into_iter().enumerate() {
             inbox.push(
@@ -423,7 +427,7 @@ impl Topics {
                                 if !own.allows(&info.publisher_gid()) {
                                     bail!("a twist on robot {i}'s cmd_vel from a writer without its certificate");
                                 }
-                                ros::standard::operation_of_twist(i as u32, &t, period_s)
+                                crate::ros::standard::operation_of_twist(i as u32, &t, period_s)
                             });
                             match op {
                                 Ok(op) => Incoming::Drive(i, op),
@@ -788,9 +792,9 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         true => Some(Checkpoint::newest(&opts.out, &cfg)?),
         false => None,
     };
-    let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
+    let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
     let ctx = crate::ros::node::context(opts.domain, &d, secure.as_ref())?;
-    let binding = ros::security::Binding::new(secure.is_some(), n)?;
+    let binding = crate::ros::security::Binding::new(secure.is_some(), n)?;
     let mut node =
         crate::ros::node::node(&ctx, &opts.namespace, crate::protocol::topics::ARENA_NODE)?;
     let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;

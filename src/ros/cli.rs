@@ -6,7 +6,7 @@
 //! defaults → --config FILE → --params-file YAML → -p key:=value → --set key=value → --seed/--mode
 //! ```
 
-use crate::ros::{self, args::RosArgs};
+use crate::ros::args::RosArgs;
 use crate::swarm::args::ConfigArgs;
 use crate::swarm::args::OutputArgs;
 use crate::swarm::config::Layers;
@@ -69,7 +69,7 @@ struct ArenaCli {
     common: Common,
 }
 
-fn layers(c: &Common, params: ros::args::Params) -> Result<Layers> {
+fn layers(c: &Common, params: crate::ros::args::Params) -> Result<Layers> {
     Ok(Layers {
         params,
         ..c.config.layers()?
@@ -100,7 +100,7 @@ fn exit(name: &str, r: Result<()>) -> ExitCode {
 }
 
 fn split_args() -> Result<(Vec<String>, RosArgs)> {
-    ros::args::split(std::env::args().skip(1))
+    crate::ros::args::split(std::env::args().skip(1))
 }
 
 /// The robot id a namespace such as `/robot_3` names: the number that ends it.
@@ -148,7 +148,7 @@ fn robot() -> Result<()> {
         })?;
     let namespace = ns_given.unwrap_or_else(|| crate::protocol::topics::robot_namespace(robot));
     let config: RunConfig = layers(&cli.common, params)?.build()?;
-    let opts = ros::robot::RobotOptions {
+    let opts = crate::ros::robot::RobotOptions {
         robot,
         namespace,
         node_name,
@@ -158,7 +158,7 @@ fn robot() -> Result<()> {
         state_dir: cli.state_dir,
         resume_cycle: cli.resume_cycle,
     };
-    let report = block_on(ros::robot::run(opts))?;
+    let report = block_on(crate::ros::robot::run(opts))?;
     log::info!(
         "robot {robot}: {} cycles, {} neighbour offers missed, {} malformed messages dropped",
         report.cycles,
@@ -199,12 +199,12 @@ fn arena() -> Result<()> {
         &[],
     )?;
     let config = layers(&cli.common, params)?.build()?;
-    ros::arena::check(&config)?;
+    crate::ros::arena::check(&config)?;
     let out = cli
         .output
         .out
         .unwrap_or_else(|| crate::results::record::default_out(&config));
-    let opts = ros::arena::ArenaOptions {
+    let opts = crate::ros::arena::ArenaOptions {
         config,
         out: out.clone(),
         quiet: cli.output.quiet,
@@ -213,7 +213,7 @@ fn arena() -> Result<()> {
         names: ros_args,
         resume: cli.resume,
     };
-    let summary = block_on(ros::arena::run(opts))?;
+    let summary = block_on(crate::ros::arena::run(opts))?;
     if !cli.output.quiet {
         println!("{}", crate::results::inspect::describe(&summary));
         println!(

@@ -10,7 +10,7 @@
 //! own participant's permissions refuse the writer) is left out and said.
 
 use crate::protocol::topics::topic;
-use crate::ros;
+
 use crate::swarm::config::RunConfig;
 use anyhow::Result;
 use evoswarm_msgs as msg;
@@ -45,7 +45,7 @@ pub fn forge(
     opts: &ForgeOptions,
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Forged> {
-    let secure = ros::security::from_env(opts.enclave.as_deref())?;
+    let secure = crate::ros::security::from_env(opts.enclave.as_deref())?;
     let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
     let mut node = crate::ros::node::node(&ctx, "/", "evoswarm_forge")?;
     let f = Forger::open(&mut node, cfg, opts)?;

@@ -22,7 +22,7 @@
 
 use crate::protocol::convert;
 use crate::protocol::topics::topic;
-use crate::ros;
+
 use crate::ros::body::{Body, Sensed};
 use crate::swarm::config::ClockMode;
 use crate::swarm::config::Link;
@@ -79,7 +79,7 @@ impl TopicBody {
     pub fn new(
         node: &mut ros2_client::Node,
         robot: u32,
-        names: &ros::args::RosArgs,
+        names: &crate::ros::args::RosArgs,
     ) -> Result<Self> {
         let (p, o) = (&topic::PERCEPTION, &topic::OPERATION);
         Ok(TopicBody {
@@ -117,12 +117,12 @@ impl Body for TopicBody {
 }
 
 /// The body of a simulated robot on the arena's host (`distributed.link = "local"`): the
-/// perception and operation as datagrams of [`ros::local`]; the operation is also published on
+/// perception and operation as datagrams of [`crate::ros::local`]; the operation is also published on
 /// its topic every `viz_interval` cycles, for tools.
 pub struct LocalBody {
     robot: u32,
-    perception: ros::local::Receiver,
-    sender: ros::local::Sender,
+    perception: crate::ros::local::Receiver,
+    sender: crate::ros::local::Sender,
     /// The arena's receiving address for this robot's operations.
     arena: std::os::unix::net::SocketAddr,
     operation: ros2_client::Publisher<msg::Operation>,
@@ -135,19 +135,19 @@ impl LocalBody {
         node: &mut ros2_client::Node,
         robot: u32,
         domain: u16,
-        names: &ros::args::RosArgs,
+        names: &crate::ros::args::RosArgs,
         viz_interval: u64,
     ) -> Result<Self> {
-        use ros::local::{End, address};
+        use crate::ros::local::{End, address};
         let o = &topic::OPERATION;
         Ok(LocalBody {
             robot,
-            perception: ros::local::Receiver::bind(
+            perception: crate::ros::local::Receiver::bind(
                 &address(domain, robot, End::Perception),
                 domain,
                 robot,
             )?,
-            sender: ros::local::Sender::new()?,
+            sender: crate::ros::local::Sender::new()?,
             arena: address(domain, robot, End::Operation),
             operation: crate::ros::node::publisher(node, o, names.remap(o.name))?,
             viz_interval,
@@ -201,7 +201,7 @@ struct Inbox {
     /// realtime: `None` (see [`convert::implausible`]).
     now: Option<u64>,
     /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only.
-    binding: ros::security::Binding,
+    binding: crate::ros::security::Binding,
 }
 
 impl Inbox {
@@ -302,7 +302,7 @@ pub struct RobotOptions {
     pub node_name: String,
     pub config: RunConfig,
     pub domain: u16,
-    pub names: ros::args::RosArgs,
+    pub names: crate::ros::args::RosArgs,
     /// The robot's state folder (`crate::swarm::persist`): where it keeps its state and journal, and
     /// from where a restarted process continues. `None`: nothing is kept.
     pub state_dir: Option<std::path::PathBuf>,
@@ -479,9 +479,9 @@ struct Topics {
 impl Topics {
     fn open(
         node: &mut ros2_client::Node,
-        names: &ros::args::RosArgs,
+        names: &crate::ros::args::RosArgs,
         brain: &robot_node::BrainConfig,
-        binding: ros::security::Binding,
+        binding: crate::ros::security::Binding,
     ) -> Result<Topics> {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
         Ok(Topics {
@@ -694,7 +694,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let (robot, last) = start(&opts)?;
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
-    let secure = ros::security::from_env(opts.names.enclave.as_deref())?;
+    let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
     let ctx = crate::ros::node::context(opts.domain, &cfg.distributed, secure.as_ref())?;
     let secure = secure.is_some();
     let mut node = crate::ros::node::node(&ctx, &opts.namespace, &opts.node_name)?;
@@ -709,7 +709,8 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
             live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
         }
         Link::Standard => {
-            let body = ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
+            let body =
+                crate::ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
             live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
         }
     }
@@ -791,7 +792,7 @@ async fn live(
     secure: bool,
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
-    let binding = ros::security::Binding::new(secure, cfg.robots)?;
+    let binding = crate::ros::security::Binding::new(secure, cfg.robots)?;
     let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain, binding)?;
     // No spinner: the handshake counts peers from the discovery database
     // (`crate::ros::node::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.

@@ -25,7 +25,7 @@
 //! newer reading came it counts on by itself. It ends after cycle `cycles`.
 
 use crate::protocol::topics::topic;
-use crate::ros;
+
 use anyhow::{Result, anyhow};
 use arena_sim::sensors::{SENSOR_COUNT, SENSORS, ir_value, max_range, wall_distance};
 use evoswarm_msgs as msg;
@@ -296,7 +296,7 @@ impl StandardBody {
     pub fn new(
         node: &mut ros2_client::Node,
         robot: u32,
-        names: &ros::args::RosArgs,
+        names: &crate::ros::args::RosArgs,
         cfg: &crate::swarm::config::RunConfig,
     ) -> Result<Self> {
         let (i, e, n, c) = (

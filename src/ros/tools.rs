@@ -11,7 +11,7 @@ use crate::protocol::wire::Wire;
 use crate::results::bag::BagInfo;
 use crate::results::bag::BagWriter;
 use crate::results::bag::Recording;
-use crate::ros;
+
 use crate::ros::listen::{Listener, now_ns};
 use crate::swarm::config::RunConfig;
 use crate::view::shared::Shared;
@@ -37,7 +37,7 @@ pub const TOOLS_ENCLAVE: &str = "/tools";
 const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
-    let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
+    let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
     let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
     let node = crate::ros::node::node(&ctx, "/", name)?;
     // The node holds the context, so the participant lives as long as the listener.
@@ -220,7 +220,7 @@ pub fn publish(
     speed: f64,
     stop: &AtomicBool,
 ) -> Result<u64> {
-    let secure = ros::security::from_env(Some(TOOLS_ENCLAVE))?;
+    let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
     let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
     let mut node = crate::ros::node::node(&ctx, "/", PLAYER_NODE)?;
     let mut pubs: std::collections::BTreeMap<String, Publish> = Default::default();
@@ -278,7 +278,13 @@ pub fn live_view(
     let cfg = layers.build()?;
     let scene = crate::view::scene::Scene::new(&cfg.arena, cfg.robots, cfg.distributed.period_ms);
     let title = format!("{} robots, DDS domain {domain}", cfg.robots);
-    let shared = Shared::new(crate::view::shared::Mode::Live, title, scene, 1.0);
+    let shared = Shared::new(
+        crate::view::shared::Mode::Live,
+        title,
+        String::new(),
+        scene,
+        1.0,
+    );
     let (l, url) = serve.listener()?;
     crate::view::server::spawn(l, Arc::clone(&shared))?;
     crate::view::shared::announce(&url, &format!("the swarm on DDS domain {domain}"));

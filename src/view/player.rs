@@ -38,6 +38,12 @@ pub struct Timeline {
     pub steps: Vec<(u64, Step)>,
     /// Robots seen (the largest id + 1, or the poses' count).
     pub robots: usize,
+    /// The cycle the page opens at: where the robots' poses start (0 for a recording, which
+    /// holds every cycle's).
+    pub start: u64,
+    /// What the page says about what the run holds (a results folder keeps only the last
+    /// cycles' poses), if anything.
+    pub note: Option<String>,
 }
 
 impl Timeline {
@@ -65,7 +71,11 @@ impl Timeline {
             }
             steps.push((cycle, Step::Wire(w)));
         }
-        Timeline { steps, robots }
+        Timeline {
+            steps,
+            robots,
+            ..Timeline::default()
+        }
     }
 
     /// A results folder without a recording: its time series, the trajectory's poses, and
@@ -128,11 +138,42 @@ impl Timeline {
             Step::Wire(Wire::new(Some(best), Payload::Status(Box::new(status)))),
         ));
         steps.sort_by_key(|(c, _)| *c);
+        let (start, note) = where_poses_start(&steps);
         Ok(Timeline {
             steps,
             robots: summary.robots,
+            start,
+            note,
         })
     }
+}
+
+/// Where a results folder's poses start (its `trajectory.csv` keeps the last cycles only), and
+/// what the page says about it: which cycles hold poses, and how to record them all.
+fn where_poses_start(steps: &[(u64, Step)]) -> (u64, Option<String>) {
+    let poses = steps.iter().filter(|(_, s)| matches!(s, Step::Pose { .. }));
+    let first = poses.clone().next().map(|(c, _)| *c);
+    let last = poses.last().map(|(c, _)| *c);
+    let record = "to watch every cycle, record the run (evoswarm run --record, or launch --record)";
+    let (start, note) = match (first, last) {
+        (Some(a), Some(b)) => (
+            a,
+            (a > 1).then(|| {
+                format!(
+                    "poses for cycles {a}..{b} only (trajectory.csv holds the last \
+                     record.trajectory_cycles cycles of the run); the time series covers the \
+                     whole run; {record}"
+                )
+            }),
+        ),
+        _ => (
+            0,
+            Some(format!(
+                "no poses in this folder (no trajectory.csv); {record}"
+            )),
+        ),
+    };
+    (start, note)
 }
 
 fn apply(scene: &mut Scene, cycle: u64, step: &Step) {
@@ -153,6 +194,10 @@ fn apply(scene: &mut Scene, cycle: u64, step: &Step) {
 /// at the page's speed; at the end it waits for a seek.
 pub fn play(shared: Arc<Shared>, timeline: Timeline, fresh: impl Fn() -> Scene, period_ms: f64) {
     shared.control().end = timeline.end();
+    if timeline.start > 0 {
+        // Open where the poses start: the time series up to there, the robots in place.
+        shared.control().seek = Some(timeline.start);
+    }
     let mut pace = Pace::new(period_ms);
     let mut k = 0;
     loop {
@@ -228,5 +273,32 @@ mod tests {
         assert_eq!(cycles, [0, 1, 1, 2, 2]);
         assert_eq!(t.robots, 5);
         assert_eq!(t.end(), 2);
+        assert_eq!((t.start, &t.note), (0, &None));
+    }
+
+    /// A results folder keeps poses for the last cycles only: the view opens where they start
+    /// and says which cycles hold them and how to record them all (issue 29).
+    #[test]
+    fn a_folder_opens_where_its_poses_start_and_says_so() {
+        let dir = std::env::temp_dir().join(format!("evoswarm-player-{}", std::process::id()));
+        let cfg = crate::swarm::config::RunConfig {
+            robots: 3,
+            cycles: 400,
+            record: crate::swarm::config::RecordConfig {
+                trajectory_cycles: 150,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        crate::cmd::run::run_to(&cfg, &dir, true, &Default::default()).unwrap();
+        let t = Timeline::of_folder(&dir).unwrap();
+        assert_eq!(t.start, 251);
+        let note = t.note.unwrap();
+        assert!(note.contains("poses for cycles 251..400 only"), "{note}");
+        assert!(note.contains("--record"), "{note}");
+        // The time series still begins at the start of the run.
+        let first = t.steps.iter().find(|(_, s)| matches!(s, Step::Point(_)));
+        assert!(first.is_some_and(|(c, _)| *c < 251));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -99,7 +99,12 @@ pub fn replay_view(path: &Path, layers: &Layers, serve: &ServeArgs, speed: f64) 
     let robots = timeline.robots.max(1);
     let arena = cfg.arena.clone();
     let fresh = move || Scene::new(&arena, robots, period);
-    let shared = Shared::new(Mode::Replay, format!("{}", path.display()), fresh(), speed);
+    let note = timeline.note.clone().unwrap_or_default();
+    if !note.is_empty() {
+        eprintln!("{}: {note}", path.display());
+    }
+    let title = format!("{}", path.display());
+    let shared = Shared::new(Mode::Replay, title, note, fresh(), speed);
     let (l, url) = serve.listener()?;
     server::spawn(l, Arc::clone(&shared))?;
     announce(&url, &path.display().to_string());

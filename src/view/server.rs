@@ -21,6 +21,7 @@ fn frame(s: &Shared) -> Value {
     let mut f = s.scene.lock().unwrap_or_else(|e| e.into_inner()).frame();
     f["mode"] = json!(s.mode);
     f["title"] = json!(s.title);
+    f["note"] = json!(s.note);
     f["control"] = json!(*s.control());
     f
 }

@@ -53,6 +53,8 @@ pub struct ControlRequest {
 pub struct Shared {
     pub mode: Mode,
     pub title: String,
+    /// What the page says about the source beside its title (empty: nothing).
+    pub note: String,
     pub scene: Mutex<Scene>,
     pub control: Mutex<Control>,
     /// Wakes a paused source when the control changes.
@@ -62,10 +64,11 @@ pub struct Shared {
 }
 
 impl Shared {
-    pub fn new(mode: Mode, title: String, scene: Scene, speed: f64) -> Arc<Shared> {
+    pub fn new(mode: Mode, title: String, note: String, scene: Scene, speed: f64) -> Arc<Shared> {
         Arc::new(Shared {
             mode,
             title,
+            note,
             scene: Mutex::new(scene),
             control: Mutex::new(Control {
                 paused: false,

@@ -194,6 +194,8 @@ function select(i) {
 function render(f) {
   frame = f;
   $("title").textContent = f.title || "evoswarm";
+  $("note").textContent = f.note || "";
+  $("note").hidden = !f.note;
   $("cycle").textContent = f.cycle;
   $("mode").textContent = { live: "live swarm", embedded: "embedded run", replay: "replay" }[f.mode] || f.mode;
   $("events-total").textContent = `${f.events_total} events`;
