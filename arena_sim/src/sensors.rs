@@ -121,7 +121,7 @@ pub(crate) struct ConeSearch<'a> {
 impl<'a> ConeSearch<'a> {
     /// The search for a robot at `centre` with heading cos, sin; `cones` are the sensor cones
     /// for heading 0 at the origin, `ranges2` each sensor's squared wall range.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn new(
         cones: &[Cone; SENSOR_COUNT],
         ranges2: &'a [f64; SENSOR_COUNT],
@@ -130,18 +130,18 @@ impl<'a> ConeSearch<'a> {
         sin: f64,
         mask: u8,
     ) -> Self {
-        let mut turned = *cones;
-        for k in bits(mask) {
-            turned[k] = cones[k].turned(centre, cos, sin);
-        }
-        ConeSearch {
-            cones: turned,
+        let mut search = ConeSearch {
+            cones: *cones,
             ranges2,
             centre,
             mask,
             best: [f64::INFINITY; SENSOR_COUNT],
             kind: [Obstacle::Wall; SENSOR_COUNT],
+        };
+        for k in bits(mask) {
+            search.cones[k] = cones[k].turned(centre, cos, sin);
         }
+        search
     }
 
     /// Offers `seg` to the cones of `mask`. `lower` is a lower bound of the squared distance
@@ -150,7 +150,7 @@ impl<'a> ConeSearch<'a> {
     /// away to be read still hides a wall behind it (the closest obstacle in the cone decides,
     /// docs/MODEL.md D10): robots are considered as far as walls are seen, and read 0 beyond
     /// their own range.
-    #[inline]
+    #[inline(always)]
     fn see(&mut self, seg: &Segment, lower: f64, what: Obstacle, mask: u8) {
         for k in bits(mask) {
             if lower < self.best[k]
@@ -165,7 +165,7 @@ impl<'a> ConeSearch<'a> {
     }
 
     /// Offers the wall segments within `range2` (squared: the farthest any sensor sees a wall).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn walls(&mut self, walls: &[Segment], range2: f64) {
         for seg in walls {
             let lower = seg.distance2(self.centre);
@@ -176,7 +176,7 @@ impl<'a> ConeSearch<'a> {
     }
 
     /// The squared distance from the centre beyond which nothing changes a reading any more.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn limit2(&self) -> f64 {
         let mut limit2 = 0.0f64;
         for k in bits(self.mask) {
@@ -188,7 +188,7 @@ impl<'a> ConeSearch<'a> {
     /// Offers another robot: its centre `p` relative to this robot's (squared length `dist2`),
     /// its circumscribed radius `rho` (with a margin), and its body, built only when a cone
     /// can use it.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn robot(&mut self, p: Vec2, dist2: f64, rho: f64, body: impl FnOnce() -> Square) {
         // No point of the robot is nearer than `near` (squared: `near2`).
         let near = dist2.sqrt() - rho;
@@ -218,7 +218,7 @@ impl<'a> ConeSearch<'a> {
 
     /// The readings: `d(x)` of the closest obstacle per sensor of the mask (sensors at `r` mm
     /// from the centre), 0 where a cone holds nothing and for the sensors outside the mask.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn readings(&self, r: f64) -> [u8; SENSOR_COUNT] {
         let mut out = [0u8; SENSOR_COUNT];
         for k in bits(self.mask) {
