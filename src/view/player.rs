@@ -151,9 +151,9 @@ impl Timeline {
 /// Where a results folder's poses start (its `trajectory.csv` keeps the last cycles only), and
 /// what the page says about it: which cycles hold poses, and how to record them all.
 fn where_poses_start(steps: &[(u64, Step)]) -> (u64, Option<String>) {
-    let poses = steps.iter().filter(|(_, s)| matches!(s, Step::Pose { .. }));
+    let mut poses = steps.iter().filter(|(_, s)| matches!(s, Step::Pose { .. }));
     let first = poses.clone().next().map(|(c, _)| *c);
-    let last = poses.last().map(|(c, _)| *c);
+    let last = poses.next_back().map(|(c, _)| *c);
     let record = "to watch every cycle, record the run (evoswarm run --record, or launch --record)";
     let (start, note) = match (first, last) {
         (Some(a), Some(b)) => (
