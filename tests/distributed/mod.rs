@@ -42,14 +42,20 @@ pub const EVOLVING: &[&str] = &[
     "brain.translator_mutation.epsilon=0.01",
 ];
 
-fn launch(domain: u16, out: &Path, args: &[&str]) -> Output {
-    let o = Command::new(evoswarm_bin())
-        .arg("launch")
+/// `evoswarm launch --quiet --domain-id DOMAIN --out OUT --bin-dir … ARGS`.
+fn launch_command(domain: u16, out: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(evoswarm_bin());
+    c.arg("launch")
         .args(["--quiet", "--domain-id", &domain.to_string(), "--out"])
         .arg(out)
         .arg("--bin-dir")
         .arg(bin_dir())
-        .args(args)
+        .args(args);
+    c
+}
+
+fn launch(domain: u16, out: &Path, args: &[&str]) -> Output {
+    let o = launch_command(domain, out, args)
         .output()
         .expect("evoswarm launch runs");
     assert!(
@@ -273,13 +279,7 @@ fn faulty_run_args() -> Vec<&'static str> {
 
 /// `evoswarm launch` of `args` into `out`, not waited for.
 fn spawn_launch(domain: u16, out: &Path, args: &[&str]) -> Child {
-    Command::new(evoswarm_bin())
-        .arg("launch")
-        .args(["--quiet", "--domain-id", &domain.to_string(), "--out"])
-        .arg(out)
-        .arg("--bin-dir")
-        .arg(bin_dir())
-        .args(args)
+    launch_command(domain, out, args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
