@@ -23,7 +23,7 @@
 //! The free functions [`universal`], [`encode`], [`initial_translator_gene`] are the `triples`
 //! ones; [`encode`] is also the canonical encoding of automata in [`crate::genome`].
 //!
-//! May import: `automaton`, `condition`, `script`, `text`, `translate`.
+//! May import: `automaton`, `condition`, `script` (its tests also text and translate).
 
 pub mod blocks;
 pub mod triples;
