@@ -69,6 +69,8 @@ enum Command {
     /// tests): genome offers with a plausible fitness and operations. Its credentials are
     /// whatever ROS_SECURITY_* give it.
     Forge(cmd::forge::ForgeArgs),
+    /// Recordings (rosbag2 MCAP): `recover` rewrites one that a kill cut short.
+    Bag(cmd::bag::BagArgs),
     /// Benchmarks that print their figures.
     Bench(cmd::bench::BenchArgs),
 }
@@ -94,6 +96,7 @@ fn main() -> ExitCode {
         Command::GpmStats(a) => a.run().map(|()| ExitCode::SUCCESS),
         Command::Keystore(a) => a.run().map(|()| ExitCode::SUCCESS),
         Command::Forge(a) => a.run().map(|()| ExitCode::SUCCESS),
+        Command::Bag(a) => a.run().map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => a.run().map(|()| ExitCode::SUCCESS),
     };
     match done {

@@ -2,6 +2,7 @@
 
 mod cli;
 mod distributed;
+mod recording;
 mod run;
 mod security;
 mod util;

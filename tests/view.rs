@@ -156,7 +156,7 @@ fn the_view_shows_a_distributed_swarm_in_a_browser() {
 }
 
 /// What `read_bag.py` saw in a recording.
-fn read_bag(dir: &Path) -> Value {
+pub(crate) fn read_bag(dir: &Path) -> Value {
     let o = Command::new("python3")
         .arg(script("read_bag"))
         .arg(dir)

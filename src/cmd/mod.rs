@@ -5,6 +5,7 @@
 //! `util`); nothing imports `cmd`.
 
 pub mod automata;
+pub mod bag;
 pub mod bench;
 pub mod compare;
 pub mod forge;

@@ -89,6 +89,12 @@ impl ReplayArgs {
         init_logging(None);
         check_speed(self.speed).map_err(|e| anyhow!("--{e}"))?;
         let rec = bag::read(&self.file)?;
+        if let Some(why) = &rec.cut {
+            eprintln!(
+                "{}: cut short ({why}); publishing up to its last whole chunk",
+                self.file.display()
+            );
+        }
         let cfg = self.cfg.layers()?.build()?;
         let stop = stop_flag()?;
         let n = tools::publish(&rec, &cfg, domain, self.speed, &stop)?;

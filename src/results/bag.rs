@@ -9,10 +9,15 @@
 //!                        messages as DDS carried them, in zstd chunks
 //! ```
 //!
-//! [`BagWriter`] writes as messages come ([`crate::protocol::wire::Sink`]); `metadata.yaml` is
-//! written when it finishes (a recording cut short by a kill has no metadata and no MCAP
-//! summary: `mcap recover` mends the file). [`read`] gives a recording's messages back as
-//! [`Wire`] values, bounded by [`MAX_BAG_BYTES`].
+//! [`BagWriter`] writes as messages come ([`crate::protocol::wire::Sink`]), in whole chunks: a
+//! chunk is built in memory and goes to the file in one piece when it holds [`CHUNK_BYTES`] or
+//! [`CHUNK_NS`] of log time (one second of the run), and `metadata.yaml` is written at the
+//! start, at each new topic and after every chunk. A recording cut by a kill therefore holds every chunk but
+//! the one being built, in order, and names its topics: [`read`] (and so the view and
+//! `replay`) takes it up to its last whole chunk and says that it was cut, and [`recover`]
+//! (`evoswarm bag recover`) rewrites it whole, with its summary, index and metadata.
+//! [`read`] gives a recording's messages back as [`Wire`] values, bounded by
+//! [`MAX_BAG_BYTES`].
 
 use crate::protocol::wire::Sink;
 use crate::protocol::wire::Wire;
@@ -27,6 +32,11 @@ use std::path::{Path, PathBuf};
 pub const BAG_DIR: &str = "rosbag2";
 /// The largest recording [`read`] loads (it holds the whole file in memory).
 pub const MAX_BAG_BYTES: u64 = 4 << 30;
+/// A chunk goes to the file once it holds this many bytes (uncompressed)...
+pub const CHUNK_BYTES: u64 = 1 << 20;
+/// ... or this much log time: one second of the run (about 91 cycles of 11 ms), so that a kill
+/// loses at most that much.
+pub const CHUNK_NS: u64 = 1_000_000_000;
 
 /// A rosbag2 MCAP recording being written.
 pub struct BagWriter {
@@ -38,6 +48,8 @@ pub struct BagWriter {
     channels: BTreeMap<String, Channel>,
     first_ns: Option<u64>,
     last_ns: u64,
+    /// The log time of the first message of the chunk being built.
+    chunk_ns: Option<u64>,
     /// The first write error (a [`Sink`] cannot return one): [`BagWriter::finish`] reports it.
     error: Option<anyhow::Error>,
 }
@@ -76,13 +88,21 @@ impl BagWriter {
         let file = format!("{name}_0.mcap");
         let path = dir.join(&file);
         let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        let mcap = mcap::WriteOptions::new()
+        // Without seeking, the writer builds each chunk in memory and writes it whole: no
+        // chunk header waits on the disk for the length it will only know at the chunk's end.
+        let mut mcap = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("evoswarm ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
+            .use_chunks(true)
+            .disable_seeking(true)
+            .chunk_size(Some(CHUNK_BYTES))
             .create(BufWriter::new(f))
             .with_context(|| format!("starting {}", path.display()))?;
-        Ok(BagWriter {
+        // The header on the disk now: a cut file is an MCAP file from the start.
+        mcap.flush()
+            .with_context(|| format!("starting {}", path.display()))?;
+        let bag = BagWriter {
             dir: dir.to_path_buf(),
             file,
             mcap,
@@ -90,60 +110,105 @@ impl BagWriter {
             channels: BTreeMap::new(),
             first_ns: None,
             last_ns: 0,
+            chunk_ns: None,
             error: None,
-        })
+        };
+        bag.write_metadata()?;
+        Ok(bag)
     }
 
     /// Adds `w`, received (or, in an embedded run, published) at `log_time_ns`.
     pub fn write(&mut self, w: &Wire, log_time_ns: u64) -> Result<()> {
+        let ty = w.type_name();
         if !self.channels.contains_key(&w.topic) {
-            let ty = w.type_name();
-            let schema = match self.schemas.get(&ty) {
-                Some(&id) => id,
-                None => {
-                    let text = evoswarm_msgs::schema::ros2msg(&ty)
-                        .with_context(|| format!("no message definition of {ty}"))?;
-                    let id = self.mcap.add_schema(&ty, "ros2msg", text.as_bytes())?;
-                    self.schemas.insert(ty.clone(), id);
-                    id
-                }
-            };
+            let text = evoswarm_msgs::schema::ros2msg(&ty)
+                .with_context(|| format!("no message definition of {ty}"))?;
             let qos = w.payload.topic().rosbag2_qos();
-            let meta = BTreeMap::from([("offered_qos_profiles".to_string(), qos.clone())]);
-            let id = self.mcap.add_channel(schema, &w.topic, "cdr", &meta)?;
-            self.channels.insert(
-                w.topic.clone(),
-                Channel {
-                    id,
-                    type_name: ty,
-                    qos,
-                    count: 0,
-                },
-            );
+            self.add_channel(&w.topic, &ty, text.as_bytes(), &qos)?;
         }
-        let ch = self.channels.get_mut(&w.topic).expect("added above");
+        self.write_raw(&w.topic, log_time_ns, log_time_ns, &w.cdr())
+    }
+
+    /// The channel of `topic` (type `ty`, its `ros2msg` schema `schema`, the rosbag2 QoS of its
+    /// writer), added to the file.
+    fn add_channel(&mut self, topic: &str, ty: &str, schema: &[u8], qos: &str) -> Result<()> {
+        let schema = match self.schemas.get(ty) {
+            Some(&id) => id,
+            None => {
+                let id = self.mcap.add_schema(ty, "ros2msg", schema)?;
+                self.schemas.insert(ty.to_string(), id);
+                id
+            }
+        };
+        let meta = BTreeMap::from([("offered_qos_profiles".to_string(), qos.to_string())]);
+        let id = self.mcap.add_channel(schema, topic, "cdr", &meta)?;
+        let channel = Channel {
+            id,
+            type_name: ty.to_string(),
+            qos: qos.to_string(),
+            count: 0,
+        };
+        self.channels.insert(topic.to_string(), channel);
+        // A cut recording names every topic it began.
+        self.write_metadata()
+    }
+
+    /// Adds a message of a channel added before, as its serialized payload; ends the chunk
+    /// once it spans [`CHUNK_NS`] of log time.
+    fn write_raw(&mut self, topic: &str, log_ns: u64, publish_ns: u64, data: &[u8]) -> Result<()> {
+        if self
+            .chunk_ns
+            .is_some_and(|t| log_ns.saturating_sub(t) >= CHUNK_NS)
+        {
+            self.end_chunk()?;
+        }
+        let ch = self.channels.get_mut(topic).expect("added before");
         let header = mcap::records::MessageHeader {
             channel_id: ch.id,
             sequence: ch.count as u32,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
+            log_time: log_ns,
+            publish_time: publish_ns,
         };
-        self.mcap.write_to_known_channel(&header, &w.cdr())?;
+        self.mcap.write_to_known_channel(&header, data)?;
         ch.count += 1;
-        self.first_ns.get_or_insert(log_time_ns);
-        self.last_ns = self.last_ns.max(log_time_ns);
+        self.first_ns.get_or_insert(log_ns);
+        self.last_ns = self.last_ns.max(log_ns);
+        self.chunk_ns.get_or_insert(log_ns);
         Ok(())
     }
 
-    /// Closes the MCAP file and writes `metadata.yaml`.
+    /// Writes the chunk being built to the file, whole, and `metadata.yaml` as of it.
+    fn end_chunk(&mut self) -> Result<()> {
+        self.mcap
+            .flush()
+            .context("writing a chunk of the MCAP file")?;
+        self.chunk_ns = None;
+        self.write_metadata()
+    }
+
+    /// Closes the MCAP file (its summary and index) and writes `metadata.yaml`.
     pub fn finish(mut self) -> Result<BagInfo> {
         if let Some(e) = self.error.take() {
             return Err(e.context(format!("recording into {}", self.dir.display())));
         }
         self.mcap.finish().context("finishing the MCAP file")?;
+        self.write_metadata()?;
         let path = self.dir.join(&self.file);
-        let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-        let messages: u64 = self.channels.values().map(|c| c.count).sum();
+        Ok(BagInfo {
+            bytes: std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
+            path,
+            messages: self.messages(),
+            topics: self.channels.len(),
+        })
+    }
+
+    fn messages(&self) -> u64 {
+        self.channels.values().map(|c| c.count).sum()
+    }
+
+    /// `metadata.yaml` as rosbag2 (version 9) writes it, for the messages written so far.
+    fn write_metadata(&self) -> Result<()> {
+        let messages = self.messages();
         let start = self.first_ns.unwrap_or(0);
         let duration = self.last_ns.saturating_sub(start);
         let topics = self
@@ -160,15 +225,15 @@ impl BagWriter {
                 message_count: c.count,
             })
             .collect();
+        let span = |nanoseconds| meta::Duration { nanoseconds };
+        let at = |nanoseconds_since_epoch| meta::Start {
+            nanoseconds_since_epoch,
+        };
         let info = meta::Info {
             version: 9,
             storage_identifier: "mcap",
-            duration: meta::Duration {
-                nanoseconds: duration,
-            },
-            starting_time: meta::Start {
-                nanoseconds_since_epoch: start,
-            },
+            duration: span(duration),
+            starting_time: at(start),
             message_count: messages,
             topics_with_message_count: topics,
             compression_format: "",
@@ -176,12 +241,8 @@ impl BagWriter {
             relative_file_paths: vec![self.file.clone()],
             files: vec![meta::File {
                 path: self.file.clone(),
-                starting_time: meta::Start {
-                    nanoseconds_since_epoch: start,
-                },
-                duration: meta::Duration {
-                    nanoseconds: duration,
-                },
+                starting_time: at(start),
+                duration: span(duration),
                 message_count: messages,
             }],
             custom_data: None,
@@ -191,13 +252,7 @@ impl BagWriter {
             rosbag2_bagfile_information: info,
         })
         .context("writing metadata.yaml")?;
-        write_atomic(&self.dir.join("metadata.yaml"), yaml.as_bytes())?;
-        Ok(BagInfo {
-            path,
-            messages,
-            topics: self.channels.len(),
-            bytes,
-        })
+        write_atomic(&self.dir.join("metadata.yaml"), yaml.as_bytes())
     }
 }
 
@@ -310,11 +365,13 @@ pub struct Recording {
     pub messages: Vec<(u64, Wire)>,
     /// Messages on topics that are not the swarm's, or that did not decode: counted, left out.
     pub skipped: u64,
+    /// Why the file ends before its summary (a recording cut by a kill): what is read is what
+    /// it holds up to its last whole chunk. `None`: a whole recording.
+    pub cut: Option<String>,
 }
 
-/// Every message of the recording at `path` (a `.mcap` file, a rosbag2 folder, or a results
-/// folder with one).
-pub fn read(path: &Path) -> Result<Recording> {
+/// The bytes of the recording at `path`, bounded by [`MAX_BAG_BYTES`].
+fn bytes_of(path: &Path) -> Result<(PathBuf, Vec<u8>)> {
     let file = mcap_file(path)?;
     let len = std::fs::metadata(&file)
         .with_context(|| format!("reading {}", file.display()))?
@@ -327,11 +384,34 @@ pub fn read(path: &Path) -> Result<Recording> {
         );
     }
     let bytes = std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
-    let mut rec = Recording::default();
-    for m in mcap::MessageStream::new(&bytes)
-        .with_context(|| format!("{} is not an MCAP file", file.display()))?
-    {
-        let m = m.with_context(|| format!("reading {}", file.display()))?;
+    Ok((file, bytes))
+}
+
+/// The messages of an MCAP file as it streams, up to the first record that is not whole:
+/// the messages, and why it ended early (`None`: it ended with its footer).
+fn stream<'a>(file: &Path, bytes: &'a [u8]) -> Result<(Vec<mcap::Message<'a>>, Option<String>)> {
+    let mut out = Vec::new();
+    let messages = mcap::MessageStream::new(bytes)
+        .with_context(|| format!("{} is not an MCAP file", file.display()))?;
+    for m in messages {
+        match m {
+            Ok(m) => out.push(m),
+            Err(e) => return Ok((out, Some(e.to_string()))),
+        }
+    }
+    Ok((out, None))
+}
+
+/// Every message of the recording at `path` (a `.mcap` file, a rosbag2 folder, or a results
+/// folder with one); a recording cut by a kill up to its last whole chunk ([`Recording::cut`]).
+pub fn read(path: &Path) -> Result<Recording> {
+    let (file, bytes) = bytes_of(path)?;
+    let (messages, cut) = stream(&file, &bytes)?;
+    let mut rec = Recording {
+        cut,
+        ..Recording::default()
+    };
+    for m in messages {
         let ty = m
             .channel
             .schema
@@ -345,6 +425,95 @@ pub fn read(path: &Path) -> Result<Recording> {
     }
     rec.messages.sort_by_key(|(t, _)| *t);
     Ok(rec)
+}
+
+/// What [`recover`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recovered {
+    pub path: PathBuf,
+    /// The messages kept (every message of every whole chunk).
+    pub messages: u64,
+    pub topics: usize,
+    /// The newest `/clock` cycle among them (with the run's period `period_ms`).
+    pub last_cycle: Option<u64>,
+    /// Why the file had ended early; `None`: it was whole, and nothing was rewritten.
+    pub cut: Option<String>,
+}
+
+/// Rewrites the recording at `path` that a kill cut short (`evoswarm bag recover`): every
+/// message of its whole chunks, as they were (topics, types, QoS, times, payloads), into a
+/// whole MCAP file with its summary and index, which replaces the cut one, and a
+/// `metadata.yaml` that counts them. A whole recording is left as it is. `period_ms` (the
+/// run's cycle period) turns the newest `/clock` into a cycle for the report.
+pub fn recover(path: &Path, period_ms: f64) -> Result<Recovered> {
+    let (file, bytes) = bytes_of(path)?;
+    let (messages, cut) = stream(&file, &bytes)?;
+    let period_ns = ((period_ms * 1e6) as u64).max(1);
+    let last_cycle = messages
+        .iter()
+        .rev()
+        .find(|m| m.channel.topic == "/clock")
+        .and_then(|m| {
+            let ty = m.channel.schema.as_ref().map(|s| s.name.clone())?;
+            match Wire::decode(&m.channel.topic, &ty, &m.data).ok()?.payload {
+                crate::protocol::wire::Payload::Clock(c) => Some(c.clock.cycle(period_ns)),
+                _ => None,
+            }
+        });
+    let mut channels = std::collections::BTreeSet::new();
+    for m in &messages {
+        channels.insert(m.channel.topic.clone());
+    }
+    let done = Recovered {
+        path: file.clone(),
+        messages: messages.len() as u64,
+        topics: channels.len(),
+        last_cycle,
+        cut: cut.clone(),
+    };
+    if cut.is_none() {
+        return Ok(done);
+    }
+    let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let part = dir.join(".recovering");
+    let _ = std::fs::remove_dir_all(&part);
+    let mut w = BagWriter::create(&part)?;
+    for m in &messages {
+        let ch = &m.channel;
+        if !w.channels.contains_key(&ch.topic) {
+            let (ty, text) = match &ch.schema {
+                Some(s) => (s.name.clone(), s.data.to_vec()),
+                None => (String::new(), Vec::new()),
+            };
+            let qos = ch
+                .metadata
+                .get("offered_qos_profiles")
+                .cloned()
+                .unwrap_or_default();
+            w.add_channel(&ch.topic, &ty, &text, &qos)?;
+        }
+        w.write_raw(&ch.topic, m.log_time, m.publish_time, &m.data)?;
+    }
+    let written = w.finish()?;
+    std::fs::rename(&written.path, &file)
+        .with_context(|| format!("replacing {}", file.display()))?;
+    let meta = std::fs::read_to_string(part.join("metadata.yaml"))?;
+    let name = file
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default();
+    let part_name = written
+        .path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_string();
+    write_atomic(
+        &dir.join("metadata.yaml"),
+        meta.replace(&part_name, name).as_bytes(),
+    )?;
+    std::fs::remove_dir_all(&part).with_context(|| format!("removing {}", part.display()))?;
+    Ok(done)
 }
 
 #[cfg(test)]
@@ -406,5 +575,74 @@ mod tests {
         }
         let e = BagWriter::create(&bag).err().unwrap();
         assert!(e.to_string().contains("holds a recording already"), "{e}");
+    }
+
+    fn clock(c: u64) -> Wire {
+        Wire::new(
+            None,
+            Payload::Clock(std_msg::Clock {
+                clock: evoswarm_msgs::Time::of_cycle(c, 11_000_000),
+            }),
+        )
+    }
+
+    /// A kill (the writer forgotten, as a SIGKILL leaves it: no finish, its buffers lost)
+    /// leaves every whole chunk readable in order, `metadata.yaml` naming the topics, and a
+    /// lost tail of at most one chunk's second of log time; `recover` rewrites the file whole
+    /// with those messages (issue 32).
+    #[test]
+    fn a_cut_recording_reads_up_to_its_last_whole_chunk_and_recovers_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let bag = dir.path().join(BAG_DIR);
+        let mut w = BagWriter::create(&bag).unwrap();
+        let sent: Vec<Wire> = (1..=3000).map(clock).collect();
+        // 11 ms of log time per message: 33 s, about 34 chunks.
+        for (c, m) in sent.iter().enumerate() {
+            w.write(m, c as u64 * 11_000_000).unwrap();
+        }
+        std::mem::forget(w);
+        let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        let v: serde_yaml_ng::Value = serde_yaml_ng::from_str(&meta).unwrap();
+        let b = &v["rosbag2_bagfile_information"];
+        assert_eq!(
+            b["topics_with_message_count"][0]["topic_metadata"]["name"],
+            "/clock"
+        );
+        let r = read(&bag).unwrap();
+        assert!(r.cut.is_some());
+        let kept: Vec<Wire> = r.messages.iter().map(|(_, w)| w.clone()).collect();
+        assert_eq!(kept[..], sent[..kept.len()]);
+        // At most one second of the run (91 messages here) is lost.
+        assert!(kept.len() >= sent.len() - 91, "{} kept", kept.len());
+        assert_eq!(b["message_count"].as_u64(), Some(kept.len() as u64));
+        // Cut anywhere, the file still reads up to its last whole chunk.
+        let file = mcap_file(&bag).unwrap();
+        let whole = std::fs::read(&file).unwrap();
+        for cut_at in [whole.len() - 1, whole.len() / 2, whole.len() / 7, 40] {
+            let f = dir.path().join("cut.mcap");
+            std::fs::write(&f, &whole[..cut_at]).unwrap();
+            let r = read(&f).unwrap();
+            assert!(r.cut.is_some(), "cut at {cut_at}");
+            let n = r.messages.len();
+            assert_eq!(
+                r.messages.into_iter().map(|(_, w)| w).collect::<Vec<_>>()[..],
+                kept[..n]
+            );
+        }
+        let done = recover(&bag, 11.0).unwrap();
+        assert_eq!(done.messages, kept.len() as u64);
+        assert_eq!(done.last_cycle, Some(kept.len() as u64));
+        assert!(done.cut.is_some());
+        let r = read(&bag).unwrap();
+        assert_eq!(r.cut, None);
+        assert_eq!(r.messages.len(), kept.len());
+        let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        assert!(
+            meta.contains("rosbag2_0.mcap") && !meta.contains("recovering"),
+            "{meta}"
+        );
+        assert!(!bag.join(".recovering").exists());
+        // A whole recording is left alone.
+        assert_eq!(recover(&bag, 11.0).unwrap().cut, None);
     }
 }

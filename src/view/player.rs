@@ -267,6 +267,7 @@ mod tests {
                 (4, op(1)),
             ],
             skipped: 0,
+            cut: None,
         };
         let t = Timeline::of_recording(rec, 11.0);
         let cycles: Vec<u64> = t.steps.iter().map(|(c, _)| *c).collect();

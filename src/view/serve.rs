@@ -59,11 +59,48 @@ fn results_folder(path: &Path) -> Option<PathBuf> {
 
 /// The configuration of a finished run at `path`: its results folder's `config.toml`, else
 /// `layers`.
-fn config_of(path: &Path, layers: &Layers) -> Result<RunConfig> {
+pub fn config_of(path: &Path, layers: &Layers) -> Result<RunConfig> {
     match results_folder(path) {
         Some(d) => RunConfig::read(&d.join("config.toml")),
         None => layers.build(),
     }
+}
+
+/// A finished run at `path` as the player's timeline: a recording (one cut by a kill up to its
+/// last whole chunk, with a note that says so) or a results folder without one; `period_ms` is
+/// the run's cycle period.
+pub fn timeline(path: &Path, period: f64) -> Result<Timeline> {
+    Ok(match crate::results::bag::mcap_file(path) {
+        Ok(f) if f.is_file() => {
+            let rec = crate::results::bag::read(&f)?;
+            if rec.skipped > 0 {
+                eprintln!(
+                    "{}: {} messages not of the swarm, left out",
+                    f.display(),
+                    rec.skipped
+                );
+            }
+            let cut = rec.cut.is_some();
+            let mut t = Timeline::of_recording(rec, period);
+            if cut {
+                t.note = Some(format!(
+                    "this recording was cut short (a kill?): shown up to its last whole chunk, \
+                     cycle {}; `evoswarm bag recover {}` rewrites it whole",
+                    t.end(),
+                    path.display()
+                ));
+            }
+            t
+        }
+        _ if path.is_dir() => Timeline::of_folder(path).with_context(|| {
+            format!(
+                "{} is neither a recording nor a results folder",
+                path.display()
+            )
+        })?,
+        Err(e) => return Err(e),
+        Ok(f) => bail!("{}: not a file", f.display()),
+    })
 }
 
 /// `evoswarm view DIR` / `evoswarm replay FILE`: a recording or a results folder, with the
@@ -75,27 +112,7 @@ pub fn replay_view(path: &Path, layers: &Layers, serve: &ServeArgs, speed: f64) 
     check_speed(speed).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let cfg = config_of(path, layers)?;
     let period = cfg.distributed.period_ms;
-    let timeline = match crate::results::bag::mcap_file(path) {
-        Ok(f) if f.is_file() => {
-            let rec = crate::results::bag::read(&f)?;
-            if rec.skipped > 0 {
-                eprintln!(
-                    "{}: {} messages not of the swarm, left out",
-                    f.display(),
-                    rec.skipped
-                );
-            }
-            Timeline::of_recording(rec, period)
-        }
-        _ if path.is_dir() => Timeline::of_folder(path).with_context(|| {
-            format!(
-                "{} is neither a recording nor a results folder",
-                path.display()
-            )
-        })?,
-        Err(e) => return Err(e),
-        Ok(f) => bail!("{}: not a file", f.display()),
-    };
+    let timeline = timeline(path, period)?;
     let robots = timeline.robots.max(1);
     let arena = cfg.arena.clone();
     let fresh = move || Scene::new(&arena, robots, period);

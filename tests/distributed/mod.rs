@@ -134,7 +134,7 @@ fn cmdline(pid: u32) -> String {
 }
 
 /// Every process below `pid` (children, their children, …).
-fn descendants(pid: u32) -> Vec<u32> {
+pub(crate) fn descendants(pid: u32) -> Vec<u32> {
     let mut all = children(pid);
     let mut k = 0;
     while k < all.len() {
