@@ -12,7 +12,7 @@
 //! [`BagWriter`] writes as messages come ([`crate::protocol::wire::Sink`]), in whole chunks: a
 //! chunk is built in memory and goes to the file in one piece when it holds [`CHUNK_BYTES`] or
 //! [`CHUNK_NS`] of log time (one second of the run), and `metadata.yaml` is written at the
-//! start, at each new topic and after every chunk. A recording cut by a kill therefore holds every chunk but
+//! start, at each new topic, and after a chunk when it is a second old. A recording cut by a kill therefore holds every chunk but
 //! the one being built, in order, and names its topics: [`read`] (and so the view and
 //! `replay`) takes it up to its last whole chunk and says that it was cut, and [`recover`]
 //! (`evoswarm bag recover`) rewrites it whole, with its summary, index and metadata.
@@ -37,6 +37,9 @@ pub const CHUNK_BYTES: u64 = 1 << 20;
 /// ... or this much log time: one second of the run (about 91 cycles of 11 ms), so that a kill
 /// loses at most that much.
 pub const CHUNK_NS: u64 = 1_000_000_000;
+/// `metadata.yaml` is refreshed after a chunk when it is older than this (wall time): writing
+/// it after every chunk cost a fast embedded run a fifth of its time.
+pub const METADATA_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// A rosbag2 MCAP recording being written.
 pub struct BagWriter {
@@ -50,6 +53,8 @@ pub struct BagWriter {
     last_ns: u64,
     /// The log time of the first message of the chunk being built.
     chunk_ns: Option<u64>,
+    /// When `metadata.yaml` was last written (it is refreshed at most every [`METADATA_EVERY`]).
+    metadata_at: std::time::Instant,
     /// The first write error (a [`Sink`] cannot return one): [`BagWriter::finish`] reports it.
     error: Option<anyhow::Error>,
 }
@@ -102,7 +107,7 @@ impl BagWriter {
         // The header on the disk now: a cut file is an MCAP file from the start.
         mcap.flush()
             .with_context(|| format!("starting {}", path.display()))?;
-        let bag = BagWriter {
+        let mut bag = BagWriter {
             dir: dir.to_path_buf(),
             file,
             mcap,
@@ -111,6 +116,7 @@ impl BagWriter {
             first_ns: None,
             last_ns: 0,
             chunk_ns: None,
+            metadata_at: std::time::Instant::now(),
             error: None,
         };
         bag.write_metadata()?;
@@ -119,8 +125,8 @@ impl BagWriter {
 
     /// Adds `w`, received (or, in an embedded run, published) at `log_time_ns`.
     pub fn write(&mut self, w: &Wire, log_time_ns: u64) -> Result<()> {
-        let ty = w.type_name();
         if !self.channels.contains_key(&w.topic) {
+            let ty = w.type_name();
             let text = evoswarm_msgs::schema::ros2msg(&ty)
                 .with_context(|| format!("no message definition of {ty}"))?;
             let qos = w.payload.topic().rosbag2_qos();
@@ -177,13 +183,17 @@ impl BagWriter {
         Ok(())
     }
 
-    /// Writes the chunk being built to the file, whole, and `metadata.yaml` as of it.
+    /// Writes the chunk being built to the file, whole, and `metadata.yaml` as of it when the
+    /// last one is older than [`METADATA_EVERY`].
     fn end_chunk(&mut self) -> Result<()> {
         self.mcap
             .flush()
             .context("writing a chunk of the MCAP file")?;
         self.chunk_ns = None;
-        self.write_metadata()
+        if self.metadata_at.elapsed() >= METADATA_EVERY {
+            self.write_metadata()?;
+        }
+        Ok(())
     }
 
     /// Closes the MCAP file (its summary and index) and writes `metadata.yaml`.
@@ -207,7 +217,8 @@ impl BagWriter {
     }
 
     /// `metadata.yaml` as rosbag2 (version 9) writes it, for the messages written so far.
-    fn write_metadata(&self) -> Result<()> {
+    fn write_metadata(&mut self) -> Result<()> {
+        self.metadata_at = std::time::Instant::now();
         let messages = self.messages();
         let start = self.first_ns.unwrap_or(0);
         let duration = self.last_ns.saturating_sub(start);
@@ -614,7 +625,8 @@ mod tests {
         assert_eq!(kept[..], sent[..kept.len()]);
         // At most one second of the run (91 messages here) is lost.
         assert!(kept.len() >= sent.len() - 91, "{} kept", kept.len());
-        assert_eq!(b["message_count"].as_u64(), Some(kept.len() as u64));
+        // Refreshed at most once a second: it counts no more than the file holds.
+        assert!(b["message_count"].as_u64().unwrap() <= kept.len() as u64);
         // Cut anywhere, the file still reads up to its last whole chunk.
         let file = mcap_file(&bag).unwrap();
         let whole = std::fs::read(&file).unwrap();
