@@ -395,3 +395,28 @@ fn watching_an_embedded_run_does_not_change_it() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(checksum(&watched), checksum(&plain));
 }
+
+/// A results folder keeps poses for the last cycles only: the view opens where they start and
+/// says which cycles hold them and how to record them all (issue 29).
+#[test]
+fn a_finished_run_opens_in_the_view_where_its_poses_start_and_says_so() {
+    let out = tmp("view", "poses");
+    let o = Command::new(evoswarm_bin())
+        .args(["run", "--quiet", "--set", "robots=3", "--set", "cycles=400"])
+        .args(["--set", "record.trajectory_cycles=150", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = evoswarm::view::serve::timeline(&out, 11.0).unwrap();
+    assert_eq!(t.start, 251);
+    let note = t.note.unwrap();
+    assert!(note.contains("poses for cycles 251..400 only"), "{note}");
+    assert!(note.contains("--record"), "{note}");
+    // The time series still begins at the start of the run.
+    let first = t
+        .steps
+        .iter()
+        .find(|(_, s)| matches!(s, evoswarm::view::player::Step::Point(_)));
+    assert!(first.is_some_and(|(c, _)| *c < 251));
+}

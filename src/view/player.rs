@@ -276,30 +276,4 @@ mod tests {
         assert_eq!(t.end(), 2);
         assert_eq!((t.start, &t.note), (0, &None));
     }
-
-    /// A results folder keeps poses for the last cycles only: the view opens where they start
-    /// and says which cycles hold them and how to record them all (issue 29).
-    #[test]
-    fn a_folder_opens_where_its_poses_start_and_says_so() {
-        let dir = std::env::temp_dir().join(format!("evoswarm-player-{}", std::process::id()));
-        let cfg = crate::swarm::config::RunConfig {
-            robots: 3,
-            cycles: 400,
-            record: crate::swarm::config::RecordConfig {
-                trajectory_cycles: 150,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        crate::cmd::run::run_to(&cfg, &dir, true, &Default::default()).unwrap();
-        let t = Timeline::of_folder(&dir).unwrap();
-        assert_eq!(t.start, 251);
-        let note = t.note.unwrap();
-        assert!(note.contains("poses for cycles 251..400 only"), "{note}");
-        assert!(note.contains("--record"), "{note}");
-        // The time series still begins at the start of the run.
-        let first = t.steps.iter().find(|(_, s)| matches!(s, Step::Point(_)));
-        assert!(first.is_some_and(|(c, _)| *c < 251));
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
 }
