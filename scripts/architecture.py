@@ -2,13 +2,14 @@
 """The architecture of a Rust crate read from its source: the import graph between its files,
 its circles, and its long functions.
 
-    scripts/architecture.py [--src DIR] [--check] [--tests] [--table] [--dot]
+    scripts/architecture.py [--src DIR ...] [--check] [--tests] [--table | --dot | --write-doc]
 
 A node is a file of the library (`lib.rs` and every module under it; `main.rs` and `bin/` are
 crate roots of their own and are left out). A file imports another when its code names a path
 into it: `use crate::a::b::{c, d}`, an inline `crate::a::b::f()`, `super::x`, `self::x`, or a
 name a `use` brought into scope (`use crate::ros; ros::wire::Wire`). A path resolves to the
-longest module prefix it names, so `crate::wire::topics::Qos` is an edge to `wire/topics.rs`.
+longest module prefix it names, so `crate::protocol::topics::topic::CLOCK` is an edge to
+`protocol/topics.rs`.
 A declaration `mod x;` is not an import. Code inside `#[cfg(test)]` items counts only with
 `--tests`.
 
@@ -146,7 +147,7 @@ def expand(tree):
     out = []
 
     def walk(prefix, s):
-        i, parts, depth, start = 0, [], 0, 0
+        parts, depth, start = [], 0, 0
         for i, ch in enumerate(s):
             if ch == "{":
                 depth += 1
@@ -237,7 +238,7 @@ def analyse(src, with_tests):
                 target = resolve(mods, mod, "crate::" + "::".join(aliases[m.group(1)]) + m.group(2))
                 if target is not None and target != mod:
                     edges[mod].add(target)
-    return mods, edges, []
+    return mods, edges
 
 
 def circles(edges):
@@ -303,14 +304,14 @@ def table(mods, edges, src):
     return "\n".join(rows)
 
 
-def doc_tables(doc, srcs, root, with_tests):
+def doc_tables(doc, root, with_tests):
     """The blocks of `doc` between `<!-- imports: DIR -->` and `<!-- /imports -->` that differ
     from the table measured for DIR now: (DIR, measured table) for each stale one."""
     stale = []
     text = doc.read_text()
     for m in re.finditer(r"<!-- imports: (\S+) -->\n(.*?)<!-- /imports -->", text, re.S):
         src = root / m.group(1)
-        mods, edges, _ = analyse(src, with_tests)
+        mods, edges = analyse(src, with_tests)
         want = table(mods, edges, src)
         if m.group(2).strip() != want:
             stale.append((m.group(1), want))
@@ -432,15 +433,18 @@ def main():
     ap.add_argument("--tests", action="store_true", help="count imports made by test code too")
     ap.add_argument("--table", action="store_true", help="the import table of the first --src")
     ap.add_argument("--dot", action="store_true", help="the import graph of the first --src")
-    ap.add_argument("--doc", type=Path, default=root / "docs" / "ARCHITECTURE.md",
+    ap.add_argument("--doc", type=Path,
                     help="the page whose `<!-- imports: DIR -->` tables --check compares and "
-                         "--write-doc rewrites")
+                         "--write-doc rewrites (default: docs/ARCHITECTURE.md, unless --src "
+                         "names other crates)")
     ap.add_argument("--write-doc", action="store_true", help="rewrite those tables as measured")
     args = ap.parse_args()
     srcs = args.src or [root / c for c in CRATES]
+    if args.doc is None and not args.src:
+        args.doc = root / "docs" / "ARCHITECTURE.md"
     failed = False
     for src in srcs:
-        mods, edges, _ = analyse(src, args.tests)
+        mods, edges = analyse(src, args.tests)
         rel = lambda m: name(m, mods, src)  # noqa: E731
         if args.table:
             print(table(mods, edges, src))
@@ -472,14 +476,14 @@ def main():
             print(f"  long function: {path.relative_to(src)} {fn} ({lines} lines)"
                   + (", reason written" if reason else ""))
         failed = failed or bool(found or top_found or bad or layers)
-    if args.write_doc:
+    if args.write_doc and args.doc:
         text = args.doc.read_text()
-        for d, want in doc_tables(args.doc, srcs, root, args.tests):
+        for d, want in doc_tables(args.doc, root, args.tests):
             text = re.sub(r"(<!-- imports: " + re.escape(d) + r" -->\n).*?(<!-- /imports -->)",
                           lambda m: m.group(1) + want + "\n" + m.group(2), text, flags=re.S)
         args.doc.write_text(text)
-    elif args.check and args.doc.exists():
-        for d, _ in doc_tables(args.doc, srcs, root, args.tests):
+    elif args.check and args.doc and args.doc.exists():
+        for d, _ in doc_tables(args.doc, root, args.tests):
             print(f"{args.doc.name}: the import table of {d} is not the measured one "
                   f"(scripts/architecture.py --write-doc)")
             failed = True

@@ -390,7 +390,8 @@ fn the_crates_have_no_import_circle_and_no_unexplained_long_function() {
 }
 
 /// The architecture reader finds what it is there to find: a circle through a `use` and an
-/// inline path, a folder importing what its `mod.rs` does not allow, and a long function.
+/// inline path, a folder importing what its `mod.rs` does not allow, a long function, and a
+/// page whose import table is not the measured one.
 #[test]
 fn the_architecture_reader_finds_a_circle_a_forbidden_import_and_a_long_function() {
     let src = crate::util::tmp("architecture", "src");
@@ -408,6 +409,12 @@ fn the_architecture_reader_finds_a_circle_a_forbidden_import_and_a_long_function
         "//! Low.\n//!\n//! May import: nothing of this crate.\n\npub mod c;\n",
     );
     w("low/c.rs", "use crate::a::A;\n");
+    let doc = src.with_extension("md");
+    let stale = format!(
+        "<!-- imports: {} -->\n| old |\n<!-- /imports -->\n",
+        src.display()
+    );
+    std::fs::write(&doc, stale).unwrap();
     let o = std::process::Command::new("python3")
         .arg(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -416,6 +423,8 @@ fn the_architecture_reader_finds_a_circle_a_forbidden_import_and_a_long_function
         .arg("--check")
         .arg("--src")
         .arg(&src)
+        .arg("--doc")
+        .arg(&doc)
         .output()
         .expect("python3 runs");
     let out = String::from_utf8_lossy(&o.stdout);
@@ -423,4 +432,5 @@ fn the_architecture_reader_finds_a_circle_a_forbidden_import_and_a_long_function
     assert!(out.contains("circle: a.rs -> b.rs -> a.rs"), "{out}");
     assert!(out.contains("low/c.rs imports a.rs"), "{out}");
     assert!(out.contains("long function: b.rs f (84 lines)"), "{out}");
+    assert!(out.contains("is not the measured one"), "{out}");
 }

@@ -24,7 +24,8 @@ fn run_args(out: &Path) -> Command {
     c
 }
 
-/// The cycle of the last row of a results folder's time series (0: none).
+/// The cycle of the last row of a results folder's time series (0: none). Read by hand: a kill
+/// may have torn its last line, which the library's reader would refuse.
 fn last_row(dir: &Path) -> u64 {
     let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap_or_default();
     text.lines()

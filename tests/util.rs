@@ -110,18 +110,17 @@ pub fn run_part(dir: &Path) -> serde_json::Value {
     v
 }
 
-/// Fails the calling test, naming the Debian package, when `command` is not on the PATH (the
-/// tests' system packages: `scripts/setup-tests` installs them).
-pub fn need(command: &str, package: &str) {
+/// Fails the calling test, naming the Debian package, when none of `commands` is on the PATH
+/// (the tests' system packages: `scripts/setup-tests` installs them).
+pub fn need(commands: &[&str], package: &str) {
+    let on_path = |c: &&str| {
+        std::env::var_os("PATH")
+            .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(c).is_file()))
+    };
     assert!(
-        on_path(command),
-        "this test needs `{command}` from the Debian package {package}: run scripts/setup-tests \
-         (as root it installs it; otherwise `sudo apt-get install {package}`)"
+        commands.iter().any(on_path),
+        "this test needs `{}` from the Debian package {package}: run scripts/setup-tests \
+         (as root it installs it; otherwise `sudo apt-get install {package}`)",
+        commands[0]
     );
-}
-
-/// Whether `command` is on the PATH.
-pub fn on_path(command: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(command).is_file()))
 }

@@ -62,12 +62,10 @@ fn serving(args: &[&str]) -> (Running, String) {
 
 /// Runs the browser on `url`; what it saw.
 fn browser(url: &str, robots: usize, shot: &Path, extra: &[&str]) -> Value {
-    if !["chromium", "chromium-browser", "google-chrome"]
-        .iter()
-        .any(|c| crate::util::on_path(c))
-    {
-        crate::util::need("chromium", "chromium");
-    }
+    crate::util::need(
+        &["chromium", "chromium-browser", "google-chrome"],
+        "chromium",
+    );
     let o = Command::new("python3")
         .arg(script("browser"))
         .arg(url)

@@ -340,48 +340,45 @@ pub enum BenchWhat {
 
 impl BenchArgs {
     pub fn run(self) -> anyhow::Result<()> {
-        bench_cmd(self.what, self.seconds)
-    }
-}
-
-fn bench_cmd(what: BenchWhat, seconds: f64) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,
-        "--seconds = {seconds} is out of range (allowed: > 0 and <= 600)"
-    );
-    let budget = std::time::Duration::from_secs_f64(seconds);
-    match what {
-        BenchWhat::Brain => {
-            brain(budget);
-            Ok(())
-        }
-        BenchWhat::World => world(budget),
-        BenchWhat::Run { cfg } => run(&cfg.layers()?.build()?),
-        BenchWhat::Distributed {
-            robots,
-            cycles,
-            netns,
-            bin_dir,
-            loss,
-            link,
-            secure,
-            protection,
-        } => {
-            let mut security = vec![None];
-            if secure {
-                security.extend(protection.into_iter().map(Some));
+        let (what, seconds) = (self.what, self.seconds);
+        anyhow::ensure!(
+            seconds.is_finite() && seconds > 0.0 && seconds <= 600.0,
+            "--seconds = {seconds} is out of range (allowed: > 0 and <= 600)"
+        );
+        let budget = std::time::Duration::from_secs_f64(seconds);
+        match what {
+            BenchWhat::Brain => {
+                brain(budget);
+                Ok(())
             }
-            crate::ros::bench::distributed(
-                &robots,
-                &crate::ros::bench::DistributedBench {
-                    links: link,
-                    cycles,
-                    bin_dir,
-                    netns,
-                    loss,
-                    security,
-                },
-            )
+            BenchWhat::World => world(budget),
+            BenchWhat::Run { cfg } => self::run(&cfg.layers()?.build()?),
+            BenchWhat::Distributed {
+                robots,
+                cycles,
+                netns,
+                bin_dir,
+                loss,
+                link,
+                secure,
+                protection,
+            } => {
+                let mut security = vec![None];
+                if secure {
+                    security.extend(protection.into_iter().map(Some));
+                }
+                crate::ros::bench::distributed(
+                    &robots,
+                    &crate::ros::bench::DistributedBench {
+                        links: link,
+                        cycles,
+                        bin_dir,
+                        netns,
+                        loss,
+                        security,
+                    },
+                )
+            }
         }
     }
 }

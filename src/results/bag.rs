@@ -37,14 +37,18 @@ pub const CHUNK_BYTES: u64 = 1 << 20;
 /// ... or this much log time: one second of the run (about 91 cycles of 11 ms), so that a kill
 /// loses at most that much.
 pub const CHUNK_NS: u64 = 1_000_000_000;
-/// `metadata.yaml` is refreshed after a chunk when it is older than this (wall time): writing
-/// it after every chunk cost a fast embedded run a fifth of its time.
+/// `metadata.yaml` is refreshed after a chunk when it is older than this (wall time): written
+/// after every chunk, its YAML took about 6 % of a `run --record`'s time (perf samples).
 pub const METADATA_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// A rosbag2 MCAP recording being written.
 pub struct BagWriter {
     dir: PathBuf,
+    /// The MCAP file's name in `dir`, as `metadata.yaml` names it.
     file: String,
+    /// Where the MCAP bytes go until [`BagWriter::finish`]: `dir/file`, or a temporary file
+    /// that `finish` renames to it (a recording being recovered).
+    path: PathBuf,
     mcap: mcap::Writer<BufWriter<File>>,
     schemas: BTreeMap<String, u16>,
     /// By topic: channel id, type, QoS, count.
@@ -92,6 +96,12 @@ impl BagWriter {
             .to_string();
         let file = format!("{name}_0.mcap");
         let path = dir.join(&file);
+        BagWriter::open(dir, file, path)
+    }
+
+    /// A recording in folder `dir` whose MCAP file `file` is written at `path` until
+    /// [`BagWriter::finish`] puts it in place; `metadata.yaml` is written from the start.
+    fn open(dir: &Path, file: String, path: PathBuf) -> Result<BagWriter> {
         let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
         // Without seeking, the writer builds each chunk in memory and writes it whole: no
         // chunk header waits on the disk for the length it will only know at the chunk's end.
@@ -110,6 +120,7 @@ impl BagWriter {
         let mut bag = BagWriter {
             dir: dir.to_path_buf(),
             file,
+            path,
             mcap,
             schemas: BTreeMap::new(),
             channels: BTreeMap::new(),
@@ -202,8 +213,12 @@ impl BagWriter {
             return Err(e.context(format!("recording into {}", self.dir.display())));
         }
         self.mcap.finish().context("finishing the MCAP file")?;
-        self.write_metadata()?;
         let path = self.dir.join(&self.file);
+        if self.path != path {
+            std::fs::rename(&self.path, &path)
+                .with_context(|| format!("replacing {}", path.display()))?;
+        }
+        self.write_metadata()?;
         Ok(BagInfo {
             bytes: std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
             path,
@@ -486,9 +501,13 @@ pub fn recover(path: &Path, period_ms: f64) -> Result<Recovered> {
         return Ok(done);
     }
     let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let part = dir.join(".recovering");
-    let _ = std::fs::remove_dir_all(&part);
-    let mut w = BagWriter::create(&part)?;
+    let name = file
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_string();
+    let part = dir.join(format!(".{name}.recovering"));
+    let mut w = BagWriter::open(&dir, name, part)?;
     for m in &messages {
         let ch = &m.channel;
         if !w.channels.contains_key(&ch.topic) {
@@ -505,25 +524,7 @@ pub fn recover(path: &Path, period_ms: f64) -> Result<Recovered> {
         }
         w.write_raw(&ch.topic, m.log_time, m.publish_time, &m.data)?;
     }
-    let written = w.finish()?;
-    std::fs::rename(&written.path, &file)
-        .with_context(|| format!("replacing {}", file.display()))?;
-    let meta = std::fs::read_to_string(part.join("metadata.yaml"))?;
-    let name = file
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or_default();
-    let part_name = written
-        .path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or_default()
-        .to_string();
-    write_atomic(
-        &dir.join("metadata.yaml"),
-        meta.replace(&part_name, name).as_bytes(),
-    )?;
-    std::fs::remove_dir_all(&part).with_context(|| format!("removing {}", part.display()))?;
+    w.finish()?;
     Ok(done)
 }
 
@@ -653,7 +654,7 @@ mod tests {
             meta.contains("rosbag2_0.mcap") && !meta.contains("recovering"),
             "{meta}"
         );
-        assert!(!bag.join(".recovering").exists());
+        assert!(!bag.join(".rosbag2_0.mcap.recovering").exists());
         // A whole recording is left alone.
         assert_eq!(recover(&bag, 11.0).unwrap().cut, None);
     }

@@ -701,7 +701,6 @@ enum End {
 struct Arena {
     child: Child,
     copies: Vec<tokio::task::JoinHandle<()>>,
-    log: PathBuf,
 }
 
 /// Runs this host's part of the swarm (`part`) until the arena exits (or, without an arena
@@ -755,7 +754,7 @@ async fn supervise(run: &Supervised<'_>, part: &Part) -> Result<ExitCode> {
             run.out.join("logs").display()
         );
     }
-    verdict(run, part, &end, arena.as_ref(), failed.is_empty())
+    verdict(run, part, &end, failed.is_empty())
 }
 
 /// What `supervise` needs besides this host's part.
@@ -766,6 +765,11 @@ struct Supervised<'a> {
     out: &'a Path,
     domain: u16,
     quiet: bool,
+}
+
+/// The arena's log in results folder `out`.
+fn arena_log(out: &Path) -> PathBuf {
+    out.join("logs").join("arena.log")
 }
 
 /// Starts the arena process, logging to `logs/arena.log`.
@@ -785,7 +789,7 @@ fn start_arena(run: &Supervised<'_>, part: &Part, cfg_arg: String) -> Result<Are
     if part.keystore.is_some() {
         args.extend(crate::ros::security::enclave_args(ARENA_ENCLAVE));
     }
-    let log = run.out.join("logs").join("arena.log");
+    let log = arena_log(run.out);
     let (child, copies) = spawn(
         &run.bins.join("arena_node"),
         &args,
@@ -794,7 +798,7 @@ fn start_arena(run: &Supervised<'_>, part: &Part, cfg_arg: String) -> Result<Are
         part.keystore.as_deref(),
         !run.quiet,
     )?;
-    Ok(Arena { child, copies, log })
+    Ok(Arena { child, copies })
 }
 
 /// The arena's exit, or never when there is no arena here.
@@ -831,17 +835,11 @@ async fn stop_arena(
 }
 
 /// The launch's exit code, and what it tells the user about how the run ended.
-fn verdict(
-    run: &Supervised<'_>,
-    part: &Part,
-    end: &End,
-    arena: Option<&Arena>,
-    robots_ok: bool,
-) -> Result<ExitCode> {
+fn verdict(run: &Supervised<'_>, part: &Part, end: &End, robots_ok: bool) -> Result<ExitCode> {
     let out = run.out;
-    let status = match (end, arena) {
-        (End::Signal(_, code), None) => return Ok(ExitCode::from(*code)),
-        (End::Signal(_, code), Some(_)) => {
+    let status = match end {
+        End::Signal(_, code) if !part.arena => return Ok(ExitCode::from(*code)),
+        End::Signal(_, code) => {
             let summary = crate::results::record::Summary::read(&out.join("summary.json"));
             match summary.ok().and_then(|s| s.execution.interrupted_after) {
                 Some(c) => eprintln!(
@@ -855,16 +853,16 @@ fn verdict(
             }
             return Ok(ExitCode::from(*code));
         }
-        (End::Finished(None), _) => {
+        End::Finished(None) => {
             return Ok(match robots_ok {
                 true => ExitCode::SUCCESS,
                 false => ExitCode::FAILURE,
             });
         }
-        (End::Finished(Some(status)), _) => status,
+        End::Finished(Some(status)) => status,
     };
     if !status.success() {
-        let log = arena.map(|a| a.log.clone()).unwrap_or_default();
+        let log = arena_log(out);
         let tail = std::fs::read_to_string(&log).unwrap_or_default();
         let last: Vec<&str> = tail.lines().rev().take(5).collect();
         eprintln!(

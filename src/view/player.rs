@@ -151,29 +151,25 @@ impl Timeline {
 /// Where a results folder's poses start (its `trajectory.csv` keeps the last cycles only), and
 /// what the page says about it: which cycles hold poses, and how to record them all.
 fn where_poses_start(steps: &[(u64, Step)]) -> (u64, Option<String>) {
-    let mut poses = steps.iter().filter(|(_, s)| matches!(s, Step::Pose { .. }));
-    let first = poses.clone().next().map(|(c, _)| *c);
-    let last = poses.next_back().map(|(c, _)| *c);
+    let mut poses = steps
+        .iter()
+        .filter(|(_, s)| matches!(s, Step::Pose { .. }))
+        .map(|(c, _)| *c);
     let record = "to watch every cycle, record the run (evoswarm run --record, or launch --record)";
-    let (start, note) = match (first, last) {
-        (Some(a), Some(b)) => (
-            a,
-            (a > 1).then(|| {
-                format!(
-                    "poses for cycles {a}..{b} only (trajectory.csv holds the last \
-                     record.trajectory_cycles cycles of the run); the time series covers the \
-                     whole run; {record}"
-                )
-            }),
-        ),
-        _ => (
-            0,
-            Some(format!(
-                "no poses in this folder (no trajectory.csv); {record}"
-            )),
-        ),
+    let Some(a) = poses.next() else {
+        let none = format!("no poses in this folder (no trajectory.csv); {record}");
+        return (0, Some(none));
     };
-    (start, note)
+    let b = poses.next_back().unwrap_or(a);
+    if a <= 1 {
+        // The poses cover the whole run: the page opens at its start, as ever.
+        return (0, None);
+    }
+    let note = format!(
+        "poses for cycles {a}..{b} only (trajectory.csv holds the last record.trajectory_cycles \
+         cycles of the run); the time series covers the whole run; {record}"
+    );
+    (a, Some(note))
 }
 
 fn apply(scene: &mut Scene, cycle: u64, step: &Step) {

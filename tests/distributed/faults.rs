@@ -214,7 +214,7 @@ fn lossy_launch(percent: u32, domain: u16, out: &Path, args: &[&str]) -> Command
 /// `evoswarm launch --quiet --domain-id DOMAIN --bin-dir … ARGS` in a private network namespace
 /// that drops `percent` % of the UDP datagrams it sends.
 fn lossy(percent: u32, domain: u16, args: &[String]) -> Command {
-    crate::util::need("nft", "nftables");
+    crate::util::need(&["nft"], "nftables");
     let rule = format!(
         "nft add table inet loss && nft add chain inet loss out \
          '{{ type filter hook output priority 0; }}' && nft add rule inet loss out meta l4proto \
