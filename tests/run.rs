@@ -145,7 +145,7 @@ fn bad_configurations_are_rejected_before_the_run_with_the_field() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown field `t_mutt`"));
 }
 
-const SWEEP: [&str; 9] = [
+pub const SWEEP: [&str; 9] = [
     "sweep",
     "--quiet",
     "--vary",

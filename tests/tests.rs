@@ -5,5 +5,6 @@ mod distributed;
 mod recording;
 mod run;
 mod security;
+mod slurm;
 mod util;
 mod view;
