@@ -13,6 +13,7 @@ pub mod config;
 pub mod geometry;
 pub mod kinematics;
 pub mod sensors;
+pub mod wall_cells;
 pub mod world;
 
 pub use config::{ArenaConfig, CrashHeading, FieldConfig};

@@ -98,7 +98,7 @@ pub(crate) fn bits(mask: u8) -> impl Iterator<Item = usize> {
 
 /// The cone search of one robot's sensors in a mask (bit `k` for sensor `k + 1`): the squared
 /// distance and kind of the closest obstacle per sensor, offered walls first
-/// ([`ConeSearch::walls`]), then the robots near enough ([`ConeSearch::robot`]), each only to the
+/// ([`ConeSearch::walls_seen`]), then the robots near enough ([`ConeSearch::robot`]), each only to the
 /// cones it could still change; then the readings ([`ConeSearch::readings`]).
 ///
 /// A robot is first bounded by its circumscribed circle (radius `rho` about its centre): a cone
@@ -164,14 +164,23 @@ impl<'a> ConeSearch<'a> {
         }
     }
 
-    /// Offers the wall segments within `range2` (squared: the farthest any sensor sees a wall).
+    /// Offers each cone of the mask the wall segments that `seen` names for it (bit `i` for
+    /// `walls[i]`: [`crate::wall_cells::WallCells::at`], a superset of the walls the cone can
+    /// see within range), walls in index order, each with its unclipped distance as the lower bound, so
+    /// that the readings are those of every wall offered to every cone.
     #[inline(always)]
-    pub(crate) fn walls(&mut self, walls: &[Segment], range2: f64) {
-        for seg in walls {
-            let lower = seg.distance2(self.centre);
-            if lower <= range2 {
-                self.see(seg, lower, Obstacle::Wall, self.mask);
+    pub(crate) fn walls_seen(&mut self, walls: &[Segment], seen: &[u8; SENSOR_COUNT]) {
+        let mut any = 0u8;
+        for k in bits(self.mask) {
+            any |= seen[k];
+        }
+        for i in bits(any) {
+            let mut cones = 0u8;
+            for k in bits(self.mask) {
+                cones |= ((seen[k] >> i) & 1) << k;
             }
+            let seg = &walls[i];
+            self.see(seg, seg.distance2(self.centre), Obstacle::Wall, cones);
         }
     }
 

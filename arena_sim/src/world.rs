@@ -33,6 +33,7 @@ use crate::config::{ArenaConfig, FieldConfig};
 use crate::geometry::{Cone, Segment, Square, Vec2};
 use crate::kinematics::{Action, Motion, Pose};
 use crate::sensors::{ConeSearch, SENSOR_COUNT, SENSORS, max_range};
+use crate::wall_cells::WallCells;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -283,6 +284,8 @@ pub struct World {
     /// Per sensor, the square of the largest distance at which a wall still reads nonzero:
     /// beyond it nothing is read, and nothing nearer than a wall hides anything.
     wall_ranges2: [f64; SENSOR_COUNT],
+    /// Which walls each sensor can see from where ([`WallCells`]), shared by the world's clones.
+    wall_cells: std::sync::Arc<WallCells>,
 }
 
 impl World {
@@ -325,9 +328,11 @@ impl World {
             .max(1.0);
         let cones = SENSORS.map(|(dir, open, _)| Cone::new(Vec2::default(), dir, open));
         let wall_ranges2 = SENSORS.map(|(_, _, b)| max_range(1.0, b, r).powi(2));
+        let wall_cells = std::sync::Arc::new(WallCells::new(&sensed_walls, w, h, wall_range));
         Ok(World {
             cones,
             wall_ranges2,
+            wall_cells,
             grid: Grid::new(f, cell),
             cfg: cfg.clone(),
             walls,
@@ -595,7 +600,8 @@ impl World {
         let b = &self.bodies[i];
         let c = Vec2::new(b.pose.x, b.pose.y);
         let mut search = ConeSearch::new(&self.cones, &self.wall_ranges2, c, b.cos, b.sin, mask);
-        search.walls(&self.sensed_walls, self.wall_range * self.wall_range);
+        let seen = self.wall_cells.at(c.x, c.y, b.pose.heading);
+        search.walls_seen(&self.sensed_walls, seen);
         let diag = self.half * std::f64::consts::SQRT_2;
         // The circumscribed circle with a margin far above the rounding of any distance here.
         let rho = diag + MARGIN;
@@ -854,6 +860,44 @@ mod tests {
                     let fits = w.fits(i, &sq);
                     prop_assert_eq!(fits, fits_exhaustive(&w, i, &sq), "robot {} at {:?}", i, pose);
                 }
+            }
+        }
+        /// Issue 31: robots centred exactly on the borders of the wall-visibility cells (and a
+        /// rounding step either side), heading exactly along the sector borders, near every
+        /// wall and corner and in the gate: the per-cell wall candidates leave no reading changed.
+        #[test]
+        fn wall_cells_read_what_the_exhaustive_search_reads_on_their_borders(
+            seed: u64,
+            cells in proptest::collection::vec((0u32..72, 0u32..49, 0u32..36, 0u8..3, 0u8..3), 1..12),
+        ) {
+            use crate::wall_cells::{CELL_MM, SECTORS};
+            let cfg = ArenaConfig::default();
+            let nudge = |v: f64, k: u8| match k {
+                0 => v,
+                1 => v.next_up(),
+                _ => v.next_down(),
+            };
+            let mut poses: Vec<Pose> = Vec::new();
+            for &(cx, cy, s, kx, kh) in &cells {
+                let pose = Pose {
+                    x: nudge(f64::from(cx) * CELL_MM, kx),
+                    y: nudge(f64::from(cy) * CELL_MM, kx),
+                    heading: nudge(f64::from(s) * 360.0 / SECTORS as f64, kh).max(0.0),
+                };
+                let w = World::from_poses(&cfg, &[pose], seed);
+                let clear = poses.iter().all(|p| (p.x - pose.x).hypot(p.y - pose.y) > 40.0);
+                if w.is_ok() && clear {
+                    poses.push(pose);
+                }
+            }
+            prop_assume!(!poses.is_empty());
+            let w = World::from_poses(&cfg, &poses, seed).unwrap();
+            for (i, pose) in poses.iter().enumerate() {
+                prop_assert_eq!(
+                    w.sense_masked(i, ALL_SENSORS),
+                    sense_exhaustive(&w, i, ALL_SENSORS),
+                    "robot {} at {:?}", i, pose
+                );
             }
         }
         /// Worlds from sparse to crowded (robots touching, in corners, at the gate), after
