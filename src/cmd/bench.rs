@@ -280,6 +280,39 @@ pub fn run(cfg: &crate::swarm::config::RunConfig) -> anyhow::Result<()> {
     println!("    {}", line.join(", "));
     Ok(())
 }
+/// `bench run --results`: the same run as `evoswarm run` makes it, results folder and pictures
+/// included (in a scratch folder, removed after), timed from the start to the last file.
+pub fn run_with_results(cfg: &crate::swarm::config::RunConfig) -> anyhow::Result<()> {
+    let scratch = tempfile::Builder::new()
+        .prefix("evoswarm-bench-run-")
+        .tempdir()?;
+    let out = scratch.path().join("run");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let start = Instant::now();
+    let summary = crate::cmd::run::run_to(cfg, &out, true, &stop)?;
+    let el = start.elapsed().as_secs_f64();
+    let mut bytes = 0;
+    let mut files = 0;
+    for e in std::fs::read_dir(&out)? {
+        let m = e?.metadata()?;
+        if m.is_file() {
+            bytes += m.len();
+            files += 1;
+        }
+    }
+    println!(
+        "as `evoswarm run` makes it, with its results folder ({files} files, {:.1} MiB: time \
+         series, trajectory, summary, best automaton, pictures):",
+        bytes as f64 / (1024.0 * 1024.0)
+    );
+    println!(
+        "  the run took {el:.2} s ({:.0} cycles/s), checksum {}",
+        cfg.cycles as f64 / el,
+        summary.checksum
+    );
+    Ok(())
+}
+
 /// `evoswarm bench`.
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -300,13 +333,19 @@ pub enum BenchWhat {
     Run {
         #[command(flatten)]
         cfg: ConfigArgs,
+        /// Time the run as `evoswarm run` makes it, with its results folder (time series,
+        /// trajectory, summary, best automaton, pictures) in a scratch folder, beside the run
+        /// alone.
+        #[arg(long)]
+        results: bool,
     },
     /// Lockstep cycles/s, start-up time and CPU per process of distributed swarms (N robot processes).
     Distributed {
         /// Swarm sizes (comma separated).
         #[arg(long, value_delimiter = ',', default_value = "10,30,60")]
         robots: Vec<usize>,
-        /// Cycles per size (long enough to see the steady state after discovery).
+        /// Cycles per size (long enough to see the steady state after discovery; 300000: the
+        /// main job, `evoswarm launch`, whole).
         #[arg(long, default_value_t = 10000)]
         cycles: u64,
         #[arg(long, value_enum, default_value = "private")]
@@ -352,7 +391,14 @@ impl BenchArgs {
                 Ok(())
             }
             BenchWhat::World => world(budget),
-            BenchWhat::Run { cfg } => self::run(&cfg.layers()?.build()?),
+            BenchWhat::Run { cfg, results } => {
+                let cfg = cfg.layers()?.build()?;
+                self::run(&cfg)?;
+                if results {
+                    self::run_with_results(&cfg)?;
+                }
+                Ok(())
+            }
             BenchWhat::Distributed {
                 robots,
                 cycles,

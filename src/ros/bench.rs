@@ -85,6 +85,8 @@ struct Measure {
     datagrams: Option<u64>,
     arena: Usage,
     robots: Usage,
+    /// Wall time from the first process started to the arena's end, seconds.
+    wall_s: f64,
 }
 
 /// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection.
@@ -121,19 +123,10 @@ fn measure(
     };
     let c = cfg_file.display().to_string();
     let state = dir.join("state").display().to_string();
+    let started = Instant::now();
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
-        // As `evoswarm launch` runs them: state file and journal included.
-        let mut args: Vec<String> = [
-            "--robot",
-            &i.to_string(),
-            "--config",
-            &c,
-            "--state-dir",
-            &state,
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut args = robot_args(i, &c, &state);
         args.extend(enclave(&crate::protocol::topics::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
@@ -148,6 +141,7 @@ fn measure(
     args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE));
     let arena = spawn("arena_node", &args, "arena.log")?;
     let (ok, arena_usage) = wait_usage(arena, None)?;
+    let wall_s = started.elapsed().as_secs_f64();
     let deadline = Instant::now() + ROBOT_END_GRACE;
     let mut robots_usage = Usage::default();
     for pid in robots {
@@ -164,17 +158,28 @@ fn measure(
             .map(|(after, before)| after - before),
         arena: arena_usage,
         robots: robots_usage,
+        wall_s,
     })
+}
+
+/// Robot `i`'s arguments as `evoswarm launch` gives them: its configuration file `config` and
+/// its state folder `state` (state file and journal included).
+fn robot_args(i: usize, config: &str, state: &str) -> Vec<String> {
+    let i = i.to_string();
+    ["--robot", &i, "--config", config, "--state-dir", state]
+        .map(String::from)
+        .to_vec()
 }
 
 /// The table's two header lines.
 fn print_header() {
     println!(
-        "{:>6} {:>5} {:>8} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "robots",
         "link",
         "security",
         "start-up",
+        "run",
         "cycles/s",
         "× real",
         "embedded",
@@ -185,11 +190,12 @@ fn print_header() {
         "datagrams"
     );
     println!(
-        "{:>6} {:>5} {:>8} {:>10} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
         "",
         "",
         "",
         "s",
+        "wall s",
         "lockstep",
         "time",
         "cycles/s",
@@ -215,8 +221,9 @@ fn print_row(
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
     println!(
-        "{n:>6} {link:>5} {security:>8} {:>10.2} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
+        "{n:>6} {link:>5} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
         e.startup_s.unwrap_or(f64::NAN),
+        m.wall_s,
         e.cycles_per_s,
         e.cycles_per_s * 0.011,
         embedded,
@@ -330,8 +337,9 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         }
     }
     println!(
-        "(each distributed run checked equal to the embedded run of the same seed; datagrams:\n \
-         every UDP datagram received in the swarm's namespace during the run, discovery included)"
+        "(each distributed run checked equal to the embedded run of the same seed; run: from the\n \
+         first process started to the arena's end, results folder written; datagrams: every UDP\n \
+         datagram received in the swarm's namespace during the run, discovery included)"
     );
     if failed > 0 {
         let kept = scratch.keep();
