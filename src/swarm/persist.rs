@@ -7,7 +7,7 @@
 //!
 //! | file | what | written |
 //! |---|---|---|
-//! | `robot_<i>.json` | [`RobotState`] after a cycle `c`: the brain ([`BrainState`]), its own offer of `c`, counters | atomically at every own reproduction cycle and on SIGTERM |
+//! | `robot_<i>.json` | [`RobotState`] after a cycle `c`: the brain ([`BrainState`]), its own offer of `c`, counters | atomically every [`FOLD_EVERY`] cycles, at every checkpoint and on SIGTERM |
 //! | `robot_<i>.journal` | one [`Entry`] per cycle answered since (its length as 4 bytes little endian, then postcard): the perception and the offers its brain took, or that it stood still | appended (and flushed) before the cycle's operation goes out |
 //! | `robot_<i>.cycle-<c>.json` | the [`RobotState`] after checkpoint cycle `c` (the newest [`KEEP`]) | at every `distributed.checkpoint_interval` |
 //!
@@ -18,9 +18,16 @@
 //! that cycle, the journal discarded.
 //!
 //! Order within a cycle `t` (robot node): `begin(t)`, the trade, `finish(t)`, then
-//! [`StateDir::record`] (journal entry; on reproduction cycles the state file, the journal
-//! emptied; on checkpoint cycles the copy), then the operation is sent. So no operation leaves a
-//! robot that its files cannot give back.
+//! [`StateDir::record`] (journal entry; every [`FOLD_EVERY`] cycles and on checkpoint cycles the
+//! state file and the journal emptied, on checkpoint cycles also the copy), then the operation is
+//! sent. So no operation leaves a robot that its files cannot give back.
+//!
+//! The journal entry is the one write a cycle needs (it reaches the kernel before the operation
+//! leaves, so it survives a kill of the process). The state file is only a starting point for the
+//! replay: until issue 31 it was written at every own reproduction cycle (every `t_repr` = 400
+//! cycles), each time with a new journal (a temporary file, a rename, a truncation: file-system
+//! metadata work in every robot every 400 cycles); now every 10,000 cycles, and a restart replays
+//! at most that many entries (a few milliseconds of brain cycles).
 
 use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
@@ -34,6 +41,9 @@ use std::sync::Arc;
 pub const FORMAT: u32 = 1;
 /// How many checkpoint copies a robot keeps (the newest).
 pub const KEEP: usize = 3;
+/// Every this many cycles the journal folds into a new state file (besides the checkpoints): a
+/// restart then replays at most this many journal entries.
+pub const FOLD_EVERY: u64 = 10_000;
 
 /// A robot's state after a cycle (the file `robot_<i>.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -265,7 +275,7 @@ impl StateDir {
     ) -> Result<()> {
         let t = entry.cycle;
         let checkpoint = cfg.checkpoint_due(t);
-        let fold = brain.is_reproduction_cycle(t) || self.journal.is_none();
+        let fold = checkpoint || t.is_multiple_of(FOLD_EVERY) || self.journal.is_none();
         if checkpoint || fold {
             let s = self.state(brain, t, op, offer, offers_missed);
             if checkpoint {
