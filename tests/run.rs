@@ -839,3 +839,30 @@ fn the_defaults_keep_a_swarm_of_wall_followers_and_the_byte_reading_erodes_it() 
         "byte reading: {eroded} passings, {bouncing} collisions"
     );
 }
+
+/// Issue 31: `bench run --results` times the same run as `evoswarm run` makes it (results folder
+/// and pictures included): both lines name the run's checksum, which is `evoswarm run`'s.
+#[test]
+fn bench_run_with_results_times_the_run_that_evoswarm_run_makes() {
+    let set = ["robots=6", "cycles=3000"];
+    let mut a = vec!["bench", "run", "--seed", "4", "--results"];
+    for s in &set {
+        a.extend(["--set", s]);
+    }
+    let text = ok(&a);
+    let sums: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.split("checksum ").nth(1))
+        .collect();
+    assert_eq!(sums.len(), 2, "{text}");
+    assert!(text.contains("with its results folder"), "{text}");
+    let out = tmp("bench-results");
+    let args = run_args("4", &set, &out);
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for s in sums {
+        assert_eq!(s.trim(), summary["checksum"].as_str().unwrap(), "{text}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
