@@ -859,8 +859,7 @@ fn bench_run_with_results_times_the_run_that_evoswarm_run_makes() {
     let out = tmp("bench-results");
     let args = run_args("4", &set, &out);
     ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = run_part(&out);
     for s in sums {
         assert_eq!(s.trim(), summary["checksum"].as_str().unwrap(), "{text}");
     }

@@ -24,6 +24,10 @@ use crate::geometry::{Cone, Segment, Square, Vec2};
 /// The number of IR sensors.
 pub const SENSOR_COUNT: usize = 7;
 
+/// The most wall segments the sensing takes (the paper's field has 6: the border and the middle
+/// wall on either side of the gate); [`ConeSearch::walls_seen`] gets a sensor mask per wall.
+pub const MAX_WALLS: usize = 8;
+
 /// Direction (degrees from the heading, counter-clockwise), opening (degrees) and B per sensor.
 pub const SENSORS: [(f64, f64, f64); SENSOR_COUNT] = [
     (0.0, 20.0, 0.75),
@@ -164,23 +168,17 @@ impl<'a> ConeSearch<'a> {
         }
     }
 
-    /// Offers each cone of the mask the wall segments that `seen` names for it (bit `i` for
-    /// `walls[i]`: [`crate::wall_cells::WallCells::at`], a superset of the walls the cone can
-    /// see within range), walls in index order, each with its unclipped distance as the lower bound, so
-    /// that the readings are those of every wall offered to every cone.
+    /// Offers each wall segment `walls[i]` to the cones of the mask that `seen[i]` names
+    /// ([`crate::wall_cells::WallCells::at`]: a superset of the cones that can see it within
+    /// range), walls in index order, each with its unclipped distance as the lower bound, so that
+    /// the readings are those of every wall offered to every cone.
     #[inline(always)]
-    pub(crate) fn walls_seen(&mut self, walls: &[Segment], seen: &[u8; SENSOR_COUNT]) {
-        let mut any = 0u8;
-        for k in bits(self.mask) {
-            any |= seen[k];
-        }
-        for i in bits(any) {
-            let mut cones = 0u8;
-            for k in bits(self.mask) {
-                cones |= ((seen[k] >> i) & 1) << k;
+    pub(crate) fn walls_seen(&mut self, walls: &[Segment], seen: &[u8; MAX_WALLS]) {
+        for (seg, &cones) in walls.iter().zip(seen) {
+            let cones = cones & self.mask;
+            if cones != 0 {
+                self.see(seg, seg.distance2(self.centre), Obstacle::Wall, cones);
             }
-            let seg = &walls[i];
-            self.see(seg, seg.distance2(self.centre), Obstacle::Wall, cones);
         }
     }
 

@@ -22,7 +22,7 @@
 //! the exhaustive search in `crate::world`'s tests.
 
 use crate::geometry::{Segment, Vec2};
-use crate::sensors::{SENSOR_COUNT, SENSORS};
+use crate::sensors::{MAX_WALLS, SENSORS};
 
 /// The cell side, mm: the arcs widen by about `cell / distance`, so smaller cells cull more
 /// and cost more to build (26 KiB for the paper's field at 20 mm).
@@ -36,26 +36,26 @@ const MARGIN_MM: f64 = 1e-6;
 /// Slack on every arc, degrees: far above the rounding of an angle (about 1e-13°).
 const MARGIN_DEG: f64 = 1e-6;
 
-/// The table: per cell, per sector, per sensor, a bit set of wall segments (bit `i` for
-/// `walls[i]`, at most 8 walls).
+/// The table: per cell, per sector, per wall segment (`walls[i]`), the sensors whose cone may
+/// see it (bit `k` for sensor `k + 1`, as a sensing mask).
 #[derive(Clone, Debug)]
 pub struct WallCells {
     cols: usize,
     rows: usize,
-    seen: Vec<[u8; SENSOR_COUNT]>,
+    seen: Vec<[u8; MAX_WALLS]>,
 }
 
 impl WallCells {
     /// The table for `walls` on a `width` × `height` field, walls seen up to `range` mm.
     pub fn new(walls: &[Segment], width: f64, height: f64, range: f64) -> WallCells {
         assert!(
-            walls.len() <= 8,
-            "at most 8 wall segments, got {}",
+            walls.len() <= MAX_WALLS,
+            "at most {MAX_WALLS} wall segments, got {}",
             walls.len()
         );
         let cols = ((width / CELL_MM).ceil() as usize).max(1);
         let rows = ((height / CELL_MM).ceil() as usize).max(1);
-        let mut seen = vec![[0u8; SENSOR_COUNT]; cols * rows * SECTORS];
+        let mut seen = vec![[0u8; MAX_WALLS]; cols * rows * SECTORS];
         for cy in 0..rows {
             for cx in 0..cols {
                 let (x0, y0) = (
@@ -78,7 +78,7 @@ impl WallCells {
                     };
                     for (k, &(dir, open, _)) in SENSORS.iter().enumerate() {
                         for s in arc.sectors(dir, open) {
-                            cell[s][k] |= 1 << i;
+                            cell[s][i] |= 1 << k;
                         }
                     }
                 }
@@ -87,9 +87,9 @@ impl WallCells {
         WallCells { cols, rows, seen }
     }
 
-    /// The candidate walls per sensor for a robot at `(x, y)` with heading `heading` (degrees).
+    /// Per wall, the sensors that may see it from `(x, y)` with heading `heading` (degrees).
     #[inline(always)]
-    pub fn at(&self, x: f64, y: f64, heading: f64) -> &[u8; SENSOR_COUNT] {
+    pub fn at(&self, x: f64, y: f64, heading: f64) -> &[u8; MAX_WALLS] {
         let cx = ((x / CELL_MM) as usize).min(self.cols - 1);
         let cy = ((y / CELL_MM) as usize).min(self.rows - 1);
         let s = ((heading.rem_euclid(360.0) * (SECTORS as f64 / 360.0)) as usize).min(SECTORS - 1);

@@ -122,11 +122,12 @@ fn measure(
         Ok(c.id())
     };
     let c = cfg_file.display().to_string();
-    let state = dir.join("state").display().to_string();
+    let state = dir.join("state");
     let started = Instant::now();
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
-        let mut args = robot_args(i, &c, &state);
+        // As `evoswarm launch` runs them: state file and journal included.
+        let mut args = crate::ros::launch::robot_args(i as u32, &c, &state);
         args.extend(enclave(&crate::protocol::topics::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
@@ -160,15 +161,6 @@ fn measure(
         robots: robots_usage,
         wall_s,
     })
-}
-
-/// Robot `i`'s arguments as `evoswarm launch` gives them: its configuration file `config` and
-/// its state folder `state` (state file and journal included).
-fn robot_args(i: usize, config: &str, state: &str) -> Vec<String> {
-    let i = i.to_string();
-    ["--robot", &i, "--config", config, "--state-dir", state]
-        .map(String::from)
-        .to_vec()
 }
 
 /// The table's two header lines.

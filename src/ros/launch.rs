@@ -602,14 +602,7 @@ impl Robots {
 
     /// Robot `i`'s process, logging to `logs/robot_<i>.log` (appended: a restart continues it).
     fn spawn(&self, i: u32, resume_cycle: Option<u64>) -> Result<Child> {
-        let mut args = vec![
-            "--robot".into(),
-            i.to_string(),
-            "--config".into(),
-            self.cfg_arg.clone(),
-            "--state-dir".into(),
-            self.state.display().to_string(),
-        ];
+        let mut args = robot_args(i, &self.cfg_arg, &self.state);
         if let Some(c) = resume_cycle {
             args.extend(["--resume-cycle".into(), c.to_string()]);
         }
@@ -889,4 +882,14 @@ fn verdict(run: &Supervised<'_>, part: &Part, end: &End, robots_ok: bool) -> Res
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Robot `i`'s own arguments: its id, the run's configuration file `config` and its state folder
+/// `state` (state file and journal), before any `--resume-cycle` or `--ros-args`.
+pub fn robot_args(i: u32, config: &str, state: &Path) -> Vec<String> {
+    let i = i.to_string();
+    let state = state.display().to_string();
+    ["--robot", &i, "--config", config, "--state-dir", &state]
+        .map(String::from)
+        .to_vec()
 }

@@ -276,15 +276,13 @@ impl StateDir {
         let t = entry.cycle;
         let checkpoint = cfg.checkpoint_due(t);
         let fold = checkpoint || t.is_multiple_of(FOLD_EVERY) || self.journal.is_none();
-        if checkpoint || fold {
+        if fold {
             let s = self.state(brain, t, op, offer, offers_missed);
             if checkpoint {
                 write_json(&Self::checkpoint_file(&self.dir, self.robot, t), &s)?;
                 self.forget_old_checkpoints()?;
             }
-            if fold {
-                return self.fold(&s);
-            }
+            return self.fold(&s);
         }
         let j = self.journal.as_mut().expect("opened by the first fold");
         let bytes = postcard::to_stdvec(entry)?;
