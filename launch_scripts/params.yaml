@@ -31,5 +31,6 @@
       discovery: localhost    # localhost | subnet
       networks: []            # subnet: only interfaces in these networks, e.g. ["10.77.0.0/24"]
       link: dds               # dds | local (same host: perception/operation as Unix datagrams)
+      offers: relayed         # relayed (the arena passes each robot its neighbours' offers) | shared
       checkpoint_interval: 10000  # cycles between checkpoints (launch --resume; 0: none)
       respawn: 3              # restarts of a robot process that died (from its state)

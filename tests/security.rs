@@ -190,8 +190,9 @@ fn attacked(
 /// Forged offers (a plausible fitness, the coming epochs, every robot's name) and operations
 /// from participants without credentials, with another CA's, with an expired certificate and
 /// with a real robot's credentials change nothing in a secure swarm: it is the embedded run,
-/// line by line of its records. The robot-credentialed forgeries reach the robots and are
-/// dropped there, as speaking for another robot.
+/// line by line of its records. The robot-credentialed forgeries reach the arena, which passes
+/// offers on (`distributed.offers = "relayed"`), and are dropped there, as speaking for another
+/// robot.
 #[test]
 fn forgeries_change_nothing_in_a_secure_swarm() {
     let base = tmp("forged-secure");
@@ -237,17 +238,10 @@ fn forgeries_change_nothing_in_a_secure_swarm() {
     assert!(r3.contains("clock heard: up to cycle"), "{r3}");
     // Its own permissions kept it from writing another robot's operations at all.
     assert!(r3.contains("left out"), "{r3}");
-    let dropped: usize = (0..8)
-        .map(|i| {
-            std::fs::read_to_string(out.join(format!("logs/robot_{i}.log")))
-                .unwrap()
-                .matches("from a writer without its certificate")
-                .count()
-        })
-        .sum();
+    let arena = std::fs::read_to_string(out.join("logs/arena.log")).unwrap();
     assert!(
-        dropped > 0,
-        "no robot dropped robot 3's offers in other names"
+        arena.contains("an offer in robot 0's name from a writer without its certificate"),
+        "the arena did not drop robot 3's offers in other names:\n{arena}"
     );
     assert_eq!(summary(&out)["execution"]["runner"], "distributed");
 }

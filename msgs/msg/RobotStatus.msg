@@ -35,6 +35,9 @@ uint64 cycles_stood_still
 uint64 dropped_messages
 # Neighbour offers that this robot was told of but that did not arrive in time, so far.
 uint64 offers_missed
+# Genome offers this robot's process received since it started, its own excluded: its neighbours'
+# with relayed offers (distributed.offers = "relayed"), every other robot's with shared ones.
+uint64 offers_heard
 # How many times this robot's process came back from its state file (restarts after it died).
 uint32 restarts
 # True while the robot waits for its first perception after it started or resumed (the start

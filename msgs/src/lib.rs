@@ -123,6 +123,7 @@ pub struct RobotStatus {
     pub cycles_stood_still: u64,
     pub dropped_messages: u64,
     pub offers_missed: u64,
+    pub offers_heard: u64,
     pub restarts: u32,
     pub handshake: bool,
     pub peers: u32,

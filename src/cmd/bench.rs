@@ -361,6 +361,14 @@ pub enum BenchWhat {
         /// separated); `--loss` drops only UDP datagrams, so only DDS's.
         #[arg(long, value_enum, value_delimiter = ',', default_value = "dds,local")]
         link: Vec<crate::swarm::config::Link>,
+        /// How genome offers reach the robots (`distributed.offers`), each measured (comma
+        /// separated).
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "relayed")]
+        offers: Vec<crate::swarm::config::Offers>,
+        /// Also print each swarm's datagrams per second and per cycle over time after its
+        /// start, in windows of 2 s (how discovery settles).
+        #[arg(long)]
+        timeline: bool,
         /// Also measure each swarm with DDS Security (a new keystore per swarm), with each
         /// protection of --protection, beside the swarm without.
         #[arg(long)]
@@ -406,6 +414,8 @@ impl BenchArgs {
                 bin_dir,
                 loss,
                 link,
+                offers,
+                timeline,
                 secure,
                 protection,
             } => {
@@ -417,11 +427,13 @@ impl BenchArgs {
                     &robots,
                     &crate::ros::bench::DistributedBench {
                         links: link,
+                        offers,
                         cycles,
                         bin_dir,
                         netns,
                         loss,
                         security,
+                        timeline,
                     },
                 )
             }

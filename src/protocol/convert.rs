@@ -194,6 +194,7 @@ pub fn status_msg(
         cycles_stood_still: s.stats.cycles_stood_still,
         dropped_messages: 0,
         offers_missed: 0,
+        offers_heard: 0,
         restarts: 0,
         handshake: false,
         peers: 0,
@@ -256,6 +257,7 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
         fitness_sum: m.fitness_sum,
         genome,
         offers_missed: m.offers_missed,
+        offers_heard: m.offers_heard,
     })
 }
 

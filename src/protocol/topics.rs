@@ -11,7 +11,8 @@
 //! | `/robot_<i>/perception` | `evoswarm_msgs/Perception` | arena → robot i, every cycle |
 //! | `/robot_<i>/operation` | `evoswarm_msgs/Operation` | robot i → arena, every cycle |
 //! | `/robot_<i>/status` | `evoswarm_msgs/RobotStatus` | robot i → arena, monitors |
-//! | `/genome_offers` | `evoswarm_msgs/GenomeOffer` | robot → robots in range, every epoch |
+//! | `/genome_offers` | `evoswarm_msgs/GenomeOffer` | robot → robots in range (`offers = "shared"`) or the arena, every epoch |
+//! | `/robot_<i>/offers` | `evoswarm_msgs/GenomeOffer` | arena → robot i: the offers of the robots in its range (`offers = "relayed"`) |
 //! | `/clock` | `rosgraph_msgs/Clock` | arena → all, every cycle |
 //! | `/tf` | `tf2_msgs/TFMessage` | arena → tools: `arena` → `robot_<i>/base_link`, with the poses |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | arena → tools, every `record.interval` cycles |
@@ -22,6 +23,9 @@
 pub const ROBOT_NODE: &str = "robot_node";
 /// The node name of the arena process.
 pub const ARENA_NODE: &str = "arena_node";
+/// The arena's DDS Security enclave (a keystore's `/arena`, `crate::ros::keystore`): the
+/// certificate whose writers may pass offers on to the robots (relayed offers).
+pub const ARENA_ENCLAVE: &str = "/arena";
 /// The arena's default namespace: its tool topics are `/arena/poses` and `/arena/markers`.
 pub const ARENA_NAMESPACE: &str = "/arena";
 
@@ -98,6 +102,13 @@ pub mod topic {
     pub const GENOME_OFFERS: Topic = Topic {
         late_joiners: 2,
         ..t("/genome_offers", PACKAGE, "GenomeOffer", true, 256)
+    };
+    /// The offers robot i hears, passed on by the arena (`distributed.offers = "relayed"`,
+    /// `crate::ros::relay`). Transient local, the newest 16 (two epochs of the paper's k = 7
+    /// neighbours): a robot that restarted hears the offers of the epoch it rejoins in.
+    pub const OFFERS: Topic = Topic {
+        late_joiners: 16,
+        ..t("offers", PACKAGE, "GenomeOffer", true, 256)
     };
     /// rclcpp's clock QoS (`rclcpp::ClockQoS`: best effort, keep last 1).
     pub const CLOCK: Topic = t("/clock", "rosgraph_msgs", "Clock", false, 1);

@@ -42,6 +42,7 @@ use crate::results::record::Recorder;
 use crate::results::record::Summary;
 
 use crate::ros::local;
+use crate::ros::relay::Relay;
 use crate::ros::roster::{Incoming, Roster};
 use crate::swarm::checkpoint::Checkpoint;
 use crate::swarm::config;
@@ -138,6 +139,8 @@ struct View {
     /// Encounter selection: by robot, the robots in range whose offers of the last cycle it
     /// hears (sent in its next perception; [`crate::swarm::contract::listen`]).
     heard: Vec<Vec<u32>>,
+    /// Relayed offers (`distributed.offers = "relayed"`): who hears whom.
+    relay: Option<Relay>,
 }
 
 impl View {
@@ -213,11 +216,65 @@ enum Body {
 struct Link {
     body: Body,
     status: ros2_client::Subscription<msg::RobotStatus>,
+    /// Relayed offers: the offers this robot hears.
+    offers: Option<ros2_client::Publisher<msg::GenomeOffer>>,
+}
+
+impl Link {
+    /// Robot `i`'s endpoints; with the local link (`domain` names its addresses), also the
+    /// receiving address of its operations, added to `receivers`.
+    fn open(
+        node: &mut ros2_client::Node,
+        cfg: &RunConfig,
+        i: u32,
+        domain: u16,
+        receivers: &mut Vec<local::Receiver>,
+    ) -> Result<Link> {
+        let name = |t: &crate::protocol::topics::Topic| {
+            crate::protocol::topics::resolve(&crate::protocol::topics::robot_namespace(i), t.name)
+        };
+        let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
+        let body = match cfg.distributed.link {
+            config::Link::Dds => Body::Topics {
+                perception: crate::ros::node::publisher(node, p, &name(p))?,
+                operation: crate::ros::node::subscription(node, o, &name(o))?,
+            },
+            config::Link::Local => {
+                let at = local::address(domain, i, local::End::Operation);
+                receivers.push(local::Receiver::bind(&at, domain, i)?);
+                Body::Local {
+                    to: local::address(domain, i, local::End::Perception),
+                    perception: crate::ros::node::publisher(node, p, &name(p))?,
+                }
+            }
+            config::Link::Standard => {
+                let (ir, ev) = (&topic::IR, &topic::EVENTS);
+                let (nb, cv) = (&topic::NEIGHBOURS, &topic::CMD_VEL);
+                Body::Standard {
+                    ir: crate::ros::node::publisher(node, ir, &name(ir))?,
+                    events: crate::ros::node::publisher(node, ev, &name(ev))?,
+                    neighbours: crate::ros::node::publisher(node, nb, &name(nb))?,
+                    cmd_vel: crate::ros::node::subscription(node, cv, &name(cv))?,
+                }
+            }
+        };
+        let of = &topic::OFFERS;
+        Ok(Link {
+            body,
+            status: crate::ros::node::subscription(node, s, &name(s))?,
+            offers: match cfg.distributed.offers {
+                config::Offers::Relayed => Some(crate::ros::node::publisher(node, of, &name(of))?),
+                config::Offers::Shared => None,
+            },
+        })
+    }
 }
 
 /// Every topic of the arena: each robot's link, and the swarm-wide tool topics.
 struct Topics {
     links: Vec<Link>,
+    /// Relayed offers: every robot's own offers, on `/genome_offers`.
+    offers_in: Option<ros2_client::Subscription<msg::GenomeOffer>>,
     /// The local link's sending socket (`link = "local"`).
     sender: Option<local::Sender>,
     /// The cycle period, s (`link = "standard"`: a twist's velocities over one cycle), and the
@@ -249,45 +306,20 @@ impl Topics {
         domain: u16,
     ) -> Result<(Topics, Vec<local::Receiver>)> {
         let d = &cfg.distributed;
-        let mut links = Vec::with_capacity(cfg.robots);
+        let relayed = d.offers == config::Offers::Relayed;
         let mut receivers = Vec::new();
-        for i in 0..cfg.robots as u32 {
-            let name = |t: &crate::protocol::topics::Topic| {
-                crate::protocol::topics::resolve(
-                    &crate::protocol::topics::robot_namespace(i),
-                    t.name,
-                )
-            };
-            let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
-            let body = match d.link {
-                config::Link::Dds => Body::Topics {
-                    perception: crate::ros::node::publisher(node, p, &name(p))?,
-                    operation: crate::ros::node::subscription(node, o, &name(o))?,
-                },
-                config::Link::Local => {
-                    let at = local::address(domain, i, local::End::Operation);
-                    receivers.push(local::Receiver::bind(&at, domain, i)?);
-                    Body::Local {
-                        to: local::address(domain, i, local::End::Perception),
-                        perception: crate::ros::node::publisher(node, p, &name(p))?,
-                    }
-                }
-                config::Link::Standard => {
-                    let (ir, ev) = (&topic::IR, &topic::EVENTS);
-                    let (nb, cv) = (&topic::NEIGHBOURS, &topic::CMD_VEL);
-                    Body::Standard {
-                        ir: crate::ros::node::publisher(node, ir, &name(ir))?,
-                        events: crate::ros::node::publisher(node, ev, &name(ev))?,
-                        neighbours: crate::ros::node::publisher(node, nb, &name(nb))?,
-                        cmd_vel: crate::ros::node::subscription(node, cv, &name(cv))?,
-                    }
-                }
-            };
-            links.push(Link {
-                body,
-                status: crate::ros::node::subscription(node, s, &name(s))?,
-            });
-        }
+        let links = (0..cfg.robots as u32)
+            .map(|i| Link::open(node, cfg, i, domain, &mut receivers))
+            .collect::<Result<Vec<Link>>>()?;
+        let go = &topic::GENOME_OFFERS;
+        let offers_in = match relayed {
+            true => Some(crate::ros::node::subscription(
+                node,
+                go,
+                names.remap(go.name),
+            )?),
+            false => None,
+        };
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
         let (tf, diag) = (&topic::TF, &topic::DIAGNOSTICS);
         // The standard body's IR frames, once (transient local: a later tool still gets them).
@@ -305,6 +337,7 @@ impl Topics {
         let topics = Topics {
             _tf_static: tf_static,
             links,
+            offers_in,
             sender: (d.link == config::Link::Local)
                 .then(local::Sender::new)
                 .transpose()?,
@@ -377,6 +410,16 @@ impl Topics {
         }
     }
 
+    /// Passes offer `m` on to robot `i` (relayed offers). A lost one is the writer's to send
+    /// again (reliable).
+    fn relay(&self, i: u32, m: &msg::GenomeOffer) {
+        if let Some(Some(p)) = self.links.get(i as usize).map(|l| &l.offers)
+            && let Err(e) = p.publish(m.clone())
+        {
+            log::warn!("robot {i}: passing on robot {}'s offer: {e:?}", m.robot);
+        }
+    }
+
     /// The robots' operations (from their topics, or from `local`: the local link's receivers,
     /// by robot) and statuses as they arrive; undecodable ones as `Malformed`, and so, in a
     /// secure swarm (`binding`), is whatever robot `i`'s certificate did not write on robot
@@ -387,6 +430,9 @@ impl Topics {
         binding: &crate::ros::security::Binding,
     ) -> Inbox<'_> {
         let mut inbox: Inbox<'_> = SelectAll::new();
+        if let Some(offers) = &self.offers_in {
+            inbox.push(offer_stream(offers));
+        }
         for (i, rx) in local.into_iter().enumerate() {
             inbox.push(
                 rx.into_stream::<msg::Operation>()
@@ -475,12 +521,108 @@ impl Topics {
     }
 }
 
+/// The offers on `/genome_offers` as they arrive, with their writers (relayed offers).
+fn offer_stream(
+    offers: &ros2_client::Subscription<msg::GenomeOffer>,
+) -> LocalBoxStream<'_, Incoming> {
+    offers
+        .async_stream()
+        .map(|r| match r {
+            Ok((m, info)) => Incoming::Offer(Box::new(m), info.publisher_gid()),
+            Err(e) => Incoming::BadOffer(format!("{e:?}")),
+        })
+        .boxed_local()
+}
+
+/// Takes one message that arrived during cycle `t`: an offer goes to the relay, which passes it
+/// on to the robots in its sender's range; anything else to the roster. Returns the robot whose
+/// topic it came on (`None`: an offer).
+fn take(view: &mut View, topics: &Topics, m: Incoming, t: u64) -> Option<usize> {
+    let Incoming::Offer(offer, gid) = m else {
+        let robot = m.robot();
+        view.roster.take(m, t);
+        return robot;
+    };
+    let lockstep = view.arena.cfg.distributed.clock == config::ClockMode::Lockstep;
+    match &mut view.relay {
+        Some(relay) => {
+            let dropped = relay.dropped;
+            relay.take(*offer, &gid, lockstep.then_some(t), |i, o| {
+                topics.relay(i, o)
+            });
+            view.roster.dropped += relay.dropped - dropped;
+        }
+        None => log::warn!("an offer on /genome_offers with shared offers: not passed on"),
+    }
+    None
+}
+
+/// Relayed offers, a new delivery: robot `i` hears `hears[i]`, sender `j`'s offer of cycle
+/// `wanted(j)` ([`Relay::deliver`]).
+fn deliver(
+    view: &mut View,
+    topics: &Topics,
+    hears: &[Vec<u32>],
+    wanted: impl Fn(&Roster, usize) -> Option<u64>,
+) {
+    let View { relay, roster, .. } = view;
+    if let Some(relay) = relay {
+        relay.deliver(hears, |j| wanted(roster, j), |i, o| topics.relay(i, o));
+    }
+}
+
+/// Relayed offers, as perceptions `sent` went out: epoch `Some(t)`, its offers to the robots
+/// that list their senders among their neighbours; `None` (the standard link's encounters),
+/// whatever the robots in range offer.
+fn deliver_sent(view: &mut View, topics: &Topics, sent: &[msg::Perception], epoch: Option<u64>) {
+    let hears: Vec<Vec<u32>> = match epoch {
+        Some(_) => sent.iter().map(|p| p.neighbours.clone()).collect(),
+        None => sent.iter().map(|p| p.heard.clone()).collect(),
+    };
+    deliver(view, topics, &hears, |_, _| epoch);
+}
+
+/// Relayed offers, encounter selection: the offers said in this cycle to the robots that hear
+/// them in the next ([`View::heard`], each sender's offer of the cycle it listed).
+fn deliver_heard(view: &mut View, topics: &Topics) {
+    let heard = view.heard.clone();
+    deliver(view, topics, &heard, |r, j| Some(r.slots[j].offer_listed));
+}
+
+/// The start: the relay (relayed offers), then the handshake ([`wait_ready`]), checked
+/// ([`check_start`]; a failed start ends the robots). Returns the seconds it took.
+async fn start_up(
+    inbox: &mut Inbox<'_>,
+    topics: &Topics,
+    view: &mut View,
+    binding: &crate::ros::security::Binding,
+    quiet: bool,
+) -> Result<f64> {
+    let cfg = view.arena.cfg.clone();
+    let d = &cfg.distributed;
+    if d.offers == config::Offers::Relayed {
+        view.relay = Some(Relay::new(cfg.robots, &cfg.brain, binding.clone()));
+        // Resumed in encounters: the hearers of the checkpoint's cycle, for the offers the
+        // robots say again as they come back.
+        deliver_heard(view, topics);
+    }
+    let after = view.arena.cycle;
+    let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
+    let startup_s = wait_ready(inbox, topics, view, after, start_timeout, quiet).await;
+    if let Err(e) = check_start(view, d, after, startup_s, quiet) {
+        end_of_run(topics).await;
+        return Err(e);
+    }
+    Ok(startup_s)
+}
+
 /// The start handshake: waits up to `timeout` until every robot has reported its handshake
 /// for continuing after cycle `after` (0 at the start, the checkpoint's cycle on a resume) and
 /// has matched every other robot's genome topic; robots not ready by then are missing.
 /// Returns the seconds it took.
 async fn wait_ready(
     inbox: &mut Inbox<'_>,
+    topics: &Topics,
     view: &mut View,
     after: u64,
     timeout: Duration,
@@ -489,9 +631,10 @@ async fn wait_ready(
     let t0 = Instant::now();
     let deadline = tokio::time::Instant::now() + timeout;
     let mut said = t0;
-    while !view.roster.all_ready(after) {
+    let needed = crate::ros::roster::peers_needed(&view.arena.cfg);
+    while !view.roster.all_ready(after, needed) {
         match tokio::time::timeout_at(deadline, inbox.next()).await {
-            Ok(Some(m)) => view.roster.take(m, after),
+            Ok(Some(m)) => _ = take(view, topics, m, after),
             Ok(None) | Err(_) => break,
         }
         // How discovery goes (`RUST_LOG=evoswarm=debug`): ready robots and the genome topic's
@@ -503,9 +646,8 @@ async fn wait_ready(
                 .filter(|&i| view.roster.ready(i, after))
                 .count();
             let heard = slots.iter().filter(|s| s.handshake.is_some()).count();
-            let others = slots.len() as u32 - 1;
             let short: Vec<(usize, u32)> = (0..slots.len())
-                .filter(|&i| slots[i].handshake.is_some() && slots[i].peers < others)
+                .filter(|&i| slots[i].handshake.is_some() && slots[i].peers < needed)
                 .map(|i| (i, slots[i].peers))
                 .take(10)
                 .collect();
@@ -515,7 +657,7 @@ async fn wait_ready(
                 .collect();
             log::debug!(
                 "start after {:.1} s: {ready} of {} robots ready, {heard} heard (not heard: \
-                 {unheard:?}…); robots that know fewer than {others} peers (robot, peers): \
+                 {unheard:?}…); robots that know fewer than {needed} peers (robot, peers): \
                  {short:?}",
                 t0.elapsed().as_secs_f64(),
                 slots.len(),
@@ -652,7 +794,7 @@ impl Clock {
     }
 
     /// After the last cycle: realtime robots' last statuses may still be on their way.
-    async fn settle(&self, view: &mut View, inbox: &mut Inbox<'_>) {
+    async fn settle(&self, view: &mut View, inbox: &mut Inbox<'_>, topics: &Topics) {
         let ClockMode::Realtime { .. } = self.mode else {
             return;
         };
@@ -666,7 +808,7 @@ impl Clock {
             .any(|slot| !slot.missing && slot.report.as_ref().is_none_or(|r| r.cycle < last))
         {
             match tokio::time::timeout_at(deadline, inbox.next()).await {
-                Ok(Some(m)) => view.roster.take(m, last),
+                Ok(Some(m)) => _ = take(view, topics, m, last),
                 _ => break,
             }
         }
@@ -701,10 +843,11 @@ async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: 
     while !view.roster.complete(t, status_due) {
         match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
             Ok(Some(m)) => {
-                let i = m.robot();
-                view.roster.take(m, t);
                 // Karn: only answers to a perception sent once are measured.
-                if !measured[i] && view.roster.answered(i, t, status_due) {
+                if let Some(i) = take(view, c.topics, m, t)
+                    && !measured[i]
+                    && view.roster.answered(i, t, status_due)
+                {
                     measured[i] = true;
                     rto.sample(sent_at.elapsed());
                 }
@@ -738,7 +881,7 @@ async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: 
     );
     // Take what else has arrived (a missing robot may be back).
     while let Some(Some(m)) = inbox.next().now_or_never() {
-        view.roster.take(m, t);
+        take(view, c.topics, m, t);
     }
     for (a, slot) in c.actions.iter_mut().zip(&view.roster.slots) {
         *a = match &slot.op {
@@ -759,7 +902,7 @@ async fn realtime(
     let (t, view) = (c.t, c.view);
     let timeout_s = view.arena.cfg.distributed.timeout_s;
     while let Ok(Some(m)) = tokio::time::timeout_at(*next_tick, c.inbox.next()).await {
-        view.roster.take(m, t);
+        take(view, c.topics, m, t);
     }
     *next_tick += period;
     // Silent for timeout_s: missing (reported; nobody waits for it anyway).
@@ -802,12 +945,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
 
     let mut view = View::start(&cfg, ckpt.as_ref())?;
     let after = view.arena.cycle;
-    let start_timeout = Duration::from_secs_f64(d.start_timeout_s);
-    let startup_s = wait_ready(&mut inbox, &mut view, after, start_timeout, opts.quiet).await;
-    if let Err(e) = check_start(&view, &d, after, startup_s, opts.quiet) {
-        end_of_run(&topics).await;
-        return Err(e);
-    }
+    let startup_s = start_up(&mut inbox, &topics, &mut view, &binding, opts.quiet).await?;
 
     let mut recorder = match ckpt {
         None => Recorder::create(&opts.out, &cfg)?,
@@ -833,15 +971,21 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         for (i, p) in sent.iter().enumerate() {
             topics.send(i, p);
         }
+        if epoch || in_range {
+            deliver_sent(&mut view, &topics, &sent, epoch.then_some(t));
+        }
         clock
             .gather(t, &mut view, &mut inbox, &topics, &sent, &mut actions)
             .await;
         let offered = encounters && view.listen();
+        if encounters && !in_range {
+            deliver_heard(&mut view, &topics);
+        }
         view.arena.step(&actions, epoch || offered, None);
         topics.publish_tools(&view, stamp);
         (&mut recorder, &mut progress).cycle(&view);
     }
-    clock.settle(&mut view, &mut inbox).await;
+    clock.settle(&mut view, &mut inbox, &topics).await;
     let wall = run_start.elapsed().as_secs_f64();
     end_of_run(&topics).await;
     let exec = execution(&view, wall, after, startup_s);
@@ -889,6 +1033,7 @@ impl View {
                 roster: Roster::new(n),
                 start,
                 heard: vec![Vec::new(); n],
+                relay: None,
             },
             Some(c) => {
                 let Side::Distributed { roster, heard } = c.side.clone() else {
@@ -899,6 +1044,7 @@ impl View {
                     roster: Roster::restore(roster),
                     start,
                     heard,
+                    relay: None,
                 }
             }
         })
@@ -919,6 +1065,11 @@ fn execution(view: &View, wall: f64, after: u64, startup_s: f64) -> Execution {
     let n = view.arena.cfg.robots;
     exec.cycles_stood_still = (0..n)
         .map(|i| view.status(i).stats.cycles_stood_still)
+        .sum();
+    exec.offers_heard = r
+        .slots
+        .iter()
+        .filter_map(|s| s.report.as_ref().map(|x| x.offers_heard))
         .sum();
     let missed: u64 = r
         .slots

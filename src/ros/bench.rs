@@ -6,6 +6,7 @@
 use crate::results::record::Summary;
 use crate::ros::keystore::Protection;
 use crate::swarm::config::Link;
+use crate::swarm::config::Offers;
 use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
@@ -87,6 +88,88 @@ struct Measure {
     robots: Usage,
     /// Wall time from the first process started to the arena's end, seconds.
     wall_s: f64,
+    /// The swarm's progress every [`SAMPLE_EVERY`] from the first process started.
+    timeline: Vec<Sample>,
+}
+
+/// How often the bench samples a swarm's progress and traffic.
+const SAMPLE_EVERY: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// The width of a window of the timeline, in samples (2 s).
+const WINDOW: usize = 8;
+
+/// One sample of a swarm's progress: seconds since its first process started, the UDP
+/// datagrams received in its namespace so far, and the newest cycle in the arena's
+/// `timeseries.csv` (flushed row by row, every `record.interval` cycles; 0 before the first).
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    at_s: f64,
+    datagrams: u64,
+    cycle: u64,
+}
+
+/// The newest cycle that `series` (a `timeseries.csv` being written) has a row of.
+fn newest_row(series: &Path) -> u64 {
+    let text = std::fs::read_to_string(series).unwrap_or_default();
+    let last = text.lines().rev().find(|l| !l.is_empty()).unwrap_or("");
+    last.split(',')
+        .next()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Samples the swarm writing `series` every [`SAMPLE_EVERY`] until `done` is set.
+fn sample(
+    series: std::path::PathBuf,
+    started: Instant,
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<Vec<Sample>> {
+    std::thread::spawn(move || {
+        let mut samples = Vec::new();
+        while !done.load(std::sync::atomic::Ordering::Relaxed) {
+            samples.push(Sample {
+                at_s: started.elapsed().as_secs_f64(),
+                datagrams: udp_datagrams_received().unwrap_or(0),
+                cycle: newest_row(&series),
+            });
+            std::thread::sleep(SAMPLE_EVERY);
+        }
+        samples
+    })
+}
+
+/// A swarm's traffic over time: per window of [`WINDOW`] samples, datagrams per second and,
+/// where the run advanced, per cycle (the cycles counted to `record.interval`).
+fn print_timeline(
+    n: usize,
+    (link, offers, secure): (Link, Offers, Option<Protection>),
+    s: &[Sample],
+) {
+    println!(
+        "\n{n} robots, {link}, {offers} offers, security {}: datagrams over time after the start",
+        security_label(secure)
+    );
+    println!(
+        "{:>8} {:>8} {:>8} {:>12} {:>12}",
+        "from s", "to s", "cycle", "datagrams/s", "per cycle"
+    );
+    for w in s.windows(WINDOW + 1).step_by(WINDOW) {
+        let (a, b) = (w[0], w[WINDOW]);
+        let d = b.datagrams.saturating_sub(a.datagrams) as f64;
+        let c = b.cycle.saturating_sub(a.cycle);
+        let per_cycle = match c {
+            0 => "-".to_string(),
+            c => format!("{:.0}", d / c as f64),
+        };
+        println!(
+            "{:>8.1} {:>8.1} {:>8} {:>12.0} {:>12}",
+            a.at_s,
+            b.at_s,
+            b.cycle,
+            d / (b.at_s - a.at_s),
+            per_cycle
+        );
+    }
 }
 
 /// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection.
@@ -123,7 +206,10 @@ fn measure(
     };
     let c = cfg_file.display().to_string();
     let state = dir.join("state");
+    let out = dir.join("run");
     let started = Instant::now();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let sampler = sample(out.join("timeseries.csv"), started, done.clone());
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
         // As `evoswarm launch` runs them: state file and journal included.
@@ -131,7 +217,6 @@ fn measure(
         args.extend(enclave(&crate::protocol::topics::robot_namespace(i as u32)));
         robots.push(spawn("robot_node", &args, &format!("robot_{i}.log"))?);
     }
-    let out = dir.join("run");
     let mut args: Vec<String> = vec![
         "--config".into(),
         c,
@@ -139,10 +224,14 @@ fn measure(
         "--out".into(),
         out.display().to_string(),
     ];
-    args.extend(enclave(crate::ros::launch::ARENA_ENCLAVE));
+    args.extend(enclave(crate::protocol::topics::ARENA_ENCLAVE));
     let arena = spawn("arena_node", &args, "arena.log")?;
     let (ok, arena_usage) = wait_usage(arena, None)?;
     let wall_s = started.elapsed().as_secs_f64();
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    let timeline = sampler
+        .join()
+        .map_err(|_| anyhow!("the bench's sampler thread panicked"))?;
     let deadline = Instant::now() + ROBOT_END_GRACE;
     let mut robots_usage = Usage::default();
     for pid in robots {
@@ -160,15 +249,22 @@ fn measure(
         arena: arena_usage,
         robots: robots_usage,
         wall_s,
+        timeline,
     })
 }
 
-/// The table's two header lines.
-fn print_header() {
+/// What the table measures, and its two header lines.
+fn print_header(cycles: u64, loss: u32) {
     println!(
-        "{:>6} {:>5} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "distributed lockstep swarm, {cycles} cycles per size, {loss} % datagram loss, paper \
+         defaults otherwise; {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!(
+        "{:>6} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
         "robots",
         "link",
+        "offers",
         "security",
         "start-up",
         "run",
@@ -179,10 +275,12 @@ fn print_header() {
         "robot CPU",
         "of which sys",
         "wakes",
-        "datagrams"
+        "datagrams",
+        "offers"
     );
     println!(
-        "{:>6} {:>5} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10}",
+        "{:>6} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "",
         "",
         "",
         "",
@@ -195,15 +293,16 @@ fn print_header() {
         "µs/robot·cyc",
         "%",
         "/robot·cyc",
-        "/cycle"
+        "/cycle",
+        "/robot·ep"
     );
 }
 
 /// One swarm size's line of the table.
 fn print_row(
     n: usize,
-    (link, secure): (Link, Option<Protection>),
-    cycles: u64,
+    (link, offers, secure): (Link, Offers, Option<Protection>),
+    (cycles, t_repr): (u64, u64),
     m: &Measure,
     embedded: f64,
     count: bool,
@@ -212,8 +311,9 @@ fn print_row(
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
+    let epochs = cycles / t_repr;
     println!(
-        "{n:>6} {link:>5} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10}",
+        "{n:>6} {link:>5} {offers:>7} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10} {:>9.1}",
         e.startup_s.unwrap_or(f64::NAN),
         m.wall_s,
         e.cycles_per_s,
@@ -227,6 +327,7 @@ fn print_row(
             Some(d) => format!("{:.0}", d as f64 / cycles as f64),
             None => "-".into(),
         },
+        e.offers_heard as f64 / (n as u64 * epochs.max(1)) as f64,
     );
 }
 
@@ -255,6 +356,8 @@ fn drop_datagrams(percent: u32) -> Result<()> {
 pub struct DistributedBench {
     /// Each link measured (`distributed.link`).
     pub links: Vec<Link>,
+    /// Each way of passing offers measured (`distributed.offers`).
+    pub offers: Vec<Offers>,
     /// Lockstep cycles per swarm.
     pub cycles: u64,
     pub bin_dir: Option<std::path::PathBuf>,
@@ -263,6 +366,8 @@ pub struct DistributedBench {
     pub loss: u32,
     /// The DDS Security settings measured, each beside the others (`None`: no security).
     pub security: Vec<Option<Protection>>,
+    /// Also print each swarm's datagrams per cycle over time after its start.
+    pub timeline: bool,
 }
 
 /// Runs the benchmark for each swarm size in `sizes` and each link and security setting of
@@ -276,14 +381,10 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         .tempdir()
         .context("creating the bench's scratch folder")?;
     let base = scratch.path();
-    println!(
-        "distributed lockstep swarm, {cycles} cycles per size, {loss} % datagram loss, paper \
-         defaults otherwise; {} cores",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    );
-    print_header();
+    print_header(cycles, loss);
     let mut domain = 40;
     let mut failed = 0;
+    let mut timelines = Vec::new();
     for (k, &n) in sizes.iter().enumerate() {
         let mut cfg = RunConfig {
             robots: n,
@@ -297,14 +398,17 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        for (&link, &secure) in links
-            .iter()
-            .flat_map(|l| b.security.iter().map(move |s| (l, s)))
-        {
+        let settings = links.iter().flat_map(|l| {
+            let with_offers = b.offers.iter().map(move |o| (*l, *o));
+            with_offers.flat_map(|(l, o)| b.security.iter().map(move |s| (l, o, *s)))
+        });
+        for (link, offers, secure) in settings {
             cfg.distributed.link = link;
+            cfg.distributed.offers = offers;
             // One folder per measurement: a size given twice starts afresh, not from the
             // state files of the first.
-            let dir = base.join(format!("{k}-n{n}-{link}-{}", security_label(secure)));
+            let label = security_label(secure);
+            let dir = base.join(format!("{k}-n{n}-{link}-{offers}-{label}"));
             let m = measure(&cfg, &bins, &dir, domain, secure);
             domain += 1;
             let m = match m {
@@ -313,11 +417,16 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
                     // A failed start is a result too (how reliable starts are is part of what
                     // this measures): its row says why, and the other rows are still measured.
                     failed += 1;
-                    print_failure(n, (link, secure), &e);
+                    print_failure(n, (link, offers, secure), &e);
                     continue;
                 }
             };
-            print_row(n, (link, secure), cycles, &m, embedded, count_datagrams);
+            let run = (cycles, cfg.brain.t_repr);
+            let setting = (link, offers, secure);
+            print_row(n, setting, run, &m, embedded, count_datagrams);
+            if b.timeline && count_datagrams {
+                timelines.push((n, setting, m.timeline.clone()));
+            }
             if m.summary.checksum != swarm.checksum() {
                 return Err(anyhow!(
                     "N = {n}, link {link}: the distributed run differs from the embedded one \
@@ -328,11 +437,10 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
             }
         }
     }
-    println!(
-        "(each distributed run checked equal to the embedded run of the same seed; run: from the\n \
-         first process started to the arena's end, results folder written; datagrams: every UDP\n \
-         datagram received in the swarm's namespace during the run, discovery included)"
-    );
+    for (n, (link, offers, secure), samples) in &timelines {
+        print_timeline(*n, (*link, *offers, *secure), samples);
+    }
+    print_footer();
     if failed > 0 {
         let kept = scratch.keep();
         bail!(
@@ -341,6 +449,16 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// What the table's columns count.
+fn print_footer() {
+    println!(
+        "(each distributed run checked equal to the embedded run of the same seed; run: from the\n \
+         first process started to the arena's end, results folder written; datagrams: every UDP\n \
+         datagram received in the swarm's namespace during the run, discovery included; offers:\n \
+         genome offers a robot received per reproduction epoch, its own excluded)"
+    );
 }
 
 /// Enters the swarm's private network namespace (`--netns private`) and sets up `--loss`;
@@ -364,7 +482,11 @@ fn prepare_network(b: &DistributedBench) -> Result<bool> {
 }
 
 /// The row of a swarm that failed: why, in the last line of the error.
-fn print_failure(n: usize, (link, secure): (Link, Option<Protection>), e: &anyhow::Error) {
+fn print_failure(
+    n: usize,
+    (link, offers, secure): (Link, Offers, Option<Protection>),
+    e: &anyhow::Error,
+) {
     let why = format!("{e:#}");
     let why = why
         .lines()
@@ -372,7 +494,7 @@ fn print_failure(n: usize, (link, secure): (Link, Option<Protection>), e: &anyho
         .find(|l| !l.trim().is_empty())
         .unwrap_or("");
     println!(
-        "{n:>6} {link:>5} {:>8}     failed: {why}",
+        "{n:>6} {link:>5} {offers:>7} {:>8}     failed: {why}",
         security_label(secure)
     );
 }

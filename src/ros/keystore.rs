@@ -368,7 +368,7 @@ pub fn topics(role: &Role) -> (Vec<String>, Vec<String>) {
         }
         Role::Arena => {
             let every = |t: &str| format!("rt/robot_*/{t}");
-            publish.extend(["perception", "ir", "events", "neighbours"].map(every));
+            publish.extend(["perception", "ir", "events", "neighbours", "offers"].map(every));
             publish.extend(
                 [
                     "rt/clock",

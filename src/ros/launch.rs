@@ -324,7 +324,7 @@ fn secure_keystore(
         .map(|&i| crate::protocol::topics::robot_namespace(i))
         .collect();
     if arena {
-        need.push(ARENA_ENCLAVE.into());
+        need.push(crate::protocol::topics::ARENA_ENCLAVE.into());
     }
     for e in need {
         let dir = crate::ros::keystore::enclave_dir(&k, &e);
@@ -357,9 +357,6 @@ struct Part {
     /// `--secure`: the keystore whose enclaves the processes use.
     keystore: Option<PathBuf>,
 }
-
-/// The arena's DDS Security enclave (a keystore's `/arena`, `crate::ros::keystore`).
-pub const ARENA_ENCLAVE: &str = "/arena";
 
 /// The watching tools of a launch (`--view`, `--record`): `evoswarm view` and `evoswarm
 /// record` processes on the swarm's domain, started before the swarm so that they hear it
@@ -780,7 +777,9 @@ fn start_arena(run: &Supervised<'_>, part: &Part, cfg_arg: String) -> Result<Are
         args.push("--resume".into());
     }
     if part.keystore.is_some() {
-        args.extend(crate::ros::security::enclave_args(ARENA_ENCLAVE));
+        args.extend(crate::ros::security::enclave_args(
+            crate::protocol::topics::ARENA_ENCLAVE,
+        ));
     }
     let log = arena_log(run.out);
     let (child, copies) = spawn(

@@ -30,6 +30,7 @@ pub mod launch;
 pub mod listen;
 pub mod local;
 pub mod node;
+pub mod relay;
 pub mod robot;
 pub mod roster;
 pub mod security;

@@ -206,24 +206,27 @@ pub fn dds_name(namespace: &str, name: &str) -> String {
     format!("rt{}", resolve(namespace, name))
 }
 
-/// How many other participants this participant's discovery knows with a reader on DDS topic
-/// `dds_topic`, or with a writer there, whichever is fewer: the robots whose genome offers this
-/// robot can hear and that can hear its own (once each of them knows this robot's endpoints in
-/// turn, which its own count says). From the discovery database, so the node needs no spinner:
-/// a spinner's ROS graph reader (`ros_discovery_info`, reliable) matched every other node, N²
-/// reliable pairs in a swarm of N that only its start handshake used.
-pub fn discovered_peers(ctx: &Context, dds_topic: &str) -> usize {
+/// How many other participants this participant's discovery knows with a writer on DDS topic
+/// `heard_from` (whose offers this robot can hear) or with a reader on `hears_me` (who can
+/// hear its own), whichever is fewer: with shared offers both are `rt/genome_offers` and the
+/// count is the other robots; with relayed offers they are the robot's `offers` topic and
+/// `rt/genome_offers`, and the count is 1 once the arena is known both ways (once it knows
+/// this robot's endpoints in turn, which its own count says). From the discovery database, so
+/// the node needs no spinner: a spinner's ROS graph reader (`ros_discovery_info`, reliable)
+/// matched every other node, N² reliable pairs in a swarm of N that only its start handshake
+/// used.
+pub fn discovered_peers(ctx: &Context, heard_from: &str, hears_me: &str) -> usize {
     let dp = ctx.domain_participant();
     let readers: std::collections::BTreeSet<_> = dp
         .discovered_readers()
         .into_iter()
-        .filter(|r| r.subscription_topic_data.topic_name() == dds_topic)
+        .filter(|r| r.subscription_topic_data.topic_name() == hears_me)
         .map(|r| r.reader_proxy.remote_reader_guid.prefix)
         .collect();
     let writers: std::collections::BTreeSet<_> = dp
         .discovered_writers()
         .into_iter()
-        .filter(|w| w.publication_topic_data.topic_name == dds_topic)
+        .filter(|w| w.publication_topic_data.topic_name == heard_from)
         .map(|w| w.writer_proxy.remote_writer_guid.prefix)
         .collect();
     readers.len().min(writers.len())

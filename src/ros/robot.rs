@@ -1,6 +1,8 @@
 //! The robot node: one robot's [`Brain`] behind a [`Body`], trading genome offers with the
-//! robots in its communication range over `/genome_offers`. Nothing here selects for anyone
-//! else: selection happens onboard, among the offers this robot heard.
+//! robots in its communication range: its own offer goes out on `/genome_offers`, and it hears
+//! its neighbours' on its `offers` topic, passed on by the arena (`distributed.offers =
+//! "relayed"`, `crate::ros::relay`), or on `/genome_offers` itself (`"shared"`). Nothing here
+//! selects for anyone else: selection happens onboard, among the offers this robot heard.
 //!
 //! One cycle, as the brain's docs order it (`robot_node::brain`):
 //!
@@ -26,6 +28,7 @@ use crate::protocol::topics::topic;
 use crate::ros::body::{Body, Sensed};
 use crate::swarm::config::ClockMode;
 use crate::swarm::config::Link;
+use crate::swarm::config::Offers;
 use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
 use evoswarm_msgs as msg;
@@ -189,8 +192,9 @@ impl Body for LocalBody {
     }
 }
 
-/// Offers heard on `/genome_offers`, by (robot, sender's cycle), kept as they came: only those
-/// of the robot's neighbours are decoded (automata parsed), when it selects.
+/// Offers heard (on the robot's `offers` topic, or on `/genome_offers`), by (robot, sender's
+/// cycle), kept as they came: only those of the robot's neighbours are decoded (automata
+/// parsed), when it selects.
 struct Inbox {
     sub: ros2_client::Subscription<msg::GenomeOffer>,
     offers: BTreeMap<(u32, u64), msg::GenomeOffer>,
@@ -200,18 +204,32 @@ struct Inbox {
     /// Lockstep: the cycle this robot is in (set by `live_cycle` before it takes offers);
     /// realtime: `None` (see [`convert::implausible`]).
     now: Option<u64>,
-    /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only.
+    /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only, or, when
+    /// the arena relays them (`Some`: its check), from the arena's.
     binding: crate::ros::security::Binding,
+    relayed_by: Option<crate::ros::security::WriterCheck>,
+    /// This robot, and the offers of others it has received (`RobotStatus.offers_heard`).
+    robot: u32,
+    heard: u64,
 }
 
 impl Inbox {
     /// Keeps `m` if its writer may speak for its robot and it is plausible; else counts and
     /// drops it.
     fn keep(&mut self, m: msg::GenomeOffer, info: &ros2_client::MessageInfo) {
-        if !self.binding.speaks_for(&info.publisher_gid(), m.robot) {
+        let gid = info.publisher_gid();
+        let allowed = match &self.relayed_by {
+            Some(arena) => arena.allows(&gid),
+            None => self.binding.speaks_for(&gid, m.robot),
+        };
+        if !allowed {
             self.dropped += 1;
+            let writer = match self.relayed_by {
+                Some(_) => "the arena's",
+                None => "its",
+            };
             log::warn!(
-                "dropped a genome offer in robot {}'s name from a writer without its certificate",
+                "dropped a genome offer in robot {}'s name from a writer without {writer} certificate",
                 m.robot
             );
             return;
@@ -220,6 +238,9 @@ impl Inbox {
             self.dropped += 1;
             log::warn!("dropped an implausible genome offer: {why}");
             return;
+        }
+        if m.robot != self.robot {
+            self.heard += 1;
         }
         self.offers.insert((m.robot, m.cycle), m);
     }
@@ -420,12 +441,12 @@ async fn handshake(
     opts: &RobotOptions,
 ) -> Result<Option<Sensed>> {
     let cfg = &opts.config;
-    let others = cfg.robots - 1;
+    let others = crate::ros::roster::peers_needed(cfg) as usize;
     let patience = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
     let waiting = tokio::time::Instant::now();
     let mut newest: Option<Option<Sensed>> = None;
     loop {
-        let peers = crate::ros::node::discovered_peers(ctx, &topics.offers_dds);
+        let peers = crate::ros::node::discovered_peers(ctx, &topics.heard_from, &topics.hears_me);
         log::debug!(
             "robot {}: start after {:.2} s: {peers} of {others} peers known, perception {}",
             opts.robot,
@@ -437,7 +458,7 @@ async fn handshake(
         if let Some(s) = newest.take_if(|_| matched || !patient) {
             if !matched {
                 log::warn!(
-                    "robot {}: the genome topic matched {peers} of {others} robots within {} s; going on",
+                    "robot {}: the genome topics matched {peers} of {others} peers within {} s; going on",
                     opts.robot,
                     patience.as_secs_f64()
                 );
@@ -467,12 +488,15 @@ async fn handshake(
     }
 }
 
-/// The robot's own topics besides its body: its status and the shared genome offers.
+/// The robot's own topics besides its body: its status, its own offers on `/genome_offers`
+/// and the offers it hears (on its `offers` topic, or on `/genome_offers` too).
 struct Topics {
     status: ros2_client::Publisher<msg::RobotStatus>,
     offers: ros2_client::Publisher<msg::GenomeOffer>,
-    /// The DDS name of the offers' topic (for [`crate::ros::node::discovered_peers`]).
-    offers_dds: String,
+    /// The DDS names of the topic its offers go out on and of the one it hears offers on
+    /// (for [`crate::ros::node::discovered_peers`]: who hears it, and whom it hears).
+    hears_me: String,
+    heard_from: String,
     inbox: Inbox,
 }
 
@@ -480,21 +504,36 @@ impl Topics {
     fn open(
         node: &mut ros2_client::Node,
         names: &crate::ros::args::RosArgs,
-        brain: &robot_node::BrainConfig,
+        cfg: &RunConfig,
+        robot: u32,
         binding: crate::ros::security::Binding,
     ) -> Result<Topics> {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
+        let relayed = cfg.distributed.offers == Offers::Relayed;
+        let heard = if relayed { &topic::OFFERS } else { go };
+        let dds = |t: &crate::protocol::topics::Topic| {
+            crate::ros::node::dds_name(node.namespace(), names.remap(t.name))
+        };
+        let (hears_me, heard_from) = (dds(go), dds(heard));
+        let relayed_by = match relayed {
+            true => Some(crate::ros::security::Binding::arena(binding.checks())?),
+            false => None,
+        };
         Ok(Topics {
             status: crate::ros::node::publisher(node, st, names.remap(st.name))?,
             offers: crate::ros::node::publisher(node, go, names.remap(go.name))?,
-            offers_dds: crate::ros::node::dds_name(node.namespace(), names.remap(go.name)),
+            hears_me,
+            heard_from,
             inbox: Inbox {
-                sub: crate::ros::node::subscription(node, go, names.remap(go.name))?,
+                sub: crate::ros::node::subscription(node, heard, names.remap(heard.name))?,
                 offers: BTreeMap::new(),
                 dropped: 0,
-                brain: brain.clone(),
+                brain: cfg.brain.clone(),
                 now: None,
                 binding,
+                relayed_by,
+                robot,
+                heard: 0,
             },
         })
     }
@@ -573,6 +612,7 @@ async fn live_cycle(
     let st = cfg.status_due(t).then(|| {
         let mut m = status_msg(opts.robot, brain, t, dropped, robot.restarts);
         m.offers_missed = robot.report.offers_missed;
+        m.offers_heard = topics.inbox.heard;
         m
     });
     if let Some(st) = &st {
@@ -793,7 +833,7 @@ async fn live(
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
     let binding = crate::ros::security::Binding::new(secure, cfg.robots)?;
-    let mut topics = Topics::open(&mut node, &opts.names, &cfg.brain, binding)?;
+    let mut topics = Topics::open(&mut node, &opts.names, cfg, opts.robot, binding)?;
     // No spinner: the handshake counts peers from the discovery database
     // (`crate::ros::node::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
     let after = last.as_ref().map_or(0, |s| s.cycle);

@@ -17,6 +17,10 @@ pub enum Incoming {
     /// Boxed: a status is large beside an operation.
     Status(usize, Box<msg::RobotStatus>),
     Malformed(usize, String),
+    /// A genome offer on `/genome_offers` (relayed offers), with its writer.
+    Offer(Box<msg::GenomeOffer>, ros2_client::Gid),
+    /// One there that did not decode.
+    BadOffer(String),
 }
 
 /// One robot, as the arena knows it.
@@ -41,14 +45,26 @@ pub struct Slot {
 }
 
 impl Incoming {
-    /// The robot whose topic it came on.
-    pub fn robot(&self) -> usize {
+    /// The robot whose topic it came on (`None`: an offer, which came on the shared topic).
+    pub fn robot(&self) -> Option<usize> {
         match self {
             Incoming::Op(i, _)
             | Incoming::Drive(i, _)
             | Incoming::Status(i, _)
-            | Incoming::Malformed(i, _) => *i,
+            | Incoming::Malformed(i, _) => Some(*i),
+            Incoming::Offer(..) | Incoming::BadOffer(_) => None,
         }
+    }
+}
+
+/// The peers a robot's genome topics must have matched before it is ready
+/// ([`crate::ros::node::discovered_peers`]): with shared offers every other robot, with relayed
+/// offers the arena (none for a robot alone, which trades with nobody).
+pub fn peers_needed(cfg: &crate::swarm::config::RunConfig) -> u32 {
+    let others = cfg.robots as u32 - 1;
+    match cfg.distributed.offers {
+        crate::swarm::config::Offers::Shared => others,
+        crate::swarm::config::Offers::Relayed => others.min(1),
     }
 }
 
@@ -182,6 +198,18 @@ impl Roster {
                 self.dropped += 1;
                 log::warn!("dropped an undecodable message from robot {i}: {e}");
             }
+            Incoming::BadOffer(e) => {
+                self.dropped += 1;
+                log::warn!("dropped an undecodable genome offer: {e}");
+            }
+            Incoming::Offer(m, _) => {
+                // Offers are the relay's (`crate::ros::relay`); one here went astray.
+                log::warn!(
+                    "robot {}'s offer of cycle {} reached the roster",
+                    m.robot,
+                    m.cycle
+                );
+            }
         }
     }
 
@@ -218,11 +246,10 @@ impl Roster {
         self.slots[i].handshake == Some(after)
     }
 
-    /// Every robot is ready to continue after `after` and has matched every other robot's
-    /// genome topic.
-    pub fn all_ready(&self, after: u64) -> bool {
-        let others = self.slots.len() as u32 - 1;
-        (0..self.slots.len()).all(|i| self.ready(i, after) && self.slots[i].peers >= others)
+    /// Every robot is ready to continue after `after` and its genome topics have matched
+    /// `needed` peers ([`peers_needed`]).
+    pub fn all_ready(&self, after: u64, needed: u32) -> bool {
+        (0..self.slots.len()).all(|i| self.ready(i, after) && self.slots[i].peers >= needed)
     }
 
     /// Restarts of robot processes from their state files, over all robots.
@@ -345,9 +372,13 @@ mod tests {
         }
         r.take(hello, 200);
         assert!(r.ready(0, 0), "a handshake status means ready");
-        assert!(r.all_ready(0));
+        assert!(r.all_ready(0, 0));
         assert!(
-            !r.all_ready(100),
+            !r.all_ready(0, 1),
+            "its genome topics matched no peer, one is needed (the arena's relay)"
+        );
+        assert!(
+            !r.all_ready(100, 0),
             "ready to continue after cycle 0, not 100"
         );
         assert_eq!(

@@ -136,6 +136,15 @@ impl Binding {
         self.of(robot).allows(gid)
     }
 
+    /// The check for the arena's writers (the relayed offers), in a secure swarm (`secure`)
+    /// or not.
+    pub fn arena(secure: bool) -> Result<WriterCheck> {
+        Ok(WriterCheck(match secure {
+            true => Some(guid_start(crate::protocol::topics::ARENA_ENCLAVE)?),
+            false => None,
+        }))
+    }
+
     /// The check for robot `robot`'s writers alone (small, for a stream of its topic).
     pub fn of(&self, robot: u32) -> WriterCheck {
         match self.checks() {

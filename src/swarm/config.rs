@@ -188,6 +188,28 @@ impl std::fmt::Display for Link {
     }
 }
 
+/// How genome offers reach the robots that select among them (`distributed.offers`;
+/// docs/PROTOCOL.md, "Genome offers"). Either way every robot publishes its own offer on
+/// `/genome_offers` and selects onboard among those it hears; nobody selects for anyone else.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Offers {
+    /// The arena, which simulates the field and so each robot's communication range, passes
+    /// each offer on to the robots in its sender's range, on their `offers` topics: a robot
+    /// receives its k neighbours' offers per epoch, O(k), and matches no other robot.
+    Relayed,
+    /// Every robot reads `/genome_offers` and keeps its neighbours' offers: O(N) offers per
+    /// robot and epoch, and every robot matches every other (robots without an arena: real
+    /// robots on one radio network).
+    Shared,
+}
+
+impl std::fmt::Display for Offers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&enum_name(self))
+    }
+}
+
 /// The distributed swarm: the arena node's clock and the processes' timeouts. The embedded
 /// runner ignores this section; nothing in it changes the model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -218,6 +240,9 @@ pub struct DistributedConfig {
     /// How the robots' bodies reach the arena: `"dds"` (default), `"local"` (same host only) or
     /// `"standard"` (standard ROS 2 interfaces, realtime clock only).
     pub link: Link,
+    /// How genome offers reach the robots: `"relayed"` (default: by the arena, to the robots in
+    /// range) or `"shared"` (every robot reads every offer on `/genome_offers`).
+    pub offers: Offers,
     /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
     /// runner's too (`evoswarm run --resume`). The newest two are kept in `<out>/checkpoints/`;
     /// robot processes keep their state of the same cycles (docs/PROTOCOL.md, "Resume").
@@ -257,6 +282,7 @@ impl Default for DistributedConfig {
             discovery: Discovery::Localhost,
             networks: Vec::new(),
             link: Link::Dds,
+            offers: Offers::Relayed,
             checkpoint_interval: 10_000,
             respawn: 3,
         }

@@ -197,6 +197,10 @@ pub struct Execution {
     /// resumed from a state older than the arena's cycle), summed over robots.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub cycles_stood_still: u64,
+    /// Distributed runs: genome offers the robots received, summed over their last statuses
+    /// (`RobotStatus.offers_heard`; a restarted process counts from its restart).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub offers_heard: u64,
     /// The cycles after which this run was resumed from a checkpoint (`--resume`), in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub resumed_after: Vec<u64>,
@@ -243,6 +247,7 @@ impl Execution {
             absences: Vec::new(),
             rejoined: 0,
             cycles_stood_still: 0,
+            offers_heard: 0,
             resumed_after: Vec::new(),
             deviation: None,
             interrupted_after: None,
@@ -295,6 +300,9 @@ pub struct Report {
     /// Neighbour offers the robot missed so far (a lockstep run with any is not the embedded
     /// run).
     pub offers_missed: u64,
+    /// Genome offers its process received since it started (`RobotStatus.offers_heard`).
+    #[serde(default)]
+    pub offers_heard: u64,
 }
 
 /// Running totals over the run, as the arena counts them.

@@ -112,6 +112,45 @@ fn thirty_robot_processes_run_the_embedded_run() {
     );
 }
 
+/// Issue 30: relayed offers (the default) reach each robot from its k = 7 neighbours alone, one
+/// each per epoch; shared offers reach every robot from every other (and again when a robot
+/// repeats its own). Both are the embedded run.
+#[test]
+fn offers_reach_the_robots_that_select_among_them() {
+    let base = tmp("offers");
+    let (n, epochs, k) = (12, 4, 7);
+    let args = [
+        "--seed",
+        "9",
+        "--set",
+        "robots=12",
+        "--set",
+        "cycles=400",
+        "--set",
+        "brain.t_repr=100",
+    ];
+    let e = base.join("embedded");
+    embedded(&e, &args);
+    for (offers, domain) in [("relayed", 47), ("shared", 48)] {
+        let d = base.join(offers);
+        let set = format!("distributed.offers={offers}");
+        let mut with = args.to_vec();
+        with.extend(["--set", &set]);
+        launch(domain, &d, &with);
+        assert_eq!(run_part(&d), run_part(&e), "{offers}");
+        let heard = summary(&d)["execution"]["offers_heard"].as_u64().unwrap();
+        match offers {
+            "relayed" => assert_eq!(heard, n * epochs * k, "{offers}"),
+            // Every other robot's of each epoch; of the last (the run's last cycle) at least the
+            // neighbours', which the robots wait for before their last status.
+            _ => assert!(
+                heard >= n * (epochs - 1) * (n - 1) + n * k,
+                "{offers}: {heard}"
+            ),
+        }
+    }
+}
+
 /// Waits until `launcher` runs `nodes` node processes and its arena is ready, sends it SIGTERM,
 /// and checks that it exits with 143 and leaves no process behind.
 fn stops_every_process_on_sigterm(mut launcher: Child, out: &Path, nodes: usize) {

@@ -137,12 +137,14 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--link", choices=["dds", "local"], default="dds")
+    ap.add_argument("--offers", choices=["relayed", "shared"], default="relayed")
     a = ap.parse_args()
     watch = a.link == "local"
     cycles, interval, viz = 300, 100, 10
     common = ["--seed", "5", "--set", "robots=2", "--set", f"cycles={cycles}",
               "--set", f"record.interval={interval}", "--set", "distributed.offer_timeout_s=0.3",
               "--set", f"distributed.viz_interval={viz}", "--set", f"distributed.link={a.link}",
+              "--set", f"distributed.offers={a.offers}",
               # Epochs at cycles 100, 200 and 300 (the default period, 400, has none in 300 cycles).
               "--set", "brain.t_repr=100",
               "--domain-id", str(a.domain)]
@@ -191,6 +193,9 @@ def main():
         # rclcpp's clock QoS: best effort, keep last 1.
         "clock": reader("clock", Clock, lossy),
     }
+    # Relayed offers: what the arena passes on to robot 1 (played here), robot 0's offers.
+    relayed = DataReader(dp, Topic(dp, "rt/robot_1/offers", GenomeOffer, qos=durable), qos=durable)
+    heard = []
     my_perception = reader("robot_1/perception", Perception, lossy)
     my_operation = writer("robot_1/operation", Operation, lossy)
     my_status = writer("robot_1/status", RobotStatus)
@@ -206,7 +211,7 @@ def main():
             translator_states=0, state=-1, senses=False, behaviour_mutations=0, behaviour_changes=0,
             translator_mutations=0, translator_changes=0, translator_undone=0,
             translator_unstable=0, translator_decodings=0, adoptions=0, recombinations=0,
-            memory_restores=0, cycles_stood_still=0, dropped_messages=0, offers_missed=0,
+            memory_restores=0, cycles_stood_still=0, dropped_messages=0, offers_missed=0, offers_heard=0,
             restarts=0, handshake=(cycle == 0), peers=1,
             behaviour_gene=[], translator_gene=[], behaviour="", translator="",
             adopted_cycle=0, adopted_from=0)
@@ -251,6 +256,7 @@ def main():
             answered = max(answered, p.cycle)
         for k, r in readers.items():
             seen[k].extend(valid(r.take(N=256)))
+        heard.extend(valid(relayed.take(N=64)))
         time.sleep(0.002 if started else 0.2)
     for k, r in readers.items():
         seen[k].extend(valid(r.take(N=256)))
@@ -296,12 +302,20 @@ def main():
     check(blind and all(s.senses is False for s in blind),
           f"sensor-free automata report senses = false: {[(s.cycle, s.senses) for s in blind]}")
     check(watch or forged == 2, f"{forged} forged offers sent (robot 0's offer 100 not seen?)")
-    check(watch or (last.dropped_messages >= 3 and last.adoptions == 0),
+    # Shared offers: robot 0 hears the forged offers and drops them; relayed, the arena does
+    # (they never reach robot 0), and passes robot 0's offers on to robot 1, played here.
+    shared = a.offers == "shared"
+    check(watch or last.adoptions == 0, f"robot 0 adopted {last.adoptions} times")
+    check(watch or not shared or last.dropped_messages >= 3,
           f"robot 0 did not drop the malformed and the two implausible offers: dropped "
-          f"{last.dropped_messages}, adoptions {last.adoptions}")
-    log0 = (out / "robot_0.log").read_text()
-    check(watch or ("claims fitness 1000000000" in log0 and "is for cycle 300" in log0),
-          f"robot 0's log does not name the implausible offers:\n{log0}")
+          f"{last.dropped_messages}")
+    dropper = "robot_0.log" if shared else "arena.log"
+    log = (out / dropper).read_text()
+    check(watch or ("claims fitness 1000000000" in log and "is for cycle 300" in log),
+          f"{dropper} does not name the implausible offers:\n{log}")
+    passed_on = sorted({o.cycle for o in heard if o.robot == 0})
+    check(watch or shared or passed_on == [100, 200, 300],
+          f"offers passed on to robot 1: {passed_on}")
     poses = seen["poses"]
     check(len(poses) >= 20 and all(len(p.poses) == 2 for p in poses), f"{len(poses)} pose arrays")
     p0, p1 = poses[0].poses[1].position, poses[-1].poses[1].position

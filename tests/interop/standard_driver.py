@@ -76,6 +76,8 @@ def main():
          "--seed", "3", "--set", "robots=1", "--set", f"cycles={cycles}",
          "--set", "record.interval=50", "--set", "distributed.clock=realtime",
          "--set", "distributed.link=standard", "--set", "brain.t_mut=20",
+         # A robot on its own driver has no arena to pass offers on (docs/PROTOCOL.md).
+         "--set", "distributed.offers=shared",
          "--set", "brain.t_trans=100", "--set", "brain.translator_mutation.epsilon=0.01"],
         stderr=open(out / "robot_0.log", "w"))
 
