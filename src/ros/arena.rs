@@ -828,7 +828,8 @@ struct Round<'r, 'i> {
 }
 
 /// The lockstep clock's cycle: waits for every robot's operation of cycle `t` (up to
-/// `timeout`, re-sending to the silent ones after the adaptive [`Rto`]; Karn's rule for its
+/// `timeout`, re-sending to the silent ones once no answer has come for the adaptive [`Rto`];
+/// Karn's rule for its
 /// samples), then takes the operations as the cycle's actions (Stop for a robot without one).
 async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: &mut Vec<bool>) {
     let (t, view, inbox, sent) = (c.t, c.view, c.inbox, c.sent);
@@ -843,14 +844,22 @@ async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: 
     while !view.roster.complete(t, status_due) {
         match tokio::time::timeout_at(retry.min(deadline), inbox.next()).await {
             Ok(Some(m)) => {
+                let Some(i) = take(view, c.topics, m, t) else {
+                    continue;
+                };
+                if !view.roster.answered(i, t, status_due) {
+                    continue;
+                }
                 // Karn: only answers to a perception sent once are measured.
-                if let Some(i) = take(view, c.topics, m, t)
-                    && !measured[i]
-                    && view.roster.answered(i, t, status_due)
-                {
+                if !measured[i] {
                     measured[i] = true;
                     rto.sample(sent_at.elapsed());
                 }
+                // Answers still coming in: the silent ones are late, not lost. A re-send waits
+                // for a pause of the timeout after the newest answer (a busy host answers a
+                // large swarm over most of a cycle; re-sending to every robot not yet heard
+                // would only add work: at N = 100 a quarter of the perceptions went twice).
+                retry = retry.max(tokio::time::Instant::now() + rto.timeout(resends));
             }
             Ok(None) => break,
             Err(_) => {
@@ -936,7 +945,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         false => None,
     };
     let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = crate::ros::node::context(opts.domain, &d, secure.as_ref())?;
+    let ctx = crate::ros::node::context(
+        opts.domain,
+        &d,
+        secure.as_ref(),
+        crate::ros::node::Participant::Arena,
+    )?;
     let binding = crate::ros::security::Binding::new(secure.is_some(), n)?;
     let mut node =
         crate::ros::node::node(&ctx, &opts.namespace, crate::protocol::topics::ARENA_NODE)?;
@@ -1159,14 +1173,36 @@ fn health(view: &View) -> wire::Health {
     }
 }
 
-/// Checks a [`RunConfig`] for the arena before anything starts.
+/// DDS participants one host holds in one domain: rustdds maps participant ids 0..=119 to UDP
+/// ports (RTPS's port mapping, `d1 + 2 · participant id`, with the ids a participant tries).
+pub const PARTICIPANTS_PER_HOST: usize = 120;
+
+/// Checks a [`RunConfig`] for the arena before anything starts: a swarm on one host
+/// (`distributed.discovery = "localhost"`) fits in its [`PARTICIPANTS_PER_HOST`], the arena
+/// among them.
 pub fn check(cfg: &RunConfig) -> Result<()> {
-    if cfg.robots > 119 {
-        return Err(anyhow!(
-            "robots = {} is out of range for the distributed swarm (allowed: 1..=119: DDS allows \
-             at most 120 participants per domain and host, see docs/PROTOCOL.md)",
-            cfg.robots
-        ));
+    if cfg.distributed.discovery == config::Discovery::Localhost {
+        check_host(cfg.robots, 1, &format!("robots = {}", cfg.robots))?;
+    }
+    Ok(())
+}
+
+/// Refuses `robots` robot processes and `others` other participants (the arena, the view, the
+/// recorder) on one host when they are more than it holds, naming the cap and how to spread a
+/// swarm over hosts; `what` names the setting that asked for them.
+pub fn check_host(robots: usize, others: usize, what: &str) -> Result<()> {
+    let cap = PARTICIPANTS_PER_HOST;
+    if robots + others > cap {
+        bail!(
+            "{what} is more than one host holds (allowed: 1..={} robots with {others} other \
+             participant(s) here): DDS gives at most {cap} participants per domain and host \
+             (rustdds's port mapping, docs/PROTOCOL.md). Spread the swarm over hosts with \
+             distributed.discovery = \"subnet\": on each, `evoswarm launch --netns host --set \
+             distributed.discovery=subnet --robot-ids FIRST..LAST`, with `--no-arena` on all \
+             hosts but one (or `launch_scripts/swarm.sh --host-net --ids FIRST..LAST \
+             --no-arena`)",
+            cap.saturating_sub(others)
+        );
     }
     Ok(())
 }

@@ -168,8 +168,14 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         );
     }
     let (cfg, out, resume_cycle) = run_of(opts)?;
-    crate::ros::arena::check(&cfg)?;
     let ids = robot_ids(opts, &cfg)?;
+    // The participants this host runs: its robots, the arena, the view and the recorder.
+    let others = [opts.arena, opts.view.is_some(), opts.record];
+    let here = match opts.robot_ids {
+        Some((a, b)) => format!("--robot-ids {a}..{b}"),
+        None => format!("robots = {}", cfg.robots),
+    };
+    crate::ros::arena::check_host(ids.len(), others.iter().filter(|&&p| p).count(), &here)?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.record && opts.resume.is_some() {
         bail!("--record cannot record a resumed run (its recording would begin at the checkpoint)");

@@ -4,7 +4,7 @@
 
 use crate::protocol::topics::{Topic, resolve};
 use crate::ros::security;
-use crate::swarm::config::{Discovery, DistributedConfig};
+use crate::swarm::config::{Discovery, DistributedConfig, Offers};
 use anyhow::{Result, anyhow};
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
 use std::time::Duration;
@@ -73,8 +73,14 @@ pub fn context(
     domain: u16,
     d: &DistributedConfig,
     secure: Option<&security::Secure>,
+    who: Participant,
 ) -> Result<Context> {
-    let mut b = rustdds::DomainParticipantBuilder::new(domain);
+    let mut b = rustdds::DomainParticipantBuilder::new(domain).with_entity_name(who.name());
+    if let Participant::Robot(_) = who
+        && d.offers == Offers::Relayed
+    {
+        b = b.ignoring_participants_named(Participant::ROBOTS);
+    }
     match d.discovery {
         Discovery::Localhost => {
             b = b.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
@@ -97,6 +103,32 @@ pub fn context(
         anyhow!("creating the DDS participant in domain {domain}{how}: {e:?}")
     })?;
     Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
+}
+
+/// Who a DDS participant of the swarm is, as its discovery announces it (SPDP's
+/// `PID_ENTITY_NAME`). With relayed offers a robot talks to the arena and to tools only, so its
+/// participant ignores every other robot's (a rustdds patch, vendor/README.md): a swarm of N
+/// then runs N discovery pairs with the arena instead of N² among all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Participant {
+    Arena,
+    Robot(u32),
+    /// The view, the recorder, the forger, `listen`.
+    Tool,
+}
+
+impl Participant {
+    /// The start of every robot participant's name.
+    pub const ROBOTS: &'static str = "evoswarm/robot_";
+
+    /// The name it announces: `evoswarm/arena`, `evoswarm/robot_<i>`, `evoswarm/tool`.
+    pub fn name(self) -> String {
+        match self {
+            Participant::Arena => "evoswarm/arena".into(),
+            Participant::Robot(i) => format!("{}{i}", Participant::ROBOTS),
+            Participant::Tool => "evoswarm/tool".into(),
+        }
+    }
 }
 
 /// This host's interface addresses that lie in one of `nets`; none is an error that names

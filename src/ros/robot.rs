@@ -735,7 +735,12 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
     let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = crate::ros::node::context(opts.domain, &cfg.distributed, secure.as_ref())?;
+    let ctx = crate::ros::node::context(
+        opts.domain,
+        &cfg.distributed,
+        secure.as_ref(),
+        crate::ros::node::Participant::Robot(opts.robot),
+    )?;
     let secure = secure.is_some();
     let mut node = crate::ros::node::node(&ctx, &opts.namespace, &opts.node_name)?;
     match cfg.distributed.link {

@@ -38,7 +38,12 @@ const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
     let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
+    let ctx = crate::ros::node::context(
+        domain,
+        &cfg.distributed,
+        secure.as_ref(),
+        crate::ros::node::Participant::Tool,
+    )?;
     let node = crate::ros::node::node(&ctx, "/", name)?;
     // The node holds the context, so the participant lives as long as the listener.
     Listener::new(node, cfg)
@@ -221,7 +226,12 @@ pub fn publish(
     stop: &AtomicBool,
 ) -> Result<u64> {
     let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = crate::ros::node::context(domain, &cfg.distributed, secure.as_ref())?;
+    let ctx = crate::ros::node::context(
+        domain,
+        &cfg.distributed,
+        secure.as_ref(),
+        crate::ros::node::Participant::Tool,
+    )?;
     let mut node = crate::ros::node::node(&ctx, "/", PLAYER_NODE)?;
     let mut pubs: std::collections::BTreeMap<String, Publish> = Default::default();
     for (_, w) in &rec.messages {

@@ -2,6 +2,54 @@
 
 use super::*;
 
+/// Three "hosts" (network namespaces h1, h2, h3 on a bridge, made here in a mount namespace of
+/// its own, so that nothing of them stays on the machine), discovery on their subnet
+/// 10.77.0.0/24 only; `parts[h]` is the shell command that starts host h + 1's part of the
+/// swarm, h1's with the arena. Waits for all three.
+fn on_three_hosts(parts: [String; 3]) {
+    let [h1, h2, h3] = parts;
+    let script = format!(
+        r#"set -e
+        mkdir -p /run/netns && mount -t tmpfs tmpfs /run/netns
+        ip link set lo up
+        ip link add br0 type bridge mcast_snooping 0 && ip link set br0 up
+        for h in 1 2 3; do
+          ip netns add h$h
+          ip link add veth$h type veth peer name eth0 netns h$h
+          ip link set veth$h master br0 up
+          ip -n h$h addr add 10.77.0.$h/24 dev eth0
+          ip -n h$h link set eth0 up multicast on && ip -n h$h link set lo up
+          ip -n h$h route add 224.0.0.0/4 dev eth0
+        done
+        ip netns exec h2 {h2} & two=$!
+        ip netns exec h3 {h3} & three=$!
+        ip netns exec h1 {h1}
+        wait $two && wait $three"#
+    );
+    ran(
+        Command::new("unshare").args(["-rmn", "sh", "-c", &script]),
+        "the three hosts",
+    );
+}
+
+/// The node arguments of a swarm on the three hosts' subnet, with the run's `args`.
+fn subnet_args(args: &[&str]) -> String {
+    format!(
+        "--set distributed.discovery=subnet --set 'distributed.networks=[\"10.77.0.0/24\"]' {}",
+        args.join(" ")
+    )
+}
+
+/// `evoswarm launch` of one host's part (`--netns host`, DDS domain `domain`).
+fn launch_part(domain: u16, node_args: &str, out: &Path, part: &str) -> String {
+    format!(
+        "{} launch --quiet --netns host --domain-id {domain} --bin-dir {} {node_args} --out {} {part}",
+        evoswarm_bin(),
+        bin_dir().display(),
+        out.display()
+    )
+}
+
 /// Issue 15: a swarm over three "hosts" (network namespaces on a bridge, made here), discovery
 /// on their subnet only: the arena and robots 0–1 on one, robots 2–3 and 4–5 on the others,
 /// each part started by its own `evoswarm launch --robot-ids` (the last by `swarm.sh --ids`);
@@ -24,47 +72,21 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
     ];
     args.extend_from_slice(EVOLVING);
     embedded(&e, &args);
-    let node_args = format!(
-        "--set distributed.discovery=subnet --set 'distributed.networks=[\"10.77.0.0/24\"]' {}",
-        args.join(" ")
-    );
-    let launch = format!(
-        "{} launch --quiet --netns host --domain-id 54 --bin-dir {} {node_args}",
-        evoswarm_bin(),
-        bin_dir().display(),
-    );
+    let node_args = subnet_args(&args);
     let swarm_sh = format!(
         "env EVOSWARM_BIN={} {}/launch_scripts/swarm.sh -n 6 --host-net -d 54 -r 0",
         bin_dir().display(),
         env!("CARGO_MANIFEST_DIR")
     );
-    let out = |h: u32| base.join(format!("h{h}")).display().to_string();
-    // /run/netns on a tmpfs of this mount namespace: nothing of it stays on the machine.
-    let script = format!(
-        r#"set -e
-        mkdir -p /run/netns && mount -t tmpfs tmpfs /run/netns
-        ip link set lo up
-        ip link add br0 type bridge mcast_snooping 0 && ip link set br0 up
-        for h in 1 2 3; do
-          ip netns add h$h
-          ip link add veth$h type veth peer name eth0 netns h$h
-          ip link set veth$h master br0 up
-          ip -n h$h addr add 10.77.0.$h/24 dev eth0
-          ip -n h$h link set eth0 up multicast on && ip -n h$h link set lo up
-          ip -n h$h route add 224.0.0.0/4 dev eth0
-        done
-        ip netns exec h2 {launch} --out {h2} --no-arena --robot-ids 2..3 & two=$!
-        ip netns exec h3 {swarm_sh} -o {h3} --ids 4..5 --no-arena -- {node_args} & three=$!
-        ip netns exec h1 {launch} --out {h1} --robot-ids 0..1
-        wait $two && wait $three"#,
-        h1 = out(1),
-        h2 = out(2),
-        h3 = out(3),
-    );
-    ran(
-        Command::new("unshare").args(["-rmn", "sh", "-c", &script]),
-        "the three hosts",
-    );
+    let out = |h: u32| base.join(format!("h{h}"));
+    on_three_hosts([
+        launch_part(54, &node_args, &out(1), "--robot-ids 0..1"),
+        launch_part(54, &node_args, &out(2), "--no-arena --robot-ids 2..3"),
+        format!(
+            "{swarm_sh} -o {} --ids 4..5 --no-arena -- {node_args}",
+            out(3).display()
+        ),
+    ]);
     let d = base.join("h1");
     same_results(&e, &d);
     assert!(summary(&d)["execution"].get("missing_robots").is_none());
@@ -76,4 +98,48 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
             assert_eq!(has, robots.contains(&i), "host {h}, robot {i}");
         }
     }
+}
+
+/// Issue 30: 240 robots, twice what one host holds, 80 on each of the three hosts (the arena
+/// with the first 80): they start within 30 s and 500 lockstep cycles are the embedded run.
+/// Long (minutes on 2 cores): run by itself, `cargo nextest run --cargo-profile release
+/// --run-ignored only -E 'test(three_hosts_240)' --no-capture` (README, "Large swarms").
+#[test]
+#[ignore]
+fn three_hosts_240_robots_start_within_30_s_and_are_the_embedded_run() {
+    let base = tmp("hosts-240");
+    let e = base.join("embedded");
+    let args = [
+        "--seed",
+        "30",
+        "--set",
+        "robots=240",
+        "--set",
+        "cycles=500",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "distributed.start_timeout_s=180",
+    ];
+    embedded(&e, &args);
+    let node_args = subnet_args(&args);
+    let out = |h: u32| base.join(format!("h{h}"));
+    let started = std::time::Instant::now();
+    on_three_hosts([
+        launch_part(55, &node_args, &out(1), "--robot-ids 0..79"),
+        launch_part(55, &node_args, &out(2), "--no-arena --robot-ids 80..159"),
+        launch_part(55, &node_args, &out(3), "--no-arena --robot-ids 160..239"),
+    ]);
+    let d = out(1);
+    same_results(&e, &d);
+    let exec = &summary(&d)["execution"];
+    assert!(exec.get("missing_robots").is_none(), "{exec}");
+    let startup = exec["startup_s"].as_f64().unwrap();
+    eprintln!(
+        "240 robots on three hosts: start-up {startup:.1} s, {:.0} lockstep cycles/s, {:.0} s \
+         in all",
+        exec["cycles_per_s"],
+        started.elapsed().as_secs_f64()
+    );
+    assert!(startup < 30.0, "start-up {startup} s");
 }

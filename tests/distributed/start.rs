@@ -206,8 +206,13 @@ fn bad_launch_options_name_the_field() {
         .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
+    // Issue 30: refused by name, with the cap and the commands that spread a swarm over hosts.
     assert!(
-        err.contains("robots = 500") && err.contains("1..=119"),
+        err.contains("robots = 500") && err.contains("1..=119") && err.contains("120 participants"),
+        "{err}"
+    );
+    assert!(
+        err.contains("--robot-ids FIRST..LAST") && err.contains("--no-arena"),
         "{err}"
     );
     let o = Command::new(env!("CARGO_BIN_EXE_robot_node"))
@@ -306,23 +311,21 @@ fn the_ros2_launch_file_runs_a_swarm() {
     assert!(so.contains("launch_file: ok: 4 Nodes"), "{so}");
 }
 
-/// Issue 15: 100 robot processes on one host (the arena refuses more than 119). Their start
-/// never completed before (76–79 of 100 ready after 400 s); now they start, and the lockstep
-/// run is the embedded run.
+/// Issue 15: 100 robot processes on one host never completed their start (76–79 of 100 ready
+/// after 400 s); issue 30: the most one host holds, 119 robots and the arena, start over DDS
+/// and the lockstep run is the embedded run.
 #[test]
-fn a_swarm_of_100_robots_starts_and_is_the_embedded_run() {
+fn a_swarm_of_119_robots_the_most_one_host_holds_starts_and_is_the_embedded_run() {
     let base = tmp("hundred");
     let args = [
         "--seed",
         "8",
         "--set",
-        "robots=100",
+        "robots=119",
         "--set",
         "cycles=200",
         "--set",
         "record.interval=50",
-        "--set",
-        "distributed.link=local",
         "--set",
         "distributed.start_timeout_s=180",
     ];
@@ -332,7 +335,7 @@ fn a_swarm_of_100_robots_starts_and_is_the_embedded_run() {
     same_results(&e, &d);
     let exec = &summary(&d)["execution"];
     assert!(exec.get("missing_robots").is_none(), "{exec}");
-    eprintln!("100 robots: start-up {} s", exec["startup_s"]);
+    eprintln!("119 robots: start-up {} s", exec["startup_s"]);
 }
 
 #[test]
