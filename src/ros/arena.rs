@@ -529,64 +529,60 @@ fn offer_stream(
         .async_stream()
         .map(|r| match r {
             Ok((m, info)) => Incoming::Offer(Box::new(m), info.publisher_gid()),
-            Err(e) => Incoming::BadOffer(format!("{e:?}")),
+            Err(e) => Incoming::BadOffer(format!("an undecodable one: {e:?}")),
         })
         .boxed_local()
 }
 
 /// Takes one message that arrived during cycle `t`: an offer goes to the relay, which passes it
-/// on to the robots in its sender's range; anything else to the roster. Returns the robot whose
-/// topic it came on (`None`: an offer).
+/// on to the robots in its sender's range (one it refuses is counted and dropped by the roster,
+/// as `BadOffer`); anything else to the roster. Returns the robot whose topic it came on
+/// (`None`: an offer).
 fn take(view: &mut View, topics: &Topics, m: Incoming, t: u64) -> Option<usize> {
-    let Incoming::Offer(offer, gid) = m else {
-        let robot = m.robot();
-        view.roster.take(m, t);
-        return robot;
-    };
-    let lockstep = view.arena.cfg.distributed.clock == config::ClockMode::Lockstep;
-    match &mut view.relay {
-        Some(relay) => {
-            let dropped = relay.dropped;
-            relay.take(*offer, &gid, lockstep.then_some(t), |i, o| {
-                topics.relay(i, o)
-            });
-            view.roster.dropped += relay.dropped - dropped;
+    let robot = m.robot();
+    // Offers come only with relayed offers (`Topics::offers_in`), where the relay exists.
+    let m = match (m, &mut view.relay) {
+        (Incoming::Offer(offer, gid), Some(relay)) => {
+            let lockstep = view.arena.cfg.distributed.clock == config::ClockMode::Lockstep;
+            let send = |i, o: &msg::GenomeOffer| topics.relay(i, o);
+            match relay.take(*offer, &gid, lockstep.then_some(t), send) {
+                Ok(()) => return None,
+                Err(why) => Incoming::BadOffer(why),
+            }
         }
-        None => log::warn!("an offer on /genome_offers with shared offers: not passed on"),
-    }
-    None
-}
-
-/// Relayed offers, a new delivery: robot `i` hears `hears[i]`, sender `j`'s offer of cycle
-/// `wanted(j)` ([`Relay::deliver`]).
-fn deliver(
-    view: &mut View,
-    topics: &Topics,
-    hears: &[Vec<u32>],
-    wanted: impl Fn(&Roster, usize) -> Option<u64>,
-) {
-    let View { relay, roster, .. } = view;
-    if let Some(relay) = relay {
-        relay.deliver(hears, |j| wanted(roster, j), |i, o| topics.relay(i, o));
-    }
+        (m, _) => m,
+    };
+    view.roster.take(m, t);
+    robot
 }
 
 /// Relayed offers, as perceptions `sent` went out: epoch `Some(t)`, its offers to the robots
 /// that list their senders among their neighbours; `None` (the standard link's encounters),
-/// whatever the robots in range offer.
+/// whatever the robots in range offer ([`Relay::deliver`]).
 fn deliver_sent(view: &mut View, topics: &Topics, sent: &[msg::Perception], epoch: Option<u64>) {
-    let hears: Vec<Vec<u32>> = match epoch {
-        Some(_) => sent.iter().map(|p| p.neighbours.clone()).collect(),
-        None => sent.iter().map(|p| p.heard.clone()).collect(),
-    };
-    deliver(view, topics, &hears, |_, _| epoch);
+    if let Some(relay) = &mut view.relay {
+        let hears = sent.iter().map(|p| match epoch {
+            Some(_) => p.neighbours.as_slice(),
+            None => p.heard.as_slice(),
+        });
+        relay.deliver(hears, |_| epoch, |i, o| topics.relay(i, o));
+    }
 }
 
 /// Relayed offers, encounter selection: the offers said in this cycle to the robots that hear
 /// them in the next ([`View::heard`], each sender's offer of the cycle it listed).
 fn deliver_heard(view: &mut View, topics: &Topics) {
-    let heard = view.heard.clone();
-    deliver(view, topics, &heard, |r, j| Some(r.slots[j].offer_listed));
+    let View {
+        relay,
+        roster,
+        heard,
+        ..
+    } = view;
+    if let Some(relay) = relay {
+        let hears = heard.iter().map(Vec::as_slice);
+        let wanted = |j: usize| Some(roster.slots[j].offer_listed);
+        relay.deliver(hears, wanted, |i, o| topics.relay(i, o));
+    }
 }
 
 /// The start: the relay (relayed offers), then the handshake ([`wait_ready`]), checked
@@ -631,7 +627,7 @@ async fn wait_ready(
     let t0 = Instant::now();
     let deadline = tokio::time::Instant::now() + timeout;
     let mut said = t0;
-    let needed = crate::ros::roster::peers_needed(&view.arena.cfg);
+    let needed = crate::ros::node::peers_needed(&view.arena.cfg);
     while !view.roster.all_ready(after, needed) {
         match tokio::time::timeout_at(deadline, inbox.next()).await {
             Ok(Some(m)) => _ = take(view, topics, m, after),
@@ -829,8 +825,8 @@ struct Round<'r, 'i> {
 
 /// The lockstep clock's cycle: waits for every robot's operation of cycle `t` (up to
 /// `timeout`, re-sending to the silent ones once no answer has come for the adaptive [`Rto`];
-/// Karn's rule for its
-/// samples), then takes the operations as the cycle's actions (Stop for a robot without one).
+/// Karn's rule for its samples), then takes the operations as the cycle's actions (Stop for a
+/// robot without one).
 async fn lockstep(c: Round<'_, '_>, timeout: Duration, rto: &mut Rto, measured: &mut Vec<bool>) {
     let (t, view, inbox, sent) = (c.t, c.view, c.inbox, c.sent);
     let timeout_s = view.arena.cfg.distributed.timeout_s;

@@ -88,7 +88,8 @@ struct Measure {
     robots: Usage,
     /// Wall time from the first process started to the arena's end, seconds.
     wall_s: f64,
-    /// The swarm's progress every [`SAMPLE_EVERY`] from the first process started.
+    /// With `--timeline`: the swarm's progress every [`SAMPLE_EVERY`] from the first process
+    /// started (empty without).
     timeline: Vec<Sample>,
 }
 
@@ -108,43 +109,61 @@ struct Sample {
     cycle: u64,
 }
 
-/// The newest cycle that `series` (a `timeseries.csv` being written) has a row of.
+/// The newest cycle that `series` (a `timeseries.csv` being written) has a row of, read from
+/// its last 4 KiB (a row is far shorter), so that sampling costs the same all run long.
 fn newest_row(series: &Path) -> u64 {
-    let text = std::fs::read_to_string(series).unwrap_or_default();
-    let last = text.lines().rev().find(|l| !l.is_empty()).unwrap_or("");
+    use std::io::{Read, Seek, SeekFrom};
+    let mut tail = String::new();
+    if let Ok(mut f) = std::fs::File::open(series) {
+        let len = f.metadata().map_or(0, |m| m.len());
+        let _ = f.seek(SeekFrom::Start(len.saturating_sub(4096)));
+        let _ = f.read_to_string(&mut tail);
+    }
+    let last = tail.lines().rev().find(|l| !l.is_empty()).unwrap_or("");
     last.split(',')
         .next()
         .and_then(|c| c.parse().ok())
         .unwrap_or(0)
 }
 
-/// Samples the swarm writing `series` every [`SAMPLE_EVERY`] until `done` is set.
-fn sample(
-    series: std::path::PathBuf,
-    started: Instant,
+/// A thread that samples a swarm's progress ([`Sample`]) every [`SAMPLE_EVERY`] until stopped.
+struct Sampler {
     done: std::sync::Arc<std::sync::atomic::AtomicBool>,
-) -> std::thread::JoinHandle<Vec<Sample>> {
-    std::thread::spawn(move || {
-        let mut samples = Vec::new();
-        while !done.load(std::sync::atomic::Ordering::Relaxed) {
-            samples.push(Sample {
-                at_s: started.elapsed().as_secs_f64(),
-                datagrams: udp_datagrams_received().unwrap_or(0),
-                cycle: newest_row(&series),
-            });
-            std::thread::sleep(SAMPLE_EVERY);
-        }
-        samples
-    })
+    thread: std::thread::JoinHandle<Vec<Sample>>,
+}
+
+impl Sampler {
+    /// Samples the swarm writing `series`, timed from `started`.
+    fn start(series: std::path::PathBuf, started: Instant) -> Sampler {
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let stop = done.clone();
+        let thread = std::thread::spawn(move || {
+            let mut samples = Vec::new();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                samples.push(Sample {
+                    at_s: started.elapsed().as_secs_f64(),
+                    datagrams: udp_datagrams_received().unwrap_or(0),
+                    cycle: newest_row(&series),
+                });
+                std::thread::sleep(SAMPLE_EVERY);
+            }
+            samples
+        });
+        Sampler { done, thread }
+    }
+
+    /// The samples so far; the thread ends.
+    fn stop(self) -> Result<Vec<Sample>> {
+        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread
+            .join()
+            .map_err(|_| anyhow!("the bench's sampler thread panicked"))
+    }
 }
 
 /// A swarm's traffic over time: per window of [`WINDOW`] samples, datagrams per second and,
 /// where the run advanced, per cycle (the cycles counted to `record.interval`).
-fn print_timeline(
-    n: usize,
-    (link, offers, secure): (Link, Offers, Option<Protection>),
-    s: &[Sample],
-) {
+fn print_timeline(n: usize, (link, offers, secure): Setting, s: &[Sample]) {
     println!(
         "\n{n} robots, {link}, {offers} offers, security {}: datagrams over time after the start",
         security_label(secure)
@@ -172,13 +191,18 @@ fn print_timeline(
     }
 }
 
-/// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection.
+/// What one row measures: the link, how offers travel, the DDS Security protection (`None`:
+/// none).
+type Setting = (Link, Offers, Option<Protection>);
+
+/// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection;
+/// `timeline`: with its progress sampled ([`Sample`]).
 fn measure(
     cfg: &RunConfig,
     bins: &Path,
     dir: &Path,
     domain: u16,
-    secure: Option<Protection>,
+    (secure, timeline): (Option<Protection>, bool),
 ) -> Result<Measure> {
     std::fs::create_dir_all(dir)?;
     let keystore = secure
@@ -208,8 +232,7 @@ fn measure(
     let state = dir.join("state");
     let out = dir.join("run");
     let started = Instant::now();
-    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let sampler = sample(out.join("timeseries.csv"), started, done.clone());
+    let sampler = timeline.then(|| Sampler::start(out.join("timeseries.csv"), started));
     let mut robots = Vec::new();
     for i in 0..cfg.robots {
         // As `evoswarm launch` runs them: state file and journal included.
@@ -228,10 +251,7 @@ fn measure(
     let arena = spawn("arena_node", &args, "arena.log")?;
     let (ok, arena_usage) = wait_usage(arena, None)?;
     let wall_s = started.elapsed().as_secs_f64();
-    done.store(true, std::sync::atomic::Ordering::Relaxed);
-    let timeline = sampler
-        .join()
-        .map_err(|_| anyhow!("the bench's sampler thread panicked"))?;
+    let timeline = sampler.map(Sampler::stop).transpose()?.unwrap_or_default();
     let deadline = Instant::now() + ROBOT_END_GRACE;
     let mut robots_usage = Usage::default();
     for pid in robots {
@@ -301,7 +321,7 @@ fn print_header(cycles: u64, loss: u32) {
 /// One swarm size's line of the table.
 fn print_row(
     n: usize,
-    (link, offers, secure): (Link, Offers, Option<Protection>),
+    (link, offers, secure): Setting,
     (cycles, t_repr): (u64, u64),
     m: &Measure,
     embedded: f64,
@@ -409,9 +429,10 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
             // state files of the first.
             let label = security_label(secure);
             let dir = base.join(format!("{k}-n{n}-{link}-{offers}-{label}"));
-            let m = measure(&cfg, &bins, &dir, domain, secure);
+            let sampled = b.timeline && count_datagrams;
+            let m = measure(&cfg, &bins, &dir, domain, (secure, sampled));
             domain += 1;
-            let m = match m {
+            let mut m = match m {
                 Ok(m) => m,
                 Err(e) => {
                     // A failed start is a result too (how reliable starts are is part of what
@@ -424,8 +445,8 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
             let run = (cycles, cfg.brain.t_repr);
             let setting = (link, offers, secure);
             print_row(n, setting, run, &m, embedded, count_datagrams);
-            if b.timeline && count_datagrams {
-                timelines.push((n, setting, m.timeline.clone()));
+            if sampled {
+                timelines.push((n, setting, std::mem::take(&mut m.timeline)));
             }
             if m.summary.checksum != swarm.checksum() {
                 return Err(anyhow!(
@@ -437,8 +458,8 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
             }
         }
     }
-    for (n, (link, offers, secure), samples) in &timelines {
-        print_timeline(*n, (*link, *offers, *secure), samples);
+    for (n, setting, samples) in &timelines {
+        print_timeline(*n, *setting, samples);
     }
     print_footer();
     if failed > 0 {
@@ -482,11 +503,7 @@ fn prepare_network(b: &DistributedBench) -> Result<bool> {
 }
 
 /// The row of a swarm that failed: why, in the last line of the error.
-fn print_failure(
-    n: usize,
-    (link, offers, secure): (Link, Offers, Option<Protection>),
-    e: &anyhow::Error,
-) {
+fn print_failure(n: usize, (link, offers, secure): Setting, e: &anyhow::Error) {
     let why = format!("{e:#}");
     let why = why
         .lines()

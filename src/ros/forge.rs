@@ -45,13 +45,7 @@ pub fn forge(
     opts: &ForgeOptions,
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Forged> {
-    let secure = crate::ros::security::from_env(opts.enclave.as_deref())?;
-    let ctx = crate::ros::node::context(
-        domain,
-        &cfg.distributed,
-        secure.as_ref(),
-        crate::ros::node::Participant::Tool,
-    )?;
+    let ctx = crate::ros::node::tool_context(domain, &cfg.distributed, opts.enclave.as_deref())?;
     let mut node = crate::ros::node::node(&ctx, "/", "evoswarm_forge")?;
     let f = Forger::open(&mut node, cfg, opts)?;
     let period_ns = ((cfg.distributed.period_ms * 1e6) as u64).max(1);

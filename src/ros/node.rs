@@ -105,6 +105,14 @@ pub fn context(
     Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
 }
 
+/// The context of a tool on the swarm's domain (the view, the recorder, the player, the
+/// forger): DDS Security from the environment with `enclave`, announced as a
+/// [`Participant::Tool`].
+pub fn tool_context(domain: u16, d: &DistributedConfig, enclave: Option<&str>) -> Result<Context> {
+    let secure = security::from_env(enclave)?;
+    context(domain, d, secure.as_ref(), Participant::Tool)
+}
+
 /// Who a DDS participant of the swarm is, as its discovery announces it (SPDP's
 /// `PID_ENTITY_NAME`). With relayed offers a robot talks to the arena and to tools only, so its
 /// participant ignores every other robot's (a rustdds patch, vendor/README.md): a swarm of N
@@ -262,4 +270,15 @@ pub fn discovered_peers(ctx: &Context, heard_from: &str, hears_me: &str) -> usiz
         .map(|w| w.writer_proxy.remote_writer_guid.prefix)
         .collect();
     readers.len().min(writers.len())
+}
+
+/// The peers a robot's genome topics must have matched before it is ready
+/// ([`discovered_peers`]): with shared offers every other robot, with relayed offers the arena
+/// (none for a robot alone, which trades with nobody).
+pub fn peers_needed(cfg: &crate::swarm::config::RunConfig) -> u32 {
+    let others = cfg.robots as u32 - 1;
+    match cfg.distributed.offers {
+        Offers::Shared => others,
+        Offers::Relayed => others.min(1),
+    }
 }

@@ -40,11 +40,6 @@ pub struct Relay {
     brain: robot_node::BrainConfig,
     /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only.
     binding: Binding,
-    /// Offers passed on, over all robots (a robot's received offers, summed).
-    pub relayed: u64,
-    /// Offers dropped: from a writer that may not speak for the robot they name, for a robot
-    /// outside the swarm, or implausible.
-    pub dropped: u64,
 }
 
 impl Relay {
@@ -56,24 +51,22 @@ impl Relay {
             newest: vec![None; robots],
             brain: brain.clone(),
             binding,
-            relayed: 0,
-            dropped: 0,
         }
     }
 
-    /// A new delivery: robot `i` hears the robots `hears[i]`, sender `j`'s offer of cycle
-    /// `wanted(j)`. Offers already here that are wanted go out now, through `send(listener,
-    /// offer)`.
-    pub fn deliver(
+    /// A new delivery: robot `i` hears the robots of the `i`-th item of `hears`, sender `j`'s
+    /// offer of cycle `wanted(j)`. Offers already here that are wanted go out now, through
+    /// `send(listener, offer)`.
+    pub fn deliver<'h>(
         &mut self,
-        hears: &[Vec<u32>],
+        hears: impl IntoIterator<Item = &'h [u32]>,
         wanted: impl Fn(usize) -> Option<u64>,
         mut send: impl FnMut(u32, &msg::GenomeOffer),
     ) {
         for l in &mut self.listeners {
             l.clear();
         }
-        for (i, heard) in hears.iter().enumerate() {
+        for (i, heard) in hears.into_iter().enumerate() {
             for &j in heard {
                 if let Some(l) = self.listeners.get_mut(j as usize) {
                     l.push(i as u32);
@@ -86,10 +79,7 @@ impl Relay {
             if let (Some(c), Some(m)) = (self.wanted[j], &self.newest[j])
                 && m.cycle == c
             {
-                for &i in &self.listeners[j] {
-                    send(i, m);
-                }
-                self.relayed += self.listeners[j].len() as u64;
+                pass_on(&self.listeners[j], m, &mut send);
                 self.passed[j] = Some(c);
             }
         }
@@ -98,45 +88,46 @@ impl Relay {
     /// An offer that came on `/genome_offers` from writer `gid`, while the arena is in cycle
     /// `now` (lockstep; `None`: realtime): passed on through `send` to its sender's listeners
     /// if it is the one they take and has not gone to them yet; kept as its sender's newest.
-    /// A forged, foreign or implausible offer is counted and dropped.
+    /// A forged, foreign or implausible offer is refused: `Err` says why, for the caller to
+    /// count and log.
     pub fn take(
         &mut self,
         m: msg::GenomeOffer,
         gid: &ros2_client::Gid,
         now: Option<u64>,
         mut send: impl FnMut(u32, &msg::GenomeOffer),
-    ) {
+    ) -> Result<(), String> {
         let j = m.robot as usize;
         if j >= self.listeners.len() {
-            return self.drop(format!(
+            return Err(format!(
                 "an offer of robot {j} (allowed: 0..={} in this swarm)",
                 self.listeners.len() - 1
             ));
         }
         if !self.binding.speaks_for(gid, m.robot) {
-            return self.drop(format!(
+            return Err(format!(
                 "an offer in robot {j}'s name from a writer without its certificate"
             ));
         }
         if let Some(why) = crate::protocol::convert::implausible(&m, now, &self.brain) {
-            return self.drop(format!("an implausible offer: {why}"));
+            return Err(format!("an implausible offer: {why}"));
         }
         let wanted = self.wanted[j].is_none_or(|c| c == m.cycle);
         if wanted && self.passed[j] != Some(m.cycle) {
-            for &i in &self.listeners[j] {
-                send(i, &m);
-            }
-            self.relayed += self.listeners[j].len() as u64;
+            pass_on(&self.listeners[j], &m, &mut send);
             self.passed[j] = Some(m.cycle);
         }
         if self.newest[j].as_ref().is_none_or(|o| o.cycle <= m.cycle) {
             self.newest[j] = Some(m);
         }
+        Ok(())
     }
+}
 
-    fn drop(&mut self, what: String) {
-        self.dropped += 1;
-        log::warn!("arena: dropped {what}");
+/// Sends offer `m` to each of `listeners`.
+fn pass_on(listeners: &[u32], m: &msg::GenomeOffer, send: &mut impl FnMut(u32, &msg::GenomeOffer)) {
+    for &i in listeners {
+        send(i, m);
     }
 }
 
@@ -168,70 +159,75 @@ mod tests {
         let mut r = relay(4);
         let mut sent: Sent = Vec::new();
         // Robot 0 hears 1 and 2, robot 3 hears 1; robot 1 and 2 hear nobody.
-        let hears = vec![vec![1, 2], vec![], vec![], vec![1]];
+        let hears = [vec![1, 2], vec![], vec![], vec![1]];
         r.deliver(
-            &hears,
+            hears.iter().map(Vec::as_slice),
             |_| Some(400),
             |i, m| sent.push((i, m.robot, m.cycle)),
         );
         assert!(sent.is_empty(), "nothing has come yet");
         let mut send = |i: u32, m: &msg::GenomeOffer| sent.push((i, m.robot, m.cycle));
-        r.take(offer(1, 400), &gid(), Some(400), &mut send);
-        r.take(offer(1, 400), &gid(), Some(400), &mut send); // a repeat
-        r.take(offer(2, 399), &gid(), Some(400), &mut send); // not the epoch's
-        r.take(offer(3, 400), &gid(), Some(400), &mut send); // nobody hears 3
-        r.take(offer(2, 400), &gid(), Some(400), &mut send);
+        let offers = [(1, 400), (1, 400), (2, 399), (3, 400), (2, 400)]; // a repeat, not the
+        // epoch's, nobody hears 3
+        for (robot, cycle) in offers {
+            assert_eq!(
+                r.take(offer(robot, cycle), &gid(), Some(400), &mut send),
+                Ok(())
+            );
+        }
         assert_eq!(sent, vec![(0, 1, 400), (3, 1, 400), (0, 2, 400)]);
-        assert_eq!(r.relayed, 3);
-        assert_eq!(r.dropped, 0);
+        assert_eq!(sent.len(), 3, "each offer once to each listener");
     }
 
     #[test]
     fn an_offer_that_came_before_its_delivery_goes_out_with_it() {
         let mut r = relay(3);
         let mut sent: Sent = Vec::new();
-        r.take(offer(2, 7), &gid(), Some(7), |i, m| {
-            sent.push((i, m.robot, m.cycle))
-        });
-        r.take(offer(1, 6), &gid(), Some(7), |i, m| {
-            sent.push((i, m.robot, m.cycle))
-        });
+        for (robot, cycle) in [(2, 7), (1, 6)] {
+            let send = |i, m: &msg::GenomeOffer| sent.push((i, m.robot, m.cycle));
+            assert_eq!(r.take(offer(robot, cycle), &gid(), Some(7), send), Ok(()));
+        }
         assert!(sent.is_empty(), "no listeners yet");
         // Encounters: robot 0 hears 1 and 2 in cycle 8, the offers they made in cycle 7.
-        let hears = vec![vec![1, 2], vec![], vec![]];
-        r.deliver(&hears, |_| Some(7), |i, m| sent.push((i, m.robot, m.cycle)));
+        let hears = [vec![1, 2], vec![], vec![]];
+        let send = |i, m: &msg::GenomeOffer| sent.push((i, m.robot, m.cycle));
+        r.deliver(hears.iter().map(Vec::as_slice), |_| Some(7), send);
         assert_eq!(
             sent,
             vec![(0, 2, 7)],
             "robot 1's newest offer is of cycle 6"
         );
         // A later delivery forgets the earlier listeners.
-        r.deliver(
-            &[vec![], vec![], vec![]],
-            |_| Some(8),
-            |_, _| panic!("nobody hears"),
-        );
-        r.take(offer(1, 8), &gid(), Some(8), |_, _| {
+        let nobody: [&[u32]; 3] = [&[], &[], &[]];
+        r.deliver(nobody, |_| Some(8), |_, _| panic!("nobody hears"));
+        let late = r.take(offer(1, 8), &gid(), Some(8), |_, _| {
             panic!("nobody hears 1")
         });
+        assert_eq!(late, Ok(()));
     }
 
     #[test]
     fn offers_of_robots_outside_the_swarm_and_implausible_ones_are_dropped() {
         let mut r = relay(2);
-        r.deliver(&[vec![1], vec![0]], |_| None, |_, _| {});
+        let hears: [&[u32]; 2] = [&[1], &[0]];
+        r.deliver(hears, |_| None, |_, _| {});
         let mut n = 0;
-        r.take(offer(5, 1), &gid(), Some(1), |_, _| n += 1);
+        let mut refused = 0;
+        let outside = r.take(offer(5, 1), &gid(), Some(1), |_, _| n += 1);
+        refused += outside.is_err() as u32;
         let mut future = offer(1, 10_000);
-        r.take(future.clone(), &gid(), Some(1), |_, _| n += 1);
+        refused += r
+            .take(future.clone(), &gid(), Some(1), |_, _| n += 1)
+            .is_err() as u32;
         future.cycle = 1;
         future.fitness = f64::NAN;
-        r.take(future, &gid(), Some(1), |_, _| n += 1);
-        assert_eq!((n, r.dropped, r.relayed), (0, 3, 0));
+        refused += r.take(future, &gid(), Some(1), |_, _| n += 1).is_err() as u32;
+        assert_eq!((n, refused), (0, 3));
+        assert!(outside.unwrap_err().contains("allowed: 0..=1"));
         // With `None` (any cycle) each new offer goes out, a repeat does not.
-        r.take(offer(1, 2), &gid(), None, |_, _| n += 1);
-        r.take(offer(1, 2), &gid(), None, |_, _| n += 1);
-        r.take(offer(1, 3), &gid(), None, |_, _| n += 1);
+        for cycle in [2, 2, 3] {
+            assert_eq!(r.take(offer(1, cycle), &gid(), None, |_, _| n += 1), Ok(()));
+        }
         assert_eq!(n, 2);
     }
 }

@@ -204,10 +204,8 @@ struct Inbox {
     /// Lockstep: the cycle this robot is in (set by `live_cycle` before it takes offers);
     /// realtime: `None` (see [`convert::implausible`]).
     now: Option<u64>,
-    /// In a secure swarm, robot `j`'s offers come from robot `j`'s certificate only, or, when
-    /// the arena relays them (`Some`: its check), from the arena's.
-    binding: crate::ros::security::Binding,
-    relayed_by: Option<crate::ros::security::WriterCheck>,
+    /// Whose writers may write the offers it hears (checked in a secure swarm).
+    writers: Offerers,
     /// This robot, and the offers of others it has received (`RobotStatus.offers_heard`).
     robot: u32,
     heard: u64,
@@ -217,20 +215,12 @@ impl Inbox {
     /// Keeps `m` if its writer may speak for its robot and it is plausible; else counts and
     /// drops it.
     fn keep(&mut self, m: msg::GenomeOffer, info: &ros2_client::MessageInfo) {
-        let gid = info.publisher_gid();
-        let allowed = match &self.relayed_by {
-            Some(arena) => arena.allows(&gid),
-            None => self.binding.speaks_for(&gid, m.robot),
-        };
-        if !allowed {
+        if !self.writers.allow(&info.publisher_gid(), m.robot) {
             self.dropped += 1;
-            let writer = match self.relayed_by {
-                Some(_) => "the arena's",
-                None => "its",
-            };
             log::warn!(
-                "dropped a genome offer in robot {}'s name from a writer without {writer} certificate",
-                m.robot
+                "dropped a genome offer in robot {}'s name from a writer without {} certificate",
+                m.robot,
+                self.writers.whose()
             );
             return;
         }
@@ -312,6 +302,32 @@ impl Inbox {
         }
         self.offers.retain(|&(_, c), _| c >= oldest);
         found.iter().filter_map(|m| self.decode(m)).collect()
+    }
+}
+
+/// Whose writers may write the offers a robot hears: in a secure swarm, with shared offers robot
+/// `j`'s offers come from robot `j`'s certificate only, with relayed offers from the arena's.
+/// Without security, anyone's.
+enum Offerers {
+    Robots(crate::ros::security::Binding),
+    Arena(crate::ros::security::WriterCheck),
+}
+
+impl Offerers {
+    /// Whether writer `gid` may write an offer in robot `robot`'s name.
+    fn allow(&self, gid: &ros2_client::Gid, robot: u32) -> bool {
+        match self {
+            Offerers::Robots(binding) => binding.speaks_for(gid, robot),
+            Offerers::Arena(arena) => arena.allows(gid),
+        }
+    }
+
+    /// Whose certificate that writer must have, for a log line.
+    fn whose(&self) -> &'static str {
+        match self {
+            Offerers::Robots(_) => "its",
+            Offerers::Arena(_) => "the arena's",
+        }
     }
 }
 
@@ -441,7 +457,7 @@ async fn handshake(
     opts: &RobotOptions,
 ) -> Result<Option<Sensed>> {
     let cfg = &opts.config;
-    let others = crate::ros::roster::peers_needed(cfg) as usize;
+    let others = crate::ros::node::peers_needed(cfg) as usize;
     let patience = Duration::from_secs_f64(cfg.distributed.start_timeout_s);
     let waiting = tokio::time::Instant::now();
     let mut newest: Option<Option<Sensed>> = None;
@@ -515,9 +531,9 @@ impl Topics {
             crate::ros::node::dds_name(node.namespace(), names.remap(t.name))
         };
         let (hears_me, heard_from) = (dds(go), dds(heard));
-        let relayed_by = match relayed {
-            true => Some(crate::ros::security::Binding::arena(binding.checks())?),
-            false => None,
+        let writers = match relayed {
+            true => Offerers::Arena(crate::ros::security::Binding::arena(binding.checks())?),
+            false => Offerers::Robots(binding),
         };
         Ok(Topics {
             status: crate::ros::node::publisher(node, st, names.remap(st.name))?,
@@ -530,8 +546,7 @@ impl Topics {
                 dropped: 0,
                 brain: cfg.brain.clone(),
                 now: None,
-                binding,
-                relayed_by,
+                writers,
                 robot,
                 heard: 0,
             },

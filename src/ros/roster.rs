@@ -19,7 +19,7 @@ pub enum Incoming {
     Malformed(usize, String),
     /// A genome offer on `/genome_offers` (relayed offers), with its writer.
     Offer(Box<msg::GenomeOffer>, ros2_client::Gid),
-    /// One there that did not decode.
+    /// One there that did not decode, or that the relay refused: why.
     BadOffer(String),
 }
 
@@ -54,17 +54,6 @@ impl Incoming {
             | Incoming::Malformed(i, _) => Some(*i),
             Incoming::Offer(..) | Incoming::BadOffer(_) => None,
         }
-    }
-}
-
-/// The peers a robot's genome topics must have matched before it is ready
-/// ([`crate::ros::node::discovered_peers`]): with shared offers every other robot, with relayed
-/// offers the arena (none for a robot alone, which trades with nobody).
-pub fn peers_needed(cfg: &crate::swarm::config::RunConfig) -> u32 {
-    let others = cfg.robots as u32 - 1;
-    match cfg.distributed.offers {
-        crate::swarm::config::Offers::Shared => others,
-        crate::swarm::config::Offers::Relayed => others.min(1),
     }
 }
 
@@ -198,9 +187,9 @@ impl Roster {
                 self.dropped += 1;
                 log::warn!("dropped an undecodable message from robot {i}: {e}");
             }
-            Incoming::BadOffer(e) => {
+            Incoming::BadOffer(why) => {
                 self.dropped += 1;
-                log::warn!("dropped an undecodable genome offer: {e}");
+                log::warn!("dropped {why}");
             }
             Incoming::Offer(m, _) => {
                 // Offers are the relay's (`crate::ros::relay`); one here went astray.
@@ -247,7 +236,7 @@ impl Roster {
     }
 
     /// Every robot is ready to continue after `after` and its genome topics have matched
-    /// `needed` peers ([`peers_needed`]).
+    /// `needed` peers ([`crate::ros::node::peers_needed`]).
     pub fn all_ready(&self, after: u64, needed: u32) -> bool {
         (0..self.slots.len()).all(|i| self.ready(i, after) && self.slots[i].peers >= needed)
     }

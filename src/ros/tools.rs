@@ -37,13 +37,7 @@ pub const TOOLS_ENCLAVE: &str = "/tools";
 const LINGER: Duration = Duration::from_secs(2);
 
 fn listener(cfg: &RunConfig, domain: u16, name: &str) -> Result<Listener> {
-    let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = crate::ros::node::context(
-        domain,
-        &cfg.distributed,
-        secure.as_ref(),
-        crate::ros::node::Participant::Tool,
-    )?;
+    let ctx = crate::ros::node::tool_context(domain, &cfg.distributed, Some(TOOLS_ENCLAVE))?;
     let node = crate::ros::node::node(&ctx, "/", name)?;
     // The node holds the context, so the participant lives as long as the listener.
     Listener::new(node, cfg)
@@ -225,13 +219,7 @@ pub fn publish(
     speed: f64,
     stop: &AtomicBool,
 ) -> Result<u64> {
-    let secure = crate::ros::security::from_env(Some(TOOLS_ENCLAVE))?;
-    let ctx = crate::ros::node::context(
-        domain,
-        &cfg.distributed,
-        secure.as_ref(),
-        crate::ros::node::Participant::Tool,
-    )?;
+    let ctx = crate::ros::node::tool_context(domain, &cfg.distributed, Some(TOOLS_ENCLAVE))?;
     let mut node = crate::ros::node::node(&ctx, "/", PLAYER_NODE)?;
     let mut pubs: std::collections::BTreeMap<String, Publish> = Default::default();
     for (_, w) in &rec.messages {
