@@ -71,6 +71,9 @@ enum Command {
     Forge(cmd::forge::ForgeArgs),
     /// Recordings (rosbag2 MCAP): `recover` rewrites one that a kill cut short.
     Bag(cmd::bag::BagArgs),
+    /// The Zenoh router of a host's swarm (distributed.middleware = "zenoh"), until Ctrl-C or
+    /// SIGTERM; `launch` starts one itself.
+    Router(cmd::router::RouterArgs),
     /// Benchmarks that print their figures.
     Bench(cmd::bench::BenchArgs),
 }
@@ -98,6 +101,7 @@ fn main() -> ExitCode {
         Command::Forge(a) => a.run().map(|()| ExitCode::SUCCESS),
         Command::Bag(a) => a.run().map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => a.run().map(|()| ExitCode::SUCCESS),
+        Command::Router(a) => a.run().map(|()| ExitCode::SUCCESS),
     };
     match done {
         Ok(code) => code,

@@ -13,6 +13,7 @@ pub mod gpm_stats;
 pub mod inspect;
 pub mod keystore;
 pub mod launch;
+pub mod router;
 pub mod run;
 pub mod solo;
 pub mod sweep;

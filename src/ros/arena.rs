@@ -194,37 +194,37 @@ impl SwarmView for View {
 enum Body {
     /// `"dds"`: the perception and operation topics.
     Topics {
-        perception: ros2_client::Publisher<msg::Perception>,
-        operation: ros2_client::Subscription<msg::Operation>,
+        perception: crate::ros::bus::Publisher<msg::Perception>,
+        operation: crate::ros::bus::Subscription<msg::Operation>,
     },
     /// `"local"`: datagrams to the robot's receiving address (the operations come on the
     /// receivers of [`Topics::inbox`]); the perception topic every `viz_interval` cycles.
     Local {
         to: std::os::unix::net::SocketAddr,
-        perception: ros2_client::Publisher<msg::Perception>,
+        perception: crate::ros::bus::Publisher<msg::Perception>,
     },
     /// `"standard"`: what a robot driver speaks ([`crate::ros::standard`]).
     Standard {
-        ir: ros2_client::Publisher<std_msg::Range>,
-        events: ros2_client::Publisher<msg::BodyEvents>,
-        neighbours: ros2_client::Publisher<msg::Neighbours>,
-        cmd_vel: ros2_client::Subscription<std_msg::Twist>,
+        ir: crate::ros::bus::Publisher<std_msg::Range>,
+        events: crate::ros::bus::Publisher<msg::BodyEvents>,
+        neighbours: crate::ros::bus::Publisher<msg::Neighbours>,
+        cmd_vel: crate::ros::bus::Subscription<std_msg::Twist>,
     },
 }
 
 /// One robot's endpoints at the arena.
 struct Link {
     body: Body,
-    status: ros2_client::Subscription<msg::RobotStatus>,
+    status: crate::ros::bus::Subscription<msg::RobotStatus>,
     /// Relayed offers: the offers this robot hears.
-    offers: Option<ros2_client::Publisher<msg::GenomeOffer>>,
+    offers: Option<crate::ros::bus::Publisher<msg::GenomeOffer>>,
 }
 
 impl Link {
     /// Robot `i`'s endpoints; with the local link (`domain` names its addresses), also the
     /// receiving address of its operations, added to `receivers`.
-    fn open(
-        node: &mut ros2_client::Node,
+    async fn open(
+        node: &mut crate::ros::bus::Node,
         cfg: &RunConfig,
         i: u32,
         domain: u16,
@@ -236,34 +236,34 @@ impl Link {
         let (p, o, s) = (&topic::PERCEPTION, &topic::OPERATION, &topic::STATUS);
         let body = match cfg.distributed.link {
             config::Link::Dds => Body::Topics {
-                perception: crate::ros::node::publisher(node, p, &name(p))?,
-                operation: crate::ros::node::subscription(node, o, &name(o))?,
+                perception: node.publisher(p, &name(p)).await?,
+                operation: node.subscription(o, &name(o)).await?,
             },
             config::Link::Local => {
                 let at = local::address(domain, i, local::End::Operation);
                 receivers.push(local::Receiver::bind(&at, domain, i)?);
                 Body::Local {
                     to: local::address(domain, i, local::End::Perception),
-                    perception: crate::ros::node::publisher(node, p, &name(p))?,
+                    perception: node.publisher(p, &name(p)).await?,
                 }
             }
             config::Link::Standard => {
                 let (ir, ev) = (&topic::IR, &topic::EVENTS);
                 let (nb, cv) = (&topic::NEIGHBOURS, &topic::CMD_VEL);
                 Body::Standard {
-                    ir: crate::ros::node::publisher(node, ir, &name(ir))?,
-                    events: crate::ros::node::publisher(node, ev, &name(ev))?,
-                    neighbours: crate::ros::node::publisher(node, nb, &name(nb))?,
-                    cmd_vel: crate::ros::node::subscription(node, cv, &name(cv))?,
+                    ir: node.publisher(ir, &name(ir)).await?,
+                    events: node.publisher(ev, &name(ev)).await?,
+                    neighbours: node.publisher(nb, &name(nb)).await?,
+                    cmd_vel: node.subscription(cv, &name(cv)).await?,
                 }
             }
         };
         let of = &topic::OFFERS;
         Ok(Link {
             body,
-            status: crate::ros::node::subscription(node, s, &name(s))?,
+            status: node.subscription(s, &name(s)).await?,
             offers: match cfg.distributed.offers {
-                config::Offers::Relayed => Some(crate::ros::node::publisher(node, of, &name(of))?),
+                config::Offers::Relayed => Some(node.publisher(of, &name(of)).await?),
                 config::Offers::Shared => None,
             },
         })
@@ -274,7 +274,7 @@ impl Link {
 struct Topics {
     links: Vec<Link>,
     /// Relayed offers: every robot's own offers, on `/genome_offers`.
-    offers_in: Option<ros2_client::Subscription<msg::GenomeOffer>>,
+    offers_in: Option<crate::ros::bus::Subscription<msg::GenomeOffer>>,
     /// The local link's sending socket (`link = "local"`).
     sender: Option<local::Sender>,
     /// The cycle period, s (`link = "standard"`: a twist's velocities over one cycle), and the
@@ -284,13 +284,13 @@ struct Topics {
     /// `distributed.viz_interval`: cycles between the tool topics' messages, and with the local
     /// link between perceptions on their topics.
     viz_interval: u64,
-    clock: ros2_client::Publisher<std_msg::Clock>,
-    poses: ros2_client::Publisher<std_msg::PoseArray>,
-    markers: ros2_client::Publisher<std_msg::MarkerArray>,
-    tf: ros2_client::Publisher<std_msg::TFMessage>,
-    diagnostics: ros2_client::Publisher<std_msg::DiagnosticArray>,
+    clock: crate::ros::bus::Publisher<std_msg::Clock>,
+    poses: crate::ros::bus::Publisher<std_msg::PoseArray>,
+    markers: crate::ros::bus::Publisher<std_msg::MarkerArray>,
+    tf: crate::ros::bus::Publisher<std_msg::TFMessage>,
+    diagnostics: crate::ros::bus::Publisher<std_msg::DiagnosticArray>,
     /// `link = "standard"`: the IR frames' writer, kept for late joiners.
-    _tf_static: Option<ros2_client::Publisher<std_msg::TFMessage>>,
+    _tf_static: Option<crate::ros::bus::Publisher<std_msg::TFMessage>>,
 }
 
 /// Everything the robots send, as one stream.
@@ -299,8 +299,8 @@ type Inbox<'a> = SelectAll<LocalBoxStream<'a, Incoming>>;
 impl Topics {
     /// The arena's endpoints for `n` robots; with the local link (`domain` names its
     /// addresses), also the receiving addresses of the robots' operations, for [`Topics::inbox`].
-    fn open(
-        node: &mut ros2_client::Node,
+    async fn open(
+        node: &mut crate::ros::bus::Node,
         cfg: &RunConfig,
         names: &crate::ros::args::RosArgs,
         domain: u16,
@@ -308,16 +308,13 @@ impl Topics {
         let d = &cfg.distributed;
         let relayed = d.offers == config::Offers::Relayed;
         let mut receivers = Vec::new();
-        let links = (0..cfg.robots as u32)
-            .map(|i| Link::open(node, cfg, i, domain, &mut receivers))
-            .collect::<Result<Vec<Link>>>()?;
+        let mut links = Vec::with_capacity(cfg.robots);
+        for i in 0..cfg.robots as u32 {
+            links.push(Link::open(node, cfg, i, domain, &mut receivers).await?);
+        }
         let go = &topic::GENOME_OFFERS;
         let offers_in = match relayed {
-            true => Some(crate::ros::node::subscription(
-                node,
-                go,
-                names.remap(go.name),
-            )?),
+            true => Some(node.subscription(go, names.remap(go.name)).await?),
             false => None,
         };
         let (c, p, m) = (&topic::CLOCK, &topic::POSES, &topic::MARKERS);
@@ -326,7 +323,7 @@ impl Topics {
         let tf_static = match d.link {
             config::Link::Standard => {
                 let ts = &topic::TF_STATIC;
-                let p = crate::ros::node::publisher(node, ts, names.remap(ts.name))?;
+                let p = node.publisher(ts, names.remap(ts.name)).await?;
                 if let Err(e) = p.publish(crate::ros::standard::ir_frames(cfg.robots)) {
                     log::warn!("publishing /tf_static: {e:?}");
                 }
@@ -344,11 +341,11 @@ impl Topics {
             period_s: d.period_ms / 1000.0,
             sensor_radius: cfg.arena.sensor_radius,
             viz_interval: d.viz_interval,
-            clock: crate::ros::node::publisher(node, c, names.remap(c.name))?,
-            poses: crate::ros::node::publisher(node, p, names.remap(p.name))?,
-            markers: crate::ros::node::publisher(node, m, names.remap(m.name))?,
-            tf: crate::ros::node::publisher(node, tf, names.remap(tf.name))?,
-            diagnostics: crate::ros::node::publisher(node, diag, names.remap(diag.name))?,
+            clock: node.publisher(c, names.remap(c.name)).await?,
+            poses: node.publisher(p, names.remap(p.name)).await?,
+            markers: node.publisher(m, names.remap(m.name)).await?,
+            tf: node.publisher(tf, names.remap(tf.name)).await?,
+            diagnostics: node.publisher(diag, names.remap(diag.name)).await?,
         };
         Ok((topics, receivers))
     }
@@ -523,7 +520,7 @@ impl Topics {
 
 /// The offers on `/genome_offers` as they arrive, with their writers (relayed offers).
 fn offer_stream(
-    offers: &ros2_client::Subscription<msg::GenomeOffer>,
+    offers: &crate::ros::bus::Subscription<msg::GenomeOffer>,
 ) -> LocalBoxStream<'_, Incoming> {
     offers
         .async_stream()
@@ -941,16 +938,12 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
         false => None,
     };
     let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = crate::ros::node::context(
-        opts.domain,
-        &d,
-        secure.as_ref(),
-        crate::ros::node::Participant::Arena,
-    )?;
-    let binding = crate::ros::security::Binding::new(secure.is_some(), n)?;
-    let mut node =
-        crate::ros::node::node(&ctx, &opts.namespace, crate::protocol::topics::ARENA_NODE)?;
-    let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain)?;
+    let who = crate::ros::node::Participant::Arena;
+    let arena_node = crate::protocol::topics::ARENA_NODE;
+    let (mut node, secure) =
+        crate::ros::node::open(opts.domain, &cfg, secure, who, &opts.namespace, arena_node).await?;
+    let binding = crate::ros::security::Binding::new(secure, n)?;
+    let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain).await?;
     let mut inbox = topics.inbox(local_ops, &binding);
 
     let mut view = View::start(&cfg, ckpt.as_ref())?;
@@ -1173,11 +1166,12 @@ fn health(view: &View) -> wire::Health {
 /// ports (RTPS's port mapping, `d1 + 2 · participant id`, with the ids a participant tries).
 pub const PARTICIPANTS_PER_HOST: usize = 120;
 
-/// Checks a [`RunConfig`] for the arena before anything starts: a swarm on one host
+/// Checks a [`RunConfig`] for the arena before anything starts: a DDS swarm on one host
 /// (`distributed.discovery = "localhost"`) fits in its [`PARTICIPANTS_PER_HOST`], the arena
-/// among them.
+/// among them. (Zenoh has no such cap: every node is a client of the router.)
 pub fn check(cfg: &RunConfig) -> Result<()> {
-    if cfg.distributed.discovery == config::Discovery::Localhost {
+    let d = &cfg.distributed;
+    if d.discovery == config::Discovery::Localhost && d.middleware == config::Middleware::Dds {
         check_host(cfg.robots, 1, &format!("robots = {}", cfg.robots))?;
     }
     Ok(())
@@ -1196,7 +1190,7 @@ pub fn check_host(robots: usize, others: usize, what: &str) -> Result<()> {
              distributed.discovery = \"subnet\": on each, `evoswarm launch --netns host --set \
              distributed.discovery=subnet --robot-ids FIRST..LAST`, with `--no-arena` on all \
              hosts but one (or `launch_scripts/swarm.sh --host-net --ids FIRST..LAST \
-             --no-arena`)",
+             --no-arena`); or use distributed.middleware = \"zenoh\", which has no such cap",
             cap.saturating_sub(others)
         );
     }

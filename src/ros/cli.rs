@@ -10,6 +10,7 @@ use crate::ros::args::RosArgs;
 use crate::swarm::args::ConfigArgs;
 use crate::swarm::args::OutputArgs;
 use crate::swarm::config::Layers;
+use crate::swarm::config::Middleware;
 use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
@@ -80,13 +81,39 @@ fn domain(c: &Common) -> Result<u16> {
     crate::ros::node::domain_id(c.domain_id)
 }
 
-/// Runs `f` on a single-threaded tokio runtime (the DDS stack has its own threads).
-fn block_on<T>(f: impl std::future::Future<Output = Result<T>>) -> Result<T> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .context("starting the tokio runtime")?;
-    tokio::task::LocalSet::new().block_on(&rt, f)
+/// Runs `f` on the node's thread: a single-threaded tokio runtime on DDS (the DDS stack has its
+/// own threads); on Zenoh a runtime with one worker, because the Zenoh crate blocks in place
+/// (which tokio allows only in a multi-threaded runtime's `block_on`) and has its own threads
+/// too ([`zenoh_threads`]).
+fn block_on<T>(
+    middleware: Middleware,
+    f: impl std::future::Future<Output = Result<T>>,
+) -> Result<T> {
+    let rt = match middleware {
+        Middleware::Dds => tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build(),
+        Middleware::Zenoh => {
+            zenoh_threads();
+            tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(1)
+                .enable_all()
+                .build()
+        }
+    }
+    .context("starting the tokio runtime")?;
+    rt.block_on(f)
+}
+
+/// Zenoh's own runtimes, one thread each unless `ZENOH_RUNTIME` says otherwise: its default of
+/// two receiving threads per process doubles the threads of a swarm of single-robot processes
+/// on a host that has two cores for a hundred of them.
+fn zenoh_threads() {
+    if std::env::var_os("ZENOH_RUNTIME").is_none() {
+        // SAFETY: called before the runtime starts, while this process has one thread (the
+        // DDS stack starts later, in the node).
+        unsafe { std::env::set_var("ZENOH_RUNTIME", "(rx: (worker_threads: 1))") };
+    }
 }
 
 fn exit(name: &str, r: Result<()>) -> ExitCode {
@@ -158,7 +185,10 @@ fn robot() -> Result<()> {
         state_dir: cli.state_dir,
         resume_cycle: cli.resume_cycle,
     };
-    let report = block_on(crate::ros::robot::run(opts))?;
+    let report = block_on(
+        opts.config.distributed.middleware,
+        crate::ros::robot::run(opts),
+    )?;
     log::info!(
         "robot {robot}: {} cycles, {} neighbour offers missed, {} malformed messages dropped",
         report.cycles,
@@ -213,7 +243,10 @@ fn arena() -> Result<()> {
         names: ros_args,
         resume: cli.resume,
     };
-    let summary = block_on(crate::ros::arena::run(opts))?;
+    let summary = block_on(
+        opts.config.distributed.middleware,
+        crate::ros::arena::run(opts),
+    )?;
     if !cli.output.quiet {
         println!("{}", crate::results::inspect::describe(&summary));
         println!(

@@ -175,7 +175,15 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         Some((a, b)) => format!("--robot-ids {a}..{b}"),
         None => format!("robots = {}", cfg.robots),
     };
-    crate::ros::arena::check_host(ids.len(), others.iter().filter(|&&p| p).count(), &here)?;
+    let zenoh = cfg.distributed.middleware == crate::swarm::config::Middleware::Zenoh;
+    if !zenoh {
+        crate::ros::arena::check_host(ids.len(), others.iter().filter(|&&p| p).count(), &here)?;
+    } else if opts.view.is_some() || opts.record || opts.secure.is_some() {
+        bail!(
+            "--view, --record and --secure work on DDS only; with distributed.middleware = \
+             \"zenoh\" watch the swarm with Zenoh tools (docs/PROTOCOL.md, \"Zenoh\")"
+        );
+    }
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.record && opts.resume.is_some() {
         bail!("--record cannot record a resumed run (its recording would begin at the checkpoint)");
@@ -408,6 +416,62 @@ async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Res
         tools.push(child);
     }
     Ok(tools)
+}
+
+/// The address of a Zenoh TCP endpoint `tcp/<host>:<port>` (`distributed.zenoh_router`).
+pub async fn router_address(endpoint: &str) -> Result<std::net::SocketAddr> {
+    let bad = || {
+        anyhow!(
+            "distributed.zenoh_router = {endpoint:?} is not a TCP endpoint (allowed: \
+             \"tcp/<host>:<port>\", e.g. \"tcp/127.0.0.1:7447\")"
+        )
+    };
+    let hostport = endpoint.strip_prefix("tcp/").ok_or_else(bad)?;
+    let hostport = hostport.split('#').next().unwrap_or(hostport);
+    tokio::net::lookup_host(hostport)
+        .await
+        .map_err(|_| bad())?
+        .next()
+        .ok_or_else(bad)
+}
+
+/// This host's Zenoh router (`distributed.middleware = "zenoh"`): `evoswarm router` listening on
+/// `distributed.zenoh_router` and joined to `distributed.zenoh_routers`, its output in `log`,
+/// once it accepts connections; `None` on DDS, or when a router already answers there (one of
+/// the user's, or another launch part's on this host).
+pub async fn start_router(cfg: &RunConfig, log: &Path) -> Result<Option<Child>> {
+    let d = &cfg.distributed;
+    if d.middleware != crate::swarm::config::Middleware::Zenoh {
+        return Ok(None);
+    }
+    let at = router_address(&d.zenoh_router).await?;
+    if tokio::net::TcpStream::connect(at).await.is_ok() {
+        log::info!("a Zenoh router already answers at {}", d.zenoh_router);
+        return Ok(None);
+    }
+    let me = std::env::current_exe().context("locating the evoswarm binary")?;
+    let mut args = vec![
+        "router".to_string(),
+        "--listen".into(),
+        d.zenoh_router.clone(),
+    ];
+    for r in &d.zenoh_routers {
+        args.extend(["--connect".to_string(), r.clone()]);
+    }
+    let (mut child, _) = spawn(&me, &args, log, 0, None, false)?;
+    let t0 = std::time::Instant::now();
+    while tokio::net::TcpStream::connect(at).await.is_err() {
+        if t0.elapsed() > Duration::from_secs(20) || child.try_wait()?.is_some() {
+            let _ = child.kill().await;
+            bail!(
+                "the Zenoh router did not start on {} (see {})",
+                d.zenoh_router,
+                log.display()
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    Ok(Some(child))
 }
 
 /// Stops the watching tools: the recorder first, given time to finish its files.
@@ -708,7 +772,9 @@ async fn supervise(run: &Supervised<'_>, part: &Part) -> Result<ExitCode> {
     let mut sigint = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
     let mut sigterm = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
     let cfg_arg = run.cfg_file.display().to_string();
+    let router = start_router(run.cfg, &run.out.join("logs").join("router.log")).await?;
     let mut tools = start_tools(part, &cfg_arg, run.out, run.domain).await?;
+    tools.extend(router);
     let mut robots = Robots::start(run.cfg, part, run.bins, &cfg_arg, run.out, run.domain)?;
     let mut arena = match part.arena {
         true => Some(start_arena(run, part, cfg_arg)?),

@@ -4,6 +4,8 @@
 //! messages) is `crate::protocol`, and `docs/PROTOCOL.md` writes it out.
 //!
 //! - [`node`]: a node's DDS participant, publishers and subscriptions, the domain, logging;
+//!   [`rmw_zenoh`]: the same over Zenoh, as rmw_zenoh names things, and `evoswarm router`;
+//!   [`bus`]: either one behind ros2-client's calls, for the robot and arena nodes;
 //! - [`args`] and [`cli`]: `--ros-args` and the node binaries' command lines;
 //! - [`body`]: a robot's body as its brain sees it; [`robot`]: the robot node, a
 //!   [`robot_node::Brain`] behind a body; [`standard`]: the body of standard ROS 2 interfaces;
@@ -23,6 +25,7 @@ pub mod arena;
 pub mod args;
 pub mod bench;
 pub mod body;
+pub mod bus;
 pub mod cli;
 pub mod forge;
 pub mod keystore;
@@ -31,6 +34,7 @@ pub mod listen;
 pub mod local;
 pub mod node;
 pub mod relay;
+pub mod rmw_zenoh;
 pub mod robot;
 pub mod roster;
 pub mod security;

@@ -72,23 +72,23 @@ fn malformed(robot: u32, dropped: &mut u64, e: impl std::fmt::Debug) {
 /// robot's namespace.
 pub struct TopicBody {
     robot: u32,
-    perception: ros2_client::Subscription<msg::Perception>,
-    operation: ros2_client::Publisher<msg::Operation>,
+    perception: crate::ros::bus::Subscription<msg::Perception>,
+    operation: crate::ros::bus::Publisher<msg::Operation>,
     /// Perceptions that did not decode, dropped.
     dropped: u64,
 }
 
 impl TopicBody {
-    pub fn new(
-        node: &mut ros2_client::Node,
+    pub async fn new(
+        node: &mut crate::ros::bus::Node,
         robot: u32,
         names: &crate::ros::args::RosArgs,
     ) -> Result<Self> {
         let (p, o) = (&topic::PERCEPTION, &topic::OPERATION);
         Ok(TopicBody {
             robot,
-            perception: crate::ros::node::subscription(node, p, names.remap(p.name))?,
-            operation: crate::ros::node::publisher(node, o, names.remap(o.name))?,
+            perception: node.subscription(p, names.remap(p.name)).await?,
+            operation: node.publisher(o, names.remap(o.name)).await?,
             dropped: 0,
         })
     }
@@ -128,14 +128,14 @@ pub struct LocalBody {
     sender: crate::ros::local::Sender,
     /// The arena's receiving address for this robot's operations.
     arena: std::os::unix::net::SocketAddr,
-    operation: ros2_client::Publisher<msg::Operation>,
+    operation: crate::ros::bus::Publisher<msg::Operation>,
     viz_interval: u64,
     dropped: u64,
 }
 
 impl LocalBody {
-    pub fn new(
-        node: &mut ros2_client::Node,
+    pub async fn new(
+        node: &mut crate::ros::bus::Node,
         robot: u32,
         domain: u16,
         names: &crate::ros::args::RosArgs,
@@ -152,7 +152,7 @@ impl LocalBody {
             )?,
             sender: crate::ros::local::Sender::new()?,
             arena: address(domain, robot, End::Operation),
-            operation: crate::ros::node::publisher(node, o, names.remap(o.name))?,
+            operation: node.publisher(o, names.remap(o.name)).await?,
             viz_interval,
             dropped: 0,
         })
@@ -196,7 +196,7 @@ impl Body for LocalBody {
 /// cycle), kept as they came: only those of the robot's neighbours are decoded (automata
 /// parsed), when it selects.
 struct Inbox {
-    sub: ros2_client::Subscription<msg::GenomeOffer>,
+    sub: crate::ros::bus::Subscription<msg::GenomeOffer>,
     offers: BTreeMap<(u32, u64), msg::GenomeOffer>,
     dropped: u64,
     /// What makes an offer plausible ([`convert::implausible`]).
@@ -448,7 +448,7 @@ fn no_arena(opts: &RobotOptions) -> anyhow::Error {
 /// (or `start_timeout_s` went by: it goes on with fewer, and says so). Returns the newest
 /// perception; with none within `start_timeout_s`, an error.
 async fn handshake(
-    ctx: &ros2_client::Context,
+    node: &crate::ros::bus::Node,
     body: &mut impl Body,
     topics: &Topics,
     brain: &Brain,
@@ -462,7 +462,7 @@ async fn handshake(
     let waiting = tokio::time::Instant::now();
     let mut newest: Option<Option<Sensed>> = None;
     loop {
-        let peers = crate::ros::node::discovered_peers(ctx, &topics.heard_from, &topics.hears_me);
+        let peers = node.peers(&topics.heard_from, &topics.hears_me).await;
         log::debug!(
             "robot {}: start after {:.2} s: {peers} of {others} peers known, perception {}",
             opts.robot,
@@ -507,18 +507,19 @@ async fn handshake(
 /// The robot's own topics besides its body: its status, its own offers on `/genome_offers`
 /// and the offers it hears (on its `offers` topic, or on `/genome_offers` too).
 struct Topics {
-    status: ros2_client::Publisher<msg::RobotStatus>,
-    offers: ros2_client::Publisher<msg::GenomeOffer>,
-    /// The DDS names of the topic its offers go out on and of the one it hears offers on
-    /// (for [`crate::ros::node::discovered_peers`]: who hears it, and whom it hears).
+    status: crate::ros::bus::Publisher<msg::RobotStatus>,
+    offers: crate::ros::bus::Publisher<msg::GenomeOffer>,
+    /// The full names of the topic its offers go out on and of the one it hears offers on
+    /// (for the handshake's peer count, [`crate::ros::bus::Node::peers`]: who hears it, and
+    /// whom it hears).
     hears_me: String,
     heard_from: String,
     inbox: Inbox,
 }
 
 impl Topics {
-    fn open(
-        node: &mut ros2_client::Node,
+    async fn open(
+        node: &mut crate::ros::bus::Node,
         names: &crate::ros::args::RosArgs,
         cfg: &RunConfig,
         robot: u32,
@@ -527,21 +528,21 @@ impl Topics {
         let (st, go) = (&topic::STATUS, &topic::GENOME_OFFERS);
         let relayed = cfg.distributed.offers == Offers::Relayed;
         let heard = if relayed { &topic::OFFERS } else { go };
-        let dds = |t: &crate::protocol::topics::Topic| {
-            crate::ros::node::dds_name(node.namespace(), names.remap(t.name))
-        };
-        let (hears_me, heard_from) = (dds(go), dds(heard));
+        let (hears_me, heard_from) = (
+            node.full_name(names.remap(go.name)),
+            node.full_name(names.remap(heard.name)),
+        );
         let writers = match relayed {
             true => Offerers::Arena(crate::ros::security::Binding::arena(binding.checks())?),
             false => Offerers::Robots(binding),
         };
         Ok(Topics {
-            status: crate::ros::node::publisher(node, st, names.remap(st.name))?,
-            offers: crate::ros::node::publisher(node, go, names.remap(go.name))?,
+            status: node.publisher(st, names.remap(st.name)).await?,
+            offers: node.publisher(go, names.remap(go.name)).await?,
             hears_me,
             heard_from,
             inbox: Inbox {
-                sub: crate::ros::node::subscription(node, heard, names.remap(heard.name))?,
+                sub: node.subscription(heard, names.remap(heard.name)).await?,
                 offers: BTreeMap::new(),
                 dropped: 0,
                 brain: cfg.brain.clone(),
@@ -750,28 +751,31 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
     let sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
         .context("installing the SIGTERM handler")?;
     let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
-    let ctx = crate::ros::node::context(
+    let who = crate::ros::node::Participant::Robot(opts.robot);
+    let (mut node, secure) = crate::ros::node::open(
         opts.domain,
-        &cfg.distributed,
-        secure.as_ref(),
-        crate::ros::node::Participant::Robot(opts.robot),
-    )?;
-    let secure = secure.is_some();
-    let mut node = crate::ros::node::node(&ctx, &opts.namespace, &opts.node_name)?;
+        cfg,
+        secure,
+        who,
+        &opts.namespace,
+        &opts.node_name,
+    )
+    .await?;
     match cfg.distributed.link {
         Link::Dds => {
-            let body = TopicBody::new(&mut node, opts.robot, &opts.names)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
+            let body = TopicBody::new(&mut node, opts.robot, &opts.names).await?;
+            live(node, body, robot, last, sigterm, &opts, secure).await
         }
         Link::Local => {
             let viz = cfg.distributed.viz_interval;
-            let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
+            let body = LocalBody::new(&mut node, opts.robot, opts.domain, &opts.names, viz).await?;
+            live(node, body, robot, last, sigterm, &opts, secure).await
         }
         Link::Standard => {
             let body =
-                crate::ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)?;
-            live(&ctx, node, body, robot, last, sigterm, &opts, secure).await
+                crate::ros::standard::StandardBody::new(&mut node, opts.robot, &opts.names, cfg)
+                    .await?;
+            live(node, body, robot, last, sigterm, &opts, secure).await
         }
     }
 }
@@ -838,12 +842,11 @@ fn save_on_term(robot: &mut Robot, last: Option<&Said>, opts: &RobotOptions) -> 
 
 /// The robot's life with its body: the handshake, then a cycle for every perception until the
 /// arena ends the run (or SIGTERM).
-// The robot's whole life: its context and node, body, brain and last words, the signal that
-// ends it, its options and whether its swarm is secure. Bundling them would only rename them.
+// The robot's whole life: its node, body, brain and last words, the signal that ends it, its
+// options and whether its swarm is secure. Bundling them would only rename them.
 #[allow(clippy::too_many_arguments)]
 async fn live(
-    ctx: &ros2_client::Context,
-    mut node: ros2_client::Node,
+    mut node: crate::ros::bus::Node,
     mut body: impl Body,
     mut robot: Robot,
     mut last: Option<Said>,
@@ -853,12 +856,12 @@ async fn live(
 ) -> Result<RobotReport> {
     let cfg = &opts.config;
     let binding = crate::ros::security::Binding::new(secure, cfg.robots)?;
-    let mut topics = Topics::open(&mut node, &opts.names, cfg, opts.robot, binding)?;
+    let mut topics = Topics::open(&mut node, &opts.names, cfg, opts.robot, binding).await?;
     // No spinner: the handshake counts peers from the discovery database
     // (`crate::ros::node::discovered_peers`), and a spinner would subscribe to the ROS graph and /clock.
     let after = last.as_ref().map_or(0, |s| s.cycle);
     let mut next = handshake(
-        ctx,
+        &node,
         &mut body,
         &topics,
         &robot.brain,

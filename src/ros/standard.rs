@@ -31,7 +31,9 @@ use arena_sim::sensors::{SENSOR_COUNT, SENSORS, ir_value, max_range, wall_distan
 use evoswarm_msgs as msg;
 use evoswarm_msgs::standard::{Header, Range, Twist, Vector3};
 use robot_node::{BehaviourCmd, BehaviourOp, Perception};
-use ros2_client::{MessageInfo, error::ReadResult};
+use ros2_client::MessageInfo;
+
+type ReadResult<T> = anyhow::Result<T>;
 use std::time::Duration;
 
 /// The frame of robot `robot`'s IR sensor `k` (1..=7): at the robot's centre, its x axis along
@@ -217,9 +219,9 @@ impl Heard {
 /// The driver's topics that a [`StandardBody`] listens to.
 struct Driver {
     robot: u32,
-    ir: ros2_client::Subscription<Range>,
-    events: ros2_client::Subscription<msg::BodyEvents>,
-    neighbours: ros2_client::Subscription<msg::Neighbours>,
+    ir: crate::ros::bus::Subscription<Range>,
+    events: crate::ros::bus::Subscription<msg::BodyEvents>,
+    neighbours: crate::ros::bus::Subscription<msg::Neighbours>,
     period_ns: u64,
     /// The sensors' distance from the centre, mm.
     sensor_radius: f64,
@@ -274,7 +276,7 @@ impl Driver {
 /// A robot's body on standard interfaces (module docs).
 pub struct StandardBody {
     driver: Driver,
-    cmd_vel: ros2_client::Publisher<Twist>,
+    cmd_vel: crate::ros::bus::Publisher<Twist>,
     heard: Heard,
     /// The robot's own cycle clock, from its first complete reading on.
     clock: Option<tokio::time::Interval>,
@@ -293,8 +295,8 @@ pub struct StandardBody {
 }
 
 impl StandardBody {
-    pub fn new(
-        node: &mut ros2_client::Node,
+    pub async fn new(
+        node: &mut crate::ros::bus::Node,
         robot: u32,
         names: &crate::ros::args::RosArgs,
         cfg: &crate::swarm::config::RunConfig,
@@ -309,13 +311,13 @@ impl StandardBody {
         Ok(StandardBody {
             driver: Driver {
                 robot,
-                ir: crate::ros::node::subscription(node, i, names.remap(i.name))?,
-                events: crate::ros::node::subscription(node, e, names.remap(e.name))?,
-                neighbours: crate::ros::node::subscription(node, n, names.remap(n.name))?,
+                ir: node.subscription(i, names.remap(i.name)).await?,
+                events: node.subscription(e, names.remap(e.name)).await?,
+                neighbours: node.subscription(n, names.remap(n.name)).await?,
                 period_ns: period.as_nanos() as u64,
                 sensor_radius: cfg.arena.sensor_radius,
             },
-            cmd_vel: crate::ros::node::publisher(node, c, names.remap(c.name))?,
+            cmd_vel: node.publisher(c, names.remap(c.name)).await?,
             heard: Heard::default(),
             clock: None,
             period,

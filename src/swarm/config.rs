@@ -188,6 +188,26 @@ impl std::fmt::Display for Link {
     }
 }
 
+/// The middleware the nodes speak (`distributed.middleware`; docs/PROTOCOL.md, "Discovery and
+/// the network"). The messages, their CDR and the topics' names are the same on both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Middleware {
+    /// DDS (ros2-client on rustdds): no broker, discovery by multicast or named peers.
+    Dds,
+    /// Zenoh, as ROS 2's rmw_zenoh speaks it: every node a client of its host's router.
+    Zenoh,
+}
+
+impl std::fmt::Display for Middleware {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Middleware::Dds => "dds",
+            Middleware::Zenoh => "zenoh",
+        })
+    }
+}
+
 /// How genome offers reach the robots that select among them (`distributed.offers`;
 /// docs/PROTOCOL.md, "Genome offers"). Either way every robot publishes its own offer on
 /// `/genome_offers` and selects onboard among those it hears; nobody selects for anyone else.
@@ -243,6 +263,15 @@ pub struct DistributedConfig {
     /// How genome offers reach the robots: `"relayed"` (default: by the arena, to the robots in
     /// range) or `"shared"` (every robot reads every offer on `/genome_offers`).
     pub offers: Offers,
+    /// The middleware under the nodes: `"dds"` (default: ros2-client on rustdds) or `"zenoh"`
+    /// (rmw_zenoh's key expressions and liveliness tokens, through a Zenoh router).
+    pub middleware: Middleware,
+    /// With `middleware = "zenoh"`: the router every node of this host connects to, as a Zenoh
+    /// endpoint; `evoswarm launch` starts it (`evoswarm router`) unless told not to.
+    pub zenoh_router: String,
+    /// With `middleware = "zenoh"`: other hosts' routers that this host's router connects to
+    /// (a swarm over several hosts), as Zenoh endpoints.
+    pub zenoh_routers: Vec<String>,
     /// Cycles between checkpoints of the run (0: none): the arena node's, and the embedded
     /// runner's too (`evoswarm run --resume`). The newest two are kept in `<out>/checkpoints/`;
     /// robot processes keep their state of the same cycles (docs/PROTOCOL.md, "Resume").
@@ -283,6 +312,9 @@ impl Default for DistributedConfig {
             networks: Vec::new(),
             link: Link::Dds,
             offers: Offers::Relayed,
+            middleware: Middleware::Dds,
+            zenoh_router: "tcp/127.0.0.1:7447".into(),
+            zenoh_routers: Vec::new(),
             checkpoint_interval: 10_000,
             respawn: 3,
         }
