@@ -365,6 +365,10 @@ pub enum BenchWhat {
         /// separated).
         #[arg(long, value_enum, value_delimiter = ',', default_value = "relayed")]
         offers: Vec<crate::swarm::config::Offers>,
+        /// The middleware (`distributed.middleware`), each measured (comma separated); with
+        /// zenoh the bench starts a router per swarm.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "dds")]
+        middleware: Vec<crate::swarm::config::Middleware>,
         /// Also print each swarm's datagrams per second and per cycle over time after its
         /// start, in windows of 2 s (how discovery settles).
         #[arg(long)]
@@ -415,6 +419,7 @@ impl BenchArgs {
                 loss,
                 link,
                 offers,
+                middleware,
                 timeline,
                 secure,
                 protection,
@@ -428,6 +433,7 @@ impl BenchArgs {
                     &crate::ros::bench::DistributedBench {
                         links: link,
                         offers,
+                        middleware,
                         cycles,
                         bin_dir,
                         netns,

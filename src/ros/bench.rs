@@ -6,6 +6,7 @@
 use crate::results::record::Summary;
 use crate::ros::keystore::Protection;
 use crate::swarm::config::Link;
+use crate::swarm::config::Middleware;
 use crate::swarm::config::Offers;
 use crate::swarm::config::RunConfig;
 use anyhow::{Context, Result, anyhow, bail};
@@ -69,14 +70,62 @@ fn wait_usage(pid: u32, deadline: Option<Instant>) -> Result<(bool, Usage)> {
     ))
 }
 
-/// UDP datagrams received in this network namespace so far (`/proc/net/snmp`, `Udp:
-/// InDatagrams`): in the swarm's private namespace, the swarm's own traffic and nothing else.
+/// Packets received in this network namespace so far: UDP datagrams (DDS) and TCP segments
+/// (Zenoh), from `/proc/net/snmp` (`Udp: InDatagrams`, `Tcp: InSegs`): in the swarm's private
+/// namespace, the swarm's own traffic and nothing else.
 fn udp_datagrams_received() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/net/snmp").ok()?;
-    let mut udp = text.lines().filter(|l| l.starts_with("Udp:"));
-    let (names, values) = (udp.next()?, udp.next()?);
-    let k = names.split_whitespace().position(|w| w == "InDatagrams")?;
-    values.split_whitespace().nth(k)?.parse().ok()
+    let count = |proto: &str, field: &str| -> Option<u64> {
+        let mut rows = text.lines().filter(|l| l.starts_with(proto));
+        let (names, values) = (rows.next()?, rows.next()?);
+        let k = names.split_whitespace().position(|w| w == field)?;
+        values.split_whitespace().nth(k)?.parse().ok()
+    };
+    Some(count("Udp:", "InDatagrams")? + count("Tcp:", "InSegs")?)
+}
+
+/// A Zenoh router for one measured swarm (`middleware = "zenoh"`): `evoswarm router` on
+/// `distributed.zenoh_router`, once it accepts connections; stopped when dropped.
+struct Router(std::process::Child);
+
+impl Router {
+    fn start(cfg: &RunConfig, dir: &Path) -> Result<Option<Router>> {
+        if cfg.distributed.middleware != Middleware::Zenoh {
+            return Ok(None);
+        }
+        let endpoint = &cfg.distributed.zenoh_router;
+        let at = endpoint
+            .strip_prefix("tcp/")
+            .and_then(|a| a.parse::<std::net::SocketAddr>().ok())
+            .ok_or_else(|| {
+                anyhow!("distributed.zenoh_router = {endpoint:?}: the bench needs tcp/<ip>:<port>")
+            })?;
+        let me = std::env::current_exe().context("locating the evoswarm binary")?;
+        let log = std::fs::File::create(dir.join("router.log"))?;
+        let args = ["router".to_string(), "--listen".into(), endpoint.clone()];
+        let child = crate::ros::launch::node_command(&me, &args, 0, None)
+            .stdout(log.try_clone()?)
+            .stderr(log)
+            .spawn()
+            .context("starting the Zenoh router")?;
+        let router = Router(child);
+        let t0 = Instant::now();
+        while std::net::TcpStream::connect(at).is_err() {
+            if t0.elapsed() > std::time::Duration::from_secs(20) {
+                bail!("the Zenoh router did not start on {endpoint}");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        Ok(Some(router))
+    }
+}
+
+impl Drop for Router {
+    fn drop(&mut self) {
+        // SAFETY: our own child, not yet reaped.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let _ = self.0.wait();
+    }
 }
 
 /// One measured swarm.
@@ -163,9 +212,10 @@ impl Sampler {
 
 /// A swarm's traffic over time: per window of [`WINDOW`] samples, datagrams per second and,
 /// where the run advanced, per cycle (the cycles counted to `record.interval`).
-fn print_timeline(n: usize, (link, offers, secure): Setting, s: &[Sample]) {
+fn print_timeline(n: usize, (mw, link, offers, secure): Setting, s: &[Sample]) {
     println!(
-        "\n{n} robots, {link}, {offers} offers, security {}: datagrams over time after the start",
+        "\n{n} robots, {mw}, {link} link, {offers} offers, security {}: datagrams over time \
+         after the start",
         security_label(secure)
     );
     println!(
@@ -191,9 +241,9 @@ fn print_timeline(n: usize, (link, offers, secure): Setting, s: &[Sample]) {
     }
 }
 
-/// What one row measures: the link, how offers travel, the DDS Security protection (`None`:
-/// none).
-type Setting = (Link, Offers, Option<Protection>);
+/// What one row measures: the middleware, the link, how offers travel, the DDS Security
+/// protection (`None`: none).
+type Setting = (Middleware, Link, Offers, Option<Protection>);
 
 /// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection;
 /// `timeline`: with its progress sampled ([`Sample`]).
@@ -217,6 +267,7 @@ fn measure(
     };
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
+    let _router = Router::start(cfg, dir)?;
     let datagrams_before = udp_datagrams_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
@@ -281,8 +332,9 @@ fn print_header(cycles: u64, loss: u32) {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "{:>6} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
         "robots",
+        "mw",
         "link",
         "offers",
         "security",
@@ -295,11 +347,12 @@ fn print_header(cycles: u64, loss: u32) {
         "robot CPU",
         "of which sys",
         "wakes",
-        "datagrams",
+        "packets",
         "offers"
     );
     println!(
-        "{:>6} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "",
         "",
         "",
         "",
@@ -321,7 +374,7 @@ fn print_header(cycles: u64, loss: u32) {
 /// One swarm size's line of the table.
 fn print_row(
     n: usize,
-    (link, offers, secure): Setting,
+    (mw, link, offers, secure): Setting,
     (cycles, t_repr): (u64, u64),
     m: &Measure,
     embedded: f64,
@@ -333,7 +386,7 @@ fn print_row(
     let robot_cycles = (n as u64 * cycles) as f64;
     let epochs = cycles / t_repr;
     println!(
-        "{n:>6} {link:>5} {offers:>7} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10} {:>9.1}",
+        "{n:>6} {mw:>5} {link:>5} {offers:>7} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10} {:>9.1}",
         e.startup_s.unwrap_or(f64::NAN),
         m.wall_s,
         e.cycles_per_s,
@@ -378,6 +431,8 @@ pub struct DistributedBench {
     pub links: Vec<Link>,
     /// Each way of passing offers measured (`distributed.offers`).
     pub offers: Vec<Offers>,
+    /// Each middleware measured (`distributed.middleware`).
+    pub middleware: Vec<Middleware>,
     /// Lockstep cycles per swarm.
     pub cycles: u64,
     pub bin_dir: Option<std::path::PathBuf>,
@@ -418,17 +473,20 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        let settings = links.iter().flat_map(|l| {
-            let with_offers = b.offers.iter().map(move |o| (*l, *o));
-            with_offers.flat_map(|(l, o)| b.security.iter().map(move |s| (l, o, *s)))
+        let settings = b.middleware.iter().flat_map(|m| {
+            let with_links = links.iter().map(move |l| (*m, *l));
+            let with_offers =
+                with_links.flat_map(|(m, l)| b.offers.iter().map(move |o| (m, l, *o)));
+            with_offers.flat_map(|(m, l, o)| b.security.iter().map(move |s| (m, l, o, *s)))
         });
-        for (link, offers, secure) in settings {
+        for (mw, link, offers, secure) in settings {
+            cfg.distributed.middleware = mw;
             cfg.distributed.link = link;
             cfg.distributed.offers = offers;
             // One folder per measurement: a size given twice starts afresh, not from the
             // state files of the first.
             let label = security_label(secure);
-            let dir = base.join(format!("{k}-n{n}-{link}-{offers}-{label}"));
+            let dir = base.join(format!("{k}-n{n}-{mw}-{link}-{offers}-{label}"));
             let sampled = b.timeline && count_datagrams;
             let m = measure(&cfg, &bins, &dir, domain, (secure, sampled));
             domain += 1;
@@ -438,12 +496,12 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
                     // A failed start is a result too (how reliable starts are is part of what
                     // this measures): its row says why, and the other rows are still measured.
                     failed += 1;
-                    print_failure(n, (link, offers, secure), &e);
+                    print_failure(n, (mw, link, offers, secure), &e);
                     continue;
                 }
             };
             let run = (cycles, cfg.brain.t_repr);
-            let setting = (link, offers, secure);
+            let setting = (mw, link, offers, secure);
             print_row(n, setting, run, &m, embedded, count_datagrams);
             if sampled {
                 timelines.push((n, setting, std::mem::take(&mut m.timeline)));
@@ -476,8 +534,9 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
 fn print_footer() {
     println!(
         "(each distributed run checked equal to the embedded run of the same seed; run: from the\n \
-         first process started to the arena's end, results folder written; datagrams: every UDP\n \
-         datagram received in the swarm's namespace during the run, discovery included; offers:\n \
+         first process started to the arena's end, results folder written; packets: every UDP\n \
+         datagram and TCP segment received in the swarm's namespace during the run, discovery\n \
+         included; offers:\n \
          genome offers a robot received per reproduction epoch, its own excluded)"
     );
 }
@@ -503,7 +562,7 @@ fn prepare_network(b: &DistributedBench) -> Result<bool> {
 }
 
 /// The row of a swarm that failed: why, in the last line of the error.
-fn print_failure(n: usize, (link, offers, secure): Setting, e: &anyhow::Error) {
+fn print_failure(n: usize, (mw, link, offers, secure): Setting, e: &anyhow::Error) {
     let why = format!("{e:#}");
     let why = why
         .lines()
@@ -511,7 +570,7 @@ fn print_failure(n: usize, (link, offers, secure): Setting, e: &anyhow::Error) {
         .find(|l| !l.trim().is_empty())
         .unwrap_or("");
     println!(
-        "{n:>6} {link:>5} {offers:>7} {:>8}     failed: {why}",
+        "{n:>6} {mw:>5} {link:>5} {offers:>7} {:>8}     failed: {why}",
         security_label(secure)
     );
 }

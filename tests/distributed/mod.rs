@@ -17,6 +17,7 @@ mod interop;
 mod links;
 mod multi_host;
 mod start;
+mod zenoh;
 
 pub(crate) fn bin_dir() -> PathBuf {
     let arena = PathBuf::from(env!("CARGO_BIN_EXE_arena_node"));
