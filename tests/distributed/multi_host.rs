@@ -40,6 +40,21 @@ fn subnet_args(args: &[&str]) -> String {
     )
 }
 
+/// The node arguments of host `h`'s part of a swarm over Zenoh on the three hosts: its nodes
+/// are clients of its own router, on its address, and the routers of hosts 2 and 3 join host
+/// 1's; with the run's `args`.
+fn zenoh_args(h: u32, args: &[&str]) -> String {
+    let join = match h {
+        1 => String::new(),
+        _ => "--set 'distributed.zenoh_routers=[\"tcp/10.77.0.1:7447\"]'".into(),
+    };
+    format!(
+        "--set distributed.middleware=zenoh --set distributed.zenoh_router=tcp/10.77.0.{h}:7447 \
+         {join} {}",
+        args.join(" ")
+    )
+}
+
 /// `evoswarm launch` of one host's part (`--netns host`, DDS domain `domain`).
 fn launch_part(domain: u16, node_args: &str, out: &Path, part: &str) -> String {
     format!(
@@ -100,6 +115,53 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
     }
 }
 
+/// Issue 30: the same over Zenoh: a router per host, the robots and the arena clients of their
+/// own host's router, the routers joined to host 1's; the run is the embedded run.
+#[test]
+fn a_swarm_over_zenoh_on_three_hosts_is_the_embedded_run() {
+    let base = tmp("hosts-zenoh");
+    let e = base.join("embedded");
+    let mut args = vec![
+        "--seed",
+        "4",
+        "--set",
+        "robots=6",
+        "--set",
+        "cycles=1500",
+        "--set",
+        "record.interval=50",
+        "--set",
+        "record.trace=true",
+    ];
+    args.extend_from_slice(EVOLVING);
+    embedded(&e, &args);
+    let out = |h: u32| base.join(format!("h{h}"));
+    on_three_hosts([
+        launch_part(56, &zenoh_args(1, &args), &out(1), "--robot-ids 0..1"),
+        launch_part(
+            56,
+            &zenoh_args(2, &args),
+            &out(2),
+            "--no-arena --robot-ids 2..3",
+        ),
+        launch_part(
+            56,
+            &zenoh_args(3, &args),
+            &out(3),
+            "--no-arena --robot-ids 4..5",
+        ),
+    ]);
+    let d = out(1);
+    same_results(&e, &d);
+    assert!(summary(&d)["execution"].get("missing_robots").is_none());
+    for h in 1..=3 {
+        assert!(
+            out(h).join("logs/router.log").exists(),
+            "host {h} started no router"
+        );
+    }
+}
+
 /// Issue 30: 240 robots, twice what one host holds, 80 on each of the three hosts (the arena
 /// with the first 80): they start within 30 s and 500 lockstep cycles are the embedded run.
 /// Long (minutes on 2 cores): run by itself, `cargo nextest run --cargo-profile release
@@ -107,7 +169,22 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
 #[test]
 #[ignore]
 fn three_hosts_240_robots_start_within_30_s_and_are_the_embedded_run() {
-    let base = tmp("hosts-240");
+    three_hosts_240("dds");
+}
+
+/// Issue 30: the 240 robots over Zenoh (a router per host, joined to host 1's). Long, like the
+/// DDS one: `cargo nextest run --cargo-profile release --run-ignored only -E
+/// 'test(three_hosts_240)' --no-capture` runs both.
+#[test]
+#[ignore]
+fn three_hosts_240_robots_over_zenoh_start_within_30_s_and_are_the_embedded_run() {
+    three_hosts_240("zenoh");
+}
+
+/// 240 robots, 80 per host, on `middleware` (dds: discovery on the subnet; zenoh: a router per
+/// host): they start within 30 s and 500 lockstep cycles are the embedded run.
+fn three_hosts_240(middleware: &str) {
+    let base = tmp(&format!("hosts-240-{middleware}"));
     let e = base.join("embedded");
     let args = [
         "--seed",
@@ -122,13 +199,21 @@ fn three_hosts_240_robots_start_within_30_s_and_are_the_embedded_run() {
         "distributed.start_timeout_s=180",
     ];
     embedded(&e, &args);
-    let node_args = subnet_args(&args);
+    let node_args = |h: u32| match middleware {
+        "zenoh" => zenoh_args(h, &args),
+        _ => subnet_args(&args),
+    };
     let out = |h: u32| base.join(format!("h{h}"));
     let started = std::time::Instant::now();
     on_three_hosts([
-        launch_part(55, &node_args, &out(1), "--robot-ids 0..79"),
-        launch_part(55, &node_args, &out(2), "--no-arena --robot-ids 80..159"),
-        launch_part(55, &node_args, &out(3), "--no-arena --robot-ids 160..239"),
+        launch_part(55, &node_args(1), &out(1), "--robot-ids 0..79"),
+        launch_part(55, &node_args(2), &out(2), "--no-arena --robot-ids 80..159"),
+        launch_part(
+            55,
+            &node_args(3),
+            &out(3),
+            "--no-arena --robot-ids 160..239",
+        ),
     ]);
     let d = out(1);
     same_results(&e, &d);
@@ -136,7 +221,7 @@ fn three_hosts_240_robots_start_within_30_s_and_are_the_embedded_run() {
     assert!(exec.get("missing_robots").is_none(), "{exec}");
     let startup = exec["startup_s"].as_f64().unwrap();
     eprintln!(
-        "240 robots on three hosts: start-up {startup:.1} s, {:.0} lockstep cycles/s, {:.0} s \
+        "240 robots on three hosts over {middleware}: start-up {startup:.1} s, {:.0} lockstep cycles/s, {:.0} s \
          in all",
         exec["cycles_per_s"],
         started.elapsed().as_secs_f64()
