@@ -85,8 +85,10 @@ fn udp_datagrams_received() -> Option<u64> {
 }
 
 /// A Zenoh router for one measured swarm (`middleware = "zenoh"`): `evoswarm router` on
-/// `distributed.zenoh_router`, once it accepts connections; stopped when dropped.
-struct Router(std::process::Child);
+/// `distributed.zenoh_router`, once it accepts connections; killed if dropped unstopped.
+struct Router {
+    pid: Option<u32>,
+}
 
 impl Router {
     fn start(cfg: &RunConfig, dir: &Path) -> Result<Option<Router>> {
@@ -108,7 +110,9 @@ impl Router {
             .stderr(log)
             .spawn()
             .context("starting the Zenoh router")?;
-        let router = Router(child);
+        let router = Router {
+            pid: Some(child.id()),
+        };
         let t0 = Instant::now();
         while std::net::TcpStream::connect(at).is_err() {
             if t0.elapsed() > std::time::Duration::from_secs(20) {
@@ -118,13 +122,24 @@ impl Router {
         }
         Ok(Some(router))
     }
+
+    /// Stops the router (SIGTERM) and returns the CPU it used.
+    fn stop(mut self) -> Result<Usage> {
+        let pid = self.pid.take().expect("a router is stopped once");
+        // SAFETY: our own child, not yet reaped, so the number is still its.
+        unsafe { libc::kill(pid as i32, libc::SIGTERM) };
+        let deadline = Instant::now() + std::time::Duration::from_secs(10);
+        Ok(wait_usage(pid, Some(deadline))?.1)
+    }
 }
 
 impl Drop for Router {
     fn drop(&mut self) {
-        // SAFETY: our own child, not yet reaped.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let _ = self.0.wait();
+        if let Some(pid) = self.pid.take() {
+            // SAFETY: as in `stop`.
+            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+            let _ = wait_usage(pid, None);
+        }
     }
 }
 
@@ -135,6 +150,8 @@ struct Measure {
     datagrams: Option<u64>,
     arena: Usage,
     robots: Usage,
+    /// The Zenoh router's (`None` on DDS).
+    router: Option<Usage>,
     /// Wall time from the first process started to the arena's end, seconds.
     wall_s: f64,
     /// With `--timeline`: the swarm's progress every [`SAMPLE_EVERY`] from the first process
@@ -267,7 +284,7 @@ fn measure(
     };
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
-    let _router = Router::start(cfg, dir)?;
+    let router = Router::start(cfg, dir)?;
     let datagrams_before = udp_datagrams_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
@@ -308,11 +325,13 @@ fn measure(
     for pid in robots {
         robots_usage += wait_usage(pid, Some(deadline))?.1;
     }
+    let router = router.map(Router::stop).transpose()?;
     if !ok {
         let log = std::fs::read_to_string(dir.join("arena.log")).unwrap_or_default();
         bail!("the arena failed:\n{log}");
     }
     Ok(Measure {
+        router,
         summary: Summary::read(&out.join("summary.json"))?,
         datagrams: udp_datagrams_received()
             .zip(datagrams_before)
@@ -332,7 +351,7 @@ fn print_header(cycles: u64, loss: u32) {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
         "robots",
         "mw",
         "link",
@@ -344,6 +363,7 @@ fn print_header(cycles: u64, loss: u32) {
         "× real",
         "embedded",
         "arena CPU",
+        "router CPU",
         "robot CPU",
         "of which sys",
         "wakes",
@@ -351,7 +371,7 @@ fn print_header(cycles: u64, loss: u32) {
         "offers"
     );
     println!(
-        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
+        "{:>6} {:>5} {:>5} {:>7} {:>8} {:>10} {:>9} {:>10} {:>9} {:>11} {:>11} {:>11} {:>12} {:>12} {:>10} {:>10} {:>9}",
         "",
         "",
         "",
@@ -362,6 +382,7 @@ fn print_header(cycles: u64, loss: u32) {
         "lockstep",
         "time",
         "cycles/s",
+        "µs/cycle",
         "µs/cycle",
         "µs/robot·cyc",
         "%",
@@ -386,13 +407,16 @@ fn print_row(
     let robot_cycles = (n as u64 * cycles) as f64;
     let epochs = cycles / t_repr;
     println!(
-        "{n:>6} {mw:>5} {link:>5} {offers:>7} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>12.1} {:>12.0} {:>10.1} {:>10} {:>9.1}",
+        "{n:>6} {mw:>5} {link:>5} {offers:>7} {security:>8} {:>10.2} {:>9.1} {:>10.0} {:>9.1} {:>11.0} {:>11.0} {:>11} {:>12.1} {:>12.0} {:>10.1} {:>10} {:>9.1}",
         e.startup_s.unwrap_or(f64::NAN),
         m.wall_s,
         e.cycles_per_s,
         e.cycles_per_s * 0.011,
         embedded,
         per_cycle(&m.arena),
+        m.router
+            .as_ref()
+            .map_or("-".to_string(), |r| format!("{:.0}", per_cycle(r))),
         (m.robots.user_s + m.robots.sys_s) * 1e6 / robot_cycles,
         100.0 * m.robots.sys_s / (m.robots.user_s + m.robots.sys_s).max(1e-9),
         m.robots.voluntary as f64 / robot_cycles,
