@@ -941,7 +941,7 @@ pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let who = crate::ros::node::Participant::Arena;
     let arena_node = crate::protocol::topics::ARENA_NODE;
     let (mut node, secure) =
-        crate::ros::node::open(opts.domain, &cfg, secure, who, &opts.namespace, arena_node).await?;
+        crate::ros::bus::open(opts.domain, &cfg, secure, who, &opts.namespace, arena_node).await?;
     let binding = crate::ros::security::Binding::new(secure, n)?;
     let (topics, local_ops) = Topics::open(&mut node, &cfg, &opts.names, opts.domain).await?;
     let mut inbox = topics.inbox(local_ops, &binding);

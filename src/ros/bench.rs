@@ -469,10 +469,23 @@ pub struct DistributedBench {
     pub timeline: bool,
 }
 
+/// Every combination of the settings `b` measures, in the order of the table's rows.
+fn settings(b: &DistributedBench) -> Vec<Setting> {
+    let mut all = Vec::new();
+    for &m in &b.middleware {
+        for &l in &b.links {
+            for &o in &b.offers {
+                all.extend(b.security.iter().map(|&s| (m, l, o, s)));
+            }
+        }
+    }
+    all
+}
+
 /// Runs the benchmark for each swarm size in `sizes` and each link and security setting of
 /// `b`.
 pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
-    let (links, cycles, loss) = (&b.links, b.cycles, b.loss);
+    let (cycles, loss) = (b.cycles, b.loss);
     let bins = crate::ros::launch::bin_dir(b.bin_dir.as_deref())?;
     let count_datagrams = prepare_network(b)?;
     let scratch = tempfile::Builder::new()
@@ -497,13 +510,7 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        let settings = b.middleware.iter().flat_map(|m| {
-            let with_links = links.iter().map(move |l| (*m, *l));
-            let with_offers =
-                with_links.flat_map(|(m, l)| b.offers.iter().map(move |o| (m, l, *o)));
-            with_offers.flat_map(|(m, l, o)| b.security.iter().map(move |s| (m, l, o, *s)))
-        });
-        for (mw, link, offers, secure) in settings {
+        for (mw, link, offers, secure) in settings(b) {
             cfg.distributed.middleware = mw;
             cfg.distributed.link = link;
             cfg.distributed.offers = offers;

@@ -79,6 +79,42 @@ impl Node {
     }
 }
 
+/// Node `ns`/`name` of a robot or the arena (`who`) on the run's middleware
+/// (`distributed.middleware`): on DDS its own participant ([`crate::ros::node::context`], secure when `secure`
+/// is given), on Zenoh a session on the host's router (`distributed.zenoh_router`), which has
+/// no DDS Security and so refuses an enclave. Returns the node and whether the swarm is secure.
+pub async fn open(
+    domain: u16,
+    cfg: &crate::swarm::config::RunConfig,
+    secure: Option<crate::ros::security::Secure>,
+    who: crate::ros::node::Participant,
+    ns: &str,
+    name: &str,
+) -> Result<(Node, bool)> {
+    let d = &cfg.distributed;
+    match d.middleware {
+        crate::swarm::config::Middleware::Dds => {
+            let ctx = crate::ros::node::context(domain, d, secure.as_ref(), who)?;
+            let node = crate::ros::node::node(&ctx, ns, name)?;
+            Ok((Node::Dds { ctx, node }, secure.is_some()))
+        }
+        crate::swarm::config::Middleware::Zenoh => {
+            if let Some(s) = &secure {
+                anyhow::bail!(
+                    "distributed.middleware = \"zenoh\" has no DDS Security, but enclave {} was \
+                     given (allowed: middleware = \"dds\" in a secure swarm, or zenoh without \
+                     ROS_SECURITY_ENABLE)",
+                    s.enclave
+                );
+            }
+            let session = crate::ros::rmw_zenoh::Session::open(domain, &d.zenoh_router).await?;
+            let node =
+                crate::ros::rmw_zenoh::Node::new(std::sync::Arc::new(session), ns, name).await?;
+            Ok((Node::Zenoh(node), false))
+        }
+    }
+}
+
 /// A publisher of `M`.
 #[allow(clippy::large_enum_variant)]
 pub enum Publisher<M: serde::Serialize> {

@@ -169,21 +169,7 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
     }
     let (cfg, out, resume_cycle) = run_of(opts)?;
     let ids = robot_ids(opts, &cfg)?;
-    // The participants this host runs: its robots, the arena, the view and the recorder.
-    let others = [opts.arena, opts.view.is_some(), opts.record];
-    let here = match opts.robot_ids {
-        Some((a, b)) => format!("--robot-ids {a}..{b}"),
-        None => format!("robots = {}", cfg.robots),
-    };
-    let zenoh = cfg.distributed.middleware == crate::swarm::config::Middleware::Zenoh;
-    if !zenoh {
-        crate::ros::arena::check_host(ids.len(), others.iter().filter(|&&p| p).count(), &here)?;
-    } else if opts.view.is_some() || opts.record || opts.secure.is_some() {
-        bail!(
-            "--view, --record and --secure work on DDS only; with distributed.middleware = \
-             \"zenoh\" watch the swarm with Zenoh tools (docs/PROTOCOL.md, \"Zenoh\")"
-        );
-    }
+    check_here(opts, &cfg, ids.len())?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;
     if opts.record && opts.resume.is_some() {
         bail!("--record cannot record a resumed run (its recording would begin at the checkpoint)");
@@ -242,6 +228,32 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         quiet: opts.quiet,
     };
     rt.block_on(supervise(&run, &part))
+}
+
+/// Refuses what this host cannot run: on DDS more participants than one host holds (its
+/// `robots` here, the arena, the view and the recorder); on Zenoh the tools and DDS Security,
+/// which are DDS only.
+fn check_here(opts: &LaunchOptions, cfg: &RunConfig, robots: usize) -> Result<()> {
+    let others = [opts.arena, opts.view.is_some(), opts.record];
+    let here = match opts.robot_ids {
+        Some((a, b)) => format!("--robot-ids {a}..{b}"),
+        None => format!("robots = {}", cfg.robots),
+    };
+    match cfg.distributed.middleware {
+        crate::swarm::config::Middleware::Dds => {
+            let others = others.iter().filter(|&&p| p).count();
+            crate::ros::arena::check_host(robots, others, &here)
+        }
+        crate::swarm::config::Middleware::Zenoh
+            if opts.view.is_some() || opts.record || opts.secure.is_some() =>
+        {
+            bail!(
+                "--view, --record and --secure work on DDS only; with distributed.middleware = \
+                 \"zenoh\" watch the swarm with Zenoh tools (docs/PROTOCOL.md, \"Zenoh\")"
+            )
+        }
+        crate::swarm::config::Middleware::Zenoh => Ok(()),
+    }
 }
 
 /// The run a launch starts: a new one of its configuration in its results folder (which must

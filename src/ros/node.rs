@@ -4,7 +4,7 @@
 
 use crate::protocol::topics::{Topic, resolve};
 use crate::ros::security;
-use crate::swarm::config::{Discovery, DistributedConfig, Middleware, Offers};
+use crate::swarm::config::{Discovery, DistributedConfig, Offers};
 use anyhow::{Result, anyhow};
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
 use std::time::Duration;
@@ -103,42 +103,6 @@ pub fn context(
         anyhow!("creating the DDS participant in domain {domain}{how}: {e:?}")
     })?;
     Context::from_domain_participant(dp).map_err(|e| anyhow!("creating the ROS 2 context: {e:?}"))
-}
-
-/// Node `ns`/`name` of a robot or the arena (`who`) on the run's middleware
-/// (`distributed.middleware`): on DDS its own participant ([`context`], secure when `secure`
-/// is given), on Zenoh a session on the host's router (`distributed.zenoh_router`), which has
-/// no DDS Security and so refuses an enclave. Returns the node and whether the swarm is secure.
-pub async fn open(
-    domain: u16,
-    cfg: &crate::swarm::config::RunConfig,
-    secure: Option<security::Secure>,
-    who: Participant,
-    ns: &str,
-    name: &str,
-) -> Result<(crate::ros::bus::Node, bool)> {
-    let d = &cfg.distributed;
-    match d.middleware {
-        Middleware::Dds => {
-            let ctx = context(domain, d, secure.as_ref(), who)?;
-            let node = node(&ctx, ns, name)?;
-            Ok((crate::ros::bus::Node::Dds { ctx, node }, secure.is_some()))
-        }
-        Middleware::Zenoh => {
-            if let Some(s) = &secure {
-                anyhow::bail!(
-                    "distributed.middleware = \"zenoh\" has no DDS Security, but enclave {} was \
-                     given (allowed: middleware = \"dds\" in a secure swarm, or zenoh without \
-                     ROS_SECURITY_ENABLE)",
-                    s.enclave
-                );
-            }
-            let session = crate::ros::rmw_zenoh::Session::open(domain, &d.zenoh_router).await?;
-            let node =
-                crate::ros::rmw_zenoh::Node::new(std::sync::Arc::new(session), ns, name).await?;
-            Ok((crate::ros::bus::Node::Zenoh(node), false))
-        }
-    }
 }
 
 /// The context of a tool on the swarm's domain (the view, the recorder, the player, the

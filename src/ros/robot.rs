@@ -752,7 +752,7 @@ pub async fn run(opts: RobotOptions) -> Result<RobotReport> {
         .context("installing the SIGTERM handler")?;
     let secure = crate::ros::security::from_env(opts.names.enclave.as_deref())?;
     let who = crate::ros::node::Participant::Robot(opts.robot);
-    let (mut node, secure) = crate::ros::node::open(
+    let (mut node, secure) = crate::ros::bus::open(
         opts.domain,
         cfg,
         secure,
