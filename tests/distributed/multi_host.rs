@@ -223,7 +223,7 @@ fn three_hosts_240(middleware: &str) {
     eprintln!(
         "240 robots on three hosts over {middleware}: start-up {startup:.1} s, {:.0} lockstep cycles/s, {:.0} s \
          in all",
-        exec["cycles_per_s"],
+        exec["cycles_per_s"].as_f64().unwrap_or(f64::NAN),
         started.elapsed().as_secs_f64()
     );
     assert!(startup < 30.0, "start-up {startup} s");
