@@ -297,8 +297,15 @@ fn say_launching(opts: &LaunchOptions, cfg: &RunConfig, robots: usize, domain: u
     if opts.quiet {
         return;
     }
+    let d = &cfg.distributed;
+    let middleware = match d.middleware {
+        crate::swarm::config::Middleware::Dds => format!("DDS domain {domain}"),
+        crate::swarm::config::Middleware::Zenoh => {
+            format!("Zenoh domain {domain}, router {}", d.zenoh_router)
+        }
+    };
     eprintln!(
-        "launching {}{robots} robot processes ({} cycles, {} GPM, seed {}, DDS domain {domain}, {}) → {}",
+        "launching {}{robots} robot processes ({} cycles, {} GPM, seed {}, {middleware}, {}) → {}",
         if opts.arena { "an arena and " } else { "" },
         cfg.cycles,
         cfg.brain.mode,
