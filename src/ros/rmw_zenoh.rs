@@ -19,9 +19,9 @@
 //! the nodes use either through `crate::ros::bus`. The handshake counts peers from the
 //! liveliness tokens ([`Session::peers`]), as the DDS side counts them from its discovery.
 //!
-//! Not carried over from DDS: DDS Security (a Zenoh swarm is refused with an enclave), and
-//! transient-local durability (rmw_zenoh's advanced publishers): a robot process that restarts
-//! hears only the offers made after it came back.
+//! Transient-local topics keep their writer's newest samples for subscriptions that come later
+//! ([`History`]: a queryable on the topic's key). Not carried over from DDS: DDS Security (a
+//! Zenoh swarm is refused with an enclave).
 
 use crate::protocol::topics::Topic;
 use anyhow::{Context as _, Result, anyhow};
@@ -312,31 +312,113 @@ impl Node {
             .congestion_control(congestion)
             .await
             .map_err(|e| anyhow!("publisher on {key}: {e}"))?;
+        let history = History::new(t.late_joiners);
+        let queryable = match t.late_joiners {
+            0 => None,
+            _ => Some(history.serve(&self.session.session, &key).await?),
+        };
         Ok(Publisher {
             publisher,
             gid: gid_of(&token),
             sequence: AtomicI64::new(0),
+            history,
+            _queryable: queryable,
             _token: self.session.token(&token).await?,
             _m: PhantomData,
         })
     }
 
     /// A subscription to `t` under the fully qualified name `name`, keeping the newest
-    /// `t.depth` samples (keep last, as the DDS reader).
+    /// `t.depth` samples (keep last, as the DDS reader); on a transient-local topic it first
+    /// asks the publishers for the samples they keep ([`History`]).
     pub async fn subscription<M>(&self, t: &Topic, name: &str) -> Result<Subscription<M>> {
         let (key, token) = self.keys(t, name, Entity::Subscription)?;
+        let queue = std::sync::Arc::new(Queue::new(t.depth.max(1)));
+        let q = queue.clone();
         let subscriber = self
             .session
             .session
             .declare_subscriber(key.clone())
-            .with(zenoh::handlers::RingChannel::new(t.depth.max(1)))
+            .callback(move |s| q.push(s))
             .await
             .map_err(|e| anyhow!("subscription to {key}: {e}"))?;
+        if t.late_joiners > 0 {
+            let replies = self
+                .session
+                .session
+                .get(&key)
+                .target(zenoh::query::QueryTarget::All)
+                .consolidation(zenoh::query::ConsolidationMode::None)
+                .await
+                .map_err(|e| anyhow!("asking the publishers on {key} for their history: {e}"))?;
+            while let Ok(r) = replies.recv_async().await {
+                if let Ok(s) = r.into_result() {
+                    queue.push(s);
+                }
+            }
+        }
         Ok(Subscription {
-            subscriber,
+            queue,
+            _subscriber: subscriber,
             _token: self.session.token(&token).await?,
             _m: PhantomData,
         })
+    }
+}
+
+/// A transient-local publisher's newest samples (payload, attachment), kept for subscriptions
+/// that come later (a robot process that restarted), which ask for them with a query on the
+/// topic's key: a queryable of the publisher answers with each. (rmw_zenoh does the same with
+/// zenoh-ext's advanced publishers, whose own query keys a tool on rmw_zenoh uses instead.)
+#[derive(Clone)]
+struct History {
+    kept: std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<(Vec<u8>, Vec<u8>)>>>,
+    depth: usize,
+}
+
+impl History {
+    fn new(depth: usize) -> History {
+        History {
+            kept: Default::default(),
+            depth,
+        }
+    }
+
+    fn keep(&self, payload: &[u8], attachment: &[u8]) {
+        if self.depth == 0 {
+            return;
+        }
+        let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+        if kept.len() == self.depth {
+            kept.pop_front();
+        }
+        kept.push_back((payload.to_vec(), attachment.to_vec()));
+    }
+
+    /// The queryable on `key` that answers a query with every sample kept, oldest first.
+    async fn serve(
+        &self,
+        session: &zenoh::Session,
+        key: &str,
+    ) -> Result<zenoh::query::Queryable<()>> {
+        let history = self.clone();
+        let on = key.to_string();
+        session
+            .declare_queryable(key.to_string())
+            .callback(move |q| {
+                let kept = history
+                    .kept
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .clone();
+                for (payload, attachment) in kept {
+                    if let Err(e) = q.reply(on.clone(), payload).attachment(attachment).wait() {
+                        log::warn!("answering a late joiner on {on}: {e}");
+                    }
+                }
+            })
+            .await
+            .map_err(|e| anyhow!("the history queryable on {key}: {e}"))
     }
 }
 
@@ -345,6 +427,9 @@ pub struct Publisher<M> {
     publisher: zenoh::pubsub::Publisher<'static>,
     gid: [u8; 16],
     sequence: AtomicI64,
+    /// Transient local: the newest samples, and the queryable that hands them out.
+    history: History,
+    _queryable: Option<zenoh::query::Queryable<()>>,
     _token: zenoh::liveliness::LivelinessToken,
     _m: PhantomData<fn(M)>,
 }
@@ -355,19 +440,62 @@ impl<M: serde::Serialize> Publisher<M> {
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos() as i64);
+        let (payload, attachment) = (
+            crate::protocol::cdr::encode(&m),
+            attachment(sequence, now, &self.gid),
+        );
+        self.history.keep(&payload, &attachment);
         self.publisher
-            .put(crate::protocol::cdr::encode(&m))
-            .attachment(attachment(sequence, now, &self.gid))
+            .put(payload)
+            .attachment(attachment)
             .wait()
             .map_err(|e| anyhow!("{e}"))
+    }
+}
+
+/// The samples a subscription keeps: the newest `depth` (keep last: a full queue drops its
+/// oldest), filled by Zenoh's thread (and by the history's replies), emptied by the node's.
+struct Queue {
+    samples: std::sync::Mutex<std::collections::VecDeque<zenoh::sample::Sample>>,
+    depth: usize,
+    arrived: tokio::sync::Notify,
+}
+
+impl Queue {
+    fn new(depth: usize) -> Queue {
+        Queue {
+            samples: std::sync::Mutex::new(std::collections::VecDeque::with_capacity(depth)),
+            depth,
+            arrived: tokio::sync::Notify::new(),
+        }
+    }
+
+    fn push(&self, s: zenoh::sample::Sample) {
+        {
+            let mut q = self.samples.lock().unwrap_or_else(|p| p.into_inner());
+            if q.len() == self.depth {
+                q.pop_front();
+            }
+            q.push_back(s);
+        }
+        // A permit is kept when nobody waits, so a sample that comes between a `pop` that
+        // found none and the wait still wakes it.
+        self.arrived.notify_one();
+    }
+
+    fn pop(&self) -> Option<zenoh::sample::Sample> {
+        self.samples
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .pop_front()
     }
 }
 
 /// A subscription to `M`: each sample decoded from its CDR, with its writer's gid and sequence
 /// number from the attachment (none: zeros).
 pub struct Subscription<M> {
-    subscriber:
-        zenoh::pubsub::Subscriber<zenoh::handlers::RingChannelHandler<zenoh::sample::Sample>>,
+    queue: std::sync::Arc<Queue>,
+    _subscriber: zenoh::pubsub::Subscriber<()>,
     _token: zenoh::liveliness::LivelinessToken,
     _m: PhantomData<fn() -> M>,
 }
@@ -391,21 +519,17 @@ fn decode<M: serde::de::DeserializeOwned>(s: zenoh::sample::Sample) -> Result<(M
 impl<M: serde::de::DeserializeOwned + 'static> Subscription<M> {
     /// The oldest sample kept, if any.
     pub fn take(&self) -> Result<Option<(M, MessageInfo)>> {
-        match self.subscriber.try_recv() {
-            Ok(Some(s)) => decode(s).map(Some),
-            Ok(None) => Ok(None),
-            Err(e) => Err(anyhow!("the subscription closed: {e}")),
-        }
+        self.queue.pop().map(decode).transpose()
     }
 
     /// The next sample.
     pub async fn async_take(&self) -> Result<(M, MessageInfo)> {
-        let s = self
-            .subscriber
-            .recv_async()
-            .await
-            .map_err(|e| anyhow!("the subscription closed: {e}"))?;
-        decode(s)
+        loop {
+            if let Some(s) = self.queue.pop() {
+                return decode(s);
+            }
+            self.queue.arrived.notified().await;
+        }
     }
 
     /// Every sample as it comes.

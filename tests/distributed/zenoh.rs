@@ -56,3 +56,15 @@ fn an_independent_zenoh_peer_reads_the_swarm_and_its_malformed_samples_are_dropp
     );
     assert_eq!(s["checksum"], summary(&e)["checksum"]);
 }
+
+/// Issue 30: over Zenoh, robots 3 and 5 killed (SIGKILL) at random cycles come back from their
+/// state, hear the offers of the epoch they rejoin in (the relay's transient-local history,
+/// answered by its queryable), and the run is the embedded run.
+#[test]
+fn over_zenoh_killed_robots_come_back_and_the_run_stays_the_embedded_run() {
+    rejoin(
+        63,
+        "rejoin-zenoh",
+        &["--set", "distributed.middleware=zenoh"],
+    );
+}
