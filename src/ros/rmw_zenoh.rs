@@ -372,9 +372,12 @@ impl Node {
 /// zenoh-ext's advanced publishers, whose own query keys a tool on rmw_zenoh uses instead.)
 #[derive(Clone)]
 struct History {
-    kept: std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<(Vec<u8>, Vec<u8>)>>>,
+    kept: std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<Kept>>>,
     depth: usize,
 }
+
+/// One sample a [`History`] keeps: its payload and attachment, as published.
+type Kept = (Vec<u8>, Vec<u8>);
 
 impl History {
     fn new(depth: usize) -> History {
