@@ -32,6 +32,7 @@
       networks: []            # subnet: only interfaces in these networks, e.g. ["10.77.0.0/24"]
       link: dds               # dds | local (same host: perception/operation as Unix datagrams)
       offers: relayed         # relayed (the arena passes each robot its neighbours' offers) | shared
+      direct_send: true       # dds: best-effort samples sent from the writing thread
       middleware: dds         # dds | zenoh (rmw_zenoh's conventions, through a router)
       zenoh_router: tcp/127.0.0.1:7447  # zenoh: the router this host's nodes connect to
       zenoh_routers: []       # zenoh: other hosts' routers this host's router joins

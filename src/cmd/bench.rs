@@ -369,6 +369,10 @@ pub enum BenchWhat {
         /// zenoh the bench starts a router per swarm.
         #[arg(long, value_enum, value_delimiter = ',', default_value = "dds")]
         middleware: Vec<crate::swarm::config::Middleware>,
+        /// DDS: `distributed.direct_send`, each measured (comma separated: `true,false` puts
+        /// the event loop's path beside it, as `dds-q`).
+        #[arg(long, value_delimiter = ',', default_value = "true")]
+        direct_send: Vec<bool>,
         /// Also print each swarm's datagrams per second and per cycle over time after its
         /// start, in windows of 2 s (how discovery settles).
         #[arg(long)]
@@ -420,6 +424,7 @@ impl BenchArgs {
                 link,
                 offers,
                 middleware,
+                direct_send,
                 timeline,
                 secure,
                 protection,
@@ -434,6 +439,7 @@ impl BenchArgs {
                         links: link,
                         offers,
                         middleware,
+                        direct_send,
                         cycles,
                         bin_dir,
                         netns,

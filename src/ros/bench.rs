@@ -229,7 +229,8 @@ impl Sampler {
 
 /// A swarm's traffic over time: per window of [`WINDOW`] samples, datagrams per second and,
 /// where the run advanced, per cycle (the cycles counted to `record.interval`).
-fn print_timeline(n: usize, (mw, link, offers, secure): Setting, s: &[Sample]) {
+fn print_timeline(n: usize, (mw, direct, link, offers, secure): Setting, s: &[Sample]) {
+    let mw = middleware_label(mw, direct);
     println!(
         "\n{n} robots, {mw}, {link} link, {offers} offers, security {}: datagrams over time \
          after the start",
@@ -258,9 +259,18 @@ fn print_timeline(n: usize, (mw, link, offers, secure): Setting, s: &[Sample]) {
     }
 }
 
-/// What one row measures: the middleware, the link, how offers travel, the DDS Security
-/// protection (`None`: none).
-type Setting = (Middleware, Link, Offers, Option<Protection>);
+/// What one row measures: the middleware, whether DDS sends directly
+/// (`distributed.direct_send`), the link, how offers travel, the DDS Security protection
+/// (`None`: none).
+type Setting = (Middleware, bool, Link, Offers, Option<Protection>);
+
+/// A row's middleware column: `dds` (direct send), `dds-q` (through rustdds's event loop), `zenoh`.
+fn middleware_label(mw: Middleware, direct: bool) -> String {
+    match (mw, direct) {
+        (Middleware::Dds, false) => "dds-q".into(),
+        (mw, _) => mw.to_string(),
+    }
+}
 
 /// One swarm of `cfg` in `dir`; `secure`: with DDS Security, a new keystore of that protection;
 /// `timeline`: with its progress sampled ([`Sample`]).
@@ -395,13 +405,14 @@ fn print_header(cycles: u64, loss: u32) {
 /// One swarm size's line of the table.
 fn print_row(
     n: usize,
-    (mw, link, offers, secure): Setting,
+    (mw, direct, link, offers, secure): Setting,
     (cycles, t_repr): (u64, u64),
     m: &Measure,
     embedded: f64,
     count: bool,
 ) {
     let security = security_label(secure);
+    let mw = middleware_label(mw, direct);
     let e = &m.summary.execution;
     let per_cycle = |u: &Usage| (u.user_s + u.sys_s) * 1e6 / cycles as f64;
     let robot_cycles = (n as u64 * cycles) as f64;
@@ -457,6 +468,8 @@ pub struct DistributedBench {
     pub offers: Vec<Offers>,
     /// Each middleware measured (`distributed.middleware`).
     pub middleware: Vec<Middleware>,
+    /// DDS: each setting of `distributed.direct_send` measured.
+    pub direct_send: Vec<bool>,
     /// Lockstep cycles per swarm.
     pub cycles: u64,
     pub bin_dir: Option<std::path::PathBuf>,
@@ -473,9 +486,16 @@ pub struct DistributedBench {
 fn settings(b: &DistributedBench) -> Vec<Setting> {
     let mut all = Vec::new();
     for &m in &b.middleware {
-        for &l in &b.links {
-            for &o in &b.offers {
-                all.extend(b.security.iter().map(|&s| (m, l, o, s)));
+        // Direct send is DDS's; Zenoh gets one row.
+        let directs = match m {
+            Middleware::Dds => b.direct_send.clone(),
+            Middleware::Zenoh => vec![true],
+        };
+        for d in directs {
+            for &l in &b.links {
+                for &o in &b.offers {
+                    all.extend(b.security.iter().map(|&s| (m, d, l, o, s)));
+                }
             }
         }
     }
@@ -510,14 +530,15 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
         let t = Instant::now();
         swarm.run(&mut ());
         let embedded = cycles as f64 / t.elapsed().as_secs_f64();
-        for (mw, link, offers, secure) in settings(b) {
+        for (mw, direct, link, offers, secure) in settings(b) {
             cfg.distributed.middleware = mw;
+            cfg.distributed.direct_send = direct;
             cfg.distributed.link = link;
             cfg.distributed.offers = offers;
             // One folder per measurement: a size given twice starts afresh, not from the
             // state files of the first.
             let label = security_label(secure);
-            let dir = base.join(format!("{k}-n{n}-{mw}-{link}-{offers}-{label}"));
+            let dir = base.join(format!("{k}-n{n}-{mw}-{direct}-{link}-{offers}-{label}"));
             let sampled = b.timeline && count_datagrams;
             let m = measure(&cfg, &bins, &dir, domain, (secure, sampled));
             domain += 1;
@@ -527,12 +548,12 @@ pub fn distributed(sizes: &[usize], b: &DistributedBench) -> Result<()> {
                     // A failed start is a result too (how reliable starts are is part of what
                     // this measures): its row says why, and the other rows are still measured.
                     failed += 1;
-                    print_failure(n, (mw, link, offers, secure), &e);
+                    print_failure(n, (mw, direct, link, offers, secure), &e);
                     continue;
                 }
             };
             let run = (cycles, cfg.brain.t_repr);
-            let setting = (mw, link, offers, secure);
+            let setting = (mw, direct, link, offers, secure);
             print_row(n, setting, run, &m, embedded, count_datagrams);
             if sampled {
                 timelines.push((n, setting, std::mem::take(&mut m.timeline)));
@@ -593,7 +614,8 @@ fn prepare_network(b: &DistributedBench) -> Result<bool> {
 }
 
 /// The row of a swarm that failed: why, in the last line of the error.
-fn print_failure(n: usize, (mw, link, offers, secure): Setting, e: &anyhow::Error) {
+fn print_failure(n: usize, (mw, direct, link, offers, secure): Setting, e: &anyhow::Error) {
+    let mw = middleware_label(mw, direct);
     let why = format!("{e:#}");
     let why = why
         .lines()

@@ -86,10 +86,16 @@ fn domain(c: &Common) -> Result<u16> {
 /// (which tokio allows only in a multi-threaded runtime's `block_on`) and has its own threads
 /// too ([`zenoh_threads`]).
 fn block_on<T>(
-    middleware: Middleware,
+    d: &crate::swarm::config::DistributedConfig,
     f: impl std::future::Future<Output = Result<T>>,
 ) -> Result<T> {
-    let rt = match middleware {
+    if d.direct_send {
+        // rustdds reads it when the node's first writer is made (vendor/README.md, "Direct
+        // send"). SAFETY: set before the runtime and the DDS stack start, while this process
+        // has one thread.
+        unsafe { std::env::set_var("RUSTDDS_DIRECT_SEND", "1") };
+    }
+    let rt = match d.middleware {
         Middleware::Dds => tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build(),
@@ -185,10 +191,8 @@ fn robot() -> Result<()> {
         state_dir: cli.state_dir,
         resume_cycle: cli.resume_cycle,
     };
-    let report = block_on(
-        opts.config.distributed.middleware,
-        crate::ros::robot::run(opts),
-    )?;
+    let d = opts.config.distributed.clone();
+    let report = block_on(&d, crate::ros::robot::run(opts))?;
     log::info!(
         "robot {robot}: {} cycles, {} neighbour offers missed, {} malformed messages dropped",
         report.cycles,
@@ -243,10 +247,8 @@ fn arena() -> Result<()> {
         names: ros_args,
         resume: cli.resume,
     };
-    let summary = block_on(
-        opts.config.distributed.middleware,
-        crate::ros::arena::run(opts),
-    )?;
+    let d = opts.config.distributed.clone();
+    let summary = block_on(&d, crate::ros::arena::run(opts))?;
     if !cli.output.quiet {
         println!("{}", crate::results::inspect::describe(&summary));
         println!(

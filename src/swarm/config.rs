@@ -263,6 +263,11 @@ pub struct DistributedConfig {
     /// How genome offers reach the robots: `"relayed"` (default: by the arena, to the robots in
     /// range) or `"shared"` (every robot reads every offer on `/genome_offers`).
     pub offers: Offers,
+    /// DDS: a best-effort sample (perceptions, operations) goes out from the thread that
+    /// writes it when every reader of its topic has a resolved unicast route, instead of through
+    /// rustdds's event loop (one thread hand-off less per message; a rustdds patch,
+    /// vendor/README.md). Default true; false sends everything through the event loop.
+    pub direct_send: bool,
     /// The middleware under the nodes: `"dds"` (default: ros2-client on rustdds) or `"zenoh"`
     /// (rmw_zenoh's key expressions and liveliness tokens, through a Zenoh router).
     pub middleware: Middleware,
@@ -312,6 +317,7 @@ impl Default for DistributedConfig {
             networks: Vec::new(),
             link: Link::Dds,
             offers: Offers::Relayed,
+            direct_send: true,
             middleware: Middleware::Dds,
             zenoh_router: "tcp/127.0.0.1:7447".into(),
             zenoh_routers: Vec::new(),
