@@ -73,7 +73,7 @@ fn wait_usage(pid: u32, deadline: Option<Instant>) -> Result<(bool, Usage)> {
 /// Packets received in this network namespace so far: UDP datagrams (DDS) and TCP segments
 /// (Zenoh), from `/proc/net/snmp` (`Udp: InDatagrams`, `Tcp: InSegs`): in the swarm's private
 /// namespace, the swarm's own traffic and nothing else.
-fn udp_datagrams_received() -> Option<u64> {
+fn packets_received() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/net/snmp").ok()?;
     let count = |proto: &str, field: &str| -> Option<u64> {
         let mut rows = text.lines().filter(|l| l.starts_with(proto));
@@ -96,15 +96,10 @@ impl Router {
             return Ok(None);
         }
         let endpoint = &cfg.distributed.zenoh_router;
-        let at = endpoint
-            .strip_prefix("tcp/")
-            .and_then(|a| a.parse::<std::net::SocketAddr>().ok())
-            .ok_or_else(|| {
-                anyhow!("distributed.zenoh_router = {endpoint:?}: the bench needs tcp/<ip>:<port>")
-            })?;
+        let at = crate::ros::launch::router_address(endpoint)?;
         let me = std::env::current_exe().context("locating the evoswarm binary")?;
         let log = std::fs::File::create(dir.join("router.log"))?;
-        let args = ["router".to_string(), "--listen".into(), endpoint.clone()];
+        let args = crate::ros::launch::router_args(&cfg.distributed);
         let child = crate::ros::launch::node_command(&me, &args, 0, None)
             .stdout(log.try_clone()?)
             .stderr(log)
@@ -208,7 +203,7 @@ impl Sampler {
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 samples.push(Sample {
                     at_s: started.elapsed().as_secs_f64(),
-                    datagrams: udp_datagrams_received().unwrap_or(0),
+                    datagrams: packets_received().unwrap_or(0),
                     cycle: newest_row(&series),
                 });
                 std::thread::sleep(SAMPLE_EVERY);
@@ -295,7 +290,7 @@ fn measure(
     let cfg_file = dir.join("bench.toml");
     std::fs::write(&cfg_file, cfg.to_toml())?;
     let router = Router::start(cfg, dir)?;
-    let datagrams_before = udp_datagrams_received();
+    let datagrams_before = packets_received();
     let spawn = |bin: &str, args: &[String], log: &str| -> Result<u32> {
         let f = std::fs::File::create(dir.join(log))?;
         let c =
@@ -343,7 +338,7 @@ fn measure(
     Ok(Measure {
         router,
         summary: Summary::read(&out.join("summary.json"))?,
-        datagrams: udp_datagrams_received()
+        datagrams: packets_received()
             .zip(datagrams_before)
             .map(|(after, before)| after - before),
         arena: arena_usage,

@@ -438,7 +438,8 @@ async fn start_tools(part: &Part, cfg_arg: &str, out: &Path, domain: u16) -> Res
 }
 
 /// The address of a Zenoh TCP endpoint `tcp/<host>:<port>` (`distributed.zenoh_router`).
-pub async fn router_address(endpoint: &str) -> Result<std::net::SocketAddr> {
+pub fn router_address(endpoint: &str) -> Result<std::net::SocketAddr> {
+    use std::net::ToSocketAddrs;
     let bad = || {
         anyhow!(
             "distributed.zenoh_router = {endpoint:?} is not a TCP endpoint (allowed: \
@@ -447,11 +448,25 @@ pub async fn router_address(endpoint: &str) -> Result<std::net::SocketAddr> {
     };
     let hostport = endpoint.strip_prefix("tcp/").ok_or_else(bad)?;
     let hostport = hostport.split('#').next().unwrap_or(hostport);
-    tokio::net::lookup_host(hostport)
-        .await
+    hostport
+        .to_socket_addrs()
         .map_err(|_| bad())?
         .next()
         .ok_or_else(bad)
+}
+
+/// The arguments of `evoswarm router` for this host (`d`): listening on `zenoh_router`, joined
+/// to `zenoh_routers`.
+pub fn router_args(d: &crate::swarm::config::DistributedConfig) -> Vec<String> {
+    let mut args = vec![
+        "router".to_string(),
+        "--listen".into(),
+        d.zenoh_router.clone(),
+    ];
+    for r in &d.zenoh_routers {
+        args.extend(["--connect".to_string(), r.clone()]);
+    }
+    args
 }
 
 /// This host's Zenoh router (`distributed.middleware = "zenoh"`): `evoswarm router` listening on
@@ -463,21 +478,13 @@ pub async fn start_router(cfg: &RunConfig, log: &Path) -> Result<Option<Child>> 
     if d.middleware != crate::swarm::config::Middleware::Zenoh {
         return Ok(None);
     }
-    let at = router_address(&d.zenoh_router).await?;
+    let at = router_address(&d.zenoh_router)?;
     if tokio::net::TcpStream::connect(at).await.is_ok() {
         log::info!("a Zenoh router already answers at {}", d.zenoh_router);
         return Ok(None);
     }
     let me = std::env::current_exe().context("locating the evoswarm binary")?;
-    let mut args = vec![
-        "router".to_string(),
-        "--listen".into(),
-        d.zenoh_router.clone(),
-    ];
-    for r in &d.zenoh_routers {
-        args.extend(["--connect".to_string(), r.clone()]);
-    }
-    let (mut child, _) = spawn(&me, &args, log, 0, None, false)?;
+    let (mut child, _) = spawn(&me, &router_args(d), log, 0, None, false)?;
     let t0 = std::time::Instant::now();
     while tokio::net::TcpStream::connect(at).await.is_err() {
         if t0.elapsed() > Duration::from_secs(20) || child.try_wait()?.is_some() {

@@ -146,18 +146,31 @@ fn gid_of(token: &str) -> [u8; 16] {
     d[..16].try_into().expect("SHA-256 has 32 bytes")
 }
 
-/// A node's Zenoh configuration: a client of `router`, with no scouting (the router is named).
-fn client_config(router: &str) -> Result<zenoh::Config> {
+/// A Zenoh configuration of `settings` (key, JSON5 value), scouting by multicast off (the
+/// router is named); an error names the setting that was refused.
+fn config(settings: &[(&str, String)]) -> Result<zenoh::Config> {
     let mut c = zenoh::Config::default();
-    let set = |c: &mut zenoh::Config, k: &str, v: String| {
-        c.insert_json5(k, &v)
-            .map_err(|e| anyhow!("zenoh configuration {k} = {v}: {e}"))
-    };
-    set(&mut c, "mode", "\"client\"".into())?;
-    set(&mut c, "connect/endpoints", format!("[\"{router}\"]"))?;
-    set(&mut c, "scouting/multicast/enabled", "false".into())?;
-    set(&mut c, "scouting/gossip/enabled", "false".into())?;
+    let off = ("scouting/multicast/enabled", "false".to_string());
+    for (k, v) in settings.iter().chain([&off]) {
+        c.insert_json5(k, v)
+            .map_err(|e| anyhow!("zenoh configuration {k} = {v}: {e}"))?;
+    }
     Ok(c)
+}
+
+/// Endpoints as a JSON5 list.
+fn endpoints(e: &[String]) -> String {
+    serde_json::to_string(e).expect("strings always serialize")
+}
+
+/// A node's Zenoh configuration: a client of `router`, with no gossip (it talks to the router
+/// only).
+fn client_config(router: &str) -> Result<zenoh::Config> {
+    config(&[
+        ("mode", "\"client\"".into()),
+        ("connect/endpoints", endpoints(&[router.to_string()])),
+        ("scouting/gossip/enabled", "false".into()),
+    ])
 }
 
 /// A process's Zenoh session in ROS 2 domain `domain`, and the ids of the entities it declares.
@@ -376,6 +389,15 @@ struct History {
     depth: usize,
 }
 
+/// Keeps `item` among the newest `depth` of `q` (keep last: the oldest goes when it is full),
+/// for a [`History`] and a subscription's [`Queue`] alike.
+fn push_newest<T>(q: &mut std::collections::VecDeque<T>, depth: usize, item: T) {
+    if q.len() == depth {
+        q.pop_front();
+    }
+    q.push_back(item);
+}
+
 /// One sample a [`History`] keeps: its payload and attachment, as published.
 type Kept = (Vec<u8>, Vec<u8>);
 
@@ -392,10 +414,11 @@ impl History {
             return;
         }
         let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
-        if kept.len() == self.depth {
-            kept.pop_front();
-        }
-        kept.push_back((payload.to_vec(), attachment.to_vec()));
+        push_newest(
+            &mut kept,
+            self.depth,
+            (payload.to_vec(), attachment.to_vec()),
+        );
     }
 
     /// The queryable on `key` that answers a query with every sample kept, oldest first.
@@ -476,10 +499,7 @@ impl Queue {
     fn push(&self, s: zenoh::sample::Sample) {
         {
             let mut q = self.samples.lock().unwrap_or_else(|p| p.into_inner());
-            if q.len() == self.depth {
-                q.pop_front();
-            }
-            q.push_back(s);
+            push_newest(&mut q, self.depth, s);
         }
         // A permit is kept when nobody waits, so a sample that comes between a `pop` that
         // found none and the wait still wakes it.
@@ -545,25 +565,11 @@ impl<M: serde::de::DeserializeOwned + 'static> Subscription<M> {
 /// `evoswarm router`: a Zenoh router listening on `listen`, connected to the routers at
 /// `connect` (other hosts'), until SIGINT or SIGTERM.
 pub async fn router(listen: &[String], connect: &[String]) -> Result<()> {
-    let mut c = zenoh::Config::default();
-    let list = |v: &[String]| {
-        format!(
-            "[{}]",
-            v.iter()
-                .map(|e| format!("\"{e}\""))
-                .collect::<Vec<_>>()
-                .join(",")
-        )
-    };
-    for (k, v) in [
-        ("mode", "\"router\"".to_string()),
-        ("listen/endpoints", list(listen)),
-        ("connect/endpoints", list(connect)),
-        ("scouting/multicast/enabled", "false".into()),
-    ] {
-        c.insert_json5(k, &v)
-            .map_err(|e| anyhow!("zenoh configuration {k} = {v}: {e}"))?;
-    }
+    let c = config(&[
+        ("mode", "\"router\"".into()),
+        ("listen/endpoints", endpoints(listen)),
+        ("connect/endpoints", endpoints(connect)),
+    ])?;
     let session = zenoh::open(c)
         .await
         .map_err(|e| anyhow!("starting the Zenoh router on {listen:?}: {e}"))?;

@@ -65,14 +65,8 @@ fn launch_part(domain: u16, node_args: &str, out: &Path, part: &str) -> String {
     )
 }
 
-/// Issue 15: a swarm over three "hosts" (network namespaces on a bridge, made here), discovery
-/// on their subnet only: the arena and robots 0–1 on one, robots 2–3 and 4–5 on the others,
-/// each part started by its own `evoswarm launch --robot-ids` (the last by `swarm.sh --ids`);
-/// the lockstep run is the embedded run, line by line of the trace.
-#[test]
-fn a_swarm_over_three_hosts_is_the_embedded_run() {
-    let base = tmp("hosts");
-    let e = base.join("embedded");
+/// The run the 6-robot three-host tests launch: 1,500 evolving cycles, traced.
+fn six_robots() -> Vec<&'static str> {
     let mut args = vec![
         "--seed",
         "4",
@@ -86,6 +80,18 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
         "record.trace=true",
     ];
     args.extend_from_slice(EVOLVING);
+    args
+}
+
+/// Issue 15: a swarm over three "hosts" (network namespaces on a bridge, made here), discovery
+/// on their subnet only: the arena and robots 0–1 on one, robots 2–3 and 4–5 on the others,
+/// each part started by its own `evoswarm launch --robot-ids` (the last by `swarm.sh --ids`);
+/// the lockstep run is the embedded run, line by line of the trace.
+#[test]
+fn a_swarm_over_three_hosts_is_the_embedded_run() {
+    let base = tmp("hosts");
+    let e = base.join("embedded");
+    let args = six_robots();
     embedded(&e, &args);
     let node_args = subnet_args(&args);
     let swarm_sh = format!(
@@ -121,19 +127,7 @@ fn a_swarm_over_three_hosts_is_the_embedded_run() {
 fn a_swarm_over_zenoh_on_three_hosts_is_the_embedded_run() {
     let base = tmp("hosts-zenoh");
     let e = base.join("embedded");
-    let mut args = vec![
-        "--seed",
-        "4",
-        "--set",
-        "robots=6",
-        "--set",
-        "cycles=1500",
-        "--set",
-        "record.interval=50",
-        "--set",
-        "record.trace=true",
-    ];
-    args.extend_from_slice(EVOLVING);
+    let args = six_robots();
     embedded(&e, &args);
     let out = |h: u32| base.join(format!("h{h}"));
     on_three_hosts([
