@@ -10,6 +10,14 @@ float64 fitness
 # The sum over cycles 1..cycle of the fitness at the end of each cycle (the run's mean fitness is
 # the mean of these over robots, divided by the cycles).
 float64 fitness_sum
+# The fitness by cause (robot_node::fitness::Books), in this order: the snapshots' gate bonus,
+# collision penalties and non-moving punishment, evaporation, reproduction (adoptions and the
+# memory genome coming back), and the resets of fitness measured afresh after a mutation. Each is
+# the sum since the start of the changes that rule made; together they sum to `fitness`.
+float64[6] books
+# The sum over cycles 1..cycle of `books` at the end of each cycle, term by term: together they sum
+# to `fitness_sum`, so they split the run's mean fitness by cause.
+float64[6] books_sum
 # Sizes of the behaviour automaton (MARB) and of the translator automaton (MAPT).
 uint32 states
 uint32 transitions

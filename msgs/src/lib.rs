@@ -105,6 +105,8 @@ pub struct RobotStatus {
     pub cycle: u64,
     pub fitness: f64,
     pub fitness_sum: f64,
+    pub books: [f64; 6],
+    pub books_sum: [f64; 6],
     pub states: u32,
     pub transitions: u32,
     pub translator_states: u32,

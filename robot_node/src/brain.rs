@@ -39,8 +39,8 @@
 //! new translator is applied to the behaviour gene at once (see `docs/MODEL.md`).
 
 use crate::automaton::{BehaviourCmd, BehaviourOp, Mapt, Marb};
-use crate::config::{BrainConfig, FreshFitness, Mode, Selection};
-use crate::fitness::Fitness;
+use crate::config::{BrainConfig, Control, FreshFitness, Mode, Selection};
+use crate::fitness::{Fitness, Replaced};
 use crate::genome::Genome;
 use crate::mutation::{mutate_automaton, mutate_gene, mutate_translator};
 use crate::recombination::recombine;
@@ -123,6 +123,13 @@ pub struct Status {
     /// the sensor values ([`crate::analysis`], decided exactly from the conditions).
     pub senses: bool,
     pub stats: BrainStats,
+    /// The fitness by cause since the start (`crate::fitness::Books`; `fitness` is their sum).
+    #[serde(default)]
+    pub books: crate::fitness::Books,
+    /// Σ over the cycles finished of `books` at the end of each (step 9), term by term: they
+    /// sum to the fitness sum, and so split the run's mean fitness by cause.
+    #[serde(default)]
+    pub books_sum: crate::fitness::Books,
 }
 
 /// Why a robot cannot start from a given behaviour ([`Brain::start_from`]).
@@ -160,6 +167,9 @@ pub struct BrainState {
     pub rng: ChaCha8Rng,
     pub stats: BrainStats,
     pub fitness_sum: f64,
+    /// State files written before issue 41 start it at 0.
+    #[serde(default)]
+    pub books_sum: crate::fitness::Books,
     pub phase: u64,
     pub heard: Vec<GenomeOffer>,
     pub memory: Option<(Genome, f64)>,
@@ -205,6 +215,8 @@ pub struct Brain {
     stats: BrainStats,
     /// Σ over the cycles finished so far of the fitness at the end of each (step 9).
     fitness_sum: f64,
+    /// The same sum of the fitness books, term by term ([`Status::books_sum`]).
+    books_sum: crate::fitness::Books,
     /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
     /// whenever the behaviour is replaced.
     senses: OnceCell<bool>,
@@ -244,6 +256,7 @@ impl Brain {
             rng,
             stats: BrainStats::default(),
             fitness_sum: 0.0,
+            books_sum: Default::default(),
             senses: OnceCell::new(),
             reads: [0; 256],
             phase,
@@ -321,6 +334,7 @@ impl Brain {
             rng: self.rng.clone(),
             stats: self.stats,
             fitness_sum: self.fitness_sum,
+            books_sum: self.books_sum,
             phase: self.phase,
             heard: self.heard.clone(),
             memory: self.memory.clone(),
@@ -369,6 +383,7 @@ impl Brain {
             rng: state.rng,
             stats: state.stats,
             fitness_sum: state.fitness_sum,
+            books_sum: state.books_sum,
             senses: OnceCell::new(),
             reads,
             phase: state.phase,
@@ -390,7 +405,7 @@ impl Brain {
             self.evaporate();
         }
         self.last_op = BehaviourOp::STOP;
-        self.fitness_sum += self.fitness.value;
+        self.add_to_sums();
         self.stats.cycles_stood_still += 1;
     }
 
@@ -470,6 +485,8 @@ impl Brain {
             state: self.state,
             senses: self.senses(),
             stats: self.stats,
+            books: self.fitness.books,
+            books_sum: self.books_sum,
         }
     }
 
@@ -539,7 +556,10 @@ impl Brain {
         self.genome.translator = Arc::clone(&parent.genome.translator);
         self.set_behaviour(Arc::clone(&parent.genome.behaviour));
         self.stale_behaviour = false;
-        self.fitness.value = if fresh { 0.0 } else { parent.fitness };
+        self.fitness.replace(
+            if fresh { 0.0 } else { parent.fitness },
+            Replaced::Inherited,
+        );
         self.stats.adoptions += 1;
         Some(parent.robot)
     }
@@ -607,7 +627,7 @@ impl Brain {
     /// `fresh_fitness = change`.
     fn mutant_fitness(&mut self) {
         if self.config.fresh_fitness == FreshFitness::Change {
-            self.fitness.value = 0.0;
+            self.fitness.replace(0.0, Replaced::Reset);
         }
     }
 
@@ -616,6 +636,15 @@ impl Brain {
         let op = self.act(cycle, p);
         let offer = self.is_reproduction_cycle(cycle).then(|| self.offer(cycle));
         (op, offer)
+    }
+
+    /// Random search: a behaviour gene of a length uniform in `0..=max` bytes, each byte
+    /// uniform, from the robot's own stream, decoded by its translator.
+    fn random_gene(&mut self, max: usize) {
+        let len = self.rng.random_range(0..=max);
+        let gene: Vec<u8> = (0..len).map(|_| self.rng.random()).collect();
+        self.stale_behaviour = false;
+        self.set_behaviour_gene(gene);
     }
 
     /// Takes `g` as this robot's genome (genes and automata); the automaton restarts in its
@@ -646,8 +675,19 @@ impl Brain {
     /// recombination of the two best candidates instead ([`crate::recombination`]); (d) the
     /// memory genome comes back, once (the memory is emptied), if it is fitter than the result.
     /// Returns the adopted neighbour, if any.
+    ///
+    /// The controls (`control`, issue 41) replace all of this: `no_selection` takes nothing,
+    /// `random_search` takes a random behaviour gene ([`Brain::random_gene`]).
     fn reproduce(&mut self, offers: &[&GenomeOffer]) -> Option<u32> {
         let c = Arc::clone(&self.config);
+        match c.control {
+            Control::Off => {}
+            Control::NoSelection => return None,
+            Control::RandomSearch => {
+                self.random_gene(c.random_gene_max);
+                return None;
+            }
+        }
         let own_fitness = self.fitness.value;
         if c.memory
             && own_fitness > 0.0
@@ -680,7 +720,7 @@ impl Brain {
             && let Some((g, f)) = self.memory.take()
         {
             self.take_genome(g);
-            self.fitness.value = f;
+            self.fitness.replace(f, Replaced::Inherited);
             self.stats.memory_restores += 1;
         }
         parent
@@ -725,8 +765,14 @@ impl Brain {
             self.stats.last_adoption = Some(Adoption { cycle, from });
         }
         self.develop(cycle);
-        self.fitness_sum += self.fitness.value;
+        self.add_to_sums();
         parent
+    }
+
+    /// Step 9: the fitness at the end of the cycle, and its books, added to their sums.
+    fn add_to_sums(&mut self) {
+        self.fitness_sum += self.fitness.value;
+        self.books_sum = self.books_sum.add_scaled(&self.fitness.books, 1.0);
     }
 
     /// A whole cycle for a robot without neighbours.

@@ -224,6 +224,34 @@ impl std::fmt::Display for Selection {
     }
 }
 
+/// The controls beside evolution (issue 41): how far does evolution rise above what mutation
+/// alone, or chance, gives? Each keeps the cycle, the offers and the fitness rule as they are
+/// (so a distributed run is the same run), and changes only what a reproduction does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Control {
+    /// Evolution as configured (the paper): selection at every reproduction.
+    #[default]
+    Off,
+    /// Mutation only: reproductions take nothing (no selection, no memory genome, no
+    /// recombination); genes and translators drift under mutation.
+    NoSelection,
+    /// Random search: at every reproduction the behaviour gene is replaced by a random one
+    /// (a length uniform in `0..=random_gene_max` bytes, each byte uniform), decoded by the
+    /// robot's translator; the fitness goes on by its rule. Mutation goes on as configured.
+    RandomSearch,
+}
+
+impl std::fmt::Display for Control {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Control::Off => "off",
+            Control::NoSelection => "no_selection",
+            Control::RandomSearch => "random_search",
+        })
+    }
+}
+
 /// When a robot's fitness starts again from 0 instead of being carried over (Sec. 4 "After
 /// mutation, the fitness is not changed. After reproduction, the fitness of the selected parent
 /// is taken."; the other two values go beyond the paper, docs/MODEL.md).
@@ -286,6 +314,10 @@ pub struct BrainConfig {
     pub recombination: f64,
     /// When the fitness starts again from 0 (default: never, the paper).
     pub fresh_fitness: FreshFitness,
+    /// A control instead of evolution (default `off`: evolution; docs/MODEL.md "Controls").
+    pub control: Control,
+    /// Random search (`control = "random_search"`): the longest random behaviour gene, bytes.
+    pub random_gene_max: usize,
 }
 
 impl Default for BrainConfig {
@@ -307,9 +339,16 @@ impl Default for BrainConfig {
             memory: false,
             recombination: 0.0,
             fresh_fitness: FreshFitness::Never,
+            control: Control::Off,
+            random_gene_max: RANDOM_GENE_MAX,
         }
     }
 }
+
+/// The default longest gene of random search, bytes: the behaviour genes that evolution grows
+/// with the defaults are shorter than this at the end of every run measured (docs/MODEL.md
+/// "Controls"), so random search draws from at least the lengths evolution explores.
+pub const RANDOM_GENE_MAX: usize = 300;
 
 /// A configuration value outside its allowed range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -445,6 +484,18 @@ impl BrainConfig {
             "recombination".into(),
             self.recombination,
             "0..=1 (a probability)",
+        )?;
+        check(
+            self.control != Control::RandomSearch || self.mode != Mode::Mold,
+            "control".into(),
+            self.control,
+            "off or no_selection in mold mode (random search draws genes; M_old has none)",
+        )?;
+        check(
+            self.random_gene_max <= crate::genome::MAX_GENE_LEN,
+            "random_gene_max".into(),
+            self.random_gene_max,
+            "0..=65536 bytes (the longest gene)",
         )?;
         check(
             self.recombination == 0.0 || self.mode != Mode::Mold,

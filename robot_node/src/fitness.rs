@@ -10,9 +10,102 @@
 //!
 //! and every `t_evap` cycles the fitness is halved (evaporation). Mutation leaves it unchanged;
 //! a child takes its parent's fitness. The weights are [`FitnessParams`].
+//!
+//! Every change of the value is also entered in the robot's [`Books`] under its cause (issue
+//! 41): the three terms of the snapshot, evaporation, what reproduction gave (`inherited`: the
+//! adopted parent's value less the robot's own, the memory genome's coming back) and the resets
+//! of fitness measured afresh after a mutation. The books sum to the value at all times (up to
+//! float rounding), which is what tells a fitness that behaviour earned from one that
+//! selection's bookkeeping made (docs/MODEL.md, "Sec. 4 — The fitness books").
 
 use crate::config::FitnessParams;
 use serde::{Deserialize, Serialize};
+
+/// A robot's fitness by cause: the sum, since the start of the run, of every change of its
+/// value under the rule that made it. `value = Σ` of the six fields, exactly in exact
+/// arithmetic (snapshot terms are integers, halving is exact in binary; only `inherited`'s
+/// differences round).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Books {
+    /// Snapshots' gate bonus (`+10` per snapshot with a passing since the last).
+    pub gate: f64,
+    /// Snapshots' collision penalties (`−3` per collision).
+    pub collisions: f64,
+    /// Snapshots' non-moving punishment (`−1` when the operation is not a Move).
+    pub not_moving: f64,
+    /// Evaporation (`−value / 2` at every halving).
+    pub evaporation: f64,
+    /// Reproduction: the adopted parent's value (or 0 when measured afresh) less the robot's
+    /// own, and the memory genome's value coming back less the value it replaced.
+    pub inherited: f64,
+    /// Fitness measured afresh after a mutation changed the automaton (`fresh_fitness =
+    /// change`): minus the value at the reset. 0 under the paper's rule.
+    pub reset: f64,
+}
+
+impl Books {
+    /// The sum of the terms: the fitness value they account for.
+    pub fn total(&self) -> f64 {
+        self.gate
+            + self.collisions
+            + self.not_moving
+            + self.evaporation
+            + self.inherited
+            + self.reset
+    }
+
+    /// The terms as `(name, value)`, in the order of the fields (the names of the time series'
+    /// columns without their prefix).
+    pub fn terms(&self) -> [(&'static str, f64); 6] {
+        [
+            ("gate", self.gate),
+            ("collisions", self.collisions),
+            ("not_moving", self.not_moving),
+            ("evaporation", self.evaporation),
+            ("inherited", self.inherited),
+            ("reset", self.reset),
+        ]
+    }
+
+    /// The terms in the order of the fields (`RobotStatus.books` on the wire).
+    pub fn to_array(&self) -> [f64; 6] {
+        self.terms().map(|(_, v)| v)
+    }
+
+    /// The books from [`Books::to_array`]'s order.
+    pub fn from_array(a: [f64; 6]) -> Books {
+        let [gate, collisions, not_moving, evaporation, inherited, reset] = a;
+        Books {
+            gate,
+            collisions,
+            not_moving,
+            evaporation,
+            inherited,
+            reset,
+        }
+    }
+
+    /// Term by term `self + k · other` (sums and differences of books).
+    pub fn add_scaled(&self, other: &Books, k: f64) -> Books {
+        Books {
+            gate: self.gate + k * other.gate,
+            collisions: self.collisions + k * other.collisions,
+            not_moving: self.not_moving + k * other.not_moving,
+            evaporation: self.evaporation + k * other.evaporation,
+            inherited: self.inherited + k * other.inherited,
+            reset: self.reset + k * other.reset,
+        }
+    }
+}
+
+/// Why a value replaces the fitness outside the snapshot and evaporation rules.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Replaced {
+    /// Reproduction: an adoption, or the memory genome back.
+    Inherited,
+    /// Fitness measured afresh after a mutation.
+    Reset,
+}
 
 /// The fitness of one robot and the events counted since its last snapshot.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -23,6 +116,10 @@ pub struct Fitness {
     pub collisions: u32,
     /// Gate passings since the last snapshot.
     pub passings: u32,
+    /// Every change of `value` by its cause (state files written before issue 41 start them
+    /// at 0).
+    #[serde(default)]
+    pub books: Books,
 }
 
 impl Fitness {
@@ -34,13 +131,13 @@ impl Fitness {
 
     /// Adds a snapshot and starts counting anew; returns the snapshot.
     pub fn snapshot(&mut self, moving: bool, p: &FitnessParams) -> f64 {
-        let mut s = p.collision * self.collisions as f64;
-        if self.passings > 0 {
-            s += p.gate;
-        }
-        if !moving {
-            s += p.not_moving;
-        }
+        let collisions = p.collision * self.collisions as f64;
+        let gate = if self.passings > 0 { p.gate } else { 0.0 };
+        let not_moving = if moving { 0.0 } else { p.not_moving };
+        let s = collisions + gate + not_moving;
+        self.books.collisions += collisions;
+        self.books.gate += gate;
+        self.books.not_moving += not_moving;
         self.value += s;
         self.collisions = 0;
         self.passings = 0;
@@ -49,7 +146,20 @@ impl Fitness {
 
     /// Halves the fitness.
     pub fn evaporate(&mut self) {
-        self.value /= 2.0;
+        let half = self.value / 2.0;
+        self.books.evaporation -= self.value - half;
+        self.value = half;
+    }
+
+    /// Replaces the value (an adoption, the memory genome back, a fresh start), entering the
+    /// difference under `why`.
+    pub fn replace(&mut self, value: f64, why: Replaced) {
+        let delta = value - self.value;
+        match why {
+            Replaced::Inherited => self.books.inherited += delta,
+            Replaced::Reset => self.books.reset += delta,
+        }
+        self.value = value;
     }
 }
 
@@ -70,6 +180,21 @@ mod tests {
         assert_eq!(f.value, 3.0);
         f.evaporate();
         assert_eq!(f.value, 1.5);
+        f.replace(7.25, Replaced::Inherited);
+        f.replace(0.0, Replaced::Reset);
+        let b = f.books;
+        assert_eq!(
+            (
+                b.gate,
+                b.collisions,
+                b.not_moving,
+                b.evaporation,
+                b.inherited,
+                b.reset
+            ),
+            (10.0, -6.0, -1.0, -1.5, 5.75, -7.25)
+        );
+        assert_eq!(b.total(), f.value);
     }
 
     /// Robots' fitness driven by the brain's cycle rule (`Brain::begin`: events, snapshot at

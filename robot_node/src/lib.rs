@@ -48,7 +48,8 @@ pub use brain::{
     Brain, BrainState, BrainStats, Perception, RestoreError, StartError, Status, robot_rng,
 };
 pub use config::{
-    BrainConfig, ConfigError, FreshFitness, Mode, MutationParams, Scope, Selection, Universal,
+    BrainConfig, ConfigError, Control, FreshFitness, Mode, MutationParams, Scope, Selection,
+    Universal,
 };
 pub use genome::Genome;
 pub use selection::{Adoption, GenomeOffer};

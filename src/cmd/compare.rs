@@ -249,6 +249,15 @@ mod tests {
             best_window_sensing_share: 0.125,
             guided_window_gate_passings_per_100_cycles: 1.25,
             sensor_guided_gate_passing: true,
+            kept: true,
+            first_held_at: Some(30_000),
+            lost_at: None,
+            books_gate: 1.0,
+            books_collisions: -0.5,
+            books_not_moving: -0.25,
+            books_evaporation: -0.125,
+            books_inherited: 2.0,
+            books_reset: 0.0,
         }
     }
 

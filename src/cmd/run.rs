@@ -251,3 +251,99 @@ impl RunArgs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::swarm::config::Layers;
+
+    /// Issue 41: the fitness books balance. In every row of `timeseries.csv` the six terms sum
+    /// to the change of the mean fitness since the row before, and in `summary.json` the books
+    /// of the mean fitness sum to it; under the paper's rule, fitness measured afresh, the
+    /// memory genome with recombination, encounter selection, a snapshot period that does not
+    /// divide the evaporation period, and random search.
+    #[test]
+    fn the_fitness_books_balance() {
+        let variants: [&[&str]; 6] = [
+            &[],
+            &["brain.fresh_fitness=change"],
+            &["brain.memory=true", "brain.recombination=0.5"],
+            &["brain.selection=encounters"],
+            &["brain.t_fit=7"],
+            &["brain.control=random_search"],
+        ];
+        for extra in variants {
+            let mut set: Vec<String> = [
+                "robots=10",
+                "cycles=6000",
+                "record.interval=100",
+                "brain.t_repr=100",
+                "brain.behaviour_mutation.epsilon=0.05",
+            ]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect();
+            set.push("record.trajectory_cycles=0".into());
+            let cfg = Layers {
+                set,
+                seed: Some(3),
+                ..Layers::default()
+            }
+            .build()
+            .unwrap();
+            let dir = tempfile::tempdir().unwrap();
+            let s = run_to(&cfg, dir.path(), true, &AtomicBool::new(false)).unwrap();
+            let rows =
+                crate::results::timeseries::read_timeseries(&dir.path().join("timeseries.csv"))
+                    .unwrap();
+            assert_eq!(rows.len(), 60);
+            let mut before = 0.0f64;
+            let mut seen = robot_node::fitness::Books::default();
+            for r in &rows {
+                let b = r.books();
+                let tol = 1e-9 * (1.0 + r.mean_fitness.abs() + before.abs());
+                assert!(
+                    (b.total() - (r.mean_fitness - before)).abs() < tol,
+                    "{extra:?} cycle {}: books {b:?} sum to {}, the mean fitness changed by {}",
+                    r.cycle,
+                    b.total(),
+                    r.mean_fitness - before
+                );
+                before = r.mean_fitness;
+                for (k, v) in b.to_array().into_iter().enumerate() {
+                    let mut a = seen.to_array();
+                    a[k] += v.abs();
+                    seen = robot_node::fitness::Books::from_array(a);
+                }
+            }
+            let f = &s.fitness_books;
+            assert!(
+                (f.mean_fitness.total() - s.mean_fitness).abs()
+                    < 1e-9 * (1.0 + s.mean_fitness.abs()),
+                "{extra:?}: {:?} against {}",
+                f.mean_fitness,
+                s.mean_fitness
+            );
+            assert!(
+                (f.end.total() - s.end.mean_fitness).abs()
+                    < 1e-9 * (1.0 + s.end.mean_fitness.abs())
+            );
+            let gross: f64 = f.shares.terms().iter().map(|(_, v)| v.abs()).sum();
+            assert!((gross - 1.0).abs() < 1e-12, "{:?}", f.shares);
+            // The books are not all in one term: the start stands still, robots evaporate,
+            // and (but for random search, which selects nothing) children inherit.
+            assert!(
+                seen.not_moving > 0.0 && seen.evaporation > 0.0,
+                "{extra:?}: {seen:?}"
+            );
+            let selects = !extra.contains(&"brain.control=random_search");
+            assert_eq!(seen.inherited > 0.0, selects, "{extra:?}: {seen:?}");
+            assert_eq!(
+                seen.reset > 0.0,
+                extra.contains(&"brain.fresh_fitness=change"),
+                "{extra:?}: {seen:?}"
+            );
+        }
+    }
+}

@@ -12,6 +12,11 @@
 //! OUT/points.csv                          per point: runs, means, standard deviations, share in the gate-passing groups
 //! OUT/fig11.svg                           the paper's Fig. 11 from the aggregate
 //! OUT/fig11-<point>.svg                   the same per point of a --vary grid crossed with a preset
+//! OUT/timecourse-<group>.svg              per GPM (a preset) or grid point: gate passings,
+//!                                         collisions, sensing share and fitness terms over the
+//!                                         run, mean and 95 % band (numbers: timecourse.csv)
+//! OUT/retention.svg                       the share of runs holding sensor-guided gate passing
+//!                                         over time, per group (numbers: retention.csv)
 //! ```
 //!
 //! A run counts as done when its `summary.json` exists and is not an interrupted run's, so an
@@ -60,6 +65,52 @@ pub struct Block {
     /// variant draw one Fig. 11 together.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub variant: String,
+    /// The first seed of the block (`--seeds A..B`: A): its runs use seeds
+    /// `first_seed..first_seed + runs` (with `distinct_seeds`, point `p` run `s` gets
+    /// `first_seed + p · runs + s − 1`). 1 unless chosen.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub first_seed: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+fn is_one(x: &u64) -> bool {
+    *x == 1
+}
+
+/// `--seeds A..B` (both ends included; `A..=B` too): the seeds every point of a sweep runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seeds {
+    pub first: u64,
+    pub last: u64,
+}
+
+impl Seeds {
+    /// How many seeds the range holds.
+    pub fn count(&self) -> u64 {
+        self.last - self.first + 1
+    }
+}
+
+impl std::str::FromStr for Seeds {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Seeds> {
+        let parsed = s.split_once("..").and_then(|(a, b)| {
+            let b = b.strip_prefix('=').unwrap_or(b);
+            Some((a.trim().parse::<u64>().ok()?, b.trim().parse::<u64>().ok()?))
+        });
+        match parsed {
+            Some((first, last)) if first <= last && last <= i64::MAX as u64 => {
+                Ok(Seeds { first, last })
+            }
+            _ => bail!(
+                "--seeds {s}: expected A..B with 0 <= A <= B <= {} (seeds A to B, both \
+                 included, e.g. 501..800)",
+                i64::MAX
+            ),
+        }
+    }
 }
 
 /// A whole sweep: the base configuration layers and the blocks.
@@ -88,6 +139,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         runs,
         distinct_seeds: false,
         variant: String::new(),
+        first_seed: 1,
         points: paper_epsilons_permille()
             .into_iter()
             .map(|e| Point {
@@ -105,6 +157,7 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         runs: 50 * runs,
         distinct_seeds: false,
         variant: String::new(),
+        first_seed: 1,
         points: vec![Point {
             label: if mode == "fixed" {
                 "eps=5permille".into()
@@ -203,6 +256,7 @@ pub fn grid(varies: &[String], runs: u64) -> Result<Block> {
         points,
         distinct_seeds: false,
         variant: String::new(),
+        first_seed: 1,
     })
 }
 
@@ -291,12 +345,13 @@ impl Sweep {
         let mut jobs = Vec::new();
         for (bi, b) in self.blocks.iter().enumerate() {
             for (pi, p) in b.points.iter().enumerate() {
-                for s in 1..=b.runs {
-                    let seed = if b.distinct_seeds {
-                        pi as u64 * b.runs + s
-                    } else {
-                        s
-                    };
+                for s in 0..b.runs {
+                    let seed = b.first_seed
+                        + if b.distinct_seeds {
+                            pi as u64 * b.runs + s
+                        } else {
+                            s
+                        };
                     let mut set = b.set.clone();
                     set.extend(p.set.iter().cloned());
                     let cfg = Layers {
@@ -622,6 +677,28 @@ pub struct AggregateRow {
     /// Sensor-guided gate passing ([`crate::swarm::behaviour::Diagnostics::sensor_guided`]).
     #[serde(default)]
     pub sensor_guided_gate_passing: bool,
+    /// Retention (issue 41): the last window still shows sensor-guided gate passing.
+    #[serde(default)]
+    pub kept: bool,
+    /// The first window end at which the run held it (empty: never).
+    #[serde(default)]
+    pub first_held_at: Option<u64>,
+    /// The cycle from which on a run that held it never did again (empty: kept, or never held).
+    #[serde(default)]
+    pub lost_at: Option<u64>,
+    /// The run's mean fitness by cause (`summary.json` `fitness_books.mean_fitness`).
+    #[serde(default)]
+    pub books_gate: f64,
+    #[serde(default)]
+    pub books_collisions: f64,
+    #[serde(default)]
+    pub books_not_moving: f64,
+    #[serde(default)]
+    pub books_evaporation: f64,
+    #[serde(default)]
+    pub books_inherited: f64,
+    #[serde(default)]
+    pub books_reset: f64,
 }
 
 impl AggregateRow {
@@ -654,6 +731,15 @@ impl AggregateRow {
                 .as_ref()
                 .map_or(0.0, |w| w.gate_passings_per_100_cycles),
             sensor_guided_gate_passing: d.sensor_guided(),
+            kept: d.kept,
+            first_held_at: d.held.first().map(|h| h[0]),
+            lost_at: d.lost_at,
+            books_gate: s.fitness_books.mean_fitness.gate,
+            books_collisions: s.fitness_books.mean_fitness.collisions,
+            books_not_moving: s.fitness_books.mean_fitness.not_moving,
+            books_evaporation: s.fitness_books.mean_fitness.evaporation,
+            books_inherited: s.fitness_books.mean_fitness.inherited,
+            books_reset: s.fitness_books.mean_fitness.reset,
         }
     }
 }
@@ -686,6 +772,9 @@ pub struct PointRow {
     /// Share of runs with sensor-guided gate passing (issue 27).
     #[serde(default)]
     pub share_sensor_guided_gate_passing: f64,
+    /// Share of the runs that keep sensor-guided gate passing in their last window.
+    #[serde(default)]
+    pub share_kept: f64,
 }
 
 impl PointRow {
@@ -725,6 +814,7 @@ impl PointRow {
             share_collision_avoidance: class(Class::CollisionAvoidance),
             share_gate_passing: class(Class::GatePassing),
             share_sensor_guided_gate_passing: share(&|s| s.behaviour.sensor_guided()),
+            share_kept: share(&|s| s.behaviour.kept),
         }
     }
 }
@@ -810,10 +900,156 @@ pub fn write_aggregate(
         };
         crate::results::plot::fig11(&flexible, &levels, &out.join(name))?;
     }
+    write_courses(sweep, jobs, summaries, out)
+}
+
+/// Bins per run in a sweep's time courses: 3,000 cycles each in the paper's run.
+const COURSE_BINS: usize = 100;
+
+/// The group of a run in a sweep's time courses and retention curves: a grid's point (its
+/// axes are what the sweep compares), or a preset block's GPM (pooled over its ε_trans
+/// points), with the `--vary` point it was crossed with.
+fn course_group(b: &Block, j: &Job, s: &Summary) -> String {
+    if b.name == "grid" {
+        let l = &b.points[j.point].label;
+        if l.is_empty() {
+            "default".into()
+        } else {
+            l.clone()
+        }
+    } else {
+        let gpm = match s.mode {
+            robot_node::Mode::Flexible => "flexible GPM",
+            robot_node::Mode::Fixed => "fixed GPM",
+            robot_node::Mode::Mold => "M_old stand-in",
+        };
+        if b.variant.is_empty() {
+            gpm.into()
+        } else {
+            format!("{gpm}+{}", b.variant)
+        }
+    }
+}
+
+/// One row of `timecourse.csv`.
+#[derive(Serialize)]
+struct CourseRow<'a> {
+    group: &'a str,
+    measure: &'a str,
+    cycle: u64,
+    runs: usize,
+    mean: f64,
+    lo95: f64,
+    hi95: f64,
+}
+
+/// One row of `retention.csv`.
+#[derive(Serialize)]
+struct RetentionRow<'a> {
+    group: &'a str,
+    runs: usize,
+    cycle: u64,
+    share_holding: f64,
+    share_ever_held: f64,
+}
+
+/// The sweep's time courses (`timecourse-<group>.svg`, `timecourse.csv`) and retention curves
+/// (`retention.svg`, `retention.csv`), from its runs' `timeseries.csv` and summaries.
+fn write_courses(sweep: &Sweep, jobs: &[Job], summaries: &[Summary], out: &Path) -> Result<()> {
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (k, (j, s)) in jobs.iter().zip(summaries).enumerate() {
+        let g = course_group(&sweep.blocks[j.block], j, s);
+        match groups.iter_mut().find(|(name, _)| *name == g) {
+            Some((_, runs)) => runs.push(k),
+            None => groups.push((g, vec![k])),
+        }
+    }
+    let (mut course_rows, mut retention_rows, mut curves) = (Vec::new(), Vec::new(), Vec::new());
+    let mut courses = Vec::new();
+    for (g, runs) in &groups {
+        let cycles = summaries[runs[0]].cycles.max(1);
+        let width = (cycles / COURSE_BINS as u64).max(1);
+        let ends: Vec<u64> = (1..=COURSE_BINS as u64)
+            .map(|b| (b * width).min(cycles))
+            .collect();
+        let mut binned = Vec::with_capacity(runs.len());
+        for &k in runs {
+            let path = jobs[k].dir.join("timeseries.csv");
+            let rows = crate::results::timeseries::read_timeseries(&path)?;
+            binned.push(crate::results::timecourse::bin_run(
+                &rows,
+                summaries[k].robots,
+                cycles,
+                COURSE_BINS,
+            ));
+        }
+        let course = crate::results::timecourse::Course::of(g, ends.clone(), &binned);
+        for (m, name) in crate::results::timecourse::MEASURES.iter().enumerate() {
+            for (t, b) in course.ends.iter().zip(&course.bands) {
+                course_rows.push((g.clone(), *name, *t, b[m]));
+            }
+        }
+        let held: Vec<&[[u64; 2]]> = runs
+            .iter()
+            .map(|&k| summaries[k].behaviour.held.as_slice())
+            .collect();
+        let r = crate::results::timecourse::Retention::of(g, &ends, &held);
+        for p in &r.points {
+            retention_rows.push((g.clone(), r.runs, *p));
+        }
+        curves.push(r);
+        courses.push(course);
+    }
+    let rows: Vec<CourseRow> = course_rows
+        .iter()
+        .map(|(g, m, t, b)| CourseRow {
+            group: g,
+            measure: m,
+            cycle: *t,
+            runs: b.n,
+            mean: b.mean,
+            lo95: b.lo,
+            hi95: b.hi,
+        })
+        .collect();
+    write_csv(&out.join("timecourse.csv"), &rows)?;
+    let rows: Vec<RetentionRow> = retention_rows
+        .iter()
+        .map(|(g, n, p)| RetentionRow {
+            group: g,
+            runs: *n,
+            cycle: p.0,
+            share_holding: p.1,
+            share_ever_held: p.2,
+        })
+        .collect();
+    write_csv(&out.join("retention.csv"), &rows)?;
+    crate::results::plot::retention(&curves, &out.join("retention.svg"))?;
+    for c in &courses {
+        crate::results::plot::time_course(
+            c,
+            &out.join(format!("timecourse-{}.svg", folder(&c.label))),
+        )?;
+    }
     Ok(())
 }
 
 /// What `evoswarm sweep` runs besides the configuration: which blocks, how many seeds, where.
+/// A sweep chooses its seeds with `--seeds` (or `--runs`); a `seed` key in `--set` or `--vary`
+/// would be overridden by every run's own seed, so it is refused by name (issue 41).
+fn refuse_seed_key(flag: &str, items: &[String]) -> Result<()> {
+    for it in items {
+        let key = it.split_once('=').map_or(it.as_str(), |(k, _)| k).trim();
+        if key == "seed" {
+            bail!(
+                "{flag} {it}: a sweep's seeds are chosen with --seeds A..B (e.g. --seeds 501..502), \
+                 not with the seed key, which every run's own seed would override"
+            );
+        }
+    }
+    Ok(())
+}
+
 #[derive(clap::Args)]
 pub struct SweepArgs {
     #[command(flatten)]
@@ -829,8 +1065,13 @@ pub struct SweepArgs {
     pub vary: Vec<String>,
     /// Seeds 1..=N per point (presets: per eps_trans value; the single-setting blocks get
     /// 50 × N so that every block has as many runs; default 10, the paper's).
-    #[arg(long, default_value_t = 10)]
-    pub runs: u64,
+    /// Runs per point (seeds 1..=RUNS; default 10).
+    #[arg(long, conflicts_with = "seeds")]
+    pub runs: Option<u64>,
+    /// The seeds of every point, A to B, both included (`--seeds 501..800`): what `--runs`
+    /// does, counted from A instead of 1.
+    #[arg(long, value_name = "A..B")]
+    pub seeds: Option<Seeds>,
     /// Cycles per run (default: the configuration's, the paper's 300,000).
     #[arg(long)]
     pub cycles: Option<u64>,
@@ -891,9 +1132,15 @@ impl SweepArgs {
     fn definition(&self) -> Result<(Sweep, PathBuf, usize)> {
         anyhow::ensure!(
             self.cfg.seed.is_none(),
-            "--seed: a sweep runs seeds 1..=--runs at every point"
+            "--seed: a sweep runs seeds 1..=--runs at every point (choose them with --seeds A..B)"
         );
-        let runs = self.runs;
+        refuse_seed_key("--set", &self.cfg.set)?;
+        refuse_seed_key("--vary", &self.vary)?;
+        let runs = match (self.runs, self.seeds) {
+            (_, Some(s)) => s.count(),
+            (Some(r), None) => r,
+            (None, None) => 10,
+        };
         anyhow::ensure!(
             (1..=100_000).contains(&runs),
             "--runs = {runs} is out of range (allowed: 1..=100000)"
@@ -904,11 +1151,29 @@ impl SweepArgs {
         }
         let base = layers.build()?;
         let grid = grid(&self.vary, runs)?;
-        let blocks = match &self.preset {
+        let mut blocks = match &self.preset {
             Some(p) if self.vary.is_empty() => preset(p, runs)?,
             Some(p) => cross(preset(p, runs)?, &grid)?,
             None => vec![grid],
         };
+        if let Some(s) = self.seeds {
+            for b in &mut blocks {
+                b.first_seed = s.first;
+            }
+            let last = blocks
+                .iter()
+                .map(|b| b.first_seed.saturating_add(b.runs * b.points.len() as u64))
+                .max()
+                .unwrap_or(0);
+            anyhow::ensure!(
+                last <= i64::MAX as u64,
+                "--seeds {}..{}: the sweep's seeds would pass {} (allowed: up to {})",
+                s.first,
+                s.last,
+                i64::MAX,
+                i64::MAX
+            );
+        }
         let total: u64 = blocks
             .iter()
             .map(|b| b.runs.saturating_mul(b.points.len() as u64))
@@ -1089,6 +1354,76 @@ mod tests {
         assert!(
             format!("{e:#}").contains("robots = 0 is out of range"),
             "{e:#}"
+        );
+    }
+
+    /// Issue 41: `--vary seed=501,502` was accepted and every run used seed 1.
+    #[test]
+    fn seeds_come_from_the_seeds_range_and_a_seed_key_is_refused_by_name() {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            sweep: SweepArgs,
+        }
+        let args =
+            |a: &[&str]| Cli::try_parse_from(std::iter::once("sweep").chain(a.iter().copied()));
+        for bad in [
+            &["--vary", "seed=501,502"][..],
+            &["--set", "seed=7"][..],
+            &["--vary", "robots=3", "--vary", " seed =1"][..],
+        ] {
+            let e = args(bad)
+                .unwrap()
+                .sweep
+                .definition()
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("--seeds A..B"), "{bad:?}: {e}");
+        }
+        let (def, _, _) = args(&["--seeds", "501..503", "--vary", "brain.mode=fixed,flexible"])
+            .unwrap()
+            .sweep
+            .definition()
+            .unwrap();
+        let jobs = def.jobs(Path::new("/tmp/s")).unwrap();
+        let seeds: Vec<(usize, u64)> = jobs.iter().map(|j| (j.point, j.seed)).collect();
+        assert_eq!(
+            seeds,
+            [(0, 501), (0, 502), (0, 503), (1, 501), (1, 502), (1, 503)]
+        );
+        assert_eq!(jobs[0].cfg.seed, 501);
+        assert!(jobs[4].dir.ends_with("seed-502"));
+        // Without --seeds, seeds 1..=runs as before.
+        let (def, _, _) = args(&["--runs", "2"]).unwrap().sweep.definition().unwrap();
+        let seeds: Vec<u64> = def
+            .jobs(Path::new("/tmp/s"))
+            .unwrap()
+            .iter()
+            .map(|j| j.seed)
+            .collect();
+        assert_eq!(seeds, [1, 2]);
+        // Distinct seeds count on from the first.
+        let mut q = preset("question", 1).unwrap();
+        q[0].first_seed = 1001;
+        let j = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: q,
+        }
+        .jobs(Path::new("/tmp/q"))
+        .unwrap();
+        assert_eq!((j[0].seed, j[17].seed), (1001, 1018));
+        for bad in ["5..4", "1-3", "a..b", "..3"] {
+            let e = bad.parse::<Seeds>().unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!("--seeds {bad}: expected A..B")),
+                "{e}"
+            );
+        }
+        assert_eq!("7..=9".parse::<Seeds>().unwrap().count(), 3);
+        assert!(
+            args(&["--seeds", "1..3", "--runs", "3"]).is_err(),
+            "--runs with --seeds"
         );
     }
 }

@@ -176,6 +176,8 @@ pub fn status_msg(
         cycle,
         fitness: s.fitness,
         fitness_sum,
+        books: s.books.to_array(),
+        books_sum: s.books_sum.to_array(),
         states: s.states as u32,
         transitions: s.transitions as u32,
         translator_states: s.translator_states as u32,
@@ -244,6 +246,8 @@ pub fn report(m: &msg::RobotStatus) -> Result<Report> {
                 from: m.adopted_from,
             }),
         },
+        books: robot_node::fitness::Books::from_array(m.books),
+        books_sum: robot_node::fitness::Books::from_array(m.books_sum),
     };
     let genome = genome(
         &m.behaviour_gene,

@@ -17,6 +17,8 @@ pub fn describe(s: &Summary) -> String {
          sensing share:                {:.0}% of the automata over the run, {:.0}% at the end{}\n\
          best window:                  cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles, {:.0}% sensing, {:.2} mm/cycle\n\
          calm window (< 5 collisions): {}\n\
+         retention:                    {}\n\
+         fitness books (mean fitness): {}\n\
          behaviour:                    {}{}\n\
          best robot at the end:        {} (fitness {:.2}, {} states, {} transitions, {})\n\
          checksum:                     {}\n\
@@ -55,6 +57,8 @@ pub fn describe(s: &Summary) -> String {
             ),
             None => "none".to_string(),
         },
+        retention(b),
+        books(&s.fitness_books),
         b.class.describe(),
         if b.sensor_guided() {
             "; sensor-guided gate passing (issue 27's criterion)"
@@ -77,6 +81,44 @@ pub fn describe(s: &Summary) -> String {
              (`--resume` continues the run)"
         ),
         None => String::new(),
+    }
+}
+
+/// The retention line: kept or not, and the stretches held.
+fn retention(b: &crate::swarm::behaviour::Diagnostics) -> String {
+    let held = if b.held.is_empty() {
+        "never held sensor-guided gate passing".to_string()
+    } else {
+        let spans: Vec<String> = b.held.iter().map(|[a, z]| format!("{a}..{z}")).collect();
+        format!("held at window ends {}", spans.join(", "))
+    };
+    let last = b.last_window.as_ref().map_or(String::new(), |w| {
+        format!(
+            " (last window {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000)",
+            w.gate_passings_per_100_cycles, w.collisions_per_robot_per_1000
+        )
+    });
+    match (b.kept, b.lost_at) {
+        (true, _) => format!("kept to the end{last}; {held}"),
+        (false, Some(c)) => format!("lost at cycle {c}{last}; {held}"),
+        (false, None) => format!("not kept{last}; {held}"),
+    }
+}
+
+/// The fitness books line: each term of the mean fitness and its share.
+fn books(f: &crate::results::record::FitnessBooks) -> String {
+    let terms: Vec<String> = f
+        .mean_fitness
+        .terms()
+        .iter()
+        .zip(f.shares.terms())
+        .filter(|((_, v), _)| *v != 0.0)
+        .map(|((name, v), (_, share))| format!("{name} {v:+.3} ({:+.0}%)", share * 100.0))
+        .collect();
+    if terms.is_empty() {
+        "all 0".to_string()
+    } else {
+        terms.join(", ")
     }
 }
 

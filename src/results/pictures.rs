@@ -1,5 +1,5 @@
 //! The pictures of a results folder, drawn from its files (so `inspect` can draw them again):
-//! the trajectory (SVG + PNG), the time-series plot, and the best automaton (SVG where
+//! the trajectory (SVG + PNG), the time-series plot, the fitness books, and the best automaton (SVG where
 //! Graphviz exists).
 
 use crate::results::timeseries::read_timeseries;
@@ -36,6 +36,9 @@ pub fn draw_pictures(dir: &Path) -> Result<Vec<String>> {
         };
         let out = dir.join("timeseries.svg");
         crate::results::plot::timeseries(&rows, interval, &out)?;
+        written.push(out.display().to_string());
+        let out = dir.join("fitness-books.svg");
+        crate::results::plot::books(&rows, &out)?;
         written.push(out.display().to_string());
     }
     let dot = dir.join("best.dot");

@@ -139,6 +139,110 @@ fn passings_panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The colours of the fitness books' terms, in `Books::terms` order.
+const BOOK_COLOURS: [RGBColor; 6] = [
+    RGBColor(0, 150, 0),
+    RGBColor(220, 0, 0),
+    RGBColor(230, 140, 0),
+    RGBColor(0, 90, 220),
+    RGBColor(150, 0, 170),
+    RGBColor(120, 120, 120),
+];
+
+/// The fitness books of a run (issue 41): top, each term's change of the mean fitness per
+/// robot and 1,000 cycles (a moving average over 10,000 cycles); bottom, the mean fitness and
+/// the terms summed from the start, which add up to it.
+pub fn books(rows: &[Row], path: &Path) -> Result<()> {
+    let root = SVGBackend::new(path, (960, 720)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, bottom) = root.split_vertically(360);
+    let xmax = rows.last().map_or(1.0, |r| r.cycle as f64).max(1.0);
+    let interval = match rows {
+        [a, b, ..] => b.cycle - a.cycle,
+        [a] => a.cycle.max(1),
+        [] => 100,
+    };
+    let names = robot_node::fitness::Books::default()
+        .terms()
+        .map(|(n, _)| n);
+    let w = ((10_000 / interval.max(1)) as usize).clamp(1, rows.len().max(1));
+    let rate: Vec<Vec<(f64, f64)>> = (0..6)
+        .map(|k| {
+            rows.windows(w)
+                .map(|win| {
+                    let sum: f64 = win.iter().map(|r| r.books().to_array()[k]).sum();
+                    let cycles = (win[w - 1].cycle - win[0].cycle + interval).max(1) as f64;
+                    (win[w - 1].cycle as f64, sum * 1000.0 / cycles)
+                })
+                .collect()
+        })
+        .collect();
+    let mut cumulative = vec![Vec::with_capacity(rows.len()); 6];
+    let mut acc = [0.0; 6];
+    for r in rows {
+        for (k, v) in r.books().to_array().into_iter().enumerate() {
+            acc[k] += v;
+            cumulative[k].push((r.cycle as f64, acc[k]));
+        }
+    }
+    let fitness: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.cycle as f64, r.mean_fitness))
+        .collect();
+    let panels: [(
+        &DrawingArea<SVGBackend, plotters::coord::Shift>,
+        &str,
+        &[Vec<(f64, f64)>],
+    ); 2] = [
+        (
+            &top,
+            "fitness books: change of the mean fitness per robot and 1,000 cycles, by rule (mean over 10,000 cycles)",
+            &rate,
+        ),
+        (
+            &bottom,
+            "mean fitness (black) and each rule's part of it, summed from the start",
+            &cumulative,
+        ),
+    ];
+    for (k, (area, title, series)) in panels.into_iter().enumerate() {
+        let extra: &[(f64, f64)] = if k == 1 { &fitness } else { &[] };
+        let (lo, hi) = bounds(series.iter().flatten().chain(extra).map(|p| p.1));
+        let mut c = ChartBuilder::on(area)
+            .caption(title, ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..xmax, lo..hi)
+            .map_err(err)?;
+        c.configure_mesh().x_desc("cycle").draw().map_err(err)?;
+        for (j, pts) in series.iter().enumerate() {
+            if pts.iter().all(|p| p.1 == 0.0) {
+                continue;
+            }
+            let col = BOOK_COLOURS[j];
+            c.draw_series(LineSeries::new(pts.iter().copied(), &col))
+                .map_err(err)?
+                .label(names[j])
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        }
+        if k == 1 {
+            c.draw_series(LineSeries::new(fitness.iter().copied(), &BLACK))
+                .map_err(err)?
+                .label("mean fitness")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        }
+        c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 /// One block's level in a Fig. 11-style plot.
 pub struct Level {
     pub label: String,
@@ -202,6 +306,190 @@ pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Resul
             .draw()
             .map_err(err)?;
     }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// A line with its band: `(x, mean, lo, hi)` points.
+type Banded = Vec<(f64, f64, f64, f64)>;
+
+/// Draws `series` (label, colour, points) with their bands on `area`.
+fn banded_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    xmax: f64,
+    series: &[(&str, RGBColor, Banded)],
+    guide: Option<(f64, &str)>,
+) -> Result<()> {
+    let (lo, hi) = bounds(
+        series
+            .iter()
+            .flat_map(|s| s.2.iter().flat_map(|p| [p.2, p.3]))
+            .chain(guide.map(|g| g.0)),
+    );
+    let mut c = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 15))
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..xmax, lo..hi)
+        .map_err(err)?;
+    c.configure_mesh().x_desc("cycle").draw().map_err(err)?;
+    for (label, col, pts) in series {
+        let pts: Vec<_> = pts.iter().filter(|p| p.1.is_finite()).copied().collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mut poly: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.3)).collect();
+        poly.extend(pts.iter().rev().map(|p| (p.0, p.2)));
+        c.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18).filled())))
+            .map_err(err)?;
+        let col = *col;
+        c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), &col))
+            .map_err(err)?
+            .label(*label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    if let Some((y, label)) = guide {
+        c.draw_series(LineSeries::new([(0.0, y), (xmax, y)], &BLACK.mix(0.5)))
+            .map_err(err)?
+            .label(label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 11))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// A sweep's time course of one group of runs (issue 41): gate passings, collisions, sensing
+/// share and each fitness term over the run, the mean over runs with its 95 % confidence band.
+pub fn time_course(course: &crate::results::timecourse::Course, path: &Path) -> Result<()> {
+    let root = SVGBackend::new(path, (1200, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let n = course.bands.first().map_or(0, |b| b[0].n);
+    let (head, body) = root.split_vertically(30);
+    head.draw(&Text::new(
+        format!(
+            "{}: {n} runs, mean and 95 % confidence band of the mean per {} cycles",
+            course.label,
+            course.ends.first().copied().unwrap_or(0)
+        ),
+        (10, 8),
+        ("sans-serif", 18),
+    ))
+    .map_err(err)?;
+    let areas = body.split_evenly((2, 2));
+    let xmax = course.ends.last().copied().unwrap_or(1).max(1) as f64;
+    let line = |m: usize| -> Banded {
+        course
+            .ends
+            .iter()
+            .zip(&course.bands)
+            .map(|(&t, b)| (t as f64, b[m].mean, b[m].lo, b[m].hi))
+            .collect()
+    };
+    let blue = RGBColor(0, 90, 220);
+    banded_panel(
+        &areas[0],
+        "gate passings per 100 cycles, whole swarm",
+        xmax,
+        &[("gate passings", blue, line(0))],
+        Some((crate::swarm::behaviour::GATE_RATE, "0.8")),
+    )?;
+    banded_panel(
+        &areas[1],
+        "collisions per robot per 1,000 cycles",
+        xmax,
+        &[("collisions", RGBColor(220, 0, 0), line(1))],
+        Some((crate::swarm::behaviour::COLLISION_RATE, "5")),
+    )?;
+    banded_panel(
+        &areas[2],
+        "sensing share of the swarm's automata",
+        xmax,
+        &[("sensing share", RGBColor(0, 150, 0), line(2))],
+        None,
+    )?;
+    let names = robot_node::fitness::Books::default()
+        .terms()
+        .map(|(n, _)| n);
+    let terms: Vec<(&str, RGBColor, Banded)> = (0..6)
+        .map(|j| (names[j], BOOK_COLOURS[j], line(4 + j)))
+        .filter(|(_, _, pts)| pts.iter().any(|p| p.1 != 0.0 && p.1.is_finite()))
+        .collect();
+    banded_panel(
+        &areas[3],
+        "fitness terms: change of the mean fitness per robot and 1,000 cycles",
+        xmax,
+        &terms,
+        None,
+    )?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// A sweep's retention curves (issue 41): per group, the share of runs that hold sensor-guided
+/// gate passing at each cycle (solid) and the share that had held it by then (dashed).
+pub fn retention(groups: &[crate::results::timecourse::Retention], path: &Path) -> Result<()> {
+    let root = SVGBackend::new(path, (960, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let xmax = groups
+        .iter()
+        .flat_map(|g| g.points.last().map(|p| p.0))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
+    let mut c = ChartBuilder::on(&root)
+        .caption(
+            "runs holding sensor-guided gate passing (solid) and that ever held it (dashed)",
+            ("sans-serif", 16),
+        )
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..xmax, 0.0..1.0)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc("cycle")
+        .y_desc("share of runs")
+        .draw()
+        .map_err(err)?;
+    let colours = [
+        RGBColor(0, 90, 220),
+        RGBColor(220, 0, 0),
+        RGBColor(0, 150, 0),
+        RGBColor(150, 0, 170),
+        RGBColor(230, 140, 0),
+        RGBColor(0, 0, 0),
+    ];
+    for (k, g) in groups.iter().enumerate() {
+        let col = colours[k % colours.len()];
+        c.draw_series(LineSeries::new(
+            g.points.iter().map(|p| (p.0 as f64, p.1)),
+            col.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label(format!("{} ({} runs)", g.label, g.runs))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        c.draw_series(DashedLineSeries::new(
+            g.points.iter().map(|p| (p.0 as f64, p.2)),
+            6,
+            4,
+            col.into(),
+        ))
+        .map_err(err)?;
+    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }

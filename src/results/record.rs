@@ -28,6 +28,7 @@ use crate::swarm::contract::SwarmView;
 use crate::util::io::write_atomic;
 use anyhow::{Context, Result};
 use arena_sim::Pose;
+use robot_node::fitness::Books;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 
@@ -129,6 +130,42 @@ pub struct Final {
     pub memory_restores: u64,
 }
 
+/// The fitness books of a run (issue 41; `robot_node::fitness::Books`): the paper's mean
+/// fitness and the final mean fitness, each split by the rule that made it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FitnessBooks {
+    /// The run's mean fitness (over robots and cycles, `mean_fitness`) by cause: the terms sum
+    /// to it (up to float rounding).
+    pub mean_fitness: Books,
+    /// The mean fitness over robots at the end (`final.mean_fitness`) by cause.
+    #[serde(rename = "final")]
+    pub end: Books,
+    /// Each term of `mean_fitness` over the sum of the terms' sizes (signed; the sizes of the
+    /// shares sum to 1): how much of the figure each rule made.
+    pub shares: Books,
+}
+
+impl FitnessBooks {
+    /// The books of the swarm now.
+    pub fn of(s: &dyn SwarmView) -> FitnessBooks {
+        let n = s.config().robots.max(1) as f64;
+        let cycles = s.cycle().max(1) as f64;
+        let (mut sum, mut end) = (Books::default(), Books::default());
+        for i in 0..s.config().robots {
+            let st = s.status(i);
+            sum = sum.add_scaled(&st.books_sum, 1.0 / (n * cycles));
+            end = end.add_scaled(&st.books, 1.0 / n);
+        }
+        let gross: f64 = sum.terms().iter().map(|(_, v)| v.abs()).sum();
+        let shares = Books::default().add_scaled(&sum, if gross > 0.0 { 1.0 / gross } else { 0.0 });
+        FitnessBooks {
+            mean_fitness: sum,
+            end,
+            shares,
+        }
+    }
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -150,6 +187,9 @@ pub struct Summary {
     pub epochs: u64,
     /// What behaviour the run evolved ([`crate::swarm::behaviour`]).
     pub behaviour: Diagnostics,
+    /// Where the fitness came from ([`FitnessBooks`]; zero in summaries before issue 41).
+    #[serde(default)]
+    pub fitness_books: FitnessBooks,
     #[serde(rename = "final")]
     pub end: Final,
     /// FNV-1a over the final state of every robot.
@@ -183,6 +223,7 @@ impl Summary {
             collisions: t.collisions,
             epochs: t.epochs,
             behaviour,
+            fitness_books: FitnessBooks::of(s),
             end: Final {
                 mean_fitness: now.mean_fitness,
                 best_robot: best_id as u32,

@@ -38,6 +38,31 @@ pub struct Row {
     /// file), since the start, over all robots.
     #[serde(default)]
     pub cycles_stood_still: u64,
+    /// Whether the fittest robot's automaton senses at the row's cycle (the fittest as
+    /// `summary.json` picks it: the lowest id of the highest fitness).
+    #[serde(default)]
+    pub best_senses: bool,
+    /// The fitness books (issue 41): the mean per robot of what each rule changed the fitness
+    /// by in the interval (`robot_node::fitness::Books`). The six sum to the change of
+    /// `mean_fitness` since the previous row (from 0 at the start), up to float rounding.
+    /// Snapshots' gate bonus.
+    #[serde(default)]
+    pub snapshot_gate: f64,
+    /// Snapshots' collision penalties.
+    #[serde(default)]
+    pub snapshot_collisions: f64,
+    /// Snapshots' non-moving punishment.
+    #[serde(default)]
+    pub snapshot_not_moving: f64,
+    /// Evaporation (halvings).
+    #[serde(default)]
+    pub evaporation: f64,
+    /// Reproduction: adopted fitness less the robot's own, and memory genomes back.
+    #[serde(default)]
+    pub inherited: f64,
+    /// Fitness measured afresh after mutations (`brain.fresh_fitness = change`; else 0).
+    #[serde(default)]
+    pub reset: f64,
 }
 
 impl Row {
@@ -55,6 +80,7 @@ impl Row {
         };
         let sum = |f: &dyn Fn(&robot_node::BrainStats) -> u64| st.iter().map(|x| f(&x.stats)).sum();
         let cycles = now.cycle.saturating_sub(prev.cycle).max(1) as f64;
+        let books = now.books.add_scaled(&prev.books, -1.0);
         Row {
             cycle: now.cycle,
             gate_passings: now.passings - prev.passings,
@@ -76,6 +102,25 @@ impl Row {
             speed: (now.travelled - prev.travelled) / cycles / n,
             missing_robots: s.missing() as u64,
             cycles_stood_still: sum(&|x| x.cycles_stood_still),
+            best_senses: st[crate::swarm::contract::best(s)].senses,
+            snapshot_gate: books.gate / n,
+            snapshot_collisions: books.collisions / n,
+            snapshot_not_moving: books.not_moving / n,
+            evaporation: books.evaporation / n,
+            inherited: books.inherited / n,
+            reset: books.reset / n,
+        }
+    }
+
+    /// The row's fitness books, per robot over its interval.
+    pub fn books(&self) -> robot_node::fitness::Books {
+        robot_node::fitness::Books {
+            gate: self.snapshot_gate,
+            collisions: self.snapshot_collisions,
+            not_moving: self.snapshot_not_moving,
+            evaporation: self.evaporation,
+            inherited: self.inherited,
+            reset: self.reset,
         }
     }
 
@@ -88,6 +133,7 @@ impl Row {
             collisions: self.collisions,
             sensing_share: self.sensing_share,
             travelled: now.travelled - prev.travelled,
+            best_senses: self.best_senses,
         }
     }
 }

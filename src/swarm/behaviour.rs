@@ -17,6 +17,13 @@
 //!   gate passing* ([`Diagnostics::sensor_guided`]) when that window has at least [`GATE_RATE`]
 //!   passings per 100 cycles and the fittest robot's automaton senses at the end.
 //!
+//! - *retention* (issue 41): whether the run still shows sensor-guided gate passing in its last
+//!   window ([`Diagnostics::kept`]), every stretch of cycles over which it *held* (a window
+//!   that [`holds`]: at least [`GATE_RATE`] gate passings per 100 cycles, fewer than
+//!   [`COLLISION_RATE`] collisions, and a fittest robot whose automaton senses at the window's
+//!   last row), and the cycle at which a run that held lost it for good
+//!   ([`Diagnostics::lost_at`]).
+//!
 //! The window slides by whole rows: it is the last `⌊WINDOW_CYCLES / record.interval⌋` rows
 //! (the whole run if it is shorter); of equal windows the earliest wins.
 
@@ -163,6 +170,31 @@ pub struct Diagnostics {
     /// summary written before issue 27).
     #[serde(default)]
     pub guided_window: Option<Figures>,
+    /// Retention (issue 41): the last window (the run's last [`WINDOW_CYCLES`], or the whole
+    /// run if shorter) holds sensor-guided gate passing ([`holds`], with the fittest robot's
+    /// automaton at the end).
+    #[serde(default)]
+    pub kept: bool,
+    /// The figures of that last window (`None` in a summary written before issue 41).
+    #[serde(default)]
+    pub last_window: Option<Figures>,
+    /// The stretches over which the run held sensor-guided gate passing: `[first, last]` cycles
+    /// at which the window ending there [`holds`] (consecutive rows joined), in order.
+    #[serde(default)]
+    pub held: Vec<[u64; 2]>,
+    /// A run that held and did not keep it: the first row's cycle after its last holding
+    /// window, from which on it never held again.
+    #[serde(default)]
+    pub lost_at: Option<u64>,
+}
+
+/// Whether a window's figures show sensor-guided gate passing, given whether the fittest
+/// robot's automaton senses at its last row: at least [`GATE_RATE`] gate passings per 100
+/// cycles at fewer than [`COLLISION_RATE`] collisions per robot per 1,000 cycles.
+pub fn holds(w: &Figures, best_senses: bool) -> bool {
+    best_senses
+        && w.gate_passings_per_100_cycles >= GATE_RATE
+        && w.collisions_per_robot_per_1000 < COLLISION_RATE
 }
 
 impl Diagnostics {
@@ -189,6 +221,9 @@ pub struct Sample {
     pub sensing_share: f64,
     /// Forward distance driven by all robots together in the interval, mm.
     pub travelled: f64,
+    /// Whether the fittest robot's automaton senses at the end of the interval.
+    #[serde(default)]
+    pub best_senses: bool,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -250,6 +285,15 @@ pub struct Tracker {
     /// cycles.
     #[serde(default)]
     guided: Option<(Sum, u64, u64)>,
+    /// Window ends at which the window held ([`holds`]), as joined stretches.
+    #[serde(default)]
+    held: Vec<[u64; 2]>,
+    /// Whether the newest full window held.
+    #[serde(default)]
+    holding: bool,
+    /// The cycle of the row after the newest holding window, once the window stopped holding.
+    #[serde(default)]
+    dropped_at: Option<u64>,
 }
 
 impl Tracker {
@@ -262,6 +306,9 @@ impl Tracker {
             run: Sum::default(),
             best: None,
             guided: None,
+            held: Vec::new(),
+            holding: false,
+            dropped_at: None,
         }
     }
 
@@ -288,6 +335,17 @@ impl Tracker {
             if calm && better(&self.guided) {
                 self.guided = Some((now, from, s.cycle));
             }
+            let holding = holds(&now.figures(self.robots, from, s.cycle), s.best_senses);
+            if holding {
+                match self.held.last_mut() {
+                    Some(span) if self.holding => span[1] = s.cycle,
+                    _ => self.held.push([s.cycle, s.cycle]),
+                }
+                self.dropped_at = None;
+            } else if self.holding {
+                self.dropped_at = Some(s.cycle);
+            }
+            self.holding = holding;
         }
     }
 
@@ -307,6 +365,20 @@ impl Tracker {
             }
             None => None,
         };
+        let last_window = if self.window.len() == self.rows {
+            let from = self.window.front().map_or(1, |f| f.cycle - f.cycles + 1);
+            Sum::of(&self.window).figures(self.robots, from, last)
+        } else {
+            run.clone()
+        };
+        let kept = holds(&last_window, best_senses);
+        // A run shorter than a window holds (or not) as a whole.
+        let held = if self.window.len() < self.rows && kept {
+            vec![[last, last]]
+        } else {
+            self.held.clone()
+        };
+        let lost_at = if kept { None } else { self.dropped_at };
         Diagnostics {
             class: Class::of(&best_window),
             run,
@@ -314,6 +386,10 @@ impl Tracker {
             final_sensing_share,
             best_senses,
             guided_window,
+            kept,
+            last_window: Some(last_window),
+            held,
+            lost_at,
         }
     }
 }
@@ -347,7 +423,58 @@ mod tests {
             collisions,
             sensing_share,
             travelled,
+            best_senses: true,
         }
+    }
+
+    /// Issue 41: retention, the stretches held and the cycle a run lost it.
+    #[test]
+    fn retention_follows_the_last_window_and_the_stretches_held() {
+        // 10 robots, rows of 10,000 cycles, windows of 3 rows: a window holds from 240
+        // passings (0.8 per 100 cycles) below 1,500 collisions, with the fittest robot sensing.
+        let run = |rows: &[(u64, u64, bool)]| {
+            let mut t = Tracker::new(10, 10_000);
+            for (k, &(p, c, senses)) in rows.iter().enumerate() {
+                let mut s = sample((k as u64 + 1) * 10_000, 10_000, p, c, 1.0, 40_000.0);
+                s.best_senses = senses;
+                t.row(s);
+            }
+            t.finish(1.0, rows.last().is_none_or(|r| r.2))
+        };
+        // Holds at the windows ending at rows 3–4 and 6, then loses it.
+        let d = run(&[
+            (100, 0, true),
+            (100, 0, true),
+            (100, 0, true), // window 300: holds (cycle 30,000)
+            (100, 0, true), // holds (40,000)
+            (10, 0, true),  // 210: not
+            (200, 0, true), // 310: holds (60,000)
+            (0, 0, true),   // 210: lost at 70,000
+            (0, 0, true),
+        ]);
+        assert_eq!(d.held, vec![[30_000, 40_000], [60_000, 60_000]]);
+        assert!(!d.kept);
+        assert_eq!(d.lost_at, Some(70_000));
+        let last = d.last_window.unwrap();
+        assert_eq!((last.from_cycle, last.to_cycle), (50_001, 80_000));
+        // Kept to the end: no loss.
+        let d = run(&[(100, 0, true); 4]);
+        assert!(d.kept && d.lost_at.is_none());
+        assert_eq!(d.held, vec![[30_000, 40_000]]);
+        // The fittest robot blind at the last row, or too many collisions: not held there.
+        let d = run(&[
+            (100, 0, true),
+            (100, 0, true),
+            (100, 0, true),
+            (100, 0, false),
+        ]);
+        assert_eq!((d.kept, d.lost_at), (false, Some(40_000)));
+        let d = run(&[(100, 0, true), (100, 0, true), (100, 1500, true)]);
+        assert!(!d.kept && d.held.is_empty() && d.lost_at.is_none());
+        // Shorter than a window: the whole run decides.
+        let d = run(&[(100, 0, true)]);
+        assert!(d.kept);
+        assert_eq!(d.held, vec![[10_000, 10_000]]);
     }
 
     #[test]

@@ -456,6 +456,10 @@ pub struct Marks {
     pub collisions: u64,
     /// Forward distance driven by all robots together, mm.
     pub travelled: f64,
+    /// The fitness books of all robots together (`robot_node::fitness::Books`, summed term by
+    /// term; checkpoints written before issue 41 start them at 0).
+    #[serde(default)]
+    pub books: robot_node::fitness::Books,
 }
 
 impl Marks {
@@ -465,6 +469,9 @@ impl Marks {
             passings: s.totals().passings,
             collisions: s.totals().collisions,
             travelled: s.world().bodies().iter().map(|b| b.travelled).sum(),
+            books: (0..s.config().robots).fold(robot_node::fitness::Books::default(), |b, i| {
+                b.add_scaled(&s.status(i).books, 1.0)
+            }),
         }
     }
 }

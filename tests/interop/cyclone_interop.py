@@ -207,7 +207,8 @@ def main():
 
     def status(cycle):
         return RobotStatus(
-            robot=1, cycle=cycle, fitness=0.0, fitness_sum=0.0, states=0, transitions=0,
+            robot=1, cycle=cycle, fitness=0.0, fitness_sum=0.0, books=[0.0] * 6,
+            books_sum=[0.0] * 6, states=0, transitions=0,
             translator_states=0, state=-1, senses=False, behaviour_mutations=0, behaviour_changes=0,
             translator_mutations=0, translator_changes=0, translator_undone=0,
             translator_unstable=0, translator_decodings=0, adoptions=0, recombinations=0,
