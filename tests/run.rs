@@ -205,7 +205,34 @@ fn a_sweep_run_in_shards_and_merged_is_the_sweep_run_in_one_place() {
     same_files(
         &whole,
         &merged,
-        &["aggregate.csv", "points.csv", "fig11.svg"],
+        &[
+            "aggregate.csv",
+            "points.csv",
+            "fig11.svg",
+            "timecourse.csv",
+            "retention.csv",
+            "retention.svg",
+        ],
+    );
+    // Issue 41: a time course per grid point, drawn from the runs' files.
+    let courses: Vec<String> = std::fs::read_dir(&whole)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("timecourse-") && n.ends_with(".svg"))
+        .collect();
+    assert_eq!(courses.len(), 4, "{courses:?}");
+    let course = std::fs::read_to_string(whole.join("timecourse.csv")).unwrap();
+    assert!(
+        course.starts_with("group,measure,cycle,runs,mean,lo95,hi95\n"),
+        "{course}"
+    );
+    // 4 groups × 10 measures × 20 bins (2,000 cycles in rows of 100), each of its 2 runs.
+    assert_eq!(course.lines().count(), 1 + 4 * 10 * 20);
+    assert!(
+        course
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(3) == Some("2"))
     );
     assert_eq!(count(&merged), 8);
     // Another sweep's shard is not joined.

@@ -15,8 +15,9 @@ float64 fitness_sum
 # memory genome coming back), and the resets of fitness measured afresh after a mutation. Each is
 # the sum since the start of the changes that rule made; together they sum to `fitness`.
 float64[6] books
-# The sum over cycles 1..cycle of `books` at the end of each cycle, term by term: together they sum
-# to `fitness_sum`, so they split the run's mean fitness by cause.
+# The sum over cycles 1..cycle of the fitness by origin at the end of each cycle, term by term (the
+# same order; each term halving at every evaporation, so the fourth, evaporation, is 0): together
+# they sum to `fitness_sum`, so they split the run's mean fitness by cause.
 float64[6] books_sum
 # Sizes of the behaviour automaton (MARB) and of the translator automaton (MAPT).
 uint32 states

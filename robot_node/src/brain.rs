@@ -126,8 +126,9 @@ pub struct Status {
     /// The fitness by cause since the start (`crate::fitness::Books`; `fitness` is their sum).
     #[serde(default)]
     pub books: crate::fitness::Books,
-    /// Σ over the cycles finished of `books` at the end of each (step 9), term by term: they
-    /// sum to the fitness sum, and so split the run's mean fitness by cause.
+    /// Σ over the cycles finished of the fitness's stock by origin at the end of each (step 9;
+    /// `crate::fitness::Fitness::live`), term by term: they sum to the fitness sum, and so
+    /// split the run's mean fitness by cause.
     #[serde(default)]
     pub books_sum: crate::fitness::Books,
 }
@@ -215,7 +216,7 @@ pub struct Brain {
     stats: BrainStats,
     /// Σ over the cycles finished so far of the fitness at the end of each (step 9).
     fitness_sum: f64,
-    /// The same sum of the fitness books, term by term ([`Status::books_sum`]).
+    /// The same sum of the fitness's stock by origin, term by term ([`Status::books_sum`]).
     books_sum: crate::fitness::Books,
     /// [`crate::analysis::senses`] of `behaviour`, computed when first asked for and forgotten
     /// whenever the behaviour is replaced.
@@ -504,8 +505,10 @@ impl Brain {
         self.state = state;
         self.last_op = op;
         if cycle.is_multiple_of(self.config.t_fit) {
-            self.fitness
-                .snapshot(op.cmd == BehaviourCmd::Move, &self.config.fitness);
+            let f = &self.config.fitness;
+            let moving = op.cmd == BehaviourCmd::Move
+                && (f.moving == crate::config::Moving::Command || op.x > 0);
+            self.fitness.snapshot(moving, f);
         }
         if cycle.is_multiple_of(self.config.t_evap) {
             self.evaporate();
@@ -545,6 +548,14 @@ impl Brain {
     /// differs from its own starts at fitness 0 instead.
     pub fn select<'a>(&mut self, offers: impl IntoIterator<Item = &'a GenomeOffer>) -> Option<u32> {
         let parent = selection::best(self.id, self.fitness.value, offers)?;
+        // Beyond the paper (`adopt_margin`): a neighbour's genome must beat the own by more.
+        if self
+            .config
+            .adopt_margin
+            .is_some_and(|m| parent.fitness <= self.fitness.value + m)
+        {
+            return None;
+        }
         let fresh =
             self.config.fresh_fitness != FreshFitness::Never && parent.genome != self.genome;
         self.genome
@@ -566,8 +577,14 @@ impl Brain {
 
     /// Steps 7–8: translator mutation (flexible GPM, every t_trans) and behaviour mutation
     /// (every t_mut), each followed by its retranslation (part of [`Brain::finish`]).
+    ///
+    /// With `harden_above`, neither happens while the fitness is above it (a retranslation that
+    /// a changed translator waits for comes at the first behaviour mutation cycle after).
     fn develop(&mut self, cycle: u64) {
         let c = Arc::clone(&self.config);
+        if c.harden_above.is_some_and(|h| self.fitness.value > h) {
+            return;
+        }
         if c.mode == Mode::Flexible && cycle.is_multiple_of(c.t_trans) {
             let mut t = (*self.genome.translator).clone();
             let r = mutate_translator(
@@ -769,10 +786,11 @@ impl Brain {
         parent
     }
 
-    /// Step 9: the fitness at the end of the cycle, and its books, added to their sums.
+    /// Step 9: the fitness at the end of the cycle, and its stock by origin, added to their
+    /// sums.
     fn add_to_sums(&mut self) {
         self.fitness_sum += self.fitness.value;
-        self.books_sum = self.books_sum.add_scaled(&self.fitness.books, 1.0);
+        self.books_sum = self.books_sum.add_scaled(&self.fitness.live, 1.0);
     }
 
     /// A whole cycle for a robot without neighbours.

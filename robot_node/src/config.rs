@@ -159,6 +159,8 @@ pub struct FitnessParams {
     pub gate: f64,
     /// Added if the current operation is not a Move (paper: −1).
     pub not_moving: f64,
+    /// What "not a Move(X) operation" punishes (default: the command, the paper's words).
+    pub moving: Moving,
 }
 
 impl Default for FitnessParams {
@@ -167,7 +169,31 @@ impl Default for FitnessParams {
             collision: -3.0,
             gate: 10.0,
             not_moving: -1.0,
+            moving: Moving::Command,
         }
+    }
+}
+
+/// Which operations escape the snapshot's "punishment for not moving" (Sec. 4; issue 41,
+/// docs/MODEL.md "Sec. 4 — Fitness").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Moving {
+    /// Every Move, whatever X: "if current operation is not a Move(X) operation" read as the
+    /// command alone, so `Move(0)`, which drives 0 mm, is not punished.
+    #[default]
+    Command,
+    /// A Move that drives: `Move(X)` with X ≥ 1 (the punishment's own comment: "for not
+    /// moving"); `Move(0)` is punished like a turn or a Stop.
+    Motion,
+}
+
+impl std::fmt::Display for Moving {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Moving::Command => "command",
+            Moving::Motion => "motion",
+        })
     }
 }
 
@@ -318,6 +344,16 @@ pub struct BrainConfig {
     pub control: Control,
     /// Random search (`control = "random_search"`): the longest random behaviour gene, bytes.
     pub random_gene_max: usize,
+    /// Hardening (beyond the paper; issue 41, docs/MODEL.md "Beyond the paper: hardening"):
+    /// while a robot's fitness is above this value its genes do not mutate (neither the
+    /// behaviour's nor the translator's); unset: mutation as the paper has it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub harden_above: Option<f64>,
+    /// Adoption margin (beyond the paper; issue 41, docs/MODEL.md "Beyond the paper: hardening
+    /// and the adoption margin"): a reproduction takes a neighbour's genome only when its
+    /// fitness exceeds the robot's own by more than this; unset: the best wins (the paper).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adopt_margin: Option<f64>,
 }
 
 impl Default for BrainConfig {
@@ -341,6 +377,8 @@ impl Default for BrainConfig {
             fresh_fitness: FreshFitness::Never,
             control: Control::Off,
             random_gene_max: RANDOM_GENE_MAX,
+            harden_above: None,
+            adopt_margin: None,
         }
     }
 }
@@ -485,6 +523,22 @@ impl BrainConfig {
             self.recombination,
             "0..=1 (a probability)",
         )?;
+        if let Some(h) = self.harden_above {
+            check(
+                h.is_finite(),
+                "harden_above".into(),
+                h,
+                "finite (or unset: off)",
+            )?;
+        }
+        if let Some(m) = self.adopt_margin {
+            check(
+                m.is_finite() && m >= 0.0,
+                "adopt_margin".into(),
+                m,
+                "finite, >= 0 (or unset: off)",
+            )?;
+        }
         check(
             self.control != Control::RandomSearch || self.mode != Mode::Mold,
             "control".into(),

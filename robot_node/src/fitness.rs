@@ -11,20 +11,27 @@
 //! and every `t_evap` cycles the fitness is halved (evaporation). Mutation leaves it unchanged;
 //! a child takes its parent's fitness. The weights are [`FitnessParams`].
 //!
-//! Every change of the value is also entered in the robot's [`Books`] under its cause (issue
-//! 41): the three terms of the snapshot, evaporation, what reproduction gave (`inherited`: the
+//! Every change of the value is also entered in the robot's books under its cause (issue 41):
+//! the three terms of the snapshot, evaporation, what reproduction gave (`inherited`: the
 //! adopted parent's value less the robot's own, the memory genome's coming back) and the resets
-//! of fitness measured afresh after a mutation. The books sum to the value at all times (up to
-//! float rounding), which is what tells a fitness that behaviour earned from one that
-//! selection's bookkeeping made (docs/MODEL.md, "Sec. 4 — The fitness books").
+//! of fitness measured afresh after a mutation. Two books are kept, both [`Books`]:
+//! - [`Fitness::books`], the *flows*: every change summed since the start (evaporation a term
+//!   of its own). Their differences between two cycles sum to the change of the value;
+//! - [`Fitness::live`], the *stock*: the value now by origin, every term halved at each
+//!   evaporation (so `evaporation` stays 0). They sum to the value itself, and summed over
+//!   cycles they split the run's mean fitness by cause.
+//!
+//! Both balance exactly up to float rounding; they tell a fitness that behaviour earned from
+//! one that selection's bookkeeping made (docs/MODEL.md, "Sec. 4 — The fitness books").
 
 use crate::config::FitnessParams;
 use serde::{Deserialize, Serialize};
 
-/// A robot's fitness by cause: the sum, since the start of the run, of every change of its
-/// value under the rule that made it. `value = Σ` of the six fields, exactly in exact
-/// arithmetic (snapshot terms are integers, halving is exact in binary; only `inherited`'s
-/// differences round).
+/// A robot's fitness by cause, one term per rule: as flows, the sum since the start of every
+/// change under that rule ([`Fitness::books`], whose sum is the value); as a stock, the part
+/// of the value now that the rule made ([`Fitness::live`], every term halving at evaporation).
+/// Exact up to float rounding (snapshot terms are integers, halving is exact in binary; only
+/// `inherited`'s differences round).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Books {
     /// Snapshots' gate bonus (`+10` per snapshot with a passing since the last).
@@ -33,7 +40,8 @@ pub struct Books {
     pub collisions: f64,
     /// Snapshots' non-moving punishment (`−1` when the operation is not a Move).
     pub not_moving: f64,
-    /// Evaporation (`−value / 2` at every halving).
+    /// Evaporation (`−value / 2` at every halving; always 0 in the stock, where every term
+    /// halves instead).
     pub evaporation: f64,
     /// Reproduction: the adopted parent's value (or 0 when measured afresh) less the robot's
     /// own, and the memory genome's value coming back less the value it replaced.
@@ -116,10 +124,13 @@ pub struct Fitness {
     pub collisions: u32,
     /// Gate passings since the last snapshot.
     pub passings: u32,
-    /// Every change of `value` by its cause (state files written before issue 41 start them
-    /// at 0).
+    /// Every change of `value` by its cause, summed since the start (the flows; state files
+    /// written before issue 41 start them at 0).
     #[serde(default)]
     pub books: Books,
+    /// `value` by origin (the stock): each term halves at every evaporation.
+    #[serde(default)]
+    pub live: Books,
 }
 
 impl Fitness {
@@ -135,9 +146,11 @@ impl Fitness {
         let gate = if self.passings > 0 { p.gate } else { 0.0 };
         let not_moving = if moving { 0.0 } else { p.not_moving };
         let s = collisions + gate + not_moving;
-        self.books.collisions += collisions;
-        self.books.gate += gate;
-        self.books.not_moving += not_moving;
+        for b in [&mut self.books, &mut self.live] {
+            b.collisions += collisions;
+            b.gate += gate;
+            b.not_moving += not_moving;
+        }
         self.value += s;
         self.collisions = 0;
         self.passings = 0;
@@ -148,6 +161,7 @@ impl Fitness {
     pub fn evaporate(&mut self) {
         let half = self.value / 2.0;
         self.books.evaporation -= self.value - half;
+        self.live = Books::default().add_scaled(&self.live, 0.5);
         self.value = half;
     }
 
@@ -155,9 +169,11 @@ impl Fitness {
     /// difference under `why`.
     pub fn replace(&mut self, value: f64, why: Replaced) {
         let delta = value - self.value;
-        match why {
-            Replaced::Inherited => self.books.inherited += delta,
-            Replaced::Reset => self.books.reset += delta,
+        for b in [&mut self.books, &mut self.live] {
+            match why {
+                Replaced::Inherited => b.inherited += delta,
+                Replaced::Reset => b.reset += delta,
+            }
         }
         self.value = value;
     }
@@ -195,6 +211,20 @@ mod tests {
             (10.0, -6.0, -1.0, -1.5, 5.75, -7.25)
         );
         assert_eq!(b.total(), f.value);
+        // The stock: the snapshots' 10 − 6 − 1 halved once, then the same replacements.
+        let l = f.live;
+        assert_eq!(
+            (
+                l.gate,
+                l.collisions,
+                l.not_moving,
+                l.evaporation,
+                l.inherited,
+                l.reset
+            ),
+            (5.0, -3.0, -0.5, 0.0, 5.75, -7.25)
+        );
+        assert_eq!(l.total(), f.value);
     }
 
     /// Robots' fitness driven by the brain's cycle rule (`Brain::begin`: events, snapshot at

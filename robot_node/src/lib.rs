@@ -48,8 +48,8 @@ pub use brain::{
     Brain, BrainState, BrainStats, Perception, RestoreError, StartError, Status, robot_rng,
 };
 pub use config::{
-    BrainConfig, ConfigError, Control, FreshFitness, Mode, MutationParams, Scope, Selection,
-    Universal,
+    BrainConfig, ConfigError, Control, FreshFitness, Mode, Moving, MutationParams, Scope,
+    Selection, Universal,
 };
 pub use genome::Genome;
 pub use selection::{Adoption, GenomeOffer};

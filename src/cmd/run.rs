@@ -168,10 +168,32 @@ fn run_from(
         }
     };
     let mut progress = Progress::new(cfg.cycles, quiet || w.view);
-    swarm.run_until(&mut (&mut recorder, (&mut progress, &mut watching)), stop);
+    let mut probe = cfg.record.loss_probe.then(crate::swarm::loss::Probe::new);
+    swarm.run_until(
+        &mut (&mut recorder, (&mut progress, (&mut watching, &mut probe))),
+        stop,
+    );
     let summary = recorder.into_summary();
     unwatch(watching, quiet)?;
+    if let (Some(p), Ok(s)) = (probe, &summary)
+        && s.execution.interrupted_after.is_none()
+    {
+        write_loss(out, p.into_record(), s)?;
+    }
     summary
+}
+
+/// `loss.json`: the loss probe's record and its analysis (`crate::swarm::loss`).
+fn write_loss(out: &Path, record: crate::swarm::loss::Record, s: &Summary) -> Result<()> {
+    #[derive(serde::Serialize)]
+    struct Loss {
+        analysis: crate::swarm::loss::Analysis,
+        #[serde(flatten)]
+        record: crate::swarm::loss::Record,
+    }
+    let analysis = crate::swarm::loss::analyse(&record, s.robots, s.behaviour.lost_at);
+    let text = serde_json::to_string(&Loss { analysis, record })?;
+    crate::util::io::write_atomic(&out.join("loss.json"), text.as_bytes())
 }
 
 /// What the terminal shows at the end of `run` or `run --resume`; an interrupted run is an
@@ -325,10 +347,14 @@ mod tests {
                 f.mean_fitness,
                 s.mean_fitness
             );
+            let flows = f.flows_per_1000_cycles.total() * cfg.cycles as f64 / 1000.0;
             assert!(
-                (f.end.total() - s.end.mean_fitness).abs()
-                    < 1e-9 * (1.0 + s.end.mean_fitness.abs())
+                (flows - s.end.mean_fitness).abs() < 1e-9 * (1.0 + s.end.mean_fitness.abs()),
+                "{extra:?}: {:?} against {}",
+                f.flows_per_1000_cycles,
+                s.end.mean_fitness
             );
+            assert_eq!(f.mean_fitness.evaporation, 0.0);
             let gross: f64 = f.shares.terms().iter().map(|(_, v)| v.abs()).sum();
             assert!((gross - 1.0).abs() < 1e-12, "{:?}", f.shares);
             // The books are not all in one term: the start stands still, robots evaporate,

@@ -185,15 +185,67 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         fixed.runs = runs * f.points.len() as u64;
         vec![f, fixed]
     };
+    // Issue 41: the controls beside evolution, each with `runs` seeds per point.
+    let controls = || {
+        let gpms = || {
+            ["fixed", "flexible"]
+                .map(|m| Point {
+                    label: format!("brain.mode={m}"),
+                    set: vec![format!("brain.mode={m}")],
+                })
+                .to_vec()
+        };
+        let control = |name: &str| Block {
+            name: name.into(),
+            set: vec![format!("brain.control={name}")],
+            runs,
+            points: gpms(),
+            distinct_seeds: false,
+            variant: String::new(),
+            first_seed: 1,
+        };
+        let hand = |name: &str, text: &str| Block {
+            name: name.into(),
+            set: vec![
+                "brain.mode=fixed".into(),
+                "brain.behaviour_mutation.epsilon=0".into(),
+                format!("start.behaviour={}", toml::Value::String(text.into())),
+            ],
+            runs,
+            points: vec![Point {
+                label: "hand-written".into(),
+                set: vec![],
+            }],
+            distinct_seeds: false,
+            variant: String::new(),
+            first_seed: 1,
+        };
+        vec![
+            control("no_selection"),
+            control("random_search"),
+            hand("always_move", ALWAYS_MOVE),
+            hand("wall_follower", WALL_FOLLOWER),
+            hand("avoider", AVOIDER),
+        ]
+    };
     Ok(match name {
+        "controls" => controls(),
         "question" => question(),
         "flexible" => vec![flexible()],
         "fixed" => vec![single("fixed", "fixed")],
         "mold" => vec![single("mold", "mold")],
         "paper" => vec![flexible(), single("fixed", "fixed"), single("mold", "mold")],
-        _ => bail!("unknown preset `{name}` (expected flexible, fixed, mold, paper or question)"),
+        _ => bail!(
+            "unknown preset `{name}` (expected flexible, fixed, mold, paper, question or controls)"
+        ),
     })
 }
+
+/// The hand-written swarms of the `controls` preset (docs/results/baselines/; docs/MODEL.md
+/// "Controls"): always `Move(4)`, the Fig. 5a avoider at full speed, and a wall follower.
+const ALWAYS_MOVE: &str = include_str!("../../docs/results/baselines/always-move.marb");
+const AVOIDER: &str = include_str!("../../docs/results/baselines/avoider.marb");
+const WALL_FOLLOWER: &str = include_str!("../../docs/results/baselines/wall-follower.marb");
 
 /// The most runs one sweep may hold (points × seeds): its job list and aggregate stay within
 /// memory (about 1 KiB a run) and its folders within reason.
@@ -903,7 +955,8 @@ pub fn write_aggregate(
     write_courses(sweep, jobs, summaries, out)
 }
 
-/// Bins per run in a sweep's time courses: 3,000 cycles each in the paper's run.
+/// Bins per run in a sweep's time courses (at most; none narrower than a time-series row):
+/// 3,000 cycles each in the paper's run.
 const COURSE_BINS: usize = 100;
 
 /// The group of a run in a sweep's time courses and retention curves: a grid's point (its
@@ -923,10 +976,15 @@ fn course_group(b: &Block, j: &Job, s: &Summary) -> String {
             robot_node::Mode::Fixed => "fixed GPM",
             robot_node::Mode::Mold => "M_old stand-in",
         };
+        // The paper's blocks by GPM; the others (the controls) by block too.
+        let base = match b.name.split('+').next().unwrap_or("") {
+            "flexible" | "fixed" | "mold" | "flexible-range" => gpm.to_string(),
+            name => format!("{name}, {gpm}"),
+        };
         if b.variant.is_empty() {
-            gpm.into()
+            base
         } else {
-            format!("{gpm}+{}", b.variant)
+            format!("{base}+{}", b.variant)
         }
     }
 }
@@ -968,10 +1026,11 @@ fn write_courses(sweep: &Sweep, jobs: &[Job], summaries: &[Summary], out: &Path)
     let mut courses = Vec::new();
     for (g, runs) in &groups {
         let cycles = summaries[runs[0]].cycles.max(1);
-        let width = (cycles / COURSE_BINS as u64).max(1);
-        let ends: Vec<u64> = (1..=COURSE_BINS as u64)
-            .map(|b| (b * width).min(cycles))
-            .collect();
+        // Bins of whole rows: at most COURSE_BINS, none narrower than a row.
+        let interval = jobs[runs[0]].cfg.record.interval.max(1);
+        let width = (cycles / COURSE_BINS as u64).max(1).div_ceil(interval) * interval;
+        let bins = cycles.div_ceil(width) as usize;
+        let ends: Vec<u64> = (1..=bins as u64).map(|b| (b * width).min(cycles)).collect();
         let mut binned = Vec::with_capacity(runs.len());
         for &k in runs {
             let path = jobs[k].dir.join("timeseries.csv");
@@ -979,8 +1038,8 @@ fn write_courses(sweep: &Sweep, jobs: &[Job], summaries: &[Summary], out: &Path)
             binned.push(crate::results::timecourse::bin_run(
                 &rows,
                 summaries[k].robots,
-                cycles,
-                COURSE_BINS,
+                width,
+                bins,
             ));
         }
         let course = crate::results::timecourse::Course::of(g, ends.clone(), &binned);
@@ -1248,6 +1307,24 @@ mod tests {
         assert_eq!(g.points.len(), 6);
         assert_eq!(g.points[5].label, "robots=20+brain.t_mut=200");
         assert!(preset("nope", 1).is_err());
+        // Issue 41: the controls, every block's configuration as named.
+        let jobs = Sweep {
+            base: RunConfig::default().to_toml(),
+            blocks: preset("controls", 3).unwrap(),
+        }
+        .jobs(Path::new("/tmp/c"))
+        .unwrap();
+        assert_eq!(jobs.len(), (2 + 2 + 1 + 1 + 1) * 3);
+        let control = |j: &Job| j.cfg.brain.control;
+        assert_eq!(control(&jobs[0]), robot_node::Control::NoSelection);
+        assert_eq!(control(&jobs[6]), robot_node::Control::RandomSearch);
+        assert_eq!(jobs[9].cfg.brain.mode, robot_node::Mode::Flexible);
+        let wall = &jobs[15].cfg;
+        assert_eq!(wall.start.behaviour, WALL_FOLLOWER);
+        assert_eq!(wall.brain.behaviour_mutation.epsilon, 0.0);
+        assert!(wall.start.automata().unwrap().is_some());
+        assert_eq!(jobs[12].cfg.start.behaviour, ALWAYS_MOVE);
+        assert_eq!(jobs[18].cfg.start.behaviour, AVOIDER);
         assert!(grid(&["robots".into()], 1).is_err());
         // Issue 12: an axis given twice labelled one value and ran another.
         let e = grid(&["robots=3,4".into(), "robots=5".into()], 1)

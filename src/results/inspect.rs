@@ -18,7 +18,8 @@ pub fn describe(s: &Summary) -> String {
          best window:                  cycles {}..{}: {:.3} passings per 100 cycles, {:.2} collisions per robot per 1,000 cycles, {:.0}% sensing, {:.2} mm/cycle\n\
          calm window (< 5 collisions): {}\n\
          retention:                    {}\n\
-         fitness books (mean fitness): {}\n\
+         mean fitness by origin:       {}\n\
+         fitness flows:                {} (per robot per 1,000 cycles)\n\
          behaviour:                    {}{}\n\
          best robot at the end:        {} (fitness {:.2}, {} states, {} transitions, {})\n\
          checksum:                     {}\n\
@@ -59,6 +60,7 @@ pub fn describe(s: &Summary) -> String {
         },
         retention(b),
         books(&s.fitness_books),
+        flows(&s.fitness_books.flows_per_1000_cycles),
         b.class.describe(),
         if b.sensor_guided() {
             "; sensor-guided gate passing (issue 27's criterion)"
@@ -120,6 +122,16 @@ fn books(f: &crate::results::record::FitnessBooks) -> String {
     } else {
         terms.join(", ")
     }
+}
+
+/// The flows line: what each rule moved.
+fn flows(b: &robot_node::fitness::Books) -> String {
+    b.terms()
+        .iter()
+        .filter(|(_, v)| *v != 0.0)
+        .map(|(name, v)| format!("{name} {v:+.2}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 pub fn inspect_cmd(dir: &Path) -> Result<()> {

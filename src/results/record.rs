@@ -130,19 +130,22 @@ pub struct Final {
     pub memory_restores: u64,
 }
 
-/// The fitness books of a run (issue 41; `robot_node::fitness::Books`): the paper's mean
-/// fitness and the final mean fitness, each split by the rule that made it.
+/// The fitness books of a run (issue 41; `robot_node::fitness`): the paper's mean fitness split
+/// by the rule that made it, and what each rule moved over the run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FitnessBooks {
-    /// The run's mean fitness (over robots and cycles, `mean_fitness`) by cause: the terms sum
-    /// to it (up to float rounding).
+    /// The run's mean fitness (over robots and cycles, `mean_fitness`) by origin: each robot's
+    /// fitness at each cycle split into what the snapshot terms, reproduction and resets put
+    /// there and evaporation left (`Fitness::live`); the terms sum to `mean_fitness` up to
+    /// float rounding (`evaporation` is 0: it halves every term).
     pub mean_fitness: Books,
-    /// The mean fitness over robots at the end (`final.mean_fitness`) by cause.
-    #[serde(rename = "final")]
-    pub end: Books,
-    /// Each term of `mean_fitness` over the sum of the terms' sizes (signed; the sizes of the
-    /// shares sum to 1): how much of the figure each rule made.
+    /// Each term of `mean_fitness` over the sum of the terms' sizes (signed; their sizes sum
+    /// to 1): how much of the figure each rule made.
     pub shares: Books,
+    /// What each rule changed the fitness by over the run, per robot and 1,000 cycles
+    /// (`Fitness::books` at the end); they sum to the final mean fitness per 1,000 cycles
+    /// of the run.
+    pub flows_per_1000_cycles: Books,
 }
 
 impl FitnessBooks {
@@ -150,18 +153,18 @@ impl FitnessBooks {
     pub fn of(s: &dyn SwarmView) -> FitnessBooks {
         let n = s.config().robots.max(1) as f64;
         let cycles = s.cycle().max(1) as f64;
-        let (mut sum, mut end) = (Books::default(), Books::default());
+        let (mut stock, mut flows) = (Books::default(), Books::default());
         for i in 0..s.config().robots {
             let st = s.status(i);
-            sum = sum.add_scaled(&st.books_sum, 1.0 / (n * cycles));
-            end = end.add_scaled(&st.books, 1.0 / n);
+            stock = stock.add_scaled(&st.books_sum, 1.0 / (n * cycles));
+            flows = flows.add_scaled(&st.books, 1000.0 / (n * cycles));
         }
-        let gross: f64 = sum.terms().iter().map(|(_, v)| v.abs()).sum();
-        let shares = Books::default().add_scaled(&sum, if gross > 0.0 { 1.0 / gross } else { 0.0 });
+        let gross: f64 = stock.terms().iter().map(|(_, v)| v.abs()).sum();
+        let k = if gross > 0.0 { 1.0 / gross } else { 0.0 };
         FitnessBooks {
-            mean_fitness: sum,
-            end,
-            shares,
+            mean_fitness: stock,
+            shares: Books::default().add_scaled(&stock, k),
+            flows_per_1000_cycles: flows,
         }
     }
 }

@@ -30,10 +30,12 @@ pub struct Bin {
     pub values: [f64; 10],
 }
 
-/// Cuts a run's rows into `bins` equal stretches of `cycles / bins` cycles (a row belongs to
-/// the stretch its cycle ends in) for a run of `robots`; an empty stretch is NaN.
-pub fn bin_run(rows: &[Row], robots: usize, cycles: u64, bins: usize) -> Vec<Bin> {
-    let width = (cycles / bins.max(1) as u64).max(1);
+/// Cuts a run's rows into `bins` stretches of `width` cycles (a row belongs to the stretch its
+/// cycle ends in; the last stretch takes what is left) for a run of `robots`; an empty stretch
+/// is NaN.
+pub fn bin_run(rows: &[Row], robots: usize, width: u64, bins: usize) -> Vec<Bin> {
+    let width = width.max(1);
+    let bins = bins.max(1);
     let mut sums = vec![([0.0f64; 10], 0u64, 0u64, 0usize); bins];
     let mut last = 0u64;
     for r in rows {
@@ -212,7 +214,7 @@ mod tests {
             row(300, 0, 4, 0.0, 5.0),
             row(400, 0, 0, 0.0, 7.0),
         ];
-        let b = bin_run(&rows, 2, 400, 2);
+        let b = bin_run(&rows, 2, 200, 2);
         assert_eq!(b.len(), 2);
         assert_eq!(b[0].values[0], 2.0, "4 passings over 200 cycles");
         assert_eq!(b[0].values[1], 5.0, "2 collisions, 2 robots, 200 cycles");
@@ -220,7 +222,7 @@ mod tests {
         assert_eq!(b[0].values[4], 50.0, "10 per robot over 200 cycles");
         assert_eq!(b[1].values[3], 6.0);
         // A bin without rows is NaN and does not count.
-        let short = bin_run(&rows[..2], 2, 400, 2);
+        let short = bin_run(&rows[..2], 2, 200, 2);
         assert!(short[1].values[0].is_nan());
         let c = Course::of("x", vec![200, 400], &[b.clone(), short]);
         assert_eq!((c.bands[1][3].n, c.bands[1][3].mean), (1, 6.0));

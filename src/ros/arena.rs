@@ -931,6 +931,11 @@ async fn realtime(
 /// cycle is in the module docs.
 pub async fn run(opts: ArenaOptions) -> Result<Summary> {
     let cfg = opts.config.clone();
+    anyhow::ensure!(
+        !cfg.record.loss_probe,
+        "record.loss_probe = true: the loss probe reads every robot every cycle, which only an \
+         embedded run (evoswarm run, evoswarm sweep) can; set it false for a distributed swarm"
+    );
     let d = cfg.distributed.clone();
     let n = cfg.robots;
     let ckpt = match opts.resume {

@@ -40,6 +40,9 @@ pub struct RecordConfig {
     /// Also write `trace.csv`: the state checksum after every cycle (to compare two runs
     /// cycle by cycle; robot processes then report their status every cycle).
     pub trace: bool,
+    /// Also write `loss.json`: what the probe of lost behaviour counted (issue 41;
+    /// `crate::swarm::loss`). Embedded runs only (it reads every robot every cycle).
+    pub loss_probe: bool,
 }
 
 impl Default for RecordConfig {
@@ -49,6 +52,7 @@ impl Default for RecordConfig {
             trajectory_robots: 3,
             trajectory_cycles: 3000,
             trace: false,
+            loss_probe: false,
         }
     }
 }

@@ -8,6 +8,7 @@
 //!   constructor;
 //! - [`runner`]: the embedded [`runner::Swarm`] and its cycle;
 //! - [`behaviour`]: the behaviour diagnostics and classes every run reports;
+//! - [`loss`]: the probe of why learnt behaviour is lost (`record.loss_probe`);
 //! - [`checkpoint`] and [`persist`]: what a stopped run continues from (the run's state, the
 //!   robots' states).
 //!
@@ -18,5 +19,6 @@ pub mod behaviour;
 pub mod checkpoint;
 pub mod config;
 pub mod contract;
+pub mod loss;
 pub mod persist;
 pub mod runner;

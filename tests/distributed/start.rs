@@ -370,3 +370,59 @@ fn a_start_without_robots_fails_and_names_them() {
     );
     assert!(!out.join("summary.json").exists());
 }
+
+/// Issue 41: the control without selection (mutation only) is the same run distributed as
+/// embedded, and nobody adopts.
+#[test]
+fn the_no_selection_control_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(
+        64,
+        "no-selection",
+        "8",
+        &["--set", "brain.control=no_selection"],
+    );
+    let fin = &s["final"];
+    assert_eq!(fin["adoptions"].as_u64().unwrap(), 0, "{fin}");
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 50, "{fin}");
+}
+
+/// Issue 41: random search (a random behaviour gene at every reproduction) is the same run
+/// distributed as embedded.
+#[test]
+fn the_random_search_control_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(
+        65,
+        "random-search",
+        "9",
+        &["--set", "brain.control=random_search"],
+    );
+    let fin = &s["final"];
+    assert_eq!(fin["adoptions"].as_u64().unwrap(), 0, "{fin}");
+    assert!(fin["mean_behaviour_gene"].as_f64().unwrap() > 20.0, "{fin}");
+}
+
+/// Issue 41: `Move(0)` punished as not moving is the same run distributed as embedded.
+#[test]
+fn the_motion_reading_of_not_moving_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(
+        66,
+        "motion",
+        "10",
+        &["--set", "brain.fitness.moving=motion"],
+    );
+    assert!(
+        s["final"]["adoptions"].as_u64().unwrap() > 8,
+        "{}",
+        s["final"]
+    );
+}
+
+/// Issue 41: hardening (no mutation while the fitness is above a level) is the same run
+/// distributed as embedded.
+#[test]
+fn hardening_gives_the_embedded_run_in_lockstep() {
+    let s = same_run(67, "harden", "11", &["--set", "brain.harden_above=0"]);
+    let fin = &s["final"];
+    assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
+    assert!(fin["behaviour_changes"].as_u64().unwrap() > 20, "{fin}");
+}
