@@ -388,6 +388,10 @@ impl Default for BrainConfig {
 /// "Controls"), so random search draws from at least the lengths evolution explores.
 pub const RANDOM_GENE_MAX: usize = 300;
 
+/// The longest `random_gene_max`: the longest gene a genome may hold (`genome::MAX_GENE_LEN`,
+/// which a test there holds equal; named here so that the configuration needs no genome).
+pub const RANDOM_GENE_LIMIT: usize = 65_536;
+
 /// A configuration value outside its allowed range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{field} = {value} is out of range (allowed: {allowed})")]
@@ -467,6 +471,38 @@ impl BrainConfig {
         (2.0 * m * lo, 2.0 * m * hi)
     }
 
+    /// Checks the controls and the variants beyond the paper (issue 41).
+    fn validate_beyond_the_paper(&self) -> Result<(), ConfigError> {
+        if let Some(h) = self.harden_above {
+            check(
+                h.is_finite(),
+                "harden_above".into(),
+                h,
+                "finite (or unset: off)",
+            )?;
+        }
+        if let Some(m) = self.adopt_margin {
+            check(
+                m.is_finite() && m >= 0.0,
+                "adopt_margin".into(),
+                m,
+                "finite, >= 0 (or unset: off)",
+            )?;
+        }
+        check(
+            self.control != Control::RandomSearch || self.mode != Mode::Mold,
+            "control".into(),
+            self.control,
+            "off or no_selection in mold mode (random search draws genes; M_old has none)",
+        )?;
+        check(
+            self.random_gene_max <= RANDOM_GENE_LIMIT,
+            "random_gene_max".into(),
+            self.random_gene_max,
+            "0..=65536 bytes (the longest gene)",
+        )
+    }
+
     /// Checks every field against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in [
@@ -523,34 +559,7 @@ impl BrainConfig {
             self.recombination,
             "0..=1 (a probability)",
         )?;
-        if let Some(h) = self.harden_above {
-            check(
-                h.is_finite(),
-                "harden_above".into(),
-                h,
-                "finite (or unset: off)",
-            )?;
-        }
-        if let Some(m) = self.adopt_margin {
-            check(
-                m.is_finite() && m >= 0.0,
-                "adopt_margin".into(),
-                m,
-                "finite, >= 0 (or unset: off)",
-            )?;
-        }
-        check(
-            self.control != Control::RandomSearch || self.mode != Mode::Mold,
-            "control".into(),
-            self.control,
-            "off or no_selection in mold mode (random search draws genes; M_old has none)",
-        )?;
-        check(
-            self.random_gene_max <= crate::genome::MAX_GENE_LEN,
-            "random_gene_max".into(),
-            self.random_gene_max,
-            "0..=65536 bytes (the longest gene)",
-        )?;
+        self.validate_beyond_the_paper()?;
         check(
             self.recombination == 0.0 || self.mode != Mode::Mold,
             "recombination".into(),

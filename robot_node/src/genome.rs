@@ -119,6 +119,11 @@ mod tests {
     use crate::automaton::{BehaviourCmd, BehaviourOp};
 
     #[test]
+    fn the_configurations_gene_limit_is_the_genomes() {
+        assert_eq!(crate::config::RANDOM_GENE_LIMIT, MAX_GENE_LEN);
+    }
+
+    #[test]
     fn genomes_past_a_bound_are_refused_by_name() {
         let mut g = Genome::paper_start(Mode::Flexible, Universal::Triples);
         assert_eq!(g.check_bounds(), Ok(()));

@@ -185,51 +185,8 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
         fixed.runs = runs * f.points.len() as u64;
         vec![f, fixed]
     };
-    // Issue 41: the controls beside evolution, each with `runs` seeds per point.
-    let controls = || {
-        let gpms = || {
-            ["fixed", "flexible"]
-                .map(|m| Point {
-                    label: format!("brain.mode={m}"),
-                    set: vec![format!("brain.mode={m}")],
-                })
-                .to_vec()
-        };
-        let control = |name: &str| Block {
-            name: name.into(),
-            set: vec![format!("brain.control={name}")],
-            runs,
-            points: gpms(),
-            distinct_seeds: false,
-            variant: String::new(),
-            first_seed: 1,
-        };
-        let hand = |name: &str, text: &str| Block {
-            name: name.into(),
-            set: vec![
-                "brain.mode=fixed".into(),
-                "brain.behaviour_mutation.epsilon=0".into(),
-                format!("start.behaviour={}", toml::Value::String(text.into())),
-            ],
-            runs,
-            points: vec![Point {
-                label: "hand-written".into(),
-                set: vec![],
-            }],
-            distinct_seeds: false,
-            variant: String::new(),
-            first_seed: 1,
-        };
-        vec![
-            control("no_selection"),
-            control("random_search"),
-            hand("always_move", ALWAYS_MOVE),
-            hand("wall_follower", WALL_FOLLOWER),
-            hand("avoider", AVOIDER),
-        ]
-    };
     Ok(match name {
-        "controls" => controls(),
+        "controls" => controls(runs),
         "question" => question(),
         "flexible" => vec![flexible()],
         "fixed" => vec![single("fixed", "fixed")],
@@ -239,6 +196,51 @@ pub fn preset(name: &str, runs: u64) -> Result<Vec<Block>> {
             "unknown preset `{name}` (expected flexible, fixed, mold, paper, question or controls)"
         ),
     })
+}
+
+/// The `controls` preset (issue 41): the controls beside evolution, each with `runs` seeds per
+/// point: no selection and random search in both GPMs, and the hand-written swarms.
+fn controls(runs: u64) -> Vec<Block> {
+    let gpms = || {
+        ["fixed", "flexible"]
+            .map(|m| Point {
+                label: format!("brain.mode={m}"),
+                set: vec![format!("brain.mode={m}")],
+            })
+            .to_vec()
+    };
+    let control = |name: &str| Block {
+        name: name.into(),
+        set: vec![format!("brain.control={name}")],
+        runs,
+        points: gpms(),
+        distinct_seeds: false,
+        variant: String::new(),
+        first_seed: 1,
+    };
+    let hand = |name: &str, text: &str| Block {
+        name: name.into(),
+        set: vec![
+            "brain.mode=fixed".into(),
+            "brain.behaviour_mutation.epsilon=0".into(),
+            format!("start.behaviour={}", toml::Value::String(text.into())),
+        ],
+        runs,
+        points: vec![Point {
+            label: "hand-written".into(),
+            set: vec![],
+        }],
+        distinct_seeds: false,
+        variant: String::new(),
+        first_seed: 1,
+    };
+    vec![
+        control("no_selection"),
+        control("random_search"),
+        hand("always_move", ALWAYS_MOVE),
+        hand("wall_follower", WALL_FOLLOWER),
+        hand("avoider", AVOIDER),
+    ]
 }
 
 /// The hand-written swarms of the `controls` preset (docs/results/baselines/; docs/MODEL.md

@@ -149,6 +149,35 @@ const BOOK_COLOURS: [RGBColor; 6] = [
     RGBColor(120, 120, 120),
 ];
 
+/// Lines of `(x, y)` points, one per fitness term.
+type Series = Vec<Vec<(f64, f64)>>;
+
+/// The fitness books' series of [`books`]: per term, the moving rate over 10,000 cycles (per
+/// robot and 1,000 cycles) and the sum from the start.
+fn book_series(rows: &[Row], interval: u64) -> (Series, Series) {
+    let w = ((10_000 / interval.max(1)) as usize).clamp(1, rows.len().max(1));
+    let rate: Vec<Vec<(f64, f64)>> = (0..6)
+        .map(|k| {
+            rows.windows(w)
+                .map(|win| {
+                    let sum: f64 = win.iter().map(|r| r.books().to_array()[k]).sum();
+                    let cycles = (win[w - 1].cycle - win[0].cycle + interval).max(1) as f64;
+                    (win[w - 1].cycle as f64, sum * 1000.0 / cycles)
+                })
+                .collect()
+        })
+        .collect();
+    let mut cumulative: Series = (0..6).map(|_| Vec::with_capacity(rows.len())).collect();
+    let mut acc = [0.0; 6];
+    for r in rows {
+        for (k, v) in r.books().to_array().into_iter().enumerate() {
+            acc[k] += v;
+            cumulative[k].push((r.cycle as f64, acc[k]));
+        }
+    }
+    (rate, cumulative)
+}
+
 /// The fitness books of a run (issue 41): top, each term's change of the mean fitness per
 /// robot and 1,000 cycles (a moving average over 10,000 cycles); bottom, the mean fitness and
 /// the terms summed from the start, which add up to it.
@@ -165,35 +194,13 @@ pub fn books(rows: &[Row], path: &Path) -> Result<()> {
     let names = robot_node::fitness::Books::default()
         .terms()
         .map(|(n, _)| n);
-    let w = ((10_000 / interval.max(1)) as usize).clamp(1, rows.len().max(1));
-    let rate: Vec<Vec<(f64, f64)>> = (0..6)
-        .map(|k| {
-            rows.windows(w)
-                .map(|win| {
-                    let sum: f64 = win.iter().map(|r| r.books().to_array()[k]).sum();
-                    let cycles = (win[w - 1].cycle - win[0].cycle + interval).max(1) as f64;
-                    (win[w - 1].cycle as f64, sum * 1000.0 / cycles)
-                })
-                .collect()
-        })
-        .collect();
-    let mut cumulative = vec![Vec::with_capacity(rows.len()); 6];
-    let mut acc = [0.0; 6];
-    for r in rows {
-        for (k, v) in r.books().to_array().into_iter().enumerate() {
-            acc[k] += v;
-            cumulative[k].push((r.cycle as f64, acc[k]));
-        }
-    }
+    let (rate, cumulative) = book_series(rows, interval);
     let fitness: Vec<(f64, f64)> = rows
         .iter()
         .map(|r| (r.cycle as f64, r.mean_fitness))
         .collect();
-    let panels: [(
-        &DrawingArea<SVGBackend, plotters::coord::Shift>,
-        &str,
-        &[Vec<(f64, f64)>],
-    ); 2] = [
+    type Area<'b> = DrawingArea<SVGBackend<'b>, plotters::coord::Shift>;
+    let panels: [(&Area, &str, &Series); 2] = [
         (
             &top,
             "fitness books: change of the mean fitness per robot and 1,000 cycles, by rule (mean over 10,000 cycles)",

@@ -128,6 +128,91 @@ impl Probe {
     }
 }
 
+/// What one cycle is, for [`Probe::robot`].
+struct Now {
+    t: u64,
+    /// The gate's centre, mm.
+    gate: (f64, f64),
+    epoch: bool,
+    snapshot: bool,
+}
+
+impl Probe {
+    /// Robot `i`'s part of cycle `now`; `before`: the genome ids at the start of the cycle.
+    fn robot(&mut self, s: &dyn SwarmView, i: usize, now: &Now, before: &[u32]) {
+        let (t, gate, epoch, snapshot) = (now.t, now.gate, now.epoch, now.snapshot);
+        let body = &s.world().bodies()[i];
+        let st = s.status(i);
+        let (passings, collisions, travelled, heading, changes, tchanges) = self.last[i];
+        let collided = body.collisions > collisions;
+        self.bin.passings += body.passings - passings;
+        self.bin.collisions += body.collisions - collisions;
+        if collided {
+            let (dx, dy) = (body.pose.x - gate.0, body.pose.y - gate.1);
+            if dx.hypot(dy) <= GATE_RADIUS {
+                self.bin.gate_collisions += body.collisions - collisions;
+            }
+        }
+        let g = s.genome(i);
+        let cmd = st
+            .state
+            .and_then(|q| g.behaviour.op(q))
+            .map_or(BehaviourCmd::Stop, |op| op.cmd);
+        let moved = body.travelled > travelled || body.pose.heading != heading;
+        if cmd == BehaviourCmd::Move {
+            if !moved && !collided {
+                self.bin.move_standing += 1;
+            }
+        } else {
+            self.bin.not_move += 1;
+        }
+        self.moved[i] += moved as u64;
+        if snapshot {
+            self.bin.snapshots += 1;
+            if cmd == BehaviourCmd::Move && 2 * self.moved[i] < self.t_fit {
+                self.bin.dodged_snapshots += 1;
+            }
+            self.moved[i] = 0;
+        }
+        let passer = body.passings > self.at_epoch[i];
+        if let Some(a) = st.stats.last_adoption
+            && a.cycle == t
+        {
+            let from = a.from as usize;
+            self.bin.adoptions += 1;
+            if passer {
+                self.bin.passer_adoptions += 1;
+                let parent = &s.world().bodies()[from];
+                if parent.passings <= self.at_epoch[from] {
+                    self.bin.passer_displaced += 1;
+                }
+            }
+            self.ids[i] = before[from];
+        }
+        let changed = st.stats.behaviour_changes > changes;
+        if changed {
+            self.bin.mutations += 1;
+            if passer {
+                self.bin.passer_mutations += 1;
+            }
+        }
+        if changed || st.stats.translator_changes > tchanges {
+            self.ids[i] = self.new_id(self.ids[i]);
+        }
+        if epoch {
+            self.bin.passer_epochs += passer as u64;
+        }
+        self.last[i] = (
+            body.passings,
+            body.collisions,
+            body.travelled,
+            body.pose.heading,
+            st.stats.behaviour_changes,
+            st.stats.translator_changes,
+        );
+    }
+}
+
 impl Default for Probe {
     fn default() -> Self {
         Probe::new()
@@ -174,76 +259,14 @@ impl Observer for Probe {
         let epoch = t.is_multiple_of(self.t_repr);
         let snapshot = t.is_multiple_of(self.t_fit);
         let before = self.ids.clone();
+        let now = Now {
+            t,
+            gate,
+            epoch,
+            snapshot,
+        };
         for i in 0..n {
-            let body = &s.world().bodies()[i];
-            let st = s.status(i);
-            let (passings, collisions, travelled, heading, changes, tchanges) = self.last[i];
-            let collided = body.collisions > collisions;
-            self.bin.passings += body.passings - passings;
-            self.bin.collisions += body.collisions - collisions;
-            if collided {
-                let (dx, dy) = (body.pose.x - gate.0, body.pose.y - gate.1);
-                if dx.hypot(dy) <= GATE_RADIUS {
-                    self.bin.gate_collisions += body.collisions - collisions;
-                }
-            }
-            let g = s.genome(i);
-            let cmd = st
-                .state
-                .and_then(|q| g.behaviour.op(q))
-                .map_or(BehaviourCmd::Stop, |op| op.cmd);
-            let moved = body.travelled > travelled || body.pose.heading != heading;
-            if cmd == BehaviourCmd::Move {
-                if !moved && !collided {
-                    self.bin.move_standing += 1;
-                }
-            } else {
-                self.bin.not_move += 1;
-            }
-            self.moved[i] += moved as u64;
-            if snapshot {
-                self.bin.snapshots += 1;
-                if cmd == BehaviourCmd::Move && 2 * self.moved[i] < self.t_fit {
-                    self.bin.dodged_snapshots += 1;
-                }
-                self.moved[i] = 0;
-            }
-            let passer = body.passings > self.at_epoch[i];
-            if let Some(a) = st.stats.last_adoption
-                && a.cycle == t
-            {
-                let from = a.from as usize;
-                self.bin.adoptions += 1;
-                if passer {
-                    self.bin.passer_adoptions += 1;
-                    let parent = &s.world().bodies()[from];
-                    if parent.passings <= self.at_epoch[from] {
-                        self.bin.passer_displaced += 1;
-                    }
-                }
-                self.ids[i] = before[from];
-            }
-            let changed = st.stats.behaviour_changes > changes;
-            if changed {
-                self.bin.mutations += 1;
-                if passer {
-                    self.bin.passer_mutations += 1;
-                }
-            }
-            if changed || st.stats.translator_changes > tchanges {
-                self.ids[i] = self.new_id(self.ids[i]);
-            }
-            if epoch {
-                self.bin.passer_epochs += passer as u64;
-            }
-            self.last[i] = (
-                body.passings,
-                body.collisions,
-                body.travelled,
-                body.pose.heading,
-                st.stats.behaviour_changes,
-                st.stats.translator_changes,
-            );
+            self.robot(s, i, &now, &before);
         }
         if epoch {
             self.at_epoch = self.last.iter().map(|l| l.0).collect();
