@@ -289,12 +289,12 @@ fn sweep_results_do_not_depend_on_jobs() {
         ),
     ] {
         let header = text.lines().next().unwrap().split(',').count();
-        assert_eq!(header, if f == "aggregate.csv" { 23 } else { 21 }, "{f}");
+        assert_eq!(header, if f == "aggregate.csv" { 32 } else { 22 }, "{f}");
         for line in text.lines() {
             assert_eq!(line.split(',').count(), header, "{f}: {line}");
         }
     }
-    assert_eq!(columns, 23);
+    assert_eq!(columns, 32);
     // The behaviour diagnostics are aggregated: a class per run, shares per point.
     assert!(
         agg.lines()
@@ -523,11 +523,20 @@ fn hand_written_swarms_are_classified_by_what_they_do() {
     );
     // The time series and inspect show the diagnostics.
     let ts = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(ts.lines().next().unwrap().ends_with(
+        ",sensing_share,speed,missing_robots,cycles_stood_still,best_senses,\
+                 snapshot_gate,snapshot_collisions,snapshot_not_moving,evaporation,inherited,reset"
+    ));
+    // Issue 41: the wall followers keep sensor-guided gate passing to the end, and the books
+    // show what they earn.
+    assert_eq!(w["kept"], true, "{w}");
     assert!(
-        ts.lines()
-            .next()
+        wall["fitness_books"]["mean_fitness"]["gate"]
+            .as_f64()
             .unwrap()
-            .ends_with(",sensing_share,speed,missing_robots,cycles_stood_still")
+            > 0.0,
+        "{}",
+        wall["fitness_books"]
     );
     assert!(
         ts.lines()

@@ -383,9 +383,10 @@ impl Default for BrainConfig {
     }
 }
 
-/// The default longest gene of random search, bytes: the behaviour genes that evolution grows
-/// with the defaults are shorter than this at the end of every run measured (docs/MODEL.md
-/// "Controls"), so random search draws from at least the lengths evolution explores.
+/// The default longest gene of random search, bytes: evolution with the defaults grows the
+/// swarm's mean behaviour gene to 150–206 bytes at the end of a run (at most 207 in any row of
+/// the 60 runs on seeds 11–40; docs/MODEL.md "Controls"), so random search draws from at least
+/// the lengths evolution explores.
 pub const RANDOM_GENE_MAX: usize = 300;
 
 /// The longest `random_gene_max`: the longest gene a genome may hold (`genome::MAX_GENE_LEN`,

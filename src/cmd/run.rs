@@ -372,4 +372,48 @@ mod tests {
             );
         }
     }
+
+    /// Issue 41: the loss probe only observes: a run with it is the run without it (summary
+    /// and time series), and its `loss.json` analyses the run's own loss.
+    #[test]
+    fn the_loss_probe_leaves_the_run_as_it_is() {
+        let run = |probe: bool| {
+            let cfg = Layers {
+                set: vec![
+                    "robots=10".into(),
+                    "cycles=40000".into(),
+                    "brain.t_repr=100".into(),
+                    format!("record.loss_probe={probe}"),
+                ],
+                seed: Some(5),
+                ..Layers::default()
+            }
+            .build()
+            .unwrap();
+            let dir = tempfile::tempdir().unwrap();
+            let s = run_to(&cfg, dir.path(), true, &AtomicBool::new(false)).unwrap();
+            let series = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+            let loss = std::fs::read_to_string(dir.path().join("loss.json")).ok();
+            (s, series, loss)
+        };
+        let (a, series_a, loss_a) = run(false);
+        let (b, series_b, loss_b) = run(true);
+        assert!(loss_a.is_none());
+        assert_eq!((a.checksum, a.behaviour), (b.checksum, b.behaviour.clone()));
+        assert_eq!(series_a, series_b);
+        let loss: serde_json::Value = serde_json::from_str(&loss_b.unwrap()).unwrap();
+        assert_eq!(
+            loss["analysis"]["lost_at"],
+            serde_json::json!(b.behaviour.lost_at)
+        );
+        assert_eq!(loss["bins"].as_array().unwrap().len(), 40);
+        assert_eq!(loss["alive"][39]["ids"].as_array().unwrap().len(), 10);
+        let passings: u64 = loss["bins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["passings"].as_u64().unwrap())
+            .sum();
+        assert_eq!(passings, b.gate_passings, "the probe counts every passing");
+    }
 }

@@ -9,12 +9,14 @@ use crate::results::timeseries::Row;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-/// The measures of a time course, in the order of [`Bin::values`].
+/// The measures of a time course, in the order of [`Bin::values`] (the names of
+/// `timecourse.csv`'s `measure` column): gate passings per 100 cycles (swarm), collisions per
+/// robot per 1,000 cycles, the sensing share, the mean fitness, and the six fitness flows.
 pub const MEASURES: [&str; 10] = [
-    "gate passings per 100 cycles",
-    "collisions per robot per 1,000 cycles",
-    "sensing share",
-    "mean fitness",
+    "gate_passings_per_100_cycles",
+    "collisions_per_robot_per_1000",
+    "sensing_share",
+    "mean_fitness",
     "snapshot_gate",
     "snapshot_collisions",
     "snapshot_not_moving",

@@ -168,6 +168,12 @@ pub fn launch_cmd(opts: &LaunchOptions) -> Result<ExitCode> {
         );
     }
     let (cfg, out, resume_cycle) = run_of(opts)?;
+    if cfg.record.loss_probe {
+        bail!(
+            "record.loss_probe = true: the loss probe reads every robot every cycle, which only an \
+             embedded run (evoswarm run, evoswarm sweep) can; set it false to launch a swarm"
+        );
+    }
     let ids = robot_ids(opts, &cfg)?;
     check_here(opts, &cfg, ids.len())?;
     let bins = bin_dir(opts.bin_dir.as_deref())?;

@@ -491,7 +491,7 @@ mod tests {
         assert_eq!(a.passers_at_last_hold, Some(1));
         assert_eq!((a.later_from_passers, a.later_robots), (Some(0), Some(2)));
         let before = a.before.unwrap();
-        assert_eq!((before.from_cycle, before.to_cycle), (11_001, 40_000));
+        assert_eq!((before.from_cycle, before.to_cycle), (10_001, 40_000));
         assert_eq!(before.gate_collision_share, 0.5);
         assert_eq!(before.passer_displaced_share, 0.25);
         assert_eq!(a.after.unwrap().from_cycle, 40_001);

@@ -426,3 +426,15 @@ fn hardening_gives_the_embedded_run_in_lockstep() {
     assert!(fin["adoptions"].as_u64().unwrap() > 8, "{fin}");
     assert!(fin["behaviour_changes"].as_u64().unwrap() > 20, "{fin}");
 }
+
+/// Issue 41: the loss probe needs an embedded run; launch refuses it by name before it starts
+/// anything.
+#[test]
+fn launch_refuses_the_loss_probe_by_name() {
+    let out = tmp("loss-probe");
+    let o = launch_command(68, &out, &["--set", "record.loss_probe=true"])
+        .output()
+        .unwrap();
+    crate::util::fails(&o, "record.loss_probe = true");
+    assert!(!out.join("logs").exists(), "nothing was started");
+}
