@@ -9,6 +9,22 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plotting: {e:?}")
 }
 
+/// Draws a chart's legend, on white with a black border, at `pos` (plotters' default place for
+/// `None`).
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    c: &mut ChartContext<'a, DB, CT>,
+    pos: Option<SeriesLabelPosition>,
+) -> Result<()> {
+    let mut l = c.configure_series_labels();
+    if let Some(p) = pos {
+        l.position(p);
+    }
+    l.background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -70,11 +86,7 @@ fn fitness_panel<DB: DrawingBackend>(
     .map_err(err)?
     .label("mean over robots")
     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut c, None)?;
     Ok(())
 }
 
@@ -131,11 +143,7 @@ fn passings_panel<DB: DrawingBackend>(
     .map_err(err)?
     .label("0.8: gate-passing groups")
     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN));
-    g.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut g, None)?;
     Ok(())
 }
 
@@ -239,12 +247,7 @@ pub fn books(rows: &[Row], path: &Path) -> Result<()> {
                 .label("mean fitness")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut c, Some(SeriesLabelPosition::UpperLeft))?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -306,12 +309,7 @@ pub fn fig11(points: &[(f64, f64, f64)], levels: &[Level], path: &Path) -> Resul
                 .label(l.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut c, Some(SeriesLabelPosition::LowerRight))?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -491,12 +489,7 @@ pub fn retention(groups: &[crate::results::timecourse::Retention], path: &Path) 
         ))
         .map_err(err)?;
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    legend(&mut c, Some(SeriesLabelPosition::UpperLeft))?;
     root.present().map_err(err)?;
     Ok(())
 }
