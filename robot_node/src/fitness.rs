@@ -93,6 +93,11 @@ impl Books {
         }
     }
 
+    /// Every term times `k`.
+    pub fn scaled(&self, k: f64) -> Books {
+        Books::default().add_scaled(self, k)
+    }
+
     /// Term by term `self + k · other` (sums and differences of books).
     pub fn add_scaled(&self, other: &Books, k: f64) -> Books {
         Books {
@@ -161,7 +166,7 @@ impl Fitness {
     pub fn evaporate(&mut self) {
         let half = self.value / 2.0;
         self.books.evaporation -= self.value - half;
-        self.live = Books::default().add_scaled(&self.live, 0.5);
+        self.live = self.live.scaled(0.5);
         self.value = half;
     }
 

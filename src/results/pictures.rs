@@ -38,7 +38,7 @@ pub fn draw_pictures(dir: &Path) -> Result<Vec<String>> {
         crate::results::plot::timeseries(&rows, interval, &out)?;
         written.push(out.display().to_string());
         let out = dir.join("fitness-books.svg");
-        crate::results::plot::books(&rows, &out)?;
+        crate::results::plot::books(&rows, interval, &out)?;
         written.push(out.display().to_string());
     }
     let dot = dir.join("best.dot");

@@ -189,16 +189,11 @@ fn book_series(rows: &[Row], interval: u64) -> (Series, Series) {
 /// The fitness books of a run (issue 41): top, each term's change of the mean fitness per
 /// robot and 1,000 cycles (a moving average over 10,000 cycles); bottom, the mean fitness and
 /// the terms summed from the start, which add up to it.
-pub fn books(rows: &[Row], path: &Path) -> Result<()> {
+pub fn books(rows: &[Row], interval: u64, path: &Path) -> Result<()> {
     let root = SVGBackend::new(path, (960, 720)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (top, bottom) = root.split_vertically(360);
     let xmax = rows.last().map_or(1.0, |r| r.cycle as f64).max(1.0);
-    let interval = match rows {
-        [a, b, ..] => b.cycle - a.cycle,
-        [a] => a.cycle.max(1),
-        [] => 100,
-    };
     let names = robot_node::fitness::Books::default()
         .terms()
         .map(|(n, _)| n);

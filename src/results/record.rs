@@ -163,7 +163,7 @@ impl FitnessBooks {
         let k = if gross > 0.0 { 1.0 / gross } else { 0.0 };
         FitnessBooks {
             mean_fitness: stock,
-            shares: Books::default().add_scaled(&stock, k),
+            shares: stock.scaled(k),
             flows_per_1000_cycles: flows,
         }
     }

@@ -102,7 +102,12 @@ impl Row {
             speed: (now.travelled - prev.travelled) / cycles / n,
             missing_robots: s.missing() as u64,
             cycles_stood_still: sum(&|x| x.cycles_stood_still),
-            best_senses: st[crate::swarm::contract::best(s)].senses,
+            // The fittest as `contract::best` picks it (the lowest id of the highest fitness),
+            // from the statuses read above.
+            best_senses: st
+                .iter()
+                .reduce(|b, x| if x.fitness > b.fitness { x } else { b })
+                .is_some_and(|b| b.senses),
             snapshot_gate: books.gate / n,
             snapshot_collisions: books.collisions / n,
             snapshot_not_moving: books.not_moving / n,

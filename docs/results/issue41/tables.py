@@ -41,7 +41,7 @@ def books_table():
               f"{mean('books_not_moving'):+.2f} | {mean('books_inherited'):+.2f} | "
               f"{mean('books_inherited') / gross:.0%} | {sum(r['kept'] == 'true' for r in rs)}/{n} |")
     # What a gate passing is worth in the stock: the gate part per passing per robot and cycle.
-    allr = [r for f, _, _ in sets for r in rows(f)]
+    allr = [r for f in dict.fromkeys(f for f, _, _ in sets) for r in rows(f)]
     ratio = [num(r, "books_gate") / (num(r, "gate_passings_per_100_cycles") / 100 / num(r, "robots"))
              for r in allr if num(r, "gate_passings_per_100_cycles") > 0]
     print(f"\nA gate passing adds to the mean fitness (stock) a median of {statistics.median(ratio):.0f} "
